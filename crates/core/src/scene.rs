@@ -1,0 +1,470 @@
+//! The scene model: everything a run needs, as plain serde structs read from RON.
+//!
+//! Every field has a documented default (`Default` impls below), so a scene file states only
+//! what differs from the reference shear cell of spec §1. Unknown keys are rejected.
+//! Keys, units, defaults and ranges are listed in `docs/scenes.md`; a test keeps it in step.
+//!
+//! Validation ([`Scene::validate`]) and derived quantities live in [`crate::derived`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SceneError;
+
+/// A complete scene. The default is the reference shear cell of spec §1
+/// (JKR, Re = 15, Ad = 6e-4, 157 primaries).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scene {
+    /// Free-text name, copied into outputs.
+    pub name: String,
+    /// Seed of the portable random generator (ChaCha8) used for solid placement.
+    pub seed: u64,
+    /// The box.
+    pub domain: Domain,
+    /// The liquid; `None` for a dry (DEM-only) scene.
+    pub fluid: Option<Fluid>,
+    /// Walls normal to y; `None` for no walls (then y may be periodic).
+    pub walls: Option<Walls>,
+    /// Solid primaries; `None` for a fluid-only scene.
+    pub solids: Option<Solids>,
+    /// SPH settings (used only when there is a fluid).
+    pub sph: Sph,
+    /// DEM settings (used only when there are solids).
+    pub dem: Dem,
+    /// Time stepping and run length.
+    pub time: Time,
+    /// What to write and how often.
+    pub output: Output,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            name: "shear-cell".into(),
+            seed: 4821,
+            domain: Domain::default(),
+            fluid: Some(Fluid::default()),
+            walls: Some(Walls::default()),
+            solids: Some(Solids::default()),
+            sph: Sph::default(),
+            dem: Dem::default(),
+            time: Time::default(),
+            output: Output::default(),
+        }
+    }
+}
+
+/// The box: W × H × L along x, y, z with the lower corner at the origin.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Domain {
+    /// Edge lengths (W, H, L), m. With walls, H is the gap between the wall planes y = 0 and y = H.
+    pub size: [f64; 3],
+    /// Periodicity along x, y, z. With walls, y must be bounded.
+    pub periodic: [bool; 3],
+}
+
+impl Default for Domain {
+    fn default() -> Self {
+        Self {
+            size: [7.5e-5, 2.0e-4, 7.5e-5],
+            periodic: [true, false, true],
+        }
+    }
+}
+
+/// Liquid properties and its particle lattice.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Fluid {
+    /// Rest density ρ0, kg/m³.
+    pub density: f64,
+    /// Dynamic viscosity μ, Pa·s.
+    pub viscosity: f64,
+    /// Requested lattice spacing sc, m; rounded per axis to the nearest spacing that tiles the box.
+    pub spacing: f64,
+    /// Body force per unit mass (e.g. a pressure gradient for Poiseuille flow), m/s².
+    pub body_force: [f64; 3],
+}
+
+impl Default for Fluid {
+    fn default() -> Self {
+        Self {
+            density: 1000.0,
+            viscosity: 1.0e-3,
+            spacing: 1.11e-5,
+            body_force: [0.0; 3],
+        }
+    }
+}
+
+/// Walls: layers of frozen SPH particles below y = 0 and above y = H.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Walls {
+    /// Number of particle layers per wall; `None` = the fewest whose thickness reaches the kernel support.
+    pub layers: Option<u32>,
+    /// Motion of the top wall along +x (the bottom wall is at rest).
+    pub top: TopWall,
+}
+
+impl Default for Walls {
+    fn default() -> Self {
+        Self {
+            layers: None,
+            top: TopWall::Reynolds(15.0),
+        }
+    }
+}
+
+/// How the top-wall velocity U (along +x) is given.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum TopWall {
+    /// At rest (e.g. Poiseuille flow).
+    AtRest,
+    /// U in m/s.
+    Velocity(f64),
+    /// Reynolds number Re = ρ U H / μ (spec §2), needs a fluid.
+    Reynolds(f64),
+}
+
+/// How many primaries.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Amount {
+    /// An explicit primary count.
+    Count(u32),
+    /// A true volume fraction of the space available to the solids (the box between the walls), 0..1.
+    VolumeFraction(f64),
+}
+
+/// Normal contact law of the solids (spec §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AdhesionModel {
+    /// Hertz elasticity, no adhesion.
+    Hertz,
+    /// Hertz plus Derjaguin–Muller–Toporov adhesion.
+    Dmt,
+    /// Johnson–Kendall–Roberts adhesion with hysteresis.
+    Jkr,
+}
+
+/// How the surface energy γ is given.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SurfaceEnergy {
+    /// Adhesion number Ad = γ d ρp / μ² (spec §2), needs a fluid.
+    AdhesionNumber(f64),
+    /// γ in J/m².
+    Gamma(f64),
+}
+
+/// Solid primaries (monodisperse spheres) and their contact parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Solids {
+    /// Count or volume fraction.
+    pub amount: Amount,
+    /// Diameter d, m.
+    pub diameter: f64,
+    /// Material density ρp, kg/m³.
+    pub density: f64,
+    /// Young's modulus E, Pa. Not fixed by the reference study; 1e5 Pa keeps the Hertz overlap
+    /// under the shear forces of the reference cell below a few per cent of the radius.
+    pub young_modulus: f64,
+    /// Poisson ratio ν.
+    pub poisson_ratio: f64,
+    /// Normal contact law.
+    pub adhesion: AdhesionModel,
+    /// Surface energy γ (ignored for `Hertz`).
+    pub surface_energy: SurfaceEnergy,
+    /// Viscoelastic damping η_n0 of F_damp = −η_n0 a m_eff v_n, 1/(m·s) (LAMMPS `viscoelastic`).
+    pub normal_damping: f64,
+    /// Coulomb friction coefficient μ_t.
+    pub friction: f64,
+    /// Mindlin tangential stiffness k_t of F_t = −k_t a ξ, Pa; `None` = 8 G_eff.
+    pub tangential_stiffness: Option<f64>,
+    /// Rolling-resistance coefficient (dimensionless); 0 = off.
+    pub rolling_friction: f64,
+    /// Contact of solids with the wall planes.
+    pub wall_contact: WallContact,
+}
+
+impl Default for Solids {
+    fn default() -> Self {
+        Self {
+            amount: Amount::Count(157),
+            diameter: 6.0e-6,
+            density: 1000.0,
+            young_modulus: 1.0e5,
+            poisson_ratio: 0.33,
+            adhesion: AdhesionModel::Jkr,
+            surface_energy: SurfaceEnergy::AdhesionNumber(6.0e-4),
+            normal_damping: 1.0e11,
+            friction: 0.5,
+            tangential_stiffness: None,
+            rolling_friction: 0.0,
+            wall_contact: WallContact::default(),
+        }
+    }
+}
+
+/// Solid–wall DEM contact against the wall planes (spec §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WallContact {
+    /// Whether the solids feel a Hertz contact with the wall planes.
+    pub enabled: bool,
+    /// Whether that contact is adhesive (same law and γ as between solids).
+    pub adhesion: bool,
+    /// Young's modulus of the wall, Pa; `None` = that of the solids.
+    pub young_modulus: Option<f64>,
+}
+
+impl Default for WallContact {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            adhesion: false,
+            young_modulus: None,
+        }
+    }
+}
+
+/// SPH kernel (spec §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Kernel {
+    /// Lucy quartic, the reference.
+    Lucy,
+    /// Wendland C2.
+    WendlandC2,
+}
+
+/// Kernel support radius h.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Support {
+    /// h in m.
+    Length(f64),
+    /// h as a multiple of the (requested) fluid spacing.
+    Ratio(f64),
+}
+
+/// Reference sound speed c0 of the Tait equation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SoundSpeed {
+    /// c0 in m/s (the reference study: 1 m/s).
+    Fixed(f64),
+    /// c0 = k · U_max, where U_max is the largest expected fluid speed (wall speed, or the
+    /// Poiseuille centre-line speed); k = 10 gives Ma = 0.1.
+    MachFactor(f64),
+}
+
+/// Viscous terms of the SPH momentum equation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Viscosity {
+    /// Morris et al. laminar viscosity with the physical μ (the default).
+    Morris,
+    /// Monaghan artificial viscosity only, with factor β.
+    Artificial(f64),
+    /// Both, artificial with factor β.
+    MorrisAndArtificial(f64),
+}
+
+/// How the fluid density evolves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DensityMethod {
+    /// Continuity equation dρ/dt = Σ m_j v_ij·∇W_ij.
+    Continuity,
+    /// Summation density ρ_i = Σ m_j W_ij.
+    Summation,
+}
+
+/// How wall-particle density is set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WallDensity {
+    /// Integrated with the continuity equation like the fluid.
+    Continuity,
+    /// Shepard-extrapolated from the neighbouring fluid every step.
+    Extrapolated,
+}
+
+/// SPH settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Sph {
+    /// Kernel.
+    pub kernel: Kernel,
+    /// Support radius h.
+    pub support: Support,
+    /// Sound speed c0.
+    pub sound_speed: SoundSpeed,
+    /// Viscous terms.
+    pub viscosity: Viscosity,
+    /// Density evolution.
+    pub density: DensityMethod,
+    /// Wall density.
+    pub wall_density: WallDensity,
+    /// Optional short-range fluid–solid repulsion for fast flows (spec §5).
+    pub solid_repulsion: bool,
+}
+
+impl Default for Sph {
+    fn default() -> Self {
+        Self {
+            kernel: Kernel::Lucy,
+            support: Support::Length(2.6e-5),
+            sound_speed: SoundSpeed::Fixed(1.0),
+            viscosity: Viscosity::Morris,
+            density: DensityMethod::Continuity,
+            wall_density: WallDensity::Continuity,
+            solid_repulsion: false,
+        }
+    }
+}
+
+/// DEM settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Dem {
+    /// DEM step as a fraction of the contact time t_c (spec §6).
+    pub contact_step_fraction: f64,
+    /// Impact speed used in the Hertz contact time, m/s; `None` = the wall speed U, at least 1e-2 m/s.
+    pub impact_velocity: Option<f64>,
+    /// Whether solids rotate.
+    pub rotation: bool,
+}
+
+impl Default for Dem {
+    fn default() -> Self {
+        Self {
+            contact_step_fraction: 0.02,
+            impact_velocity: None,
+            rotation: true,
+        }
+    }
+}
+
+/// Time step choice.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum TimeStep {
+    /// The largest step every bound allows.
+    Automatic,
+    /// A fixed step, s; refused if above a bound (unless `check_bounds` is false).
+    Fixed(f64),
+}
+
+/// DEM sub-steps per outer (SPH) step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Substeps {
+    /// As many as the contact bound needs.
+    Automatic,
+    /// A fixed number.
+    Fixed(u32),
+}
+
+/// When the run ends.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum End {
+    /// After this much simulated time, s.
+    Time(f64),
+    /// After this many outer steps.
+    Steps(u64),
+}
+
+/// Time stepping and run length.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Time {
+    /// Outer step.
+    pub dt: TimeStep,
+    /// DEM sub-cycling.
+    pub dem_substeps: Substeps,
+    /// Acoustic CFL number C of dt ≤ C h/(c0 + |v|max), h the kernel support. The spec's 0.25 is
+    /// measured unstable on the reference cell (LAMMPS, spec §6); 0.125 is the default.
+    pub acoustic_cfl: f64,
+    /// Viscous number of dt ≤ C h²/ν.
+    pub viscous_cfl: f64,
+    /// Body-force number of dt ≤ C √(h/|a|).
+    pub force_cfl: f64,
+    /// Refuse a fixed step above a bound. `false` reproduces a literal setting at the user's risk.
+    pub check_bounds: bool,
+    /// Run length.
+    pub end: End,
+    /// Stop early once ⟨n⟩ is steady (also `floc run --until-steady`).
+    pub until_steady: bool,
+}
+
+impl Default for Time {
+    fn default() -> Self {
+        Self {
+            dt: TimeStep::Automatic,
+            dem_substeps: Substeps::Automatic,
+            acoustic_cfl: 0.125,
+            viscous_cfl: 0.125,
+            force_cfl: 0.25,
+            check_bounds: true,
+            end: End::Time(1.0),
+            until_steady: false,
+        }
+    }
+}
+
+/// Outputs and their intervals (simulated seconds; `None` = off).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Output {
+    /// Interval of `timeseries.csv` samples, s.
+    pub sample_interval: f64,
+    /// Interval of snapshots, s.
+    pub snapshot_interval: Option<f64>,
+    /// Snapshot as LAMMPS `dump custom` text.
+    pub lammps_dump: bool,
+    /// Snapshot as VTK `.vtp` + `.pvd`.
+    pub vtk: bool,
+    /// Interval of checkpoints, s.
+    pub checkpoint_interval: Option<f64>,
+    /// Number of bins of the fluid velocity profile across y.
+    pub profile_bins: u32,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self {
+            sample_interval: 1.0e-3,
+            snapshot_interval: None,
+            lammps_dump: true,
+            vtk: false,
+            checkpoint_interval: None,
+            profile_bins: 10,
+        }
+    }
+}
+
+/// The embedded default scene file (`scenes/shear-cell.ron`), used when `floc` is given none.
+pub const DEFAULT_SCENE_RON: &str = include_str!("../../../scenes/shear-cell.ron");
+
+impl Scene {
+    /// Parses a scene from RON text. Unknown keys and malformed values are errors that name
+    /// the key and the position. The result is not yet validated.
+    pub fn from_ron(text: &str) -> Result<Scene, SceneError> {
+        ron::Options::default()
+            .from_str(text)
+            .map_err(|e| SceneError::Parse(e.to_string()))
+    }
+
+    /// The scene as pretty RON text (round-trips through [`Scene::from_ron`]).
+    pub fn to_ron(&self) -> String {
+        let cfg = ron::ser::PrettyConfig::new().struct_names(false);
+        ron::ser::to_string_pretty(self, cfg).expect("a Scene always serialises")
+    }
+
+    /// The embedded default scene (the reference shear cell).
+    pub fn embedded_default() -> Scene {
+        Scene::from_ron(DEFAULT_SCENE_RON).expect("the embedded scene parses")
+    }
+
+    /// Sets one key from a `path.to.key=value` override (`floc run --set`); the value is written
+    /// in RON, e.g. `walls.top=Reynolds(50.0)` or `solids.amount=Count(47)`. Any key of the file
+    /// format can be set, and the result is checked exactly like a file (unknown keys rejected).
+    pub fn with_override(&self, assignment: &str) -> Result<Scene, SceneError> {
+        crate::overrides::apply(self, assignment)
+    }
+}

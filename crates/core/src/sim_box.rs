@@ -1,0 +1,128 @@
+//! The simulation box: an axis-aligned cuboid, periodic along any subset of x, y, z.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Axis-aligned box `[lo, hi)` with per-axis periodicity.
+///
+/// Along a periodic axis positions are wrapped into `[lo, hi)` and pair vectors take the
+/// minimum image. Along a bounded axis nothing is wrapped; particles may sit outside
+/// `[lo, hi]` only if the physics lets them (walls keep them in; the stepper guards it).
+///
+/// ```
+/// use floc_core::SimBox;
+/// use glam::DVec3;
+/// let b = SimBox::new(DVec3::ZERO, DVec3::new(1.0, 1.0, 1.0), [true, false, true]);
+/// assert_eq!(b.wrap(DVec3::new(1.25, 0.5, -0.25)), DVec3::new(0.25, 0.5, 0.75));
+/// let d = b.min_image(DVec3::new(0.9, 0.9, 0.0));
+/// assert!((d.x + 0.1).abs() < 1e-12 && d.y == 0.9);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimBox {
+    /// Lower corner, m.
+    pub lo: DVec3,
+    /// Upper corner, m.
+    pub hi: DVec3,
+    /// Periodicity along x, y, z.
+    pub periodic: [bool; 3],
+}
+
+impl SimBox {
+    /// A box from its corners and periodicity. `hi` must exceed `lo` on every axis
+    /// (validated scenes guarantee it).
+    pub fn new(lo: DVec3, hi: DVec3, periodic: [bool; 3]) -> Self {
+        Self { lo, hi, periodic }
+    }
+
+    /// Edge lengths, m.
+    pub fn lengths(&self) -> DVec3 {
+        self.hi - self.lo
+    }
+
+    /// Volume, m³.
+    pub fn volume(&self) -> f64 {
+        let l = self.lengths();
+        l.x * l.y * l.z
+    }
+
+    /// Wraps a position into `[lo, hi)` along the periodic axes; other axes are untouched.
+    /// A position exactly on the upper face maps to the lower face.
+    pub fn wrap(&self, p: DVec3) -> DVec3 {
+        let mut out = p.to_array();
+        let (lo, hi) = (self.lo.to_array(), self.hi.to_array());
+        for a in 0..3 {
+            if self.periodic[a] {
+                out[a] = wrap_coordinate(out[a], lo[a], hi[a]);
+            }
+        }
+        DVec3::from_array(out)
+    }
+
+    /// Minimum-image form of a separation vector `d = x_j − x_i` along the periodic axes.
+    /// Exact as long as every cutoff is at most half the periodic length.
+    #[inline]
+    pub fn min_image(&self, d: DVec3) -> DVec3 {
+        let l = self.lengths();
+        let mut d = d;
+        if self.periodic[0] {
+            d.x -= l.x * (d.x / l.x).round();
+        }
+        if self.periodic[1] {
+            d.y -= l.y * (d.y / l.y).round();
+        }
+        if self.periodic[2] {
+            d.z -= l.z * (d.z / l.z).round();
+        }
+        d
+    }
+
+    /// Minimum-image vector from particle position `xi` to `xj`.
+    #[inline]
+    pub fn separation(&self, xi: DVec3, xj: DVec3) -> DVec3 {
+        self.min_image(xj - xi)
+    }
+}
+
+/// Wraps `x` into `[lo, hi)` for one periodic axis, robust to round-off at the faces.
+#[inline]
+pub fn wrap_coordinate(x: f64, lo: f64, hi: f64) -> f64 {
+    let l = hi - lo;
+    let mut y = x - l * ((x - lo) / l).floor();
+    // Round-off can land exactly on `hi` (e.g. x = lo − 1e-30); keep the half-open interval.
+    if y >= hi {
+        y -= l;
+    }
+    if y < lo {
+        y = lo;
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn wrap_lands_in_half_open_box(x in -1e3f64..1e3, lo in -10.0f64..10.0, l in 1e-6f64..10.0) {
+            let y = wrap_coordinate(x, lo, lo + l);
+            prop_assert!(y >= lo && y < lo + l, "{x} wrapped to {y} outside [{lo}, {})", lo + l);
+        }
+
+        #[test]
+        fn min_image_is_no_longer_than_any_image(dx in -5.0f64..5.0, dy in -5.0f64..5.0, l in 0.5f64..3.0) {
+            let b = SimBox::new(DVec3::ZERO, DVec3::splat(l), [true, true, false]);
+            let d = b.min_image(DVec3::new(dx, dy, 0.3));
+            prop_assert!(d.x.abs() <= l / 2.0 + 1e-12 && d.y.abs() <= l / 2.0 + 1e-12);
+            prop_assert_eq!(d.z, 0.3);
+        }
+    }
+
+    #[test]
+    fn face_positions_wrap_to_lower_face() {
+        let b = SimBox::new(DVec3::ZERO, DVec3::splat(2.0), [true; 3]);
+        assert_eq!(b.wrap(DVec3::splat(2.0)), DVec3::ZERO);
+        assert_eq!(b.wrap(DVec3::splat(-1e-300)).x, 0.0);
+    }
+}

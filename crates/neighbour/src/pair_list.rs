@@ -1,0 +1,220 @@
+//! Half Verlet pair list with skin.
+
+use floc_core::{DVec3, SimBox};
+use thiserror::Error;
+
+use crate::cell_list::CellList;
+
+/// Why a pair list cannot be built.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum NeighbourError {
+    /// A cutoff plus the skin reaches half a periodic length: the minimum image is no longer unique.
+    #[error(
+        "cutoff {cutoff:e} m + skin {skin:e} m exceeds half the periodic length along {axis} ({half:e} m)"
+    )]
+    CutoffTooLarge {
+        /// Axis name.
+        axis: char,
+        /// Largest cutoff, m.
+        cutoff: f64,
+        /// Skin, m.
+        skin: f64,
+        /// Half the periodic length, m.
+        half: f64,
+    },
+    /// A position is NaN or infinite.
+    #[error("particle {index} has a non-finite position {position:?}")]
+    NonFinite {
+        /// Particle index.
+        index: usize,
+        /// Its position.
+        position: DVec3,
+    },
+    /// A cutoff or the skin is negative or not finite.
+    #[error("cutoff {cutoff:e} m or skin {skin:e} m is negative or not finite")]
+    BadCutoff {
+        /// Largest cutoff, m.
+        cutoff: f64,
+        /// Skin, m.
+        skin: f64,
+    },
+}
+
+/// Half pair list: for each particle `i`, the particles `j > i` with
+/// |x_j − x_i|_min-image < cutoff(i, j) + skin at the last build.
+///
+/// Between builds it stays complete for the true cutoffs as long as no particle has moved
+/// more than half the skin: [`needs_rebuild`](Self::needs_rebuild) tests exactly that, and
+/// [`update`](Self::update) rebuilds when needed. Stored as compressed rows (`offsets`,
+/// `neighbours`), each row in the deterministic order of the cell scan.
+#[derive(Clone, Debug, Default)]
+pub struct PairList {
+    skin: f64,
+    max_cutoff: f64,
+    offsets: Vec<u32>,
+    neighbours: Vec<u32>,
+    reference: Vec<DVec3>,
+    cells: CellList,
+    sorted_positions: Vec<DVec3>,
+    scratch_cells: Vec<usize>,
+    builds: u64,
+}
+
+impl PairList {
+    /// An empty list with skin `skin` (m).
+    pub fn new(skin: f64) -> Self {
+        Self {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// The skin, m.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// How many times the list has been built.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.neighbours.len()
+    }
+
+    /// True when the list holds no pair.
+    pub fn is_empty(&self) -> bool {
+        self.neighbours.is_empty()
+    }
+
+    /// The cell list of the last build.
+    pub fn cells(&self) -> &CellList {
+        &self.cells
+    }
+
+    /// Neighbours `j > i` of particle `i`.
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        &self.neighbours[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Row offsets: the neighbours of `i` are `neighbours[offsets[i]..offsets[i + 1]]`.
+    pub fn offsets(&self) -> &[u32] {
+        &self.offsets
+    }
+
+    /// All pairs `(i, j)`, `i < j`, row by row.
+    pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.offsets.len().saturating_sub(1))
+            .flat_map(move |i| self.neighbours(i).iter().map(move |&j| (i, j as usize)))
+    }
+
+    /// Builds the list. `positions` must be wrapped along periodic axes; `cutoff(i, j)` gives
+    /// each pair's cutoff (m) and must never exceed `max_cutoff`.
+    pub fn build(
+        &mut self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        max_cutoff: f64,
+        cutoff: impl Fn(usize, usize) -> f64,
+    ) -> Result<(), NeighbourError> {
+        let skin = self.skin;
+        if !(max_cutoff.is_finite() && max_cutoff >= 0.0 && skin.is_finite() && skin >= 0.0) {
+            return Err(NeighbourError::BadCutoff {
+                cutoff: max_cutoff,
+                skin,
+            });
+        }
+        let len = sim_box.lengths().to_array();
+        for a in 0..3 {
+            if sim_box.periodic[a] && max_cutoff + skin > 0.5 * len[a] {
+                return Err(NeighbourError::CutoffTooLarge {
+                    axis: ['x', 'y', 'z'][a],
+                    cutoff: max_cutoff,
+                    skin,
+                    half: 0.5 * len[a],
+                });
+            }
+        }
+        if let Some(index) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(NeighbourError::NonFinite {
+                index,
+                position: positions[index],
+            });
+        }
+        let reach = max_cutoff + skin;
+        // Zero reach (no interaction) would make infinitely many cells: use the box instead.
+        let min_cell = if reach > 0.0 { reach } else { f64::INFINITY };
+        self.cells.rebuild(sim_box, positions, min_cell);
+        self.sorted_positions.clear();
+        self.sorted_positions
+            .extend(self.cells.sorted.iter().map(|&i| positions[i as usize]));
+
+        let n = positions.len();
+        self.offsets.clear();
+        self.offsets.reserve(n + 1);
+        self.offsets.push(0);
+        self.neighbours.clear();
+        let mut around = std::mem::take(&mut self.scratch_cells);
+        for (i, &xi) in positions.iter().enumerate() {
+            let coords = self.cells.cell_coords(xi);
+            self.cells.neighbour_cells(coords, sim_box.periodic, &mut around);
+            for &c in &around {
+                let (start, end) = (
+                    self.cells.cell_start[c] as usize,
+                    self.cells.cell_start[c + 1] as usize,
+                );
+                for k in start..end {
+                    let j = self.cells.sorted[k] as usize;
+                    if j <= i {
+                        continue;
+                    }
+                    let d = sim_box.min_image(self.sorted_positions[k] - xi);
+                    let rc = cutoff(i, j) + skin;
+                    if d.length_squared() < rc * rc {
+                        self.neighbours.push(j as u32);
+                    }
+                }
+            }
+            self.offsets.push(self.neighbours.len() as u32);
+        }
+        self.scratch_cells = around;
+        self.reference.clear();
+        self.reference.extend_from_slice(positions);
+        self.max_cutoff = max_cutoff;
+        self.builds += 1;
+        Ok(())
+    }
+
+    /// True when the list may have become incomplete: the particle count changed, or some
+    /// particle has moved more than half the skin (minimum image) since the last build.
+    pub fn needs_rebuild(&self, sim_box: &SimBox, positions: &[DVec3]) -> bool {
+        if positions.len() != self.reference.len() || self.builds == 0 {
+            return true;
+        }
+        let limit = 0.25 * self.skin * self.skin;
+        positions.iter().zip(&self.reference).any(|(&x, &x0)| {
+            let moved = sim_box.min_image(x - x0).length_squared();
+            // A NaN displacement also forces a rebuild, whose checks then report it.
+            moved > limit || moved.is_nan()
+        })
+    }
+
+    /// Rebuilds if [`needs_rebuild`](Self::needs_rebuild); returns whether it did.
+    pub fn update(
+        &mut self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        max_cutoff: f64,
+        cutoff: impl Fn(usize, usize) -> f64,
+    ) -> Result<bool, NeighbourError> {
+        if max_cutoff > self.max_cutoff || self.needs_rebuild(sim_box, positions) {
+            self.build(sim_box, positions, max_cutoff, cutoff)?;
+            Ok(true)
+        } else {
+            Ok(false)
+        }
+    }
+}

@@ -1,0 +1,177 @@
+//! The pair list against an O(N²) search that tries every periodic image explicitly.
+
+use std::collections::BTreeMap;
+
+use floc_core::{DVec3, SimBox};
+use floc_neighbour::PairList;
+use proptest::prelude::*;
+
+/// Shortest vector from xi to any image of xj (27 images, independent of `min_image`).
+fn brute_vector(b: &SimBox, xi: DVec3, xj: DVec3) -> DVec3 {
+    let l = b.lengths();
+    let mut best = xj - xi;
+    for ox in -1..=1 {
+        for oy in -1..=1 {
+            for oz in -1..=1 {
+                let o = [ox, oy, oz];
+                if (0..3).any(|a| o[a] != 0 && !b.periodic[a]) {
+                    continue;
+                }
+                let d = xj - xi + DVec3::new(ox as f64 * l.x, oy as f64 * l.y, oz as f64 * l.z);
+                if d.length_squared() < best.length_squared() {
+                    best = d;
+                }
+            }
+        }
+    }
+    best
+}
+
+fn brute_pairs(
+    b: &SimBox,
+    x: &[DVec3],
+    cut: &dyn Fn(usize, usize) -> f64,
+    extra: f64,
+) -> BTreeMap<(usize, usize), DVec3> {
+    let mut out = BTreeMap::new();
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
+            let d = brute_vector(b, x[i], x[j]);
+            let rc = cut(i, j) + extra;
+            if d.length_squared() < rc * rc {
+                out.insert((i, j), d);
+            }
+        }
+    }
+    out
+}
+
+fn listed(list: &PairList, b: &SimBox, x: &[DVec3]) -> BTreeMap<(usize, usize), DVec3> {
+    list.pairs()
+        .map(|(i, j)| ((i, j), b.separation(x[i], x[j])))
+        .collect()
+}
+
+#[derive(Debug, Clone)]
+struct Case {
+    b: SimBox,
+    x: Vec<DVec3>,
+    kind: Vec<u8>,
+    cut: [f64; 3], // cutoff for kinds (0,0), (0,1), (1,1)
+    skin: f64,
+    moves: Vec<DVec3>, // unit-ish random directions
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    (
+        prop::array::uniform3(0.5f64..3.0),
+        prop::array::uniform3(any::<bool>()),
+        prop::array::uniform3(0.05f64..0.4),
+        0.0f64..0.1,
+        1usize..120,
+    )
+        .prop_flat_map(|(len, periodic, cut_frac, skin_frac, n)| {
+            let minlen = len.iter().cloned().fold(f64::INFINITY, f64::min);
+            // Keep cutoff + skin at most half the shortest edge.
+            let scale = 0.5 * minlen / (0.4 + 0.1);
+            let cut = cut_frac.map(|c| c * scale);
+            let skin = skin_frac * scale;
+            let b = SimBox::new(
+                DVec3::new(-0.3, 0.1, 0.0),
+                DVec3::new(-0.3 + len[0], 0.1 + len[1], len[2]),
+                periodic,
+            );
+            let coord = move |a: usize| {
+                let (lo, hi) = (b.lo.to_array()[a], b.hi.to_array()[a]);
+                prop_oneof![
+                    3 => lo..hi,
+                    1 => Just(lo),
+                    1 => Just(hi),
+                ]
+            };
+            let point = (coord(0), coord(1), coord(2)).prop_map(move |(x, y, z)| b.wrap(DVec3::new(x, y, z)));
+            (
+                Just(b),
+                prop::collection::vec(point, n),
+                prop::collection::vec(0u8..2, n),
+                Just(cut),
+                Just(skin),
+                prop::collection::vec(prop::array::uniform3(-1.0f64..1.0).prop_map(DVec3::from_array), n),
+            )
+        })
+        .prop_map(|(b, x, kind, cut, skin, moves)| Case {
+            b,
+            x,
+            kind,
+            cut,
+            skin,
+            moves,
+        })
+}
+
+fn cutoff_of(c: &Case) -> impl Fn(usize, usize) -> f64 + '_ {
+    move |i, j| c.cut[(c.kind[i] + c.kind[j]) as usize]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn build_equals_brute_force(c in case()) {
+        let cut = cutoff_of(&c);
+        let maxc = c.cut.iter().cloned().fold(0.0, f64::max);
+        let mut list = PairList::new(c.skin);
+        list.build(&c.b, &c.x, maxc, &cut).unwrap();
+        let got = listed(&list, &c.b, &c.x);
+        let want = brute_pairs(&c.b, &c.x, &cut, c.skin);
+        prop_assert_eq!(got.len(), list.len(), "a pair listed twice");
+        prop_assert_eq!(got.keys().collect::<Vec<_>>(), want.keys().collect::<Vec<_>>());
+        for (k, d) in &got {
+            prop_assert!((*d - want[k]).length() <= 1e-12 * c.b.lengths().length(), "vector of {:?}: {} vs {}", k, d, want[k]);
+        }
+    }
+
+    #[test]
+    fn stays_complete_below_half_skin_and_rebuilds_above(c in case(), frac in 0.0f64..1.0, big in any::<bool>()) {
+        let cut = cutoff_of(&c);
+        let maxc = c.cut.iter().cloned().fold(0.0, f64::max);
+        let mut list = PairList::new(c.skin);
+        list.build(&c.b, &c.x, maxc, &cut).unwrap();
+        // Displace every particle by at most `step`: below half the skin, or well above it.
+        let step = if big { c.skin * (0.6 + 2.0 * frac) + 1e-3 } else { 0.49 * c.skin * frac };
+        let moved: Vec<DVec3> = c.x.iter().zip(&c.moves)
+            .map(|(&x, &m)| c.b.wrap(x + m.clamp_length_max(1.0) * step)).collect();
+        let moved_far = c.x.iter().zip(&moved).any(|(&a, &b)| c.b.min_image(b - a).length() > 0.5 * c.skin);
+        prop_assert_eq!(list.needs_rebuild(&c.b, &moved), moved_far);
+        let rebuilt = list.update(&c.b, &moved, maxc, &cut).unwrap();
+        prop_assert_eq!(rebuilt, moved_far);
+        let got = listed(&list, &c.b, &moved);
+        if rebuilt {
+            let want = brute_pairs(&c.b, &moved, &cut, c.skin);
+            prop_assert_eq!(got.keys().collect::<Vec<_>>(), want.keys().collect::<Vec<_>>());
+        } else {
+            // Every pair within its true cutoff must still be listed.
+            for (k, d) in brute_pairs(&c.b, &moved, &cut, 0.0) {
+                prop_assert!(got.contains_key(&k), "pair {:?} at {} lost without rebuild", k, d.length());
+            }
+        }
+    }
+}
+
+#[test]
+fn refuses_cutoff_beyond_half_box() {
+    let b = SimBox::new(DVec3::ZERO, DVec3::splat(1.0), [true, false, false]);
+    let err = PairList::new(0.1)
+        .build(&b, &[DVec3::splat(0.5)], 0.45, |_, _| 0.45)
+        .unwrap_err();
+    assert!(err.to_string().contains("along x"), "{err}");
+}
+
+#[test]
+fn refuses_nan_position() {
+    let b = SimBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
+    let err = PairList::new(0.1)
+        .build(&b, &[DVec3::splat(0.5), DVec3::NAN], 0.2, |_, _| 0.2)
+        .unwrap_err();
+    assert!(err.to_string().contains("particle 1"), "{err}");
+}

@@ -1,0 +1,154 @@
+//! # floc
+//!
+//! The application layer: command line, scene loading, output files, progress. The physics
+//! lives in the library crates (`floc-core`, `floc-neighbour`, `floc-sph`, `floc-dem-contact`,
+//! `floc-coupling`, `floc-analysis`); this binary only wires them to files and the terminal.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use floc_core::{Derived, Scene};
+
+/// floc: SPH–DEM simulation of adhesive microparticles agglomerating in plane Couette shear.
+#[derive(Parser, Debug)]
+#[command(name = "floc", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Validate a scene and print its derived quantities and active modules; runs nothing.
+    Check {
+        /// Scene file (RON). Without one, the embedded reference shear cell.
+        scene: Option<PathBuf>,
+        /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Print the derived quantities as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check { scene, set, json } => check(scene.as_deref(), &set, json),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+/// Loads a scene file (or the embedded default) and applies `--set` overrides.
+fn load_scene(path: Option<&Path>, overrides: &[String]) -> Result<Scene> {
+    let mut scene = match path {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("cannot read scene {}", p.display()))?;
+            Scene::from_ron(&text).with_context(|| format!("in {}", p.display()))?
+        }
+        None => Scene::embedded_default(),
+    };
+    for o in overrides {
+        scene = scene.with_override(o)?;
+    }
+    Ok(scene)
+}
+
+fn check(path: Option<&Path>, overrides: &[String], json: bool) -> Result<()> {
+    let scene = load_scene(path, overrides)?;
+    let d = scene.validate()?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&d)?);
+    } else {
+        print!("{}", describe(&scene, &d));
+    }
+    Ok(())
+}
+
+fn opt(v: Option<f64>, fmt: impl Fn(f64) -> String) -> String {
+    v.map_or_else(|| "n/a".to_string(), fmt)
+}
+
+/// Human-readable report of a validated scene.
+fn describe(scene: &Scene, d: &Derived) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let b = &d.bounds;
+    let _ = writeln!(s, "scene: {}", scene.name);
+    let _ = writeln!(s, "dimensionless groups:");
+    let _ = writeln!(s, "  Re   = {}", opt(d.re, |v| format!("{v:.3}")));
+    let _ = writeln!(s, "  Ad   = {}", opt(d.ad, |v| format!("{v:.3e}")));
+    let _ = writeln!(s, "  Mach = {}", opt(d.mach, |v| format!("{v:.4}")));
+    let _ = writeln!(s, "flow:");
+    let _ = writeln!(s, "  top-wall velocity U = {:.4e} m/s", d.top_velocity);
+    let _ = writeln!(
+        s,
+        "  sound speed c0      = {}",
+        opt(d.sound_speed, |v| format!("{v:.4e} m/s"))
+    );
+    let _ = writeln!(
+        s,
+        "  kernel support h    = {}",
+        opt(d.support, |v| format!("{v:.4e} m"))
+    );
+    if let Some(lat) = &d.lattice {
+        let _ = writeln!(
+            s,
+            "  fluid lattice       = {} x {} x {} cells, spacing ({:.4e}, {:.4e}, {:.4e}) m",
+            lat.cells[0], lat.cells[1], lat.cells[2], lat.spacing[0], lat.spacing[1], lat.spacing[2]
+        );
+        let _ = writeln!(s, "  wall layers         = {} per wall", d.wall_layers);
+    }
+    let _ = writeln!(s, "solids:");
+    let _ = writeln!(
+        s,
+        "  count = {}, volume fraction = {:.4} %",
+        d.solid_count,
+        100.0 * d.solid_volume_fraction
+    );
+    let _ = writeln!(s, "  surface energy γ = {:.4e} J/m²", d.surface_energy);
+    let _ = writeln!(s, "particles:");
+    let c = &d.counts;
+    let _ = writeln!(
+        s,
+        "  fluid = {}, wall = {}, solid = {}, total = {}",
+        c.fluid, c.wall, c.solid, c.total
+    );
+    let _ = writeln!(s, "time-step bounds:");
+    let _ = writeln!(s, "  acoustic   = {}", opt(b.acoustic, |v| format!("{v:.4e} s")));
+    let _ = writeln!(s, "  viscous    = {}", opt(b.viscous, |v| format!("{v:.4e} s")));
+    let _ = writeln!(
+        s,
+        "  body force = {}",
+        opt(b.body_force, |v| format!("{v:.4e} s"))
+    );
+    let _ = writeln!(
+        s,
+        "  contact    = {}",
+        opt(b.contact, |v| format!(
+            "{v:.4e} s (contact time {:.4e} s)",
+            b.contact_time.unwrap_or(0.0)
+        ))
+    );
+    let _ = writeln!(s, "  dt = {:.4e} s, bound by: {}", d.dt, d.binding);
+    let _ = writeln!(s, "  DEM sub-steps per step = {}", d.dem_substeps);
+    let _ = writeln!(s, "active modules:");
+    for m in &d.modules {
+        let _ = writeln!(s, "  - {m}");
+    }
+    if d.warnings.is_empty() {
+        let _ = writeln!(s, "warnings: none");
+    } else {
+        let _ = writeln!(s, "warnings:");
+        for w in &d.warnings {
+            let _ = writeln!(s, "  ! {w}");
+        }
+    }
+    s
+}

@@ -1,0 +1,67 @@
+//! End-to-end: `floc check` on the embedded default and on bad scenes.
+
+use std::process::Command;
+
+fn floc(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(args)
+        .output()
+        .expect("floc runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn check_default_scene_prints_groups_counts_and_binding_bound() {
+    let (ok, out, err) = floc(&["check"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("Re   = 15.000"), "{out}");
+    assert!(out.contains("Ad   = 6.000e-4"), "{out}");
+    assert!(
+        out.contains("fluid = 882, wall = 294, solid = 157, total = 1333"),
+        "{out}"
+    );
+    assert!(out.contains("bound by: acoustic"), "{out}");
+    assert!(out.contains("active modules:"), "{out}");
+}
+
+#[test]
+fn check_the_scene_file_equals_the_embedded_default() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/shear-cell.ron");
+    let (ok, out, err) = floc(&["check", path]);
+    assert!(ok, "{err}");
+    assert_eq!(out, floc(&["check"]).1);
+}
+
+#[test]
+fn check_warns_on_mach_and_refuses_bad_values() {
+    let (ok, out, _) = floc(&["check", "--set", "walls.top=Reynolds(150.0)"]);
+    assert!(ok);
+    assert!(out.contains("Mach number 0.750 is above 0.1"), "{out}");
+
+    let (ok, _, err) = floc(&["check", "--set", "solids.diameter=-1e-6"]);
+    assert!(!ok);
+    assert!(err.contains("solids.diameter") && err.contains("> 0"), "{err}");
+
+    let dir = std::env::temp_dir().join(format!("floc-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.ron");
+    std::fs::write(&bad, "(fluid: Some((viscosty: 1e-3)))").unwrap();
+    let (ok, _, err) = floc(&["check", bad.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("viscosty"), "{err}");
+    let (ok, _, err) = floc(&["check", dir.join("missing.ron").to_str().unwrap()]);
+    assert!(!ok && err.contains("cannot read scene"), "{err}");
+}
+
+#[test]
+fn check_json_is_machine_readable() {
+    let (ok, out, err) = floc(&["check", "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["counts"]["total"], 1333);
+    assert_eq!(v["binding"], "acoustic");
+}
