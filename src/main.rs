@@ -4,6 +4,9 @@
 //! lives in the library crates (`floc-core`, `floc-neighbour`, `floc-sph`, `floc-dem-contact`,
 //! `floc-coupling`, `floc-analysis`); this binary only wires them to files and the terminal.
 
+mod analyse;
+mod dump;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
@@ -31,12 +34,38 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Measure the aggregates in a LAMMPS dump (ours or anyone's with x y z and radius or
+    /// diameter; periodicity from its BOX BOUNDS flags). Contacts by distance.
+    #[command(alias = "analyze")]
+    Analyse {
+        /// The dump file (`dump custom` text).
+        dump: PathBuf,
+        /// Frame to analyse, counted from 0; default the last.
+        #[arg(long)]
+        frame: Option<usize>,
+        /// Spheres touch when their centres are at most (R_i + R_j)(1 + tolerance) apart.
+        #[arg(long, default_value_t = floc_analysis::DEFAULT_CONTACT_TOLERANCE)]
+        tolerance: f64,
+        /// Only atoms of these types are primaries (default: every atom with radius > 0).
+        #[arg(long = "type")]
+        types: Vec<u32>,
+        /// Print one JSON object (summary.json names plus the per-aggregate list).
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { scene, set, json } => check(scene.as_deref(), &set, json),
+        Command::Analyse {
+            dump,
+            frame,
+            tolerance,
+            types,
+            json,
+        } => analyse::run(&dump, frame, tolerance, &types, json),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

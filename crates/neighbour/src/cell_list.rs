@@ -101,6 +101,48 @@ impl CellList {
         self.len() == 0
     }
 
+    /// Like [`neighbour_cells`](Self::neighbour_cells), with the image shift of each cell:
+    /// a particle at x in that cell is seen at x + shift from the cell at `coords`. The shift
+    /// is exact along axes at least 3 cells wide; along narrower periodic axes it is zero and
+    /// the caller must take the minimum image.
+    pub fn neighbour_cells_with_shifts(
+        &self,
+        coords: [usize; 3],
+        sim_box: &SimBox,
+        out: &mut Vec<(usize, DVec3)>,
+    ) {
+        out.clear();
+        let len = sim_box.lengths().to_array();
+        let mut axis: [[(usize, f64); 3]; 3] = [[(0, 0.0); 3]; 3];
+        let mut count = [0usize; 3];
+        for a in 0..3 {
+            let n = self.dims[a] as isize;
+            for o in -1isize..=1 {
+                let v = coords[a] as isize + o;
+                let (v, shift) = if sim_box.periodic[a] {
+                    let w = v.rem_euclid(n);
+                    let shift = if n < 3 { 0.0 } else { ((v - w) / n) as f64 * len[a] };
+                    (w as usize, shift)
+                } else if v < 0 || v >= n {
+                    continue;
+                } else {
+                    (v as usize, 0.0)
+                };
+                if !axis[a][..count[a]].iter().any(|&(c, _)| c == v) {
+                    axis[a][count[a]] = (v, shift);
+                    count[a] += 1;
+                }
+            }
+        }
+        for &(z, sz) in &axis[2][..count[2]] {
+            for &(y, sy) in &axis[1][..count[1]] {
+                for &(x, sx) in &axis[0][..count[0]] {
+                    out.push((x + self.dims[0] * (y + self.dims[1] * z), DVec3::new(sx, sy, sz)));
+                }
+            }
+        }
+    }
+
     /// Distinct neighbour cells (including `c` itself) of the cell at `coords`: the 3×3×3 block,
     /// wrapped along periodic axes, clipped along bounded ones, with no cell listed twice
     /// (an axis only one or two cells wide would otherwise repeat cells).

@@ -45,18 +45,22 @@ pub enum NeighbourError {
 ///
 /// Between builds it stays complete for the true cutoffs as long as no particle has moved
 /// more than half the skin: [`needs_rebuild`](Self::needs_rebuild) tests exactly that, and
-/// [`update`](Self::update) rebuilds when needed. Stored as compressed rows (`offsets`,
-/// `neighbours`), each row in the deterministic order of the cell scan.
+/// [`update`](Self::update) rebuilds when needed. Stored as compressed rows, one row per
+/// particle, the rows in cell order (so that a loop over rows walks space coherently) and each
+/// row in the deterministic order of the cell scan.
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
     skin: f64,
     max_cutoff: f64,
+    /// Row r holds the neighbours of particle `row_particle[r]`: `neighbours[offsets[r]..offsets[r+1]]`.
     offsets: Vec<u32>,
+    row_particle: Vec<u32>,
+    row_of: Vec<u32>,
     neighbours: Vec<u32>,
     reference: Vec<DVec3>,
     cells: CellList,
     sorted_positions: Vec<DVec3>,
-    scratch_cells: Vec<usize>,
+    scratch_cells: Vec<(usize, DVec3)>,
     builds: u64,
 }
 
@@ -97,18 +101,29 @@ impl PairList {
     /// Neighbours `j > i` of particle `i`.
     #[inline]
     pub fn neighbours(&self, i: usize) -> &[u32] {
-        &self.neighbours[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        self.row(self.row_of[i] as usize).1
     }
 
-    /// Row offsets: the neighbours of `i` are `neighbours[offsets[i]..offsets[i + 1]]`.
-    pub fn offsets(&self) -> &[u32] {
-        &self.offsets
+    /// Number of rows (one per particle).
+    pub fn rows(&self) -> usize {
+        self.row_particle.len()
+    }
+
+    /// Row `r`: its particle `i` and the neighbours `j > i`.
+    #[inline]
+    pub fn row(&self, r: usize) -> (usize, &[u32]) {
+        (
+            self.row_particle[r] as usize,
+            &self.neighbours[self.offsets[r] as usize..self.offsets[r + 1] as usize],
+        )
     }
 
     /// All pairs `(i, j)`, `i < j`, row by row.
     pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        (0..self.offsets.len().saturating_sub(1))
-            .flat_map(move |i| self.neighbours(i).iter().map(move |&j| (i, j as usize)))
+        (0..self.rows()).flat_map(move |r| {
+            let (i, js) = self.row(r);
+            js.iter().map(move |&j| (i, j as usize))
+        })
     }
 
     /// Builds the list. `positions` must be wrapped along periodic axes; `cutoff(i, j)` gives
@@ -151,34 +166,62 @@ impl PairList {
         self.sorted_positions.clear();
         self.sorted_positions
             .extend(self.cells.sorted.iter().map(|&i| positions[i as usize]));
+        // Along an axis at least 3 cells wide, the image of a neighbour cell is fixed by the
+        // wrap of its index, so the pair vector is x_j + shift − x_i with no minimum-image
+        // arithmetic. Narrower periodic axes fold several offsets onto one cell; there the
+        // minimum image is taken per pair.
+        let narrow = (0..3).any(|a| sim_box.periodic[a] && self.cells.dims[a] < 3);
 
         let n = positions.len();
         self.offsets.clear();
         self.offsets.reserve(n + 1);
         self.offsets.push(0);
+        self.row_particle.clear();
+        self.row_particle.reserve(n);
+        self.row_of.clear();
+        self.row_of.resize(n, 0);
         self.neighbours.clear();
         let mut around = std::mem::take(&mut self.scratch_cells);
-        for (i, &xi) in positions.iter().enumerate() {
-            let coords = self.cells.cell_coords(xi);
-            self.cells.neighbour_cells(coords, sim_box.periodic, &mut around);
-            for &c in &around {
-                let (start, end) = (
-                    self.cells.cell_start[c] as usize,
-                    self.cells.cell_start[c + 1] as usize,
-                );
-                for k in start..end {
-                    let j = self.cells.sorted[k] as usize;
-                    if j <= i {
-                        continue;
-                    }
-                    let d = sim_box.min_image(self.sorted_positions[k] - xi);
-                    let rc = cutoff(i, j) + skin;
-                    if d.length_squared() < rc * rc {
-                        self.neighbours.push(j as u32);
+        let dims = self.cells.dims;
+        for cz in 0..dims[2] {
+            for cy in 0..dims[1] {
+                for cx in 0..dims[0] {
+                    let c = cx + dims[0] * (cy + dims[1] * cz);
+                    self.cells
+                        .neighbour_cells_with_shifts([cx, cy, cz], sim_box, &mut around);
+                    let (start, end) = (
+                        self.cells.cell_start[c] as usize,
+                        self.cells.cell_start[c + 1] as usize,
+                    );
+                    for k in start..end {
+                        let i = self.cells.sorted[k] as usize;
+                        let xi = self.sorted_positions[k];
+                        for &(c2, shift) in &around {
+                            let (s2, e2) = (
+                                self.cells.cell_start[c2] as usize,
+                                self.cells.cell_start[c2 + 1] as usize,
+                            );
+                            for k2 in s2..e2 {
+                                let j = self.cells.sorted[k2] as usize;
+                                if j <= i {
+                                    continue;
+                                }
+                                let mut d = self.sorted_positions[k2] + shift - xi;
+                                if narrow {
+                                    d = sim_box.min_image(d);
+                                }
+                                let rc = cutoff(i, j) + skin;
+                                if d.length_squared() < rc * rc {
+                                    self.neighbours.push(j as u32);
+                                }
+                            }
+                        }
+                        self.row_of[i] = self.row_particle.len() as u32;
+                        self.row_particle.push(i as u32);
+                        self.offsets.push(self.neighbours.len() as u32);
                     }
                 }
             }
-            self.offsets.push(self.neighbours.len() as u32);
         }
         self.scratch_cells = around;
         self.reference.clear();

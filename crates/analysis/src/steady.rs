@@ -1,0 +1,111 @@
+//! Steady-state detection on a time series (⟨n⟩_t).
+//!
+//! Method (documented in the user guide and tested on synthetic series):
+//! 1. **MSER truncation** (White 1997): the start index d minimises the squared standard error
+//!    of the mean of the data after it, MSER(d) = Σ_{k≥d} (y_k − ȳ_d)² / (n − d)², over
+//!    d ≤ `max_truncation` · n. A minimum at that limit means the series is still in its
+//!    transient: not steady.
+//! 2. **Drift test** over the window after d: the change of a least-squares line across the
+//!    window must stay within `drift_sigmas` standard deviations of the residuals, so a slow
+//!    ramp that outlasts the transient is never called steady.
+//!
+//! The steady mean and standard deviation are those of the window after d.
+
+use serde::Serialize;
+
+/// Settings of [`detect_steady`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SteadyOptions {
+    /// Largest fraction of the series that may be cut as transient.
+    pub max_truncation: f64,
+    /// Largest drift across the steady window, in residual standard deviations.
+    pub drift_sigmas: f64,
+    /// Fewest samples before a decision is attempted.
+    pub min_samples: usize,
+}
+
+impl Default for SteadyOptions {
+    fn default() -> Self {
+        Self {
+            max_truncation: 0.5,
+            drift_sigmas: 1.0,
+            min_samples: 20,
+        }
+    }
+}
+
+/// A detected steady state.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Steady {
+    /// First sample of the steady window.
+    pub start_index: usize,
+    /// Time of that sample.
+    pub start_time: f64,
+    /// Time of the last sample.
+    pub end_time: f64,
+    /// Mean over the window.
+    pub mean: f64,
+    /// Standard deviation over the window (the spread).
+    pub std: f64,
+    /// Samples in the window.
+    pub samples: usize,
+    /// Fitted drift across the window (end − start of the least-squares line).
+    pub drift: f64,
+}
+
+/// Finds the steady state of `values` sampled at increasing `times`, or `None` if the series is
+/// too short, still in its transient, or drifting. See the module documentation.
+pub fn detect_steady(times: &[f64], values: &[f64], opts: &SteadyOptions) -> Option<Steady> {
+    let n = values.len().min(times.len());
+    if n < opts.min_samples.max(4) || values[..n].iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    // Suffix sums for MSER in O(n).
+    let mut s1 = vec![0.0; n + 1];
+    let mut s2 = vec![0.0; n + 1];
+    for k in (0..n).rev() {
+        s1[k] = s1[k + 1] + values[k];
+        s2[k] = s2[k + 1] + values[k] * values[k];
+    }
+    let dmax = ((n as f64 * opts.max_truncation) as usize).min(n - 4);
+    let mut best = (f64::INFINITY, 0usize);
+    for d in 0..=dmax {
+        let m = (n - d) as f64;
+        let ss = (s2[d] - s1[d] * s1[d] / m).max(0.0);
+        let mser = ss / (m * m);
+        if mser < best.0 {
+            best = (mser, d);
+        }
+    }
+    let d = best.1;
+    if d == dmax && dmax > 0 {
+        return None;
+    }
+    let (t, y) = (&times[d..n], &values[d..n]);
+    let m = y.len() as f64;
+    let (tm, ym) = (t.iter().sum::<f64>() / m, y.iter().sum::<f64>() / m);
+    let sxx: f64 = t.iter().map(|&ti| (ti - tm) * (ti - tm)).sum();
+    let sxy: f64 = t.iter().zip(y).map(|(&ti, &yi)| (ti - tm) * (yi - ym)).sum();
+    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    let resid = (t
+        .iter()
+        .zip(y)
+        .map(|(&ti, &yi)| (yi - ym - slope * (ti - tm)).powi(2))
+        .sum::<f64>()
+        / m)
+        .sqrt();
+    let std = (y.iter().map(|&yi| (yi - ym).powi(2)).sum::<f64>() / m).sqrt();
+    let drift = slope * (t[t.len() - 1] - t[0]);
+    if drift.abs() > opts.drift_sigmas * resid + 1e-12 * ym.abs() {
+        return None;
+    }
+    Some(Steady {
+        start_index: d,
+        start_time: times[d],
+        end_time: times[n - 1],
+        mean: ym,
+        std,
+        samples: y.len(),
+        drift,
+    })
+}
