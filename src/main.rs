@@ -5,7 +5,9 @@
 //! `floc-coupling`, `floc-analysis`); this binary only wires them to files and the terminal.
 
 mod analyse;
+mod contact;
 mod dump;
+mod run;
 
 use std::path::{Path, PathBuf};
 
@@ -23,6 +25,46 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run a scene: writes summary.json and timeseries.csv into the output folder.
+    Run {
+        /// Scene file (RON). Without one, the embedded reference shear cell.
+        scene: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "runs/latest")]
+        out: PathBuf,
+        /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Stop once ⟨n⟩ has reached its steady state.
+        #[arg(long)]
+        until_steady: bool,
+    },
+    /// Quasi-static force–overlap curve of one pair of identical spheres, as CSV on stdout:
+    /// `branch,overlap_m,force_n,contact_radius_m` (loading, then unloading through pull-off).
+    #[command(allow_negative_numbers = true)]
+    Contact {
+        /// Normal law.
+        #[arg(long, value_parser = ["hertz", "dmt", "jkr"])]
+        model: String,
+        /// Radius of each sphere, m.
+        #[arg(long)]
+        radius: f64,
+        /// Young's modulus of each sphere, Pa.
+        #[arg(long)]
+        young: f64,
+        /// Poisson ratio of each sphere.
+        #[arg(long)]
+        poisson: f64,
+        /// Surface energy γ, J/m² (DMT and JKR).
+        #[arg(long, default_value_t = 0.0)]
+        surface_energy: f64,
+        /// Largest overlap of the loading branch, m (default: 20 × the adhesive range, or 1 % of R).
+        #[arg(long)]
+        max_overlap: Option<f64>,
+        /// Points per branch.
+        #[arg(long, default_value_t = 200)]
+        points: usize,
+    },
     /// Validate a scene and print its derived quantities and active modules; runs nothing.
     Check {
         /// Scene file (RON). Without one, the embedded reference shear cell.
@@ -59,6 +101,38 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { scene, set, json } => check(scene.as_deref(), &set, json),
+        Command::Contact {
+            model,
+            radius,
+            young,
+            poisson,
+            surface_energy,
+            max_overlap,
+            points,
+        } => {
+            let model = match model.as_str() {
+                "hertz" => floc_dem_contact::NormalModel::Hertz,
+                "dmt" => floc_dem_contact::NormalModel::Dmt,
+                _ => floc_dem_contact::NormalModel::Jkr,
+            };
+            let opts = contact::ContactOptions {
+                model,
+                radius,
+                young,
+                poisson,
+                surface_energy,
+                max_overlap,
+                points,
+            };
+            contact::curve(&opts).map(|csv| print!("{csv}"))
+        }
+        Command::Run {
+            scene,
+            out,
+            set,
+            until_steady,
+        } => load_scene(scene.as_deref(), &set)
+            .and_then(|s| run::run(&s, &out, &run::RunOptions { until_steady })),
         Command::Analyse {
             dump,
             frame,

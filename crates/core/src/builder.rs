@@ -19,7 +19,7 @@ use crate::derived::Derived;
 use crate::error::SceneError;
 use crate::particles::{Particle, ParticleKind, ParticleStore};
 use crate::rng::PortableRng;
-use crate::scene::Scene;
+use crate::scene::{Placement, Scene};
 
 /// Attempts per primary before placement gives up.
 pub const PLACEMENT_TRIES: usize = 20_000;
@@ -75,16 +75,38 @@ pub fn build_particles(scene: &Scene, derived: &Derived) -> Result<ParticleStore
         }
     }
     if let Some(so) = &scene.solids {
-        let positions = place_solids(scene, derived)?;
+        let (positions, velocities) = match &so.placement {
+            Placement::Random => {
+                let (x, mut rng) = place_solids(scene, derived)?;
+                // Random directions, uniform on the sphere, from the same stream after placement.
+                let v = (0..x.len())
+                    .map(|_| {
+                        let z = rng.uniform_in(-1.0, 1.0);
+                        let phi = rng.uniform_in(0.0, 2.0 * PI);
+                        let s = (1.0 - z * z).sqrt();
+                        DVec3::new(s * phi.cos(), s * phi.sin(), z) * so.initial_speed
+                    })
+                    .collect();
+                (x, v)
+            }
+            Placement::Explicit(list) => (
+                list.iter()
+                    .map(|p| derived.sim_box.wrap(DVec3::from_array(p.position)))
+                    .collect(),
+                list.iter()
+                    .map(|p| DVec3::from_array(p.velocity))
+                    .collect::<Vec<_>>(),
+            ),
+        };
         let r = so.diameter / 2.0;
         let mass = so.density * PI * so.diameter.powi(3) / 6.0;
         // Solids carry an SPH density as boundary particles; without fluid, their own.
         let density = scene.fluid.as_ref().map_or(so.density, |f| f.density);
-        for p in positions {
+        for (p, v) in positions.into_iter().zip(velocities) {
             store.push(Particle {
                 kind: ParticleKind::Solid,
                 position: p,
-                velocity: DVec3::ZERO,
+                velocity: v,
                 mass,
                 radius: r,
                 density,
@@ -95,7 +117,7 @@ pub fn build_particles(scene: &Scene, derived: &Derived) -> Result<ParticleStore
 }
 
 /// Random sequential addition of `derived.solid_count` spheres of diameter d.
-fn place_solids(scene: &Scene, derived: &Derived) -> Result<Vec<DVec3>, SceneError> {
+fn place_solids(scene: &Scene, derived: &Derived) -> Result<(Vec<DVec3>, PortableRng), SceneError> {
     let so = scene.solids.as_ref().expect("called with solids");
     let d = so.diameter;
     let n = derived.solid_count;
@@ -163,7 +185,7 @@ fn place_solids(scene: &Scene, derived: &Derived) -> Result<Vec<DVec3>, SceneErr
         grid.entry(c).or_default().push(placed.len());
         placed.push(p);
     }
-    Ok(placed)
+    Ok((placed, rng))
 }
 
 /// The (up to 27) grid keys around cell `c`, wrapped along periodic axes.

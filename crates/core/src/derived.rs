@@ -444,6 +444,7 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
         }
         let v_particle = PI * d * d * d / 6.0;
         let v_avail = w * h_gap * l;
+        non_negative("solids.initial_speed", so.initial_speed)?;
         solid_count = match so.amount {
             Amount::Count(n) => n as usize,
             Amount::VolumeFraction(phi) => {
@@ -457,6 +458,62 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
                 (phi * v_avail / v_particle).round() as usize
             }
         };
+        if let Placement::Explicit(list) = &so.placement {
+            if !matches!(so.amount, Amount::Count(n) if n as usize == list.len()) {
+                return Err(SceneError::invalid(
+                    "solids.amount",
+                    format!("{:?}", so.amount),
+                    format!(
+                        "explicit placement lists {} primaries, so amount must be Count({})",
+                        list.len(),
+                        list.len()
+                    ),
+                ));
+            }
+            let lo = [0.0, 0.0, 0.0];
+            for (k, p) in list.iter().enumerate() {
+                for a in 0..3 {
+                    let (x, v) = (p.position[a], p.velocity[a]);
+                    let inside = s.domain.periodic[a] || (x >= lo[a] && x <= s.domain.size[a]);
+                    if !x.is_finite() || !v.is_finite() || !inside {
+                        return Err(SceneError::invalid(
+                            &format!("solids.placement[{k}]"),
+                            format!("position {:?}, velocity {:?}", p.position, p.velocity),
+                            format!(
+                                "must be finite, with the centre inside the box along {}",
+                                names[a]
+                            ),
+                        ));
+                    }
+                    if !s.domain.periodic[a] && (x - d / 2.0 < lo[a] || x + d / 2.0 > s.domain.size[a]) {
+                        warnings.push(format!(
+                            "explicit primary {k} overlaps the box boundary along {} at the start",
+                            names[a]
+                        ));
+                    }
+                }
+            }
+            for i in 0..list.len() {
+                for j in i + 1..list.len() {
+                    let dij: f64 = (0..3)
+                        .map(|a| {
+                            let mut x = list[j].position[a] - list[i].position[a];
+                            if s.domain.periodic[a] {
+                                x -= s.domain.size[a] * (x / s.domain.size[a]).round();
+                            }
+                            x * x
+                        })
+                        .sum::<f64>()
+                        .sqrt();
+                    if dij < d {
+                        warnings.push(format!(
+                            "explicit primaries {i} and {j} overlap by {:.3e} m at the start: contact forces will push them apart",
+                            d - dij
+                        ));
+                    }
+                }
+            }
+        }
         solid_fraction = solid_count as f64 * v_particle / v_avail;
         if solid_fraction > RSA_JAMMING_FRACTION {
             return Err(SceneError::invalid(

@@ -186,6 +186,31 @@ pub struct Solids {
     pub rolling_friction: f64,
     /// Contact of solids with the wall planes.
     pub wall_contact: WallContact,
+    /// Where the primaries start.
+    pub placement: Placement,
+    /// Initial speed of every primary in a random direction (seeded), m/s; 0 = at rest.
+    /// Ignored for explicit placement, which gives each velocity.
+    pub initial_speed: f64,
+}
+
+/// Initial placement of the primaries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Placement {
+    /// Random sequential addition, no overlaps (see `floc_core::builder`).
+    Random,
+    /// Explicit positions and velocities; `amount` must then be `Count(n)` with n entries.
+    Explicit(Vec<Primary>),
+}
+
+/// One explicitly placed primary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Primary {
+    /// Centre, m.
+    pub position: [f64; 3],
+    /// Velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
 }
 
 impl Default for Solids {
@@ -203,6 +228,8 @@ impl Default for Solids {
             tangential_stiffness: None,
             rolling_friction: 0.0,
             wall_contact: WallContact::default(),
+            placement: Placement::Random,
+            initial_speed: 0.0,
         }
     }
 }

@@ -1,11 +1,29 @@
 //! # floc-coupling
 //!
-//! The stepper: builds only the modules a scene needs, couples SPH and DEM (solids as moving
-//! boundary particles of the liquid, spec physics.md §5), integrates in time with DEM
-//! sub-cycling (§6) and guards stability.
+//! The stepper. A [`World`] holds the state of a run (particles, time, the active modules'
+//! state) and composes only the modules its scene needs: a DEM-only scene has no SPH fields,
+//! a scene without solids has no contact code on its path. [`World::step`] advances one outer
+//! step (DEM sub-cycled inside it, spec physics.md §6) and guards stability: NaN, a primary
+//! leaving the channel, a broken neighbour search each stop the run with a [`StepError`] that
+//! names the step, the particle and the quantity.
 //!
 //! It owns the time loop and the composition of modules. It must not implement pair physics
 //! (that is `floc-sph` and `floc-dem-contact`), nor write files or talk to a terminal (the
-//! `floc` application does, through observers).
+//! `floc` application does, by sampling the world between steps).
 //!
-//! Status: empty until the DEM, SPH and coupled issues fill it.
+//! ```
+//! use floc_core::Scene;
+//! use floc_coupling::World;
+//! let scene = Scene::from_ron(include_str!("../../../scenes/dem-pair-jkr.ron")).unwrap();
+//! let mut world = World::new(&scene).unwrap();
+//! for _ in 0..10 {
+//!     world.step().unwrap();
+//! }
+//! assert_eq!(world.step_count(), 10);
+//! ```
+
+mod dem;
+mod world;
+
+pub use dem::{DemModule, DemSample};
+pub use world::{Sample, StepError, World, WorldError};

@@ -1,0 +1,293 @@
+//! The DEM path: contact forces over a pair list of the solids, velocity-Verlet integration
+//! with rotation, sub-stepped inside the outer step.
+//!
+//! Integration (per DEM sub-step of length h, for every primary):
+//!
+//! ```text
+//! v += (F/m) h/2,  ω += (T/I) h/2        (I = 2/5 m R², solid sphere)
+//! x += v h  (wrapped)
+//! F, T ← contacts at the new positions with the half-step velocities (+ external force)
+//! v += (F/m) h/2,  ω += (T/I) h/2
+//! ```
+//!
+//! Forces on each primary are summed in the fixed order of the pair list, so a run does not
+//! depend on the thread count.
+
+use floc_analysis::{find_aggregates, summarize, Summary};
+use floc_core::scene::{AdhesionModel, Scene};
+use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
+use floc_dem_contact::{
+    effective_modulus, effective_shear_modulus, Body, ContactHistory, ContactLaw, JkrScale, NormalModel,
+    WallPlane, WALL_BASE,
+};
+use floc_neighbour::{NeighbourError, PairList};
+
+/// State of the DEM module.
+#[derive(Clone, Debug)]
+pub struct DemModule {
+    /// Store indices of the primaries.
+    pub solids: Vec<usize>,
+    /// Solid–solid contact law.
+    pub law: ContactLaw,
+    /// Wall planes (empty without walls or with wall contact off).
+    pub walls: Vec<WallPlane>,
+    /// Contact histories.
+    pub history: ContactHistory,
+    /// Pair list over the primaries (indices into `solids`).
+    pub pairs: PairList,
+    /// Largest centre distance at which two primaries interact, m.
+    pub cutoff: f64,
+    /// Contact force on each primary, N.
+    pub force: Vec<DVec3>,
+    /// Contact torque on each primary, N·m.
+    pub torque: Vec<DVec3>,
+    /// Force from other modules (SPH), held over the sub-steps, N.
+    pub external_force: Vec<DVec3>,
+    /// Moment of inertia of each primary, kg·m².
+    pub inertia: Vec<f64>,
+    /// Whether primaries rotate.
+    pub rotation: bool,
+    /// Sub-step length, s.
+    pub substep: f64,
+    /// Sub-steps per outer step.
+    pub substeps: u32,
+    positions: Vec<DVec3>,
+}
+
+/// Aggregate measures of the primaries at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemSample {
+    /// Summary measures.
+    pub summary: Summary,
+    /// Aggregate id (0-based, in order of the smallest member) of every primary, in store order of `solids`.
+    pub aggregate_of: Vec<usize>,
+    /// Translational kinetic energy of the primaries, J.
+    pub kinetic_energy: f64,
+    /// Rotational kinetic energy of the primaries, J.
+    pub rotational_energy: f64,
+    /// Solid–solid contacts.
+    pub contacts: usize,
+}
+
+impl DemModule {
+    /// The DEM module of a validated scene with solids, over the built particles.
+    pub fn new(scene: &Scene, derived: &Derived, particles: &ParticleStore) -> Result<Self, NeighbourError> {
+        let so = scene.solids.as_ref().expect("DEM needs solids");
+        let nu = so.poisson_ratio;
+        let e = so.young_modulus;
+        let model = match so.adhesion {
+            AdhesionModel::Hertz => NormalModel::Hertz,
+            AdhesionModel::Dmt => NormalModel::Dmt,
+            AdhesionModel::Jkr => NormalModel::Jkr,
+        };
+        let g_eff = effective_shear_modulus(e, nu, e, nu);
+        let law = ContactLaw {
+            model,
+            e_eff: effective_modulus(e, nu, e, nu),
+            gamma: derived.surface_energy,
+            damping: so.normal_damping,
+            friction: so.friction,
+            tangential_stiffness: so.tangential_stiffness.unwrap_or(8.0 * g_eff),
+            rolling_friction: so.rolling_friction,
+            jkr_reference: None,
+        };
+        let solids = particles.indices_of(ParticleKind::Solid);
+        let rmax = solids.iter().map(|&i| particles.radius[i]).fold(0.0, f64::max);
+        let mut walls = Vec::new();
+        if scene.walls.is_some() && so.wall_contact.enabled {
+            let ew = so.wall_contact.young_modulus.unwrap_or(e);
+            let wall_law = ContactLaw {
+                model: if so.wall_contact.adhesion {
+                    model
+                } else {
+                    NormalModel::Hertz
+                },
+                e_eff: effective_modulus(e, nu, ew, nu),
+                tangential_stiffness: so
+                    .tangential_stiffness
+                    .unwrap_or(8.0 * effective_shear_modulus(e, nu, ew, nu)),
+                ..law
+            };
+            let h = scene.domain.size[1];
+            let top = DVec3::new(derived.top_velocity, 0.0, 0.0);
+            walls.push(WallPlane::new(DVec3::ZERO, DVec3::Y, DVec3::ZERO, wall_law));
+            walls.push(WallPlane::new(DVec3::new(0.0, h, 0.0), -DVec3::Y, top, wall_law));
+        }
+        // Monodisperse primaries share one effective radius: precompute its JKR scales.
+        let mut law = law;
+        if model == NormalModel::Jkr && law.gamma > 0.0 {
+            law.jkr_reference = Some(JkrScale::new(law.e_eff, rmax / 2.0, law.gamma));
+        }
+        let cutoff = 2.0 * rmax + law.reach(rmax / 2.0);
+        let skin = 0.1 * rmax;
+        let inertia = solids
+            .iter()
+            .map(|&i| 0.4 * particles.mass[i] * particles.radius[i].powi(2))
+            .collect();
+        let n = solids.len();
+        let substeps = derived.dem_substeps.max(1);
+        let mut dem = DemModule {
+            solids,
+            law,
+            walls,
+            history: ContactHistory::default(),
+            pairs: PairList::new(skin),
+            cutoff,
+            force: vec![DVec3::ZERO; n],
+            torque: vec![DVec3::ZERO; n],
+            external_force: vec![DVec3::ZERO; n],
+            inertia,
+            rotation: scene.dem.rotation,
+            substep: derived.dt / substeps as f64,
+            substeps,
+            positions: Vec::with_capacity(n),
+        };
+        dem.compute_forces(&derived.sim_box, particles, 0.0)?;
+        Ok(dem)
+    }
+
+    /// Contact forces and torques at the current positions and velocities, advancing each
+    /// contact's tangential history by `dt` (0 for an initial evaluation).
+    pub fn compute_forces(&mut self, b: &SimBox, p: &ParticleStore, dt: f64) -> Result<(), NeighbourError> {
+        let DemModule {
+            solids,
+            law,
+            walls,
+            history,
+            pairs,
+            cutoff,
+            force,
+            torque,
+            positions,
+            ..
+        } = self;
+        let solids: &[usize] = solids;
+        positions.clear();
+        positions.extend(solids.iter().map(|&i| p.position[i]));
+        let cutoff = *cutoff;
+        pairs.update(b, positions, cutoff, |_, _| cutoff)?;
+        force.iter_mut().for_each(|f| *f = DVec3::ZERO);
+        torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
+        let body = |k: usize| {
+            let i = solids[k];
+            Body {
+                velocity: p.velocity[i],
+                angular_velocity: p.angular_velocity[i],
+                radius: p.radius[i],
+                mass: p.mass[i],
+            }
+        };
+        history.begin_pass();
+        for r in 0..pairs.rows() {
+            let (a, js) = pairs.row(r);
+            let ba = body(a);
+            for &j in js {
+                let j = j as usize;
+                let rij = b.separation(positions[a], positions[j]);
+                // Only pairs within contact range (JKR reach included) touch the history.
+                if rij.length_squared() > cutoff * cutoff {
+                    continue;
+                }
+                let key = ContactHistory::key(p.id[solids[a]], p.id[solids[j]]);
+                let mut state = history.get(key);
+                let f = law.pair_forces(&mut state, rij, &ba, &body(j), dt);
+                history.put(key, state);
+                if state.touching {
+                    force[a] += f.force;
+                    force[j] -= f.force;
+                    torque[a] += f.torque_i;
+                    torque[j] += f.torque_j;
+                }
+            }
+        }
+        for (k, &i) in solids.iter().enumerate() {
+            for (w, wall) in walls.iter().enumerate() {
+                let key = (p.id[i], WALL_BASE + w as u64);
+                let mut state = history.get(key);
+                let f = wall.contact(&mut state, p.position[i], &body(k), dt);
+                history.put(key, state);
+                if state.touching {
+                    force[k] += f.force;
+                    torque[k] += f.torque_i;
+                }
+            }
+        }
+        history.end_pass();
+        Ok(())
+    }
+
+    /// Advances the primaries by one sub-step of length `h` (velocity Verlet, see module doc).
+    pub fn substep_once(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) -> Result<(), NeighbourError> {
+        self.kick(p, 0.5 * h);
+        for &i in &self.solids {
+            p.position[i] = b.wrap(p.position[i] + p.velocity[i] * h);
+        }
+        self.compute_forces(b, p, h)?;
+        self.kick(p, 0.5 * h);
+        Ok(())
+    }
+
+    fn kick(&self, p: &mut ParticleStore, h: f64) {
+        for (k, &i) in self.solids.iter().enumerate() {
+            p.velocity[i] += (self.force[k] + self.external_force[k]) * (h / p.mass[i]);
+            if self.rotation {
+                p.angular_velocity[i] += self.torque[k] * (h / self.inertia[k]);
+            }
+        }
+    }
+
+    /// Solid–solid contacts as pairs of indices into `solids` (JKR contacts in tension included).
+    pub fn contact_pairs(&self, p: &ParticleStore) -> Vec<(usize, usize)> {
+        let index_of: std::collections::HashMap<u64, usize> = self
+            .solids
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| (p.id[i], k))
+            .collect();
+        self.history
+            .sorted()
+            .into_iter()
+            .filter(|(key, s)| s.touching && key.1 < WALL_BASE)
+            .filter_map(|(key, _)| Some((*index_of.get(&key.0)?, *index_of.get(&key.1)?)))
+            .collect()
+    }
+
+    /// Aggregate measures and energies of the primaries now.
+    pub fn sample(&self, b: &SimBox, p: &ParticleStore) -> DemSample {
+        let x: Vec<DVec3> = self.solids.iter().map(|&i| p.position[i]).collect();
+        let r: Vec<f64> = self.solids.iter().map(|&i| p.radius[i]).collect();
+        let m: Vec<f64> = self.solids.iter().map(|&i| p.mass[i]).collect();
+        let contacts = self.contact_pairs(p);
+        let aggs = find_aggregates(b, &x, &r, &m, &contacts);
+        let mut aggregate_of = vec![0; x.len()];
+        for (k, a) in aggs.iter().enumerate() {
+            for &i in &a.members {
+                aggregate_of[i] = k;
+            }
+        }
+        let d = if r.is_empty() {
+            1.0
+        } else {
+            2.0 * r.iter().sum::<f64>() / r.len() as f64
+        };
+        let summary = summarize(&aggs, d);
+        let kinetic_energy = self
+            .solids
+            .iter()
+            .map(|&i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
+            .sum();
+        let rotational_energy = self
+            .solids
+            .iter()
+            .zip(&self.inertia)
+            .map(|(&i, &inertia)| 0.5 * inertia * p.angular_velocity[i].length_squared())
+            .sum();
+        DemSample {
+            summary,
+            aggregate_of,
+            kinetic_energy,
+            rotational_energy,
+            contacts: contacts.len(),
+        }
+    }
+}

@@ -1,0 +1,196 @@
+//! The world of a run and its outer step.
+
+use floc_core::{build_particles, Derived, ParticleKind, ParticleStore, Scene, SceneError};
+use floc_neighbour::NeighbourError;
+use thiserror::Error;
+
+use crate::dem::{DemModule, DemSample};
+
+/// Why a world cannot be set up.
+#[derive(Debug, Error)]
+pub enum WorldError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The neighbour search refuses the geometry.
+    #[error("neighbour search: {0}")]
+    Neighbour(#[from] NeighbourError),
+    /// The scene needs a module this build does not have yet.
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// Why a step failed. Each names the step, the particle (stable id) and the quantity.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum StepError {
+    /// A position or velocity became NaN or infinite.
+    #[error("step {step}: {kind:?} particle {id} has a non-finite {quantity} ({value})")]
+    NonFinite {
+        /// Outer step at which it was detected.
+        step: u64,
+        /// Particle id.
+        id: u64,
+        /// Particle kind.
+        kind: ParticleKind,
+        /// `position`, `velocity` or `angular velocity`.
+        quantity: &'static str,
+        /// The value, as text.
+        value: String,
+    },
+    /// A primary crossed a wall plane.
+    #[error("step {step}: solid particle {id} left the channel through the {wall} wall (y = {y:e} m, channel 0 to {h:e} m)")]
+    LeftChannel {
+        /// Outer step.
+        step: u64,
+        /// Particle id.
+        id: u64,
+        /// `bottom` or `top`.
+        wall: &'static str,
+        /// Its y, m.
+        y: f64,
+        /// Channel height, m.
+        h: f64,
+    },
+    /// The neighbour search failed (a particle escaped to infinity).
+    #[error("step {step}: neighbour search: {source}")]
+    Neighbour {
+        /// Outer step.
+        step: u64,
+        /// The cause.
+        source: NeighbourError,
+    },
+}
+
+/// One sample of a world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Outer step.
+    pub step: u64,
+    /// DEM measures, when there are primaries.
+    pub dem: Option<DemSample>,
+}
+
+/// The state of a run: plain data that the step advances.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// The scene.
+    pub scene: Scene,
+    /// Its derived quantities.
+    pub derived: Derived,
+    /// All particles.
+    pub particles: ParticleStore,
+    /// The DEM module, when the scene has primaries.
+    pub dem: Option<DemModule>,
+    time: f64,
+    step: u64,
+}
+
+impl World {
+    /// Validates the scene, builds its particles and the modules it needs.
+    pub fn new(scene: &Scene) -> Result<World, WorldError> {
+        let derived = scene.validate()?;
+        if scene.fluid.is_some() {
+            return Err(WorldError::Unsupported(
+                "this build has no SPH module yet: scenes with a fluid can be checked (`floc check`) but not run; set `fluid: None` for a dry DEM scene".into(),
+            ));
+        }
+        let particles = build_particles(scene, &derived)?;
+        let dem = if particles.count(ParticleKind::Solid) > 0 {
+            Some(DemModule::new(scene, &derived, &particles)?)
+        } else {
+            None
+        };
+        Ok(World {
+            scene: scene.clone(),
+            derived,
+            particles,
+            dem,
+            time: 0.0,
+            step: 0,
+        })
+    }
+
+    /// Outer steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Outer time step, s.
+    pub fn dt(&self) -> f64 {
+        self.derived.dt
+    }
+
+    /// Advances one outer step: the DEM sub-steps, then the guards.
+    pub fn step(&mut self) -> Result<(), StepError> {
+        let step = self.step + 1;
+        let b = self.derived.sim_box;
+        if let Some(dem) = &mut self.dem {
+            let h = dem.substep;
+            for _ in 0..dem.substeps {
+                dem.substep_once(&b, &mut self.particles, h)
+                    .map_err(|source| StepError::Neighbour { step, source })?;
+            }
+        }
+        self.step = step;
+        self.time = step as f64 * self.derived.dt;
+        self.guard()
+    }
+
+    /// Stops on NaN or a primary outside the channel.
+    fn guard(&self) -> Result<(), StepError> {
+        let p = &self.particles;
+        let step = self.step;
+        let walls = self.scene.walls.is_some();
+        let h = self.scene.domain.size[1];
+        for i in 0..p.len() {
+            for (quantity, v) in [
+                ("position", p.position[i]),
+                ("velocity", p.velocity[i]),
+                ("angular velocity", p.angular_velocity[i]),
+            ] {
+                if !v.is_finite() {
+                    return Err(StepError::NonFinite {
+                        step,
+                        id: p.id[i],
+                        kind: p.kind[i],
+                        quantity,
+                        value: format!("{v:?}"),
+                    });
+                }
+            }
+            if walls && p.kind[i] == ParticleKind::Solid {
+                let y = p.position[i].y;
+                if y < 0.0 || y > h {
+                    let wall = if y < 0.0 { "bottom" } else { "top" };
+                    return Err(StepError::LeftChannel {
+                        step,
+                        id: p.id[i],
+                        wall,
+                        y,
+                        h,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Measures of the world now.
+    pub fn sample(&self) -> Sample {
+        Sample {
+            time: self.time,
+            step: self.step,
+            dem: self
+                .dem
+                .as_ref()
+                .map(|d| d.sample(&self.derived.sim_box, &self.particles)),
+        }
+    }
+}

@@ -1,0 +1,313 @@
+//! The contact law of a pair type: normal model with hysteresis, viscoelastic damping,
+//! Mindlin tangential friction with history, optional rolling resistance (spec §4).
+//!
+//! Notation: R = R_i R_j/(R_i + R_j), m = m_i m_j/(m_i + m_j), δ = R_i + R_j − |r_ij|,
+//! n = r_ij/|r_ij| (from i to j), E and G effective moduli (Pa), γ surface energy (J/m²).
+//!
+//! - normal damping  F_damp = −η_n v_n,  η_n = η_n0 · a · m   (η_n0 in 1/(m·s))
+//! - tangential      F_t = −min(μ_t F_n0, |−k_t a ξ + F_t,damp|) t,  F_t,damp = −η_t v_t, η_t = η_n,
+//!   F_n0 = |F_ne + 2 F_pull-off|; on slip ξ is rescaled so that the spring force k_t a |ξ|
+//!   equals the cap. ξ accumulates v_t dt over the contact and is rotated into the current
+//!   contact plane (its length kept) before each increment.
+//! - rolling (optional)  M = −μ_r F_n0 R ω_roll/|ω_roll|, ω_roll the rolling part of ω_i − ω_j.
+//! - torques use the lever from each centre to the contact plane (the radical plane of the two
+//!   spheres, l_i + l_j = |r_ij|), so a pair conserves angular momentum exactly.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::dmt::{dmt_force, dmt_pull_off_force};
+use crate::hertz::{hertz_contact_radius, hertz_force};
+use crate::history::ContactState;
+use crate::jkr::{
+    jkr_critical_overlap, jkr_force_from_radius, jkr_length, jkr_pull_off_force, jkr_scaled_radius,
+};
+
+/// Normal contact model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NormalModel {
+    /// Hertz, no adhesion.
+    Hertz,
+    /// Hertz + DMT adhesion.
+    Dmt,
+    /// JKR with hysteresis.
+    Jkr,
+}
+
+/// Effective modulus E = [(1 − ν_i²)/E_i + (1 − ν_j²)/E_j]⁻¹ (Pa).
+pub fn effective_modulus(e_i: f64, nu_i: f64, e_j: f64, nu_j: f64) -> f64 {
+    1.0 / ((1.0 - nu_i * nu_i) / e_i + (1.0 - nu_j * nu_j) / e_j)
+}
+
+/// Effective shear modulus G = [2(2 − ν_i)(1 + ν_i)/E_i + 2(2 − ν_j)(1 + ν_j)/E_j]⁻¹ (Pa),
+/// so that Mindlin's tangential stiffness is 8 G a.
+pub fn effective_shear_modulus(e_i: f64, nu_i: f64, e_j: f64, nu_j: f64) -> f64 {
+    1.0 / (2.0 * (2.0 - nu_i) * (1.0 + nu_i) / e_i + 2.0 * (2.0 - nu_j) * (1.0 + nu_j) / e_j)
+}
+
+/// Parameters of one contact type (solid–solid, or solid–wall).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactLaw {
+    /// Normal model.
+    pub model: NormalModel,
+    /// Effective Young's modulus E, Pa.
+    pub e_eff: f64,
+    /// Surface energy γ, J/m² (ignored by Hertz).
+    pub gamma: f64,
+    /// Viscoelastic damping η_n0, 1/(m·s).
+    pub damping: f64,
+    /// Coulomb friction μ_t.
+    pub friction: f64,
+    /// Tangential stiffness k_t of F = −k_t a ξ, Pa (Mindlin: 8 G_eff).
+    pub tangential_stiffness: f64,
+    /// Rolling-resistance coefficient μ_r (0 = off).
+    pub rolling_friction: f64,
+    /// JKR scales precomputed for one effective radius (a monodisperse run): saves two cube
+    /// roots per contact. `None`, or a radius other than the pair's, computes them per pair.
+    pub jkr_reference: Option<JkrScale>,
+}
+
+/// JKR length ℓ and critical overlap δ_c for one effective radius.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JkrScale {
+    /// Effective radius R, m.
+    pub r_eff: f64,
+    /// ℓ = (πγR²/E)^{1/3}, m.
+    pub length: f64,
+    /// δ_c, m.
+    pub critical_overlap: f64,
+}
+
+impl JkrScale {
+    /// The scales of a law at effective radius `r_eff`.
+    pub fn new(e_eff: f64, r_eff: f64, gamma: f64) -> Self {
+        Self {
+            r_eff,
+            length: jkr_length(e_eff, r_eff, gamma),
+            critical_overlap: jkr_critical_overlap(e_eff, r_eff, gamma),
+        }
+    }
+}
+
+/// The elastic normal part of a contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalContact {
+    /// Elastic normal force F_ne, N (repulsion positive).
+    pub force: f64,
+    /// Contact radius a, m.
+    pub contact_radius: f64,
+}
+
+/// What a pair exerts, for particle i (particle j receives −`force`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairForces {
+    /// Force on i, N.
+    pub force: DVec3,
+    /// Torque on i, N·m.
+    pub torque_i: DVec3,
+    /// Torque on j, N·m.
+    pub torque_j: DVec3,
+    /// Elastic normal force, N (repulsion positive).
+    pub normal_force: f64,
+    /// Contact radius, m.
+    pub contact_radius: f64,
+}
+
+/// Kinematics of one body at a contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Body {
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: DVec3,
+    /// Radius, m (`f64::INFINITY` for a wall plane).
+    pub radius: f64,
+    /// Mass, kg (`f64::INFINITY` for a wall).
+    pub mass: f64,
+}
+
+impl ContactLaw {
+    /// Pull-off force magnitude at effective radius `r` (N): 0, 4πγR or 3πγR.
+    pub fn pull_off_force(&self, r_eff: f64) -> f64 {
+        match self.model {
+            NormalModel::Hertz => 0.0,
+            NormalModel::Dmt => dmt_pull_off_force(self.gamma, r_eff),
+            NormalModel::Jkr => jkr_pull_off_force(self.gamma, r_eff),
+        }
+    }
+
+    /// Largest separation beyond touching at which a contact can persist (m): −δ_c for JKR,
+    /// 0 otherwise. Neighbour cutoffs must reach R_i + R_j + this.
+    pub fn reach(&self, r_eff: f64) -> f64 {
+        match self.model {
+            NormalModel::Jkr if self.gamma > 0.0 => -jkr_critical_overlap(self.e_eff, r_eff, self.gamma),
+            _ => 0.0,
+        }
+    }
+
+    /// Elastic normal contact at overlap `delta`, given whether the pair was touching; `None`
+    /// when there is no contact (then the pair's history is to be cleared).
+    #[inline]
+    pub fn normal_contact(&self, r_eff: f64, delta: f64, touching: bool) -> Option<NormalContact> {
+        match self.model {
+            NormalModel::Hertz => (delta > 0.0).then(|| NormalContact {
+                force: hertz_force(self.e_eff, r_eff, delta),
+                contact_radius: hertz_contact_radius(r_eff, delta),
+            }),
+            NormalModel::Dmt => (delta >= 0.0).then(|| NormalContact {
+                force: dmt_force(self.e_eff, r_eff, self.gamma, delta),
+                contact_radius: hertz_contact_radius(r_eff, delta),
+            }),
+            NormalModel::Jkr => {
+                if self.gamma <= 0.0 {
+                    return (delta > 0.0).then(|| NormalContact {
+                        force: hertz_force(self.e_eff, r_eff, delta),
+                        contact_radius: hertz_contact_radius(r_eff, delta),
+                    });
+                }
+                let scale = match self.jkr_reference {
+                    Some(s) if s.r_eff == r_eff => s,
+                    _ => JkrScale::new(self.e_eff, r_eff, self.gamma),
+                };
+                let holds = if touching {
+                    delta >= scale.critical_overlap
+                } else {
+                    delta >= 0.0
+                };
+                holds.then(|| {
+                    let l = scale.length;
+                    let a = l * jkr_scaled_radius(delta * r_eff / (l * l));
+                    NormalContact {
+                        force: jkr_force_from_radius(self.e_eff, r_eff, self.gamma, a),
+                        contact_radius: a,
+                    }
+                })
+            }
+        }
+    }
+
+    /// Full contact of bodies i and j with `r_ij = x_j − x_i` (minimum image), over a step
+    /// `dt` (s) that advances the tangential history in `state`. Returns zero forces and
+    /// clears `state` when the pair is not in contact.
+    pub fn pair_forces(
+        &self,
+        state: &mut ContactState,
+        r_ij: DVec3,
+        bi: &Body,
+        bj: &Body,
+        dt: f64,
+    ) -> PairForces {
+        let r = r_ij.length();
+        let delta = bi.radius + bj.radius - r;
+        let r_eff = harmonic(bi.radius, bj.radius);
+        let Some(normal) = self.normal_contact(r_eff, delta, state.touching) else {
+            *state = ContactState::default();
+            return PairForces::default();
+        };
+        state.touching = true;
+        let n = r_ij / r;
+        // Levers to the radical plane (for a wall, j is infinite: the plane itself).
+        let l_i = if bj.radius.is_finite() {
+            (r * r + bi.radius * bi.radius - bj.radius * bj.radius) / (2.0 * r)
+        } else {
+            r
+        };
+        let l_j = if bj.radius.is_finite() { r - l_i } else { 0.0 };
+        self.forces_at(
+            state,
+            normal,
+            n,
+            l_i,
+            l_j,
+            r_eff,
+            harmonic(bi.mass, bj.mass),
+            bi,
+            bj,
+            dt,
+        )
+    }
+
+    /// Contact forces given the geometry (unit normal `n` from i to j, levers `l_i`, `l_j`).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn forces_at(
+        &self,
+        state: &mut ContactState,
+        normal: NormalContact,
+        n: DVec3,
+        l_i: f64,
+        l_j: f64,
+        r_eff: f64,
+        m_eff: f64,
+        bi: &Body,
+        bj: &Body,
+        dt: f64,
+    ) -> PairForces {
+        let a = normal.contact_radius;
+        let v_rel =
+            bi.velocity - bj.velocity + (bi.angular_velocity * l_i + bj.angular_velocity * l_j).cross(n);
+        let v_n = v_rel.dot(n);
+        let eta = self.damping * a * m_eff;
+        let mut force = -(normal.force + eta * v_n) * n;
+
+        // Mindlin tangential spring with history.
+        let v_t = v_rel - v_n * n;
+        let mut xi = state.xi;
+        let len = xi.length();
+        if len > 0.0 {
+            let in_plane = xi - xi.dot(n) * n;
+            let l2 = in_plane.length();
+            xi = if l2 > 0.0 {
+                in_plane * (len / l2)
+            } else {
+                DVec3::ZERO
+            };
+        }
+        xi += v_t * dt;
+        let k = self.tangential_stiffness * a;
+        let trial = -k * xi - eta * v_t;
+        let f_n0 = (normal.force + 2.0 * self.pull_off_force(r_eff)).abs();
+        let cap = self.friction * f_n0;
+        let t_mag = trial.length();
+        let f_t = if t_mag > cap {
+            let f = trial * (cap / t_mag);
+            xi = if k > 0.0 { -f / k } else { DVec3::ZERO };
+            f
+        } else {
+            trial
+        };
+        state.xi = xi;
+        force += f_t;
+        let mut torque_i = (n * l_i).cross(f_t);
+        let mut torque_j = (n * l_j).cross(f_t);
+        if self.rolling_friction > 0.0 {
+            let w = bi.angular_velocity - bj.angular_velocity;
+            let w_roll = w - w.dot(n) * n;
+            let wl = w_roll.length();
+            if wl > 0.0 {
+                let m = -self.rolling_friction * f_n0 * r_eff * (w_roll / wl);
+                torque_i += m;
+                torque_j -= m;
+            }
+        }
+        PairForces {
+            force,
+            torque_i,
+            torque_j,
+            normal_force: normal.force,
+            contact_radius: a,
+        }
+    }
+}
+
+/// x y/(x + y), with an infinite partner giving x (a wall).
+#[inline]
+pub fn harmonic(x: f64, y: f64) -> f64 {
+    if y.is_infinite() {
+        x
+    } else if x.is_infinite() {
+        y
+    } else {
+        x * y / (x + y)
+    }
+}

@@ -1,0 +1,142 @@
+//! End-to-end: `floc run` on DEM-only scenes, its outputs, and its failures.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn floc(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(args)
+        .output()
+        .expect("floc runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("floc-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn scene(name: &str) -> String {
+    format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn dem_pair_run_writes_the_contract_outputs() {
+    let out = tmp("pair");
+    let (ok, _, err) = floc(&["run", &scene("dem-pair-jkr.ron"), "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "steps",
+        "sim_time_s",
+        "wall_time_s",
+        "particles",
+        "particle_steps_per_s",
+        "re",
+        "ad",
+        "mach",
+        "dt_s",
+        "dem_substeps",
+        "n_mean",
+        "n_star",
+        "rg_star",
+        "regime",
+        "shape",
+        "steady",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["particles"]["solid"], 2);
+    assert_eq!(s["particles"]["total"], 2);
+    // The pair met, stuck for a while and broke free: two lone primaries at the end.
+    assert_eq!(s["aggregates"], 2);
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let rows: Vec<&str> = ts.lines().collect();
+    assert!(rows[0].starts_with("time_s,step,n_mean,n_star,rg_star,aggregates,largest"));
+    assert!(rows.len() > 900, "{} rows", rows.len());
+    assert!(
+        rows.iter().skip(1).any(|r| r.split(',').nth(5) == Some("1")),
+        "never one aggregate: no contact"
+    );
+    assert!(out.join("scene.ron").exists());
+}
+
+#[test]
+fn overrides_apply_and_bad_ones_are_refused() {
+    let out = tmp("override");
+    let (ok, _, err) = floc(&[
+        "run",
+        &scene("dem-pair-jkr.ron"),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=Steps(50)",
+    ]);
+    assert!(ok, "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["steps"], 50);
+    let (ok, _, err) = floc(&[
+        "run",
+        &scene("dem-pair-jkr.ron"),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.dt=Fixed(1e-3)",
+    ]);
+    assert!(
+        !ok && err.contains("time.dt") && err.contains("contact bound"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_failing_run_names_step_particle_and_quantity_and_keeps_its_outputs() {
+    // A primary flying at a wall with wall contact off leaves the channel.
+    let dir = tmp("fail");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("escape.ron");
+    std::fs::write(
+        &path,
+        r#"(
+    domain: (size: (3e-5, 3e-5, 3e-5), periodic: (true, false, true)),
+    fluid: None,
+    walls: Some((top: AtRest)),
+    solids: Some((
+        amount: Count(1),
+        adhesion: Hertz,
+        wall_contact: (enabled: false),
+        placement: Explicit([(position: (1.5e-5, 1.5e-5, 1.5e-5), velocity: (0.0, -1.0, 0.0))]),
+    )),
+    time: (end: Steps(100000)),
+    output: (sample_interval: 1e-7),
+)"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (ok, _, err) = floc(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains("step") && err.contains("solid particle 0") && err.contains("bottom wall"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "failed");
+    assert!(s["error"].as_str().unwrap().contains("left the channel"));
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(ts.lines().count() > 10, "the samples before the failure are kept");
+}
+
+#[test]
+fn fluid_scenes_are_refused_until_the_sph_module_exists() {
+    let (ok, _, err) = floc(&["run", "--out", tmp("fluid").to_str().unwrap()]);
+    assert!(!ok && err.contains("SPH"), "{err}");
+}
