@@ -25,30 +25,77 @@ pub struct RunOptions {
     pub until_steady: bool,
 }
 
-const TIMESERIES_HEADER: &str = "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach";
+const TIMESERIES_HEADER: &str =
+    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s";
 
 fn row(s: &Sample) -> String {
-    match &s.dem {
+    let dem = match &s.dem {
         Some(d) => format!(
-            "{:.9e},{},{:.6},{:.6e},{:.6},{},{},{},{:.6e},{:.6e},{:.6e},{}",
-            s.time,
-            s.step,
+            "{:.6},{:.6e},{:.6},{},{},{}",
             d.summary.n_mean,
             d.summary.n_star,
             d.summary.rg_star,
             d.summary.aggregates,
             d.summary.largest,
-            d.contacts,
-            0.0,
-            d.kinetic_energy,
-            d.rotational_energy,
-            "nan"
+            d.contacts
         ),
-        None => format!("{:.9e},{},nan,nan,nan,0,0,0,0,0,0,nan", s.time, s.step),
+        None => "nan,nan,nan,0,0,0".to_string(),
+    };
+    let (ke_s, ke_r) = s
+        .dem
+        .as_ref()
+        .map_or((0.0, 0.0), |d| (d.kinetic_energy, d.rotational_energy));
+    let (ke_f, mach, u) = s.fluid.as_ref().map_or((0.0, f64::NAN, f64::NAN), |f| {
+        (f.kinetic_energy, f.max_mach, f.mean_velocity_x)
+    });
+    format!(
+        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e}",
+        s.time, s.step
+    )
+}
+
+/// Time-averaged fluid x-velocity profile across the channel.
+struct Profile {
+    bins: Vec<(f64, usize)>,
+    height: f64,
+}
+
+impl Profile {
+    fn new(bins: usize, height: f64) -> Self {
+        Self {
+            bins: vec![(0.0, 0); bins],
+            height,
+        }
+    }
+
+    fn add(&mut self, world: &World) {
+        let p = &world.particles;
+        let n = self.bins.len();
+        for i in 0..p.len() {
+            if p.kind[i] == floc_core::ParticleKind::Fluid {
+                let y = p.position[i].y / self.height;
+                if (0.0..1.0).contains(&y) {
+                    let b = ((y * n as f64) as usize).min(n - 1);
+                    self.bins[b].0 += p.velocity[i].x;
+                    self.bins[b].1 += 1;
+                }
+            }
+        }
+    }
+
+    fn write(&self, path: &Path) -> Result<()> {
+        let mut out = String::from("y_m,u_x_m_per_s,count\n");
+        let dy = self.height / self.bins.len() as f64;
+        for (k, &(sum, count)) in self.bins.iter().enumerate() {
+            let u = if count > 0 { sum / count as f64 } else { f64::NAN };
+            out.push_str(&format!("{:.9e},{:.9e},{count}\n", (k as f64 + 0.5) * dy, u));
+        }
+        std::fs::write(path, out).context("cannot write profile.csv")
     }
 }
 
-/// The ⟨n⟩ series of a run, for steady-state detection.
+/// The series a run watches for its steady state: ⟨n⟩ with primaries, the mean fluid
+/// x-velocity without.
 #[derive(Default)]
 struct Series {
     times: Vec<f64>,
@@ -63,6 +110,9 @@ impl Series {
         if let Some(d) = &s.dem {
             self.times.push(s.time);
             self.n_means.push(d.summary.n_mean);
+        } else if let Some(f) = &s.fluid {
+            self.times.push(s.time);
+            self.n_means.push(f.mean_velocity_x);
         }
         Ok(())
     }
@@ -92,6 +142,9 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     let mut ts = BufWriter::new(File::create(&ts_path).context("cannot create timeseries.csv")?);
     writeln!(ts, "{TIMESERIES_HEADER}")?;
     let mut series = Series::default();
+    let mut profile = Profile::new(scene.output.profile_bins as usize, scene.domain.size[1]);
+    // The profile averages the samples of the last fifth of the planned run.
+    let profile_from = (0.8 * total_steps as f64) as u64;
     let mut last = world.sample();
     series.record(&last, &mut ts)?;
 
@@ -107,6 +160,9 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         if world.step_count() % sample_every == 0 || world.step_count() == total_steps {
             last = world.sample();
             series.record(&last, &mut ts)?;
+            if world.sph.is_some() && world.step_count() >= profile_from {
+                profile.add(&world);
+            }
             if until_steady {
                 steady = series.steady();
                 if steady.is_some() {
@@ -118,6 +174,13 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     }
     progress.finish();
     ts.flush()?;
+    if world.sph.is_some() {
+        if profile.bins.iter().all(|b| b.1 == 0) {
+            // Stopped early (steady or failed): the profile of the last state.
+            profile.add(&world);
+        }
+        profile.write(&out.join("profile.csv"))?;
+    }
     if steady.is_none() {
         steady = series.steady();
     }

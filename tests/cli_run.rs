@@ -136,7 +136,29 @@ fn a_failing_run_names_step_particle_and_quantity_and_keeps_its_outputs() {
 }
 
 #[test]
-fn fluid_scenes_are_refused_until_the_sph_module_exists() {
-    let (ok, _, err) = floc(&["run", "--out", tmp("fluid").to_str().unwrap()]);
-    assert!(!ok && err.contains("SPH"), "{err}");
+fn fluid_only_run_writes_the_profile() {
+    let out = tmp("couette");
+    let (ok, _, err) = floc(&[
+        "run",
+        &scene("couette.ron"),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=Steps(200)",
+        "--set",
+        "time.until_steady=false",
+    ]);
+    assert!(ok, "{err}");
+    let prof = std::fs::read_to_string(out.join("profile.csv")).unwrap();
+    let rows: Vec<&str> = prof.lines().collect();
+    assert_eq!(rows[0], "y_m,u_x_m_per_s,count");
+    assert_eq!(rows.len(), 11, "10 bins");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["particles"]["fluid"], 882);
+    assert_eq!(s["particles"]["wall"], 294);
+    assert!((s["re"].as_f64().unwrap() - 15.0).abs() < 1e-9);
+    // The top wall drags the fluid: after 200 steps the top bin moves, the bottom one barely.
+    let u = |k: usize| rows[k].split(',').nth(1).unwrap().parse::<f64>().unwrap();
+    assert!(u(10) > 10.0 * u(1).abs(), "top {} vs bottom {}", u(10), u(1));
 }

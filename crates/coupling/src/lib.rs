@@ -23,7 +23,9 @@
 //! ```
 
 mod dem;
+mod sph;
 mod world;
 
 pub use dem::{DemModule, DemSample};
-pub use world::{Sample, StepError, World, WorldError};
+pub use sph::SphModule;
+pub use world::{FluidSample, Sample, StepError, World, WorldError};

@@ -5,6 +5,7 @@ use floc_neighbour::NeighbourError;
 use thiserror::Error;
 
 use crate::dem::{DemModule, DemSample};
+use crate::sph::SphModule;
 
 /// Why a world cannot be set up.
 #[derive(Debug, Error)]
@@ -51,6 +52,32 @@ pub enum StepError {
         /// Channel height, m.
         h: f64,
     },
+    /// A density left its bounds (the liquid is no longer weakly compressible).
+    #[error("step {step}: {kind:?} particle {id} has density {density:e} kg/m³, outside [{lo:e}, {hi:e}] (0.5 to 2 ρ0): the step or c0 is unstable")]
+    Density {
+        /// Outer step.
+        step: u64,
+        /// Particle id.
+        id: u64,
+        /// Particle kind.
+        kind: ParticleKind,
+        /// Its density.
+        density: f64,
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+    /// A fluid particle left the box through a wall.
+    #[error("step {step}: fluid particle {id} left the box through the walls (y = {y:e} m)")]
+    LeftBox {
+        /// Outer step.
+        step: u64,
+        /// Particle id.
+        id: u64,
+        /// Its y, m.
+        y: f64,
+    },
     /// The neighbour search failed (a particle escaped to infinity).
     #[error("step {step}: neighbour search: {source}")]
     Neighbour {
@@ -70,6 +97,19 @@ pub struct Sample {
     pub step: u64,
     /// DEM measures, when there are primaries.
     pub dem: Option<DemSample>,
+    /// Fluid measures, when there is a fluid.
+    pub fluid: Option<FluidSample>,
+}
+
+/// Fluid measures at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FluidSample {
+    /// Kinetic energy of the fluid, J.
+    pub kinetic_energy: f64,
+    /// Largest fluid speed / c0.
+    pub max_mach: f64,
+    /// Mean x-velocity of the fluid particles, m/s.
+    pub mean_velocity_x: f64,
 }
 
 /// The state of a run: plain data that the step advances.
@@ -83,6 +123,8 @@ pub struct World {
     pub particles: ParticleStore,
     /// The DEM module, when the scene has primaries.
     pub dem: Option<DemModule>,
+    /// The SPH module, when the scene has a fluid.
+    pub sph: Option<SphModule>,
     time: f64,
     step: u64,
 }
@@ -91,22 +133,33 @@ impl World {
     /// Validates the scene, builds its particles and the modules it needs.
     pub fn new(scene: &Scene) -> Result<World, WorldError> {
         let derived = scene.validate()?;
-        if scene.fluid.is_some() {
+        if scene.sph.solid_repulsion {
             return Err(WorldError::Unsupported(
-                "this build has no SPH module yet: scenes with a fluid can be checked (`floc check`) but not run; set `fluid: None` for a dry DEM scene".into(),
+                "sph.solid_repulsion: the fluid–solid repulsion is not implemented yet; set it to false"
+                    .into(),
             ));
         }
-        let particles = build_particles(scene, &derived)?;
-        let dem = if particles.count(ParticleKind::Solid) > 0 {
+        let mut particles = build_particles(scene, &derived)?;
+        let sph = match scene.fluid {
+            Some(_) => Some(SphModule::new(scene, &derived, &mut particles)?),
+            None => None,
+        };
+        let mut dem = if particles.count(ParticleKind::Solid) > 0 {
             Some(DemModule::new(scene, &derived, &particles)?)
         } else {
             None
         };
+        if let (Some(dem), Some(sph)) = (&mut dem, &sph) {
+            for (k, &i) in dem.solids.iter().enumerate() {
+                dem.external_force[k] = sph.force[i];
+            }
+        }
         Ok(World {
             scene: scene.clone(),
             derived,
             particles,
             dem,
+            sph,
             time: 0.0,
             step: 0,
         })
@@ -127,15 +180,31 @@ impl World {
         self.derived.dt
     }
 
-    /// Advances one outer step: the DEM sub-steps, then the guards.
+    /// Advances one outer step: the SPH first half, the DEM sub-steps (with the SPH force on
+    /// the solids of the previous evaluation held fixed), the SPH forces, the SPH second half,
+    /// then the guards.
     pub fn step(&mut self) -> Result<(), StepError> {
         let step = self.step + 1;
         let b = self.derived.sim_box;
+        let dt = self.derived.dt;
+        if let Some(sph) = &mut self.sph {
+            sph.first_half(&b, &mut self.particles, dt);
+        }
         if let Some(dem) = &mut self.dem {
             let h = dem.substep;
             for _ in 0..dem.substeps {
                 dem.substep_once(&b, &mut self.particles, h)
                     .map_err(|source| StepError::Neighbour { step, source })?;
+            }
+        }
+        if let Some(sph) = &mut self.sph {
+            sph.compute(&b, &mut self.particles)
+                .map_err(|source| StepError::Neighbour { step, source })?;
+            sph.second_half(&mut self.particles, dt);
+            if let Some(dem) = &mut self.dem {
+                for (k, &i) in dem.solids.iter().enumerate() {
+                    dem.external_force[k] = sph.force[i];
+                }
             }
         }
         self.step = step;
@@ -165,6 +234,26 @@ impl World {
                     });
                 }
             }
+            if let Some(sph) = &self.sph {
+                let rho0 = sph.params.rest_density;
+                let (lo, hi) = (0.5 * rho0, 2.0 * rho0);
+                let rho = p.density[i];
+                if !(lo..=hi).contains(&rho) {
+                    return Err(StepError::Density {
+                        step,
+                        id: p.id[i],
+                        kind: p.kind[i],
+                        density: rho,
+                        lo,
+                        hi,
+                    });
+                }
+                let y = p.position[i].y;
+                let b = &self.derived.sim_box;
+                if p.kind[i] == ParticleKind::Fluid && walls && (y < b.lo.y || y > b.hi.y) {
+                    return Err(StepError::LeftBox { step, id: p.id[i], y });
+                }
+            }
             if walls && p.kind[i] == ParticleKind::Solid {
                 let y = p.position[i].y;
                 if y < 0.0 || y > h {
@@ -184,13 +273,20 @@ impl World {
 
     /// Measures of the world now.
     pub fn sample(&self) -> Sample {
+        let p = &self.particles;
         Sample {
             time: self.time,
             step: self.step,
-            dem: self
-                .dem
-                .as_ref()
-                .map(|d| d.sample(&self.derived.sim_box, &self.particles)),
+            dem: self.dem.as_ref().map(|d| d.sample(&self.derived.sim_box, p)),
+            fluid: self.sph.as_ref().map(|s| {
+                let fluid = p.indices_of(ParticleKind::Fluid);
+                let mean = fluid.iter().map(|&i| p.velocity[i].x).sum::<f64>() / fluid.len().max(1) as f64;
+                FluidSample {
+                    kinetic_energy: s.kinetic_energy(p),
+                    max_mach: s.max_mach(p),
+                    mean_velocity_x: mean,
+                }
+            }),
         }
     }
 }

@@ -1,11 +1,31 @@
 //! # floc-sph
 //!
-//! Weakly compressible SPH for the liquid (spec physics.md §3): kernels behind a small trait
-//! (Lucy, Wendland C2), the Tait equation of state, the continuity density rate, pressure
-//! forces with Monaghan artificial viscosity, Morris laminar viscosity, and frozen-particle walls.
+//! Weakly compressible SPH for the liquid (spec physics.md §3), usable on its own:
+//! - [`kernel`]: the [`Kernel`] trait with [`Lucy`] (the reference) and [`WendlandC2`];
+//! - [`eos`]: the Tait equation of state;
+//! - [`forces`]: the continuity density rate, pressure forces with Monaghan artificial
+//!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density.
 //!
-//! It owns SPH pair physics only. It must not integrate in time, own particle storage, do
-//! neighbour search or know about DEM contacts: it reads `floc-core` particle data and a
-//! `floc-neighbour` pair list and writes rates and forces.
+//! Walls and solids enter the sums as boundary particles: frozen (walls) or moving with their
+//! DEM velocity (solids), carrying a density and a Tait pressure.
 //!
-//! Status: empty until the SPH issue fills it.
+//! It owns SPH pair physics only. It must not integrate in time, own particle storage, build
+//! neighbour lists or know about DEM contacts: it reads `floc-core` particle data and a
+//! `floc-neighbour` pair list and writes forces and density rates.
+//!
+//! ```
+//! use floc_sph::{Kernel, Lucy};
+//! let w = Lucy::new(2.6e-5);
+//! assert_eq!(w.value(2.6e-5), 0.0);
+//! assert!(w.derivative(1.0e-5) < 0.0);
+//! ```
+
+pub mod eos;
+pub mod forces;
+pub mod kernel;
+
+pub use eos::{tait_pressure, tait_sound_speed};
+pub use forces::{
+    compute_rates, extrapolate_boundary_density, summation_density, SphInput, SphParams, SphScratch,
+};
+pub use kernel::{Kernel, Lucy, WendlandC2};

@@ -1,0 +1,232 @@
+//! The SPH path: the liquid and its walls, and the solids as moving boundary particles.
+//!
+//! Integration (kick–drift–kick, as LAMMPS `fix sph`), outer step Δt:
+//!
+//! ```text
+//! first half:   v_est = v + Δt a       v += a Δt/2      x += v Δt      ρ += (dρ/dt) Δt/2
+//! forces:       a, dρ/dt ← SPH sums at the new positions, with the fluid's v_est, the walls'
+//!               velocity and the solids' DEM velocity (spec §6: a solid's SPH velocity is
+//!               its real velocity)
+//! second half:  v += a Δt/2            ρ += (dρ/dt) Δt/2
+//! ```
+//!
+//! v_est, the velocity extrapolated to the end of the step, is the common WCSPH choice for the
+//! velocity-dependent terms (viscosity, continuity), since v(t + Δt) is not known yet when the
+//! forces are evaluated. Fluid positions move; walls never do. Wall and solid densities follow
+//! the continuity equation, or are Shepard-extrapolated from the fluid (`sph.wall_density`).
+
+use floc_core::scene::{DensityMethod, Kernel as KernelChoice, Scene, Viscosity, WallDensity};
+use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
+use floc_neighbour::{NeighbourError, PairList};
+use floc_sph::{
+    compute_rates, extrapolate_boundary_density, summation_density, Kernel, Lucy, SphInput, SphParams,
+    SphScratch, WendlandC2,
+};
+
+#[derive(Clone, Copy, Debug)]
+enum AnyKernel {
+    Lucy(Lucy),
+    Wendland(WendlandC2),
+}
+
+/// State of the SPH module.
+#[derive(Clone, Debug)]
+pub struct SphModule {
+    kernel: AnyKernel,
+    /// Fluid parameters of the sums.
+    pub params: SphParams,
+    /// Pair list over every particle (pairs without fluid are never used).
+    pub pairs: PairList,
+    /// SPH force on every particle, N.
+    pub force: Vec<DVec3>,
+    /// Density rate of every particle, kg/(m³·s).
+    pub density_rate: Vec<f64>,
+    /// Body force per unit mass on the fluid, m/s².
+    pub body_force: DVec3,
+    density_method: DensityMethod,
+    wall_density: WallDensity,
+    is_fluid: Vec<bool>,
+    v_est: Vec<DVec3>,
+    v_sum: Vec<DVec3>,
+    scratch: SphScratch,
+}
+
+impl SphModule {
+    /// The SPH module of a validated scene with a fluid; evaluates the initial forces.
+    pub fn new(scene: &Scene, derived: &Derived, p: &mut ParticleStore) -> Result<Self, NeighbourError> {
+        let f = scene.fluid.as_ref().expect("SPH needs a fluid");
+        let h = derived.support.expect("a fluid has a support");
+        let (viscosity, beta) = match scene.sph.viscosity {
+            Viscosity::Morris => (f.viscosity, 0.0),
+            Viscosity::Artificial(b) => (0.0, b),
+            Viscosity::MorrisAndArtificial(b) => (f.viscosity, b),
+        };
+        let kernel = match scene.sph.kernel {
+            KernelChoice::Lucy => AnyKernel::Lucy(Lucy::new(h)),
+            KernelChoice::WendlandC2 => AnyKernel::Wendland(WendlandC2::new(h)),
+        };
+        let n = p.len();
+        let mut sph = SphModule {
+            kernel,
+            params: SphParams {
+                rest_density: f.density,
+                sound_speed: derived.sound_speed.expect("a fluid has a sound speed"),
+                viscosity,
+                beta,
+            },
+            pairs: PairList::new(0.1 * h),
+            force: vec![DVec3::ZERO; n],
+            density_rate: vec![0.0; n],
+            body_force: DVec3::from_array(f.body_force),
+            density_method: scene.sph.density,
+            wall_density: scene.sph.wall_density,
+            is_fluid: p.kind.iter().map(|&k| k == ParticleKind::Fluid).collect(),
+            v_est: p.velocity.clone(),
+            v_sum: Vec::with_capacity(n),
+            scratch: SphScratch::default(),
+        };
+        sph.compute(&derived.sim_box, p)?;
+        Ok(sph)
+    }
+
+    /// Kernel support h, m.
+    pub fn support(&self) -> f64 {
+        match self.kernel {
+            AnyKernel::Lucy(k) => k.support(),
+            AnyKernel::Wendland(k) => k.support(),
+        }
+    }
+
+    /// SPH sums at the current positions: densities (summation or boundary extrapolation, if
+    /// chosen), then forces and density rates.
+    pub fn compute(&mut self, b: &SimBox, p: &mut ParticleStore) -> Result<(), NeighbourError> {
+        let h = self.support();
+        let is_fluid = &self.is_fluid;
+        self.pairs.update(b, &p.position, h, |i, j| {
+            if is_fluid[i] || is_fluid[j] {
+                h
+            } else {
+                0.0
+            }
+        })?;
+        self.v_sum.clear();
+        self.v_sum.extend((0..p.len()).map(|i| {
+            if self.is_fluid[i] {
+                self.v_est[i]
+            } else {
+                p.velocity[i]
+            }
+        }));
+        match self.kernel {
+            AnyKernel::Lucy(k) => self.sums(&k, b, p),
+            AnyKernel::Wendland(k) => self.sums(&k, b, p),
+        }
+        Ok(())
+    }
+
+    fn sums<K: Kernel>(&mut self, k: &K, b: &SimBox, p: &mut ParticleStore) {
+        if self.density_method == DensityMethod::Summation {
+            let mut rho = std::mem::take(&mut p.density);
+            let input = SphInput {
+                sim_box: b,
+                kind: &p.kind,
+                position: &p.position,
+                velocity: &self.v_sum,
+                mass: &p.mass,
+                density: &rho,
+            };
+            let mut out = vec![0.0; rho.len()];
+            summation_density(k, &input, &self.pairs, &mut out);
+            rho.copy_from_slice(&out);
+            p.density = rho;
+        }
+        if self.wall_density == WallDensity::Extrapolated {
+            let mut rho = p.density.clone();
+            let input = SphInput {
+                sim_box: b,
+                kind: &p.kind,
+                position: &p.position,
+                velocity: &self.v_sum,
+                mass: &p.mass,
+                density: &p.density,
+            };
+            extrapolate_boundary_density(k, &input, &self.pairs, self.params.rest_density, &mut rho);
+            p.density = rho;
+        }
+        let input = SphInput {
+            sim_box: b,
+            kind: &p.kind,
+            position: &p.position,
+            velocity: &self.v_sum,
+            mass: &p.mass,
+            density: &p.density,
+        };
+        compute_rates(
+            k,
+            &self.params,
+            &input,
+            &self.pairs,
+            &mut self.scratch,
+            &mut self.force,
+            &mut self.density_rate,
+        );
+    }
+
+    /// Whether particle `i`'s density is integrated (continuity) rather than set by a sum.
+    fn integrates_density(&self, kind: ParticleKind) -> bool {
+        match (self.density_method, kind) {
+            (DensityMethod::Summation, _) => false,
+            (DensityMethod::Continuity, ParticleKind::Fluid) => true,
+            (DensityMethod::Continuity, _) => self.wall_density == WallDensity::Continuity,
+        }
+    }
+
+    fn acceleration(&self, p: &ParticleStore, i: usize) -> DVec3 {
+        self.force[i] / p.mass[i] + self.body_force
+    }
+
+    /// First half of the step: fluid kick and drift, half density update.
+    pub fn first_half(&mut self, b: &SimBox, p: &mut ParticleStore, dt: f64) {
+        for i in 0..p.len() {
+            if self.is_fluid[i] {
+                let a = self.acceleration(p, i);
+                self.v_est[i] = p.velocity[i] + a * dt;
+                p.velocity[i] += a * (0.5 * dt);
+                p.position[i] = b.wrap(p.position[i] + p.velocity[i] * dt);
+            }
+            if self.integrates_density(p.kind[i]) {
+                p.density[i] += self.density_rate[i] * (0.5 * dt);
+            }
+        }
+    }
+
+    /// Second half of the step: fluid kick, half density update.
+    pub fn second_half(&mut self, p: &mut ParticleStore, dt: f64) {
+        for i in 0..p.len() {
+            if self.is_fluid[i] {
+                let a = self.acceleration(p, i);
+                p.velocity[i] += a * (0.5 * dt);
+            }
+            if self.integrates_density(p.kind[i]) {
+                p.density[i] += self.density_rate[i] * (0.5 * dt);
+            }
+        }
+    }
+
+    /// Largest fluid speed divided by c0.
+    pub fn max_mach(&self, p: &ParticleStore) -> f64 {
+        let vmax = (0..p.len())
+            .filter(|&i| self.is_fluid[i])
+            .map(|i| p.velocity[i].length())
+            .fold(0.0, f64::max);
+        vmax / self.params.sound_speed
+    }
+
+    /// Kinetic energy of the fluid, J.
+    pub fn kinetic_energy(&self, p: &ParticleStore) -> f64 {
+        (0..p.len())
+            .filter(|&i| self.is_fluid[i])
+            .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
+            .sum()
+    }
+}

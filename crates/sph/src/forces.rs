@@ -1,0 +1,226 @@
+//! SPH pair sums (spec physics.md §3): continuity density rate, pressure force with Monaghan
+//! artificial viscosity, Morris laminar viscosity; summation density and Shepard-extrapolated
+//! boundary density as options.
+//!
+//! With r_ij = x_i − x_j, v_ij = v_i − v_j and ∇_i W_ij = (dW/dr) r_ij/|r_ij|:
+//!
+//! ```text
+//! dρ_i/dt = Σ_j m_j v_ij · ∇_i W_ij
+//! F_i     = − Σ_j m_i m_j (p_i/ρ_i² + p_j/ρ_j² + Π_ij) ∇_i W_ij
+//!           + Σ_j m_i m_j (μ_i + μ_j)/(ρ_i ρ_j) · (r_ij · ∇_i W_ij)/(r_ij² + ε h²) · v_ij
+//! Π_ij    = − β h (c_i + c_j)/(ρ_i + ρ_j) · (v_ij · r_ij)/(r_ij² + ε h²)   if v_ij · r_ij < 0, else 0
+//! ```
+//!
+//! Every pair force is added to i and subtracted from j, so momentum is conserved pair by pair.
+//! Pairs interact only when at least one of them is fluid: wall–wall, wall–solid and
+//! solid–solid pairs have no SPH interaction (solids meet through DEM only, spec §5).
+
+use floc_core::{DVec3, ParticleKind, SimBox};
+use floc_neighbour::PairList;
+
+use crate::eos::{tait_pressure, tait_sound_speed};
+use crate::kernel::Kernel;
+
+/// Regularisation ε of the 1/r² terms (spec §3).
+pub const EPSILON: f64 = 0.01;
+
+/// Fluid properties and SPH options entering the pair sums.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphParams {
+    /// Rest density ρ0, kg/m³.
+    pub rest_density: f64,
+    /// Reference sound speed c0, m/s.
+    pub sound_speed: f64,
+    /// Dynamic viscosity μ of the Morris term, Pa·s (0 = off).
+    pub viscosity: f64,
+    /// Artificial-viscosity factor β (0 = off).
+    pub beta: f64,
+}
+
+/// Read-only particle data the sums need (slices of the particle store).
+#[derive(Clone, Copy)]
+pub struct SphInput<'a> {
+    /// Box (minimum image).
+    pub sim_box: &'a SimBox,
+    /// Particle kinds.
+    pub kind: &'a [ParticleKind],
+    /// Positions, m (wrapped).
+    pub position: &'a [DVec3],
+    /// Velocities entering the sums, m/s (fluid: the SPH estimate; walls: the wall velocity;
+    /// solids: their DEM velocity).
+    pub velocity: &'a [DVec3],
+    /// Masses, kg.
+    pub mass: &'a [f64],
+    /// Densities, kg/m³.
+    pub density: &'a [f64],
+}
+
+/// Pressure/ρ² and sound speed of every particle, computed once per evaluation.
+fn per_particle(params: &SphParams, density: &[f64], p_over_rho2: &mut Vec<f64>, sound: &mut Vec<f64>) {
+    p_over_rho2.clear();
+    sound.clear();
+    for &rho in density {
+        let p = tait_pressure(rho, params.rest_density, params.sound_speed);
+        p_over_rho2.push(p / (rho * rho));
+        sound.push(tait_sound_speed(rho, params.rest_density, params.sound_speed));
+    }
+}
+
+/// Scratch space of [`compute_rates`].
+#[derive(Clone, Debug, Default)]
+pub struct SphScratch {
+    p_over_rho2: Vec<f64>,
+    sound: Vec<f64>,
+}
+
+/// Forces (N) and density rates (kg/(m³·s)) of every particle from the pairs of `pairs`
+/// (a half list over the same particles, cutoff ≥ the kernel support). Overwrites `force`
+/// and `density_rate`.
+pub fn compute_rates<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &PairList,
+    scratch: &mut SphScratch,
+    force: &mut [DVec3],
+    density_rate: &mut [f64],
+) {
+    let n = input.position.len();
+    force[..n].iter_mut().for_each(|f| *f = DVec3::ZERO);
+    density_rate[..n].iter_mut().for_each(|d| *d = 0.0);
+    per_particle(
+        params,
+        input.density,
+        &mut scratch.p_over_rho2,
+        &mut scratch.sound,
+    );
+    let h = kernel.support();
+    let h2 = h * h;
+    let eps_h2 = EPSILON * h2;
+    let two_mu = 2.0 * params.viscosity;
+    let (pr, cs) = (&scratch.p_over_rho2, &scratch.sound);
+    let (x, v, m, rho, kind) = (
+        input.position,
+        input.velocity,
+        input.mass,
+        input.density,
+        input.kind,
+    );
+    let b = input.sim_box;
+    for row in 0..pairs.rows() {
+        let (i, js) = pairs.row(row);
+        let fluid_i = kind[i] == ParticleKind::Fluid;
+        let (xi, vi, mi, rhoi, pri) = (x[i], v[i], m[i], rho[i], pr[i]);
+        let mut fi = DVec3::ZERO;
+        let mut drho_i = 0.0;
+        for &j in js {
+            let j = j as usize;
+            if !fluid_i && kind[j] != ParticleKind::Fluid {
+                continue;
+            }
+            let d = b.min_image(xi - x[j]);
+            let r2 = d.length_squared();
+            if r2 >= h2 || r2 == 0.0 {
+                continue;
+            }
+            let r = r2.sqrt();
+            let dw = kernel.derivative(r);
+            let grad = d * (dw / r);
+            let vij = vi - v[j];
+            let v_dot_grad = vij.dot(grad);
+            drho_i += m[j] * v_dot_grad;
+            density_rate[j] += mi * v_dot_grad;
+            let mut pij = pri + pr[j];
+            let vr = vij.dot(d);
+            if params.beta > 0.0 && vr < 0.0 {
+                pij -= params.beta * h * (cs[i] + cs[j]) / (rhoi + rho[j]) * vr / (r2 + eps_h2);
+            }
+            let mm = mi * m[j];
+            let mut f = grad * (-mm * pij);
+            if two_mu > 0.0 {
+                f += vij * (mm * two_mu / (rhoi * rho[j]) * (r * dw) / (r2 + eps_h2));
+            }
+            fi += f;
+            force[j] -= f;
+        }
+        force[i] += fi;
+        density_rate[i] += drho_i;
+    }
+}
+
+/// Summation density ρ_i = m_i W(0) + Σ_j m_j W_ij over the pairs with at least one fluid
+/// particle, for every particle.
+pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairList, out: &mut [f64]) {
+    let w0 = kernel.value(0.0);
+    for (i, o) in out.iter_mut().enumerate().take(input.position.len()) {
+        *o = input.mass[i] * w0;
+    }
+    let h2 = kernel.support().powi(2);
+    for row in 0..pairs.rows() {
+        let (i, js) = pairs.row(row);
+        for &j in js {
+            let j = j as usize;
+            if input.kind[i] != ParticleKind::Fluid && input.kind[j] != ParticleKind::Fluid {
+                continue;
+            }
+            let r2 = input
+                .sim_box
+                .min_image(input.position[i] - input.position[j])
+                .length_squared();
+            if r2 < h2 {
+                let w = kernel.value(r2.sqrt());
+                out[i] += input.mass[j] * w;
+                out[j] += input.mass[i] * w;
+            }
+        }
+    }
+}
+
+/// Shepard extrapolation of the fluid density to the boundary particles (walls and solids):
+/// ρ_b = Σ_f m_f W_bf / Σ_f (m_f/ρ_f) W_bf, or ρ0 without fluid neighbours. Fluid densities
+/// in `density` are left as they are.
+pub fn extrapolate_boundary_density<K: Kernel>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &PairList,
+    rest_density: f64,
+    density: &mut [f64],
+) {
+    let n = input.position.len();
+    let mut num = vec![0.0; n];
+    let mut den = vec![0.0; n];
+    let h2 = kernel.support().powi(2);
+    for row in 0..pairs.rows() {
+        let (i, js) = pairs.row(row);
+        for &j in js {
+            let j = j as usize;
+            let (fi, fj) = (
+                input.kind[i] == ParticleKind::Fluid,
+                input.kind[j] == ParticleKind::Fluid,
+            );
+            if fi == fj {
+                continue;
+            }
+            let r2 = input
+                .sim_box
+                .min_image(input.position[i] - input.position[j])
+                .length_squared();
+            if r2 >= h2 {
+                continue;
+            }
+            let w = kernel.value(r2.sqrt());
+            let (b, f) = if fi { (j, i) } else { (i, j) };
+            num[b] += input.mass[f] * w;
+            den[b] += input.mass[f] / input.density[f] * w;
+        }
+    }
+    for i in 0..n {
+        if input.kind[i] != ParticleKind::Fluid {
+            density[i] = if den[i] > 0.0 {
+                num[i] / den[i]
+            } else {
+                rest_density
+            };
+        }
+    }
+}

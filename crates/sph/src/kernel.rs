@@ -1,0 +1,111 @@
+//! SPH kernels with compact support h (spec physics.md §3), 3-D normalisation, behind a
+//! small trait. q = r/h.
+//!
+//! ```text
+//! Lucy:         W = 105/(16π h³) (1 + 3q)(1 − q)³         dW/dr = −315/(4π h⁴) q (1 − q)²
+//! Wendland C2:  W = 21/(2π h³) (1 − q)⁴ (1 + 4q)           dW/dr = −210/(π h⁴) q (1 − q)³
+//! ```
+//!
+//! Both vanish with their gradient at q = 1 and are zero beyond. W in 1/m³, dW/dr in 1/m⁴.
+
+use std::f64::consts::PI;
+
+/// A radially symmetric smoothing kernel of compact support.
+pub trait Kernel: Copy + Send + Sync {
+    /// Support radius h, m.
+    fn support(&self) -> f64;
+    /// W(r), 1/m³.
+    fn value(&self, r: f64) -> f64;
+    /// dW/dr at r, 1/m⁴ (≤ 0).
+    fn derivative(&self, r: f64) -> f64;
+}
+
+/// Lucy's quartic kernel (the reference).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lucy {
+    h: f64,
+    w0: f64,
+    dw0: f64,
+}
+
+impl Lucy {
+    /// Lucy kernel of support `h` (m).
+    pub fn new(h: f64) -> Self {
+        Self {
+            h,
+            w0: 105.0 / (16.0 * PI * h.powi(3)),
+            dw0: -315.0 / (4.0 * PI * h.powi(4)),
+        }
+    }
+}
+
+impl Kernel for Lucy {
+    fn support(&self) -> f64 {
+        self.h
+    }
+    #[inline]
+    fn value(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        if q >= 1.0 {
+            0.0
+        } else {
+            let s = 1.0 - q;
+            self.w0 * (1.0 + 3.0 * q) * s * s * s
+        }
+    }
+    #[inline]
+    fn derivative(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        if q >= 1.0 {
+            0.0
+        } else {
+            let s = 1.0 - q;
+            self.dw0 * q * s * s
+        }
+    }
+}
+
+/// Wendland's C2 kernel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WendlandC2 {
+    h: f64,
+    w0: f64,
+    dw0: f64,
+}
+
+impl WendlandC2 {
+    /// Wendland C2 kernel of support `h` (m).
+    pub fn new(h: f64) -> Self {
+        Self {
+            h,
+            w0: 21.0 / (2.0 * PI * h.powi(3)),
+            dw0: -210.0 / (PI * h.powi(4)),
+        }
+    }
+}
+
+impl Kernel for WendlandC2 {
+    fn support(&self) -> f64 {
+        self.h
+    }
+    #[inline]
+    fn value(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        if q >= 1.0 {
+            0.0
+        } else {
+            let s = 1.0 - q;
+            self.w0 * s * s * s * s * (1.0 + 4.0 * q)
+        }
+    }
+    #[inline]
+    fn derivative(&self, r: f64) -> f64 {
+        let q = r / self.h;
+        if q >= 1.0 {
+            0.0
+        } else {
+            let s = 1.0 - q;
+            self.dw0 * q * s * s * s
+        }
+    }
+}
