@@ -313,6 +313,17 @@ pub enum WallDensity {
     Extrapolated,
 }
 
+/// Velocity that wall particles carry into the viscous term.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WallVelocity {
+    /// The wall velocity itself (as LAMMPS frozen walls): the effective no-slip plane then
+    /// lies about one spacing beyond the wall (measured: partial slip, spec §6).
+    Prescribed,
+    /// Adami et al. (2012): 2 v_wall − ṽ, ṽ the Shepard average of the neighbouring fluid
+    /// velocity, which puts the no-slip plane on the wall plane.
+    Extrapolated,
+}
+
 /// SPH settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -329,6 +340,11 @@ pub struct Sph {
     pub density: DensityMethod,
     /// Wall density.
     pub wall_density: WallDensity,
+    /// Wall velocity in the viscous term.
+    pub wall_velocity: WallVelocity,
+    /// Normalise the Morris viscous term by its discrete second moment, so that the effective
+    /// viscosity equals μ/ρ on the lattice (the plain form gives 0.93 μ/ρ at h/Δx = 2.34).
+    pub viscosity_correction: bool,
     /// Optional short-range fluid–solid repulsion for fast flows (spec §5).
     pub solid_repulsion: bool,
 }
@@ -342,6 +358,8 @@ impl Default for Sph {
             viscosity: Viscosity::Morris,
             density: DensityMethod::Continuity,
             wall_density: WallDensity::Continuity,
+            wall_velocity: WallVelocity::Extrapolated,
+            viscosity_correction: true,
             solid_repulsion: false,
         }
     }
@@ -407,7 +425,8 @@ pub struct Time {
     /// Acoustic CFL number C of dt ≤ C h/(c0 + |v|max), h the kernel support. The spec's 0.25 is
     /// measured unstable on the reference cell (LAMMPS, spec §6); 0.125 is the default.
     pub acoustic_cfl: f64,
-    /// Viscous number of dt ≤ C h²/ν.
+    /// Viscous number C of dt ≤ C h²/ν, h the kernel support. The spec's 0.125 is for a
+    /// smoothing length; with the support it is measured unstable (so is 0.05): 0.03 is the default.
     pub viscous_cfl: f64,
     /// Body-force number of dt ≤ C √(h/|a|).
     pub force_cfl: f64,
@@ -425,7 +444,7 @@ impl Default for Time {
             dt: TimeStep::Automatic,
             dem_substeps: Substeps::Automatic,
             acoustic_cfl: 0.125,
-            viscous_cfl: 0.125,
+            viscous_cfl: 0.03,
             force_cfl: 0.25,
             check_bounds: true,
             end: End::Time(1.0),

@@ -15,12 +15,12 @@
 //! forces are evaluated. Fluid positions move; walls never do. Wall and solid densities follow
 //! the continuity equation, or are Shepard-extrapolated from the fluid (`sph.wall_density`).
 
-use floc_core::scene::{DensityMethod, Kernel as KernelChoice, Scene, Viscosity, WallDensity};
+use floc_core::scene::{DensityMethod, Kernel as KernelChoice, Scene, Viscosity, WallDensity, WallVelocity};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{NeighbourError, PairList};
 use floc_sph::{
-    compute_rates, extrapolate_boundary_density, summation_density, Kernel, Lucy, SphInput, SphParams,
-    SphScratch, WendlandC2,
+    compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
+    viscous_moment, Kernel, Lucy, SphInput, SphParams, SphScratch, WendlandC2,
 };
 
 #[derive(Clone, Copy, Debug)]
@@ -45,6 +45,10 @@ pub struct SphModule {
     pub body_force: DVec3,
     density_method: DensityMethod,
     wall_density: WallDensity,
+    wall_velocity: WallVelocity,
+    v_viscous: Vec<DVec3>,
+    viscosity_correction: bool,
+    moment: Vec<f64>,
     is_fluid: Vec<bool>,
     v_est: Vec<DVec3>,
     v_sum: Vec<DVec3>,
@@ -80,6 +84,10 @@ impl SphModule {
             body_force: DVec3::from_array(f.body_force),
             density_method: scene.sph.density,
             wall_density: scene.sph.wall_density,
+            wall_velocity: scene.sph.wall_velocity,
+            v_viscous: Vec::new(),
+            viscosity_correction: scene.sph.viscosity_correction,
+            moment: Vec::new(),
             is_fluid: p.kind.iter().map(|&k| k == ParticleKind::Fluid).collect(),
             v_est: p.velocity.clone(),
             v_sum: Vec::with_capacity(n),
@@ -125,20 +133,21 @@ impl SphModule {
     }
 
     fn sums<K: Kernel>(&mut self, k: &K, b: &SimBox, p: &mut ParticleStore) {
+        let v = &self.v_sum;
         if self.density_method == DensityMethod::Summation {
-            let mut rho = std::mem::take(&mut p.density);
+            let mut out = vec![0.0; p.len()];
             let input = SphInput {
                 sim_box: b,
                 kind: &p.kind,
                 position: &p.position,
-                velocity: &self.v_sum,
+                velocity: v,
+                viscous_velocity: v,
+                viscous_moment: None,
                 mass: &p.mass,
-                density: &rho,
+                density: &p.density,
             };
-            let mut out = vec![0.0; rho.len()];
             summation_density(k, &input, &self.pairs, &mut out);
-            rho.copy_from_slice(&out);
-            p.density = rho;
+            p.density = out;
         }
         if self.wall_density == WallDensity::Extrapolated {
             let mut rho = p.density.clone();
@@ -146,21 +155,33 @@ impl SphModule {
                 sim_box: b,
                 kind: &p.kind,
                 position: &p.position,
-                velocity: &self.v_sum,
+                velocity: v,
+                viscous_velocity: v,
+                viscous_moment: None,
                 mass: &p.mass,
                 density: &p.density,
             };
             extrapolate_boundary_density(k, &input, &self.pairs, self.params.rest_density, &mut rho);
             p.density = rho;
         }
-        let input = SphInput {
+        let mut input = SphInput {
             sim_box: b,
             kind: &p.kind,
             position: &p.position,
-            velocity: &self.v_sum,
+            velocity: v,
+            viscous_velocity: v,
+            viscous_moment: None,
             mass: &p.mass,
             density: &p.density,
         };
+        if self.wall_velocity == WallVelocity::Extrapolated {
+            extrapolate_wall_velocity(k, &input, &self.pairs, &mut self.v_viscous);
+            input.viscous_velocity = &self.v_viscous;
+        }
+        if self.viscosity_correction && self.params.viscosity > 0.0 {
+            viscous_moment(k, &input, &self.pairs, &mut self.moment);
+            input.viscous_moment = Some(&self.moment);
+        }
         compute_rates(
             k,
             &self.params,

@@ -49,6 +49,12 @@ pub struct SphInput<'a> {
     /// Velocities entering the sums, m/s (fluid: the SPH estimate; walls: the wall velocity;
     /// solids: their DEM velocity).
     pub velocity: &'a [DVec3],
+    /// Velocities in the viscous term, m/s (the same as `velocity`, except for walls with an
+    /// extrapolated no-slip velocity, see [`extrapolate_wall_velocity`]).
+    pub viscous_velocity: &'a [DVec3],
+    /// Per-particle normalisation of the Morris term (see [`viscous_moment`]); `None` = the
+    /// plain Morris form.
+    pub viscous_moment: Option<&'a [f64]>,
     /// Masses, kg.
     pub mass: &'a [f64],
     /// Densities, kg/m³.
@@ -99,6 +105,7 @@ pub fn compute_rates<K: Kernel>(
     let eps_h2 = EPSILON * h2;
     let two_mu = 2.0 * params.viscosity;
     let (pr, cs) = (&scratch.p_over_rho2, &scratch.sound);
+    let vv = input.viscous_velocity;
     let (x, v, m, rho, kind) = (
         input.position,
         input.velocity,
@@ -110,7 +117,7 @@ pub fn compute_rates<K: Kernel>(
     for row in 0..pairs.rows() {
         let (i, js) = pairs.row(row);
         let fluid_i = kind[i] == ParticleKind::Fluid;
-        let (xi, vi, mi, rhoi, pri) = (x[i], v[i], m[i], rho[i], pr[i]);
+        let (xi, vi, vvi, mi, rhoi, pri) = (x[i], v[i], vv[i], m[i], rho[i], pr[i]);
         let mut fi = DVec3::ZERO;
         let mut drho_i = 0.0;
         for &j in js {
@@ -138,7 +145,15 @@ pub fn compute_rates<K: Kernel>(
             let mm = mi * m[j];
             let mut f = grad * (-mm * pij);
             if two_mu > 0.0 {
-                f += vij * (mm * two_mu / (rhoi * rho[j]) * (r * dw) / (r2 + eps_h2));
+                let scale = match input.viscous_moment {
+                    None => 1.0,
+                    Some(mom) => match (fluid_i, kind[j] == ParticleKind::Fluid) {
+                        (true, true) => 2.0 / (mom[i] + mom[j]),
+                        (true, false) => 1.0 / mom[i],
+                        _ => 1.0 / mom[j],
+                    },
+                };
+                f += (vvi - vv[j]) * (scale * mm * two_mu / (rhoi * rho[j]) * (r * dw) / (r2 + eps_h2));
             }
             fi += f;
             force[j] -= f;
@@ -221,6 +236,108 @@ pub fn extrapolate_boundary_density<K: Kernel>(
             } else {
                 rest_density
             };
+        }
+    }
+}
+
+/// No-slip wall velocity for the viscous term (Adami, Hu & Adams 2012): for every wall
+/// particle w, 2 v_w − ṽ_w with ṽ_w = Σ_f v_f W_wf / Σ_f W_wf the Shepard average of the
+/// neighbouring fluid (its own velocity when it has none); other particles keep `velocity`.
+pub fn extrapolate_wall_velocity<K: Kernel>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &PairList,
+    out: &mut Vec<DVec3>,
+) {
+    let n = input.position.len();
+    let mut sum = vec![DVec3::ZERO; n];
+    let mut weight = vec![0.0; n];
+    let h2 = kernel.support().powi(2);
+    for row in 0..pairs.rows() {
+        let (i, js) = pairs.row(row);
+        for &j in js {
+            let j = j as usize;
+            let (wi, wj) = (
+                input.kind[i] == ParticleKind::Wall,
+                input.kind[j] == ParticleKind::Wall,
+            );
+            let (fi, fj) = (
+                input.kind[i] == ParticleKind::Fluid,
+                input.kind[j] == ParticleKind::Fluid,
+            );
+            let (w, f) = match (wi && fj, wj && fi) {
+                (true, _) => (i, j),
+                (_, true) => (j, i),
+                _ => continue,
+            };
+            let r2 = input
+                .sim_box
+                .min_image(input.position[i] - input.position[j])
+                .length_squared();
+            if r2 < h2 {
+                let k = kernel.value(r2.sqrt());
+                sum[w] += input.velocity[f] * k;
+                weight[w] += k;
+            }
+        }
+    }
+    out.clear();
+    out.extend((0..n).map(|i| {
+        if input.kind[i] == ParticleKind::Wall && weight[i] > 0.0 {
+            2.0 * input.velocity[i] - sum[i] / weight[i]
+        } else {
+            input.velocity[i]
+        }
+    }));
+}
+
+/// Normalisation of the Morris viscous term: for every fluid particle,
+///
+/// ```text
+/// M_i = −(1/3) Σ_j (m_j/ρ_j) (r_ij · ∇_i W_ij) r_ij² / (r_ij² + ε h²)
+/// ```
+///
+/// over all its neighbours (fluid, wall, solid); 1 for other particles. The continuum value
+/// is 1 − O(ε); on a lattice with h/Δx = 2.34 (the reference) the plain Morris sum gives only
+/// 0.93 of the true Laplacian (lattice sum and ε h² regularisation), so the effective
+/// viscosity would be 7 % low. Dividing each pair's viscous force by the mean M of its fluid
+/// particles makes the discrete Laplacian exact for quadratic fields on any lattice and
+/// keeps the pair forces equal and opposite.
+pub fn viscous_moment<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairList, out: &mut Vec<f64>) {
+    let n = input.position.len();
+    out.clear();
+    out.resize(n, 0.0);
+    let h = kernel.support();
+    let (h2, eps_h2) = (h * h, EPSILON * h * h);
+    for row in 0..pairs.rows() {
+        let (i, js) = pairs.row(row);
+        let fi = input.kind[i] == ParticleKind::Fluid;
+        for &j in js {
+            let j = j as usize;
+            let fj = input.kind[j] == ParticleKind::Fluid;
+            if !fi && !fj {
+                continue;
+            }
+            let r2 = input
+                .sim_box
+                .min_image(input.position[i] - input.position[j])
+                .length_squared();
+            if r2 >= h2 || r2 == 0.0 {
+                continue;
+            }
+            let r = r2.sqrt();
+            let t = -(r * kernel.derivative(r)) * r2 / (r2 + eps_h2) / 3.0;
+            if fi {
+                out[i] += input.mass[j] / input.density[j] * t;
+            }
+            if fj {
+                out[j] += input.mass[i] / input.density[i] * t;
+            }
+        }
+    }
+    for i in 0..n {
+        if input.kind[i] != ParticleKind::Fluid || out[i] <= 0.0 {
+            out[i] = 1.0;
         }
     }
 }

@@ -26,6 +26,7 @@ pub mod kernel;
 
 pub use eos::{tait_pressure, tait_sound_speed};
 pub use forces::{
-    compute_rates, extrapolate_boundary_density, summation_density, SphInput, SphParams, SphScratch,
+    compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
+    viscous_moment, SphInput, SphParams, SphScratch,
 };
 pub use kernel::{Kernel, Lucy, WendlandC2};
