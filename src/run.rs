@@ -152,6 +152,7 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     let mut progress = Progress::new(total_steps);
     let mut failure = None;
     let mut steady: Option<Steady> = None;
+    let mut mach_warned = false;
     while world.step_count() < total_steps {
         if let Err(e) = world.step() {
             failure = Some(e.to_string());
@@ -160,6 +161,16 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         if world.step_count() % sample_every == 0 || world.step_count() == total_steps {
             last = world.sample();
             series.record(&last, &mut ts)?;
+            if let Some(f) = &last.fluid {
+                if f.max_mach > 0.1 && !mach_warned {
+                    eprintln!(
+                        "warning: step {}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
+                        world.step_count(),
+                        f.max_mach
+                    );
+                    mach_warned = true;
+                }
+            }
             if world.sph.is_some() && world.step_count() >= profile_from {
                 profile.add(&world);
             }

@@ -162,3 +162,42 @@ fn fluid_only_run_writes_the_profile() {
     let u = |k: usize| rows[k].split(',').nth(1).unwrap().parse::<f64>().unwrap();
     assert!(u(10) > 10.0 * u(1).abs(), "top {} vs bottom {}", u(10), u(1));
 }
+
+#[test]
+fn a_blow_up_stops_with_step_particle_and_quantity_and_keeps_the_files() {
+    // Six times the acoustic bound, allowed by check_bounds: false, must blow up and say so.
+    let out = tmp("blow");
+    let (ok, _, err) = floc(&[
+        "run",
+        &scene("couette.ron"),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.dt=Fixed(2e-5)",
+        "--set",
+        "time.check_bounds=false",
+        "--set",
+        "time.end=Steps(20000)",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("above the acoustic bound"),
+        "the risk is warned: {err}"
+    );
+    assert!(
+        err.contains("step ") && err.contains("Fluid particle") && err.contains("density"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "failed");
+    assert!(s["steps"].as_u64().unwrap() < 20000);
+    assert!(
+        std::fs::read_to_string(out.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            >= 2
+    );
+    assert!(out.join("profile.csv").exists());
+}

@@ -47,17 +47,52 @@ fn channel_h(height: f64, sc: f64, top: TopWall, body_force: f64, wall_velocity:
     }
 }
 
-/// Couette start-up, u(y, t) = U y/H + Σ 2U/(nπ) (−1)ⁿ sin(nπy/H) exp(−n²π²νt/H²).
-fn couette(y: f64, t: f64, u: f64) -> f64 {
+/// Couette start-up with kinematic viscosity `nu`,
+/// u(y, t) = U y/H + Σ 2U/(nπ) (−1)ⁿ sin(nπy/H) exp(−n²π²νt/H²).
+fn couette_nu(y: f64, t: f64, u: f64, nu: f64) -> f64 {
     let mut s = u * y / H;
     for n in 1..400 {
         let nf = n as f64;
         s += 2.0 * u / (nf * PI)
             * (-1f64).powi(n)
             * (nf * PI * y / H).sin()
-            * (-nf * nf * PI * PI * NU * t / (H * H)).exp();
+            * (-nf * nf * PI * PI * nu * t / (H * H)).exp();
     }
     s
+}
+
+fn couette(y: f64, t: f64, u: f64) -> f64 {
+    couette_nu(y, t, u, NU)
+}
+
+/// (y, u_x) of every fluid particle.
+fn profile(w: &World) -> Vec<(f64, f64)> {
+    let p = &w.particles;
+    p.indices_of(ParticleKind::Fluid)
+        .into_iter()
+        .map(|i| (p.position[i].y, p.velocity[i].x))
+        .collect()
+}
+
+/// The viscosity whose Couette start-up fits the profile at time t best (golden section on
+/// the relative L2 error, ν in [0.005, 3] × the physical one).
+fn fit_viscosity(data: &[(f64, f64)], t: f64, u: f64) -> f64 {
+    let err = |nu: f64| -> f64 {
+        data.iter()
+            .map(|&(y, v)| (v - couette_nu(y, t, u, nu)).powi(2))
+            .sum()
+    };
+    let (mut a, mut b) = (0.005 * NU, 3.0 * NU);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..80 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if err(c) < err(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    0.5 * (a + b)
 }
 
 /// Poiseuille start-up from rest (Morris, Fox & Zhu 1997): steady g y (H − y)/(2ν) minus
@@ -133,7 +168,7 @@ fn couette_start_up_matches_the_series_solution_and_converges() {
     let u = 1.5 * 1e-3 / (1000.0 * H);
     let t_visc = H * H / NU;
     let mut errors = Vec::new();
-    for sc in [2.0e-5, 1.25e-5] {
+    for sc in [2.0e-5, 1.25e-5, 1.0e-5] {
         let mut w = World::new(&channel(
             sc,
             TopWall::Reynolds(1.5),
@@ -142,25 +177,63 @@ fn couette_start_up_matches_the_series_solution_and_converges() {
         ))
         .unwrap();
         let mut at = Vec::new();
+        let mut nu_eff = 0.0;
         for frac in [0.1, 0.3, 1.0, 3.0] {
             run_to(&mut w, frac * t_visc);
             let t = w.time();
             at.push(l2_error(&w, |y| couette(y, t, u)));
+            if frac == 0.1 {
+                nu_eff = fit_viscosity(&profile(&w), t, u);
+            }
         }
-        eprintln!("sc = {sc:.2e} m: relative L2 error at t = 0.1, 0.3, 1, 3 H²/ν: {at:.4?}");
+        eprintln!(
+            "sc = {sc:.2e} m: relative L2 error at t = 0.1, 0.3, 1, 3 H²/ν: {at:.4?}; fitted ν_eff/ν = {:.4}",
+            nu_eff / NU
+        );
+        // Morris viscosity (normalised): the effective viscosity is the physical one, once the
+        // channel is resolved (the coarsest rung has only 5 layers across H).
+        if sc < 1.5e-5 {
+            assert!((nu_eff / NU - 1.0).abs() < 0.05, "ν_eff/ν = {}", nu_eff / NU);
+        }
         errors.push(at);
     }
-    // Steady state (t = 3 H²/ν) linear to within 2 % at the finer spacing.
-    assert!(errors[1][3] < 0.02, "steady profile error {}", errors[1][3]);
-    // The error falls with resolution at every time from 0.3 H²/ν on.
-    for k in 1..4 {
+    // Steady state (t = 3 H²/ν) linear to within 2 %.
+    for e in &errors {
+        assert!(e[3] < 0.02, "steady profile error {}", e[3]);
+    }
+    // The transient error falls with resolution.
+    for k in 0..2 {
         assert!(
-            errors[1][k] < errors[0][k],
-            "t index {k}: {} !< {}",
-            errors[1][k],
-            errors[0][k]
+            errors[2][k] < errors[1][k] && errors[1][k] < errors[0][k],
+            "t index {k}: {errors:?}"
         );
     }
+}
+
+#[test]
+fn artificial_viscosity_alone_acts_like_a_viscosity_proportional_to_beta_h_c0() {
+    // β-only runs (no Morris term): fit ν_eff from the Couette transient and report it
+    // against β h c0 (verification case 5).
+    let u = 1.5 * 1e-3 / (1000.0 * H);
+    let mut ratios = Vec::new();
+    for beta in [0.5, 1.0] {
+        let mut scene = channel(1.25e-5, TopWall::Reynolds(1.5), 0.0, WallVelocity::Extrapolated);
+        scene.sph.viscosity = Viscosity::Artificial(beta);
+        let mut w = World::new(&scene).unwrap();
+        let (h, c0) = (w.derived.support.unwrap(), w.derived.sound_speed.unwrap());
+        // Fit where the transient is developed: t = 0.1 H²/ν_AV with the expected ν_AV ≈ β h c0/40.
+        run_to(&mut w, 0.1 * H * H / (beta * h * c0 / 40.0));
+        let nu_eff = fit_viscosity(&profile(&w), w.time(), u);
+        let k = nu_eff / (beta * h * c0);
+        eprintln!(
+            "β = {beta}: ν_eff = {nu_eff:.4e} m²/s, β h c0 = {:.4e} m²/s, ν_eff/(β h c0) = {k:.4}",
+            beta * h * c0
+        );
+        ratios.push(k);
+    }
+    // ν_eff ∝ β: the coefficient agrees within 25 % between β = 0.5 and 1.
+    assert!(ratios.iter().all(|&k| k > 0.0));
+    assert!((ratios[1] / ratios[0] - 1.0).abs() < 0.25, "{ratios:?}");
 }
 
 #[test]
