@@ -60,20 +60,18 @@ impl SimBox {
 
     /// Minimum-image form of a separation vector `d = x_j − x_i` along the periodic axes.
     /// Exact as long as every cutoff is at most half the periodic length.
+    ///
+    /// Written with comparisons rather than `round`, which is a library call on baseline
+    /// x86-64: separations of wrapped positions are below one box length, so one shift is
+    /// enough; anything longer falls back to rounding.
     #[inline]
     pub fn min_image(&self, d: DVec3) -> DVec3 {
-        let l = self.lengths();
-        let mut d = d;
-        if self.periodic[0] {
-            d.x -= l.x * (d.x / l.x).round();
-        }
-        if self.periodic[1] {
-            d.y -= l.y * (d.y / l.y).round();
-        }
-        if self.periodic[2] {
-            d.z -= l.z * (d.z / l.z).round();
-        }
-        d
+        let l = self.hi - self.lo;
+        DVec3::new(
+            if self.periodic[0] { fold(d.x, l.x) } else { d.x },
+            if self.periodic[1] { fold(d.y, l.y) } else { d.y },
+            if self.periodic[2] { fold(d.z, l.z) } else { d.z },
+        )
     }
 
     /// Minimum-image vector from particle position `xi` to `xj`.
@@ -83,11 +81,43 @@ impl SimBox {
     }
 }
 
+/// Minimum image of one coordinate difference over a periodic length `l`.
+#[inline]
+fn fold(x: f64, l: f64) -> f64 {
+    let half = 0.5 * l;
+    if x > half {
+        let y = x - l;
+        if y > half {
+            x - l * (x / l).round()
+        } else {
+            y
+        }
+    } else if x < -half {
+        let y = x + l;
+        if y < -half {
+            x - l * (x / l).round()
+        } else {
+            y
+        }
+    } else {
+        x
+    }
+}
+
 /// Wraps `x` into `[lo, hi)` for one periodic axis, robust to round-off at the faces.
 #[inline]
 pub fn wrap_coordinate(x: f64, lo: f64, hi: f64) -> f64 {
     let l = hi - lo;
-    let mut y = x - l * ((x - lo) / l).floor();
+    // Positions move far less than a box length per step: one shift, else floor.
+    let mut y = if x >= lo && x < hi {
+        return x;
+    } else if x >= hi && x - l < hi {
+        x - l
+    } else if x < lo && x + l >= lo {
+        x + l
+    } else {
+        x - l * ((x - lo) / l).floor()
+    };
     // Round-off can land exactly on `hi` (e.g. x = lo − 1e-30); keep the half-open interval.
     if y >= hi {
         y -= l;

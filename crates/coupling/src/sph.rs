@@ -78,7 +78,7 @@ impl SphModule {
                 viscosity,
                 beta,
             },
-            pairs: PairList::new(0.1 * h),
+            pairs: PairList::new(0.2 * h),
             force: vec![DVec3::ZERO; n],
             density_rate: vec![0.0; n],
             body_force: DVec3::from_array(f.body_force),
@@ -179,7 +179,11 @@ impl SphModule {
             input.viscous_velocity = &self.v_viscous;
         }
         if self.viscosity_correction && self.params.viscosity > 0.0 {
-            viscous_moment(k, &input, &self.pairs, &mut self.moment);
+            // M of the previous evaluation (accumulated in its pair loop), one step old: it
+            // changes by O(|v| Δt / h) ≈ 1e-3 a step. The first evaluation computes it afresh.
+            if self.moment.len() != p.len() {
+                viscous_moment(k, &input, &self.pairs, &mut self.moment);
+            }
             input.viscous_moment = Some(&self.moment);
         }
         compute_rates(
@@ -191,6 +195,9 @@ impl SphModule {
             &mut self.force,
             &mut self.density_rate,
         );
+        if self.viscosity_correction && self.params.viscosity > 0.0 {
+            std::mem::swap(&mut self.moment, &mut self.scratch.moment);
+        }
     }
 
     /// Whether particle `i`'s density is integrated (continuity) rather than set by a sum.

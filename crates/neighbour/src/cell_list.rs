@@ -37,7 +37,12 @@ impl CellList {
         let len = sim_box.lengths().to_array();
         self.lo = sim_box.lo.to_array();
         for a in 0..3 {
-            let n = ((len[a] / min_cell).floor() as usize).clamp(1, 1 << 20);
+            let mut n = ((len[a] / min_cell).floor() as usize).clamp(1, 1 << 20);
+            // Round-off can make L/n a hair below min_cell when L/min_cell is an integer:
+            // then a pair within the reach could lie one cell further than the stencil.
+            while n > 1 && len[a] / (n as f64) < min_cell {
+                n -= 1;
+            }
             self.dims[a] = n;
             self.cell_size[a] = len[a] / n as f64;
         }
@@ -111,17 +116,35 @@ impl CellList {
         sim_box: &SimBox,
         out: &mut Vec<(usize, DVec3)>,
     ) {
+        self.stencil_with_shifts(coords, sim_box, 1, out);
+    }
+
+    /// The cells within `reach` cells of `coords` along each axis (wrapped, clipped, no cell
+    /// twice) with their image shifts; exact shifts along axes at least 2·reach + 1 cells wide.
+    pub fn stencil_with_shifts(
+        &self,
+        coords: [usize; 3],
+        sim_box: &SimBox,
+        reach: usize,
+        out: &mut Vec<(usize, DVec3)>,
+    ) {
         out.clear();
         let len = sim_box.lengths().to_array();
-        let mut axis: [[(usize, f64); 3]; 3] = [[(0, 0.0); 3]; 3];
+        let width = 2 * reach + 1;
+        let mut axis: [[(usize, f64); 5]; 3] = [[(0, 0.0); 5]; 3];
         let mut count = [0usize; 3];
+        let r = reach.min(2) as isize;
         for a in 0..3 {
             let n = self.dims[a] as isize;
-            for o in -1isize..=1 {
+            for o in -r..=r {
                 let v = coords[a] as isize + o;
                 let (v, shift) = if sim_box.periodic[a] {
                     let w = v.rem_euclid(n);
-                    let shift = if n < 3 { 0.0 } else { ((v - w) / n) as f64 * len[a] };
+                    let shift = if (n as usize) < width {
+                        0.0
+                    } else {
+                        ((v - w) / n) as f64 * len[a]
+                    };
                     (w as usize, shift)
                 } else if v < 0 || v >= n {
                     continue;

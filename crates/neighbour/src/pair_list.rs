@@ -161,7 +161,14 @@ impl PairList {
         }
         let reach = max_cutoff + skin;
         // Zero reach (no interaction) would make infinitely many cells: use the box instead.
-        let min_cell = if reach > 0.0 { reach } else { f64::INFINITY };
+        // Cells of the full reach and a 3 × 3 × 3 stencil. (Half-reach cells with a 5 × 5 × 5
+        // stencil scan 42 % less space but measured slower at SPH densities: more, emptier cells.)
+        const STENCIL: usize = 1;
+        let min_cell = if reach > 0.0 {
+            reach / STENCIL as f64
+        } else {
+            f64::INFINITY
+        };
         self.cells.rebuild(sim_box, positions, min_cell);
         self.sorted_positions.clear();
         self.sorted_positions
@@ -170,7 +177,7 @@ impl PairList {
         // wrap of its index, so the pair vector is x_j + shift − x_i with no minimum-image
         // arithmetic. Narrower periodic axes fold several offsets onto one cell; there the
         // minimum image is taken per pair.
-        let narrow = (0..3).any(|a| sim_box.periodic[a] && self.cells.dims[a] < 3);
+        let narrow = (0..3).any(|a| sim_box.periodic[a] && self.cells.dims[a] < 2 * STENCIL + 1);
 
         let n = positions.len();
         self.offsets.clear();
@@ -188,7 +195,7 @@ impl PairList {
                 for cx in 0..dims[0] {
                     let c = cx + dims[0] * (cy + dims[1] * cz);
                     self.cells
-                        .neighbour_cells_with_shifts([cx, cy, cz], sim_box, &mut around);
+                        .stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
                     let (start, end) = (
                         self.cells.cell_start[c] as usize,
                         self.cells.cell_start[c + 1] as usize,

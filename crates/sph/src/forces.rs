@@ -72,11 +72,14 @@ fn per_particle(params: &SphParams, density: &[f64], p_over_rho2: &mut Vec<f64>,
     }
 }
 
-/// Scratch space of [`compute_rates`].
+/// Scratch space of [`compute_rates`], and the viscous moment M (see [`viscous_moment`]) of
+/// the configuration it last saw, accumulated in the same pair loop.
 #[derive(Clone, Debug, Default)]
 pub struct SphScratch {
     p_over_rho2: Vec<f64>,
     sound: Vec<f64>,
+    /// M of every particle at the positions of the last [`compute_rates`] call.
+    pub moment: Vec<f64>,
 }
 
 /// Forces (N) and density rates (kg/(m³·s)) of every particle from the pairs of `pairs`
@@ -100,6 +103,9 @@ pub fn compute_rates<K: Kernel>(
         &mut scratch.p_over_rho2,
         &mut scratch.sound,
     );
+    let mut moment = std::mem::take(&mut scratch.moment);
+    moment.clear();
+    moment.resize(n, 0.0);
     let h = kernel.support();
     let h2 = h * h;
     let eps_h2 = EPSILON * h2;
@@ -142,6 +148,13 @@ pub fn compute_rates<K: Kernel>(
             if params.beta > 0.0 && vr < 0.0 {
                 pij -= params.beta * h * (cs[i] + cs[j]) / (rhoi + rho[j]) * vr / (r2 + eps_h2);
             }
+            let t = -(r * dw) * r2 / (r2 + eps_h2) / 3.0;
+            if fluid_i {
+                moment[i] += m[j] / rho[j] * t;
+            }
+            if kind[j] == ParticleKind::Fluid {
+                moment[j] += mi / rhoi * t;
+            }
             let mm = mi * m[j];
             let mut f = grad * (-mm * pij);
             if two_mu > 0.0 {
@@ -161,6 +174,12 @@ pub fn compute_rates<K: Kernel>(
         force[i] += fi;
         density_rate[i] += drho_i;
     }
+    for i in 0..n {
+        if kind[i] != ParticleKind::Fluid || moment[i] <= 0.0 {
+            moment[i] = 1.0;
+        }
+    }
+    scratch.moment = moment;
 }
 
 /// Summation density ρ_i = m_i W(0) + Σ_j m_j W_ij over the pairs with at least one fluid
