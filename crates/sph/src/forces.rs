@@ -72,19 +72,35 @@ fn per_particle(params: &SphParams, density: &[f64], p_over_rho2: &mut Vec<f64>,
     }
 }
 
+/// Fixed number of row chunks of [`compute_rates`]: each chunk sums into its own buffers and
+/// the buffers are added in chunk order, so results do not depend on the thread count.
+pub const CHUNKS: usize = 8;
+
+/// Particle count from which [`compute_rates`] uses the rayon pool.
+pub const PARALLEL_MIN: usize = 4096;
+
+/// Partial sums of one chunk of rows.
+#[derive(Clone, Debug, Default)]
+struct Partial {
+    force: Vec<DVec3>,
+    density_rate: Vec<f64>,
+    moment: Vec<f64>,
+}
+
 /// Scratch space of [`compute_rates`], and the viscous moment M (see [`viscous_moment`]) of
 /// the configuration it last saw, accumulated in the same pair loop.
 #[derive(Clone, Debug, Default)]
 pub struct SphScratch {
     p_over_rho2: Vec<f64>,
     sound: Vec<f64>,
+    partials: Vec<Partial>,
     /// M of every particle at the positions of the last [`compute_rates`] call.
     pub moment: Vec<f64>,
 }
 
 /// Forces (N) and density rates (kg/(m³·s)) of every particle from the pairs of `pairs`
 /// (a half list over the same particles, cutoff ≥ the kernel support). Overwrites `force`
-/// and `density_rate`.
+/// and `density_rate`. Runs on the rayon thread pool, [`CHUNKS`] chunks of rows.
 pub fn compute_rates<K: Kernel>(
     kernel: &K,
     params: &SphParams,
@@ -94,23 +110,86 @@ pub fn compute_rates<K: Kernel>(
     force: &mut [DVec3],
     density_rate: &mut [f64],
 ) {
+    use rayon::prelude::*;
     let n = input.position.len();
-    force[..n].iter_mut().for_each(|f| *f = DVec3::ZERO);
-    density_rate[..n].iter_mut().for_each(|d| *d = 0.0);
     per_particle(
         params,
         input.density,
         &mut scratch.p_over_rho2,
         &mut scratch.sound,
     );
+    scratch.partials.resize_with(CHUNKS, Partial::default);
+    let rows = pairs.rows();
+    let (pr, cs) = (&scratch.p_over_rho2, &scratch.sound);
+    let chunk = |(k, part): (usize, &mut Partial)| {
+        part.force.clear();
+        part.force.resize(n, DVec3::ZERO);
+        part.density_rate.clear();
+        part.density_rate.resize(n, 0.0);
+        part.moment.clear();
+        part.moment.resize(n, 0.0);
+        let range = (k * rows / CHUNKS)..((k + 1) * rows / CHUNKS);
+        accumulate_rows(kernel, params, input, pairs, pr, cs, range, part);
+    };
+    // Small systems run the same chunks in order on this thread: handing work to the pool
+    // costs more than it saves below a few thousand particles. The arithmetic is identical.
+    if n < PARALLEL_MIN {
+        scratch.partials.iter_mut().enumerate().for_each(chunk);
+    } else {
+        scratch.partials.par_iter_mut().enumerate().for_each(chunk);
+    }
+    let parts = &scratch.partials;
     let mut moment = std::mem::take(&mut scratch.moment);
-    moment.clear();
     moment.resize(n, 0.0);
+    let reduce = |(i, ((f, d), m)): (usize, ((&mut DVec3, &mut f64), &mut f64))| {
+        let (mut fs, mut ds, mut ms) = (DVec3::ZERO, 0.0, 0.0);
+        for p in parts {
+            fs += p.force[i];
+            ds += p.density_rate[i];
+            ms += p.moment[i];
+        }
+        *f = fs;
+        *d = ds;
+        *m = if input.kind[i] != ParticleKind::Fluid || ms <= 0.0 {
+            1.0
+        } else {
+            ms
+        };
+    };
+    if n < PARALLEL_MIN {
+        force[..n]
+            .iter_mut()
+            .zip(density_rate[..n].iter_mut())
+            .zip(moment.iter_mut())
+            .enumerate()
+            .for_each(reduce);
+    } else {
+        force[..n]
+            .par_iter_mut()
+            .zip(density_rate[..n].par_iter_mut())
+            .zip(moment.par_iter_mut())
+            .enumerate()
+            .for_each(reduce);
+    }
+    scratch.moment = moment;
+}
+
+/// The pair sums of rows `range` into `out` (see the module documentation).
+#[allow(clippy::too_many_arguments)]
+fn accumulate_rows<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &PairList,
+    pr: &[f64],
+    cs: &[f64],
+    range: std::ops::Range<usize>,
+    out: &mut Partial,
+) {
     let h = kernel.support();
     let h2 = h * h;
     let eps_h2 = EPSILON * h2;
     let two_mu = 2.0 * params.viscosity;
-    let (pr, cs) = (&scratch.p_over_rho2, &scratch.sound);
     let vv = input.viscous_velocity;
     let (x, v, m, rho, kind) = (
         input.position,
@@ -120,15 +199,22 @@ pub fn compute_rates<K: Kernel>(
         input.kind,
     );
     let b = input.sim_box;
-    for row in 0..pairs.rows() {
+    let Partial {
+        force,
+        density_rate,
+        moment,
+    } = out;
+    for row in range {
         let (i, js) = pairs.row(row);
         let fluid_i = kind[i] == ParticleKind::Fluid;
         let (xi, vi, vvi, mi, rhoi, pri) = (x[i], v[i], vv[i], m[i], rho[i], pr[i]);
         let mut fi = DVec3::ZERO;
         let mut drho_i = 0.0;
+        let mut moment_i = 0.0;
         for &j in js {
             let j = j as usize;
-            if !fluid_i && kind[j] != ParticleKind::Fluid {
+            let fluid_j = kind[j] == ParticleKind::Fluid;
+            if !fluid_i && !fluid_j {
                 continue;
             }
             let d = b.min_image(xi - x[j]);
@@ -150,9 +236,9 @@ pub fn compute_rates<K: Kernel>(
             }
             let t = -(r * dw) * r2 / (r2 + eps_h2) / 3.0;
             if fluid_i {
-                moment[i] += m[j] / rho[j] * t;
+                moment_i += m[j] / rho[j] * t;
             }
-            if kind[j] == ParticleKind::Fluid {
+            if fluid_j {
                 moment[j] += mi / rhoi * t;
             }
             let mm = mi * m[j];
@@ -160,7 +246,7 @@ pub fn compute_rates<K: Kernel>(
             if two_mu > 0.0 {
                 let scale = match input.viscous_moment {
                     None => 1.0,
-                    Some(mom) => match (fluid_i, kind[j] == ParticleKind::Fluid) {
+                    Some(mom) => match (fluid_i, fluid_j) {
                         (true, true) => 2.0 / (mom[i] + mom[j]),
                         (true, false) => 1.0 / mom[i],
                         _ => 1.0 / mom[j],
@@ -173,13 +259,8 @@ pub fn compute_rates<K: Kernel>(
         }
         force[i] += fi;
         density_rate[i] += drho_i;
+        moment[i] += moment_i;
     }
-    for i in 0..n {
-        if kind[i] != ParticleKind::Fluid || moment[i] <= 0.0 {
-            moment[i] = 1.0;
-        }
-    }
-    scratch.moment = moment;
 }
 
 /// Summation density ρ_i = m_i W(0) + Σ_j m_j W_ij over the pairs with at least one fluid
