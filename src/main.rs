@@ -8,6 +8,7 @@ mod analyse;
 mod contact;
 mod dump;
 mod run;
+mod snapshot;
 
 use std::path::{Path, PathBuf};
 
@@ -38,6 +39,23 @@ enum Command {
         /// Stop once ⟨n⟩ has reached its steady state.
         #[arg(long)]
         until_steady: bool,
+        /// Threads for the step (default: all cores; results do not depend on it).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Test hook: exit right after this step without a summary, as if killed.
+        #[arg(long, hide = true)]
+        stop_after: Option<u64>,
+    },
+    /// Continue the run in DIR from its checkpoint.json (bit for bit as if unbroken).
+    Resume {
+        /// The run folder.
+        dir: PathBuf,
+        /// Threads for the step.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Test hook: exit right after this step without a summary.
+        #[arg(long, hide = true)]
+        stop_after: Option<u64>,
     },
     /// Quasi-static force–overlap curve of one pair of identical spheres, as CSV on stdout:
     /// `branch,overlap_m,force_n,contact_radius_m` (loading, then unloading through pull-off).
@@ -131,8 +149,25 @@ fn main() {
             out,
             set,
             until_steady,
-        } => load_scene(scene.as_deref(), &set)
-            .and_then(|s| run::run(&s, &out, &run::RunOptions { until_steady })),
+            threads,
+            stop_after,
+        } => set_threads(threads)
+            .and_then(|_| load_scene(scene.as_deref(), &set))
+            .and_then(|s| {
+                run::run(
+                    &s,
+                    &out,
+                    &run::RunOptions {
+                        until_steady,
+                        stop_after,
+                    },
+                )
+            }),
+        Command::Resume {
+            dir,
+            threads,
+            stop_after,
+        } => set_threads(threads).and_then(|_| run::resume(&dir, stop_after)),
         Command::Analyse {
             dump,
             frame,
@@ -145,6 +180,20 @@ fn main() {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
+}
+
+/// Sizes the global thread pool (`--threads`).
+fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(n) = threads {
+        if n == 0 {
+            anyhow::bail!("--threads = 0: must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("cannot size the thread pool")?;
+    }
+    Ok(())
 }
 
 /// Loads a scene file (or the embedded default) and applies `--set` overrides.

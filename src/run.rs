@@ -5,7 +5,11 @@
 //! - `timeseries.csv`: one row per sample, flushed as it is written, so a killed or failed run
 //!   keeps every row it had;
 //! - `summary.json`: the output contract's fields, written at the end — also when the run
-//!   fails, with `"status": "failed"` and the error.
+//!   fails, with `"status": "failed"` and the error;
+//! - `profile.csv` (with a fluid): the fluid x-velocity across the channel;
+//! - `snapshots/` when `output.snapshot_interval` is set: LAMMPS dumps and/or VTK files;
+//! - `checkpoint.json` when `output.checkpoint_interval` is set: the whole state, from which
+//!   `floc resume DIR` continues bit for bit (written atomically; the previous one is replaced).
 
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
@@ -17,12 +21,36 @@ use floc_analysis::{detect_steady, Steady, SteadyOptions};
 use floc_core::scene::End;
 use floc_core::Scene;
 use floc_coupling::{Sample, World};
+use serde::{Deserialize, Serialize};
 use serde_json::json;
+
+use crate::snapshot::{write_atomic, Snapshots};
 
 /// Options of one run beyond the scene.
 pub struct RunOptions {
     /// Stop once ⟨n⟩ is steady.
     pub until_steady: bool,
+    /// Test hook: exit abruptly (no summary) right after this step, as a killed run would.
+    pub stop_after: Option<u64>,
+}
+
+/// What the run loop carries from step to step besides the world (stored in checkpoints).
+#[derive(Serialize, Deserialize)]
+struct RunState {
+    total_steps: u64,
+    until_steady: bool,
+    series: Series,
+    profile: Profile,
+    mach_warned: bool,
+    frames: Vec<(f64, String)>,
+    wall_before: f64,
+}
+
+/// Checkpoint file layout.
+#[derive(Serialize, Deserialize)]
+struct CheckpointFile {
+    world: floc_coupling::WorldState,
+    run: RunState,
 }
 
 const TIMESERIES_HEADER: &str =
@@ -55,6 +83,7 @@ fn row(s: &Sample) -> String {
 }
 
 /// Time-averaged fluid x-velocity profile across the channel.
+#[derive(Serialize, Deserialize)]
 struct Profile {
     bins: Vec<(f64, usize)>,
     height: f64,
@@ -96,7 +125,7 @@ impl Profile {
 
 /// The series a run watches for its steady state: ⟨n⟩ with primaries, the mean fluid
 /// x-velocity without.
-#[derive(Default)]
+#[derive(Default, Serialize, Deserialize)]
 struct Series {
     times: Vec<f64>,
     n_means: Vec<f64>,
@@ -126,7 +155,7 @@ impl Series {
 pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     std::fs::write(out.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
-    let mut world = World::new(scene)?;
+    let world = World::new(scene)?;
     for w in &world.derived.warnings {
         eprintln!("warning: {w}");
     }
@@ -135,67 +164,176 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         End::Steps(n) => n,
         End::Time(t) => ((t / dt) - 1e-9).ceil().max(1.0) as u64,
     };
-    let sample_every = ((scene.output.sample_interval / dt).round() as u64).max(1);
-    let until_steady = opts.until_steady || scene.time.until_steady;
-
-    let ts_path = out.join("timeseries.csv");
-    let mut ts = BufWriter::new(File::create(&ts_path).context("cannot create timeseries.csv")?);
+    let mut state = RunState {
+        total_steps,
+        until_steady: opts.until_steady || scene.time.until_steady,
+        series: Series::default(),
+        profile: Profile::new(scene.output.profile_bins as usize, scene.domain.size[1]),
+        mach_warned: false,
+        frames: Vec::new(),
+        wall_before: 0.0,
+    };
+    let mut ts =
+        BufWriter::new(File::create(out.join("timeseries.csv")).context("cannot create timeseries.csv")?);
     writeln!(ts, "{TIMESERIES_HEADER}")?;
-    let mut series = Series::default();
-    let mut profile = Profile::new(scene.output.profile_bins as usize, scene.domain.size[1]);
+    let first = world.sample();
+    state.series.record(&first, &mut ts)?;
+    let mut snapshots = Snapshots::new_if(scene, out)?;
+    if let Some(s) = &mut snapshots {
+        s.write(&world)?;
+    }
+    drive(world, state, first, out, ts, snapshots, opts.stop_after)
+}
+
+/// `floc resume DIR`: continues the run in `dir` from its checkpoint.
+pub fn resume(dir: &Path, stop_after: Option<u64>) -> Result<()> {
+    let path = dir.join("checkpoint.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+    let cp: CheckpointFile = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "checkpoint {} is truncated, corrupt or not a floc checkpoint",
+            path.display()
+        )
+    })?;
+    let world =
+        World::from_state(cp.world).with_context(|| format!("cannot resume from {}", path.display()))?;
+    let step = world.step_count();
+    // Drop the samples written after the checkpoint (a killed run may have written some).
+    let ts_path = dir.join("timeseries.csv");
+    let old =
+        std::fs::read_to_string(&ts_path).with_context(|| format!("cannot read {}", ts_path.display()))?;
+    let mut kept = String::new();
+    for (k, line) in old.lines().enumerate() {
+        let row_step = line.split(',').nth(1).and_then(|v| v.parse::<u64>().ok());
+        if k == 0 || row_step.is_some_and(|s| s <= step) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    std::fs::write(&ts_path, kept)?;
+    let ts = BufWriter::new(std::fs::OpenOptions::new().append(true).open(&ts_path)?);
+    let snapshots = Snapshots::new_if(&world.scene, dir)?.map(|s| s.with_frames(cp.run.frames.clone()));
+    eprintln!(
+        "resuming {} at step {step} of {}",
+        dir.display(),
+        cp.run.total_steps
+    );
+    let last = world.sample();
+    drive(world, cp.run, last, dir, ts, snapshots, stop_after)
+}
+
+impl Snapshots {
+    /// The scene's snapshot writers, if it asks for snapshots.
+    fn new_if(scene: &Scene, out: &Path) -> Result<Option<Snapshots>> {
+        match scene.output.snapshot_interval {
+            Some(_) if scene.output.lammps_dump || scene.output.vtk => Ok(Some(Snapshots::new(
+                out,
+                scene.output.lammps_dump,
+                scene.output.vtk,
+            )?)),
+            _ => Ok(None),
+        }
+    }
+}
+
+fn every(interval: Option<f64>, dt: f64) -> Option<u64> {
+    interval.map(|i| ((i / dt).round() as u64).max(1))
+}
+
+/// The time loop with its observers, then the summary.
+fn drive(
+    mut world: World,
+    mut state: RunState,
+    mut last: Sample,
+    out: &Path,
+    mut ts: BufWriter<File>,
+    mut snapshots: Option<Snapshots>,
+    stop_after: Option<u64>,
+) -> Result<()> {
+    let scene = world.scene.clone();
+    let dt = world.dt();
+    let total_steps = state.total_steps;
+    let sample_every = ((scene.output.sample_interval / dt).round() as u64).max(1);
+    let snapshot_every = every(scene.output.snapshot_interval, dt);
+    let checkpoint_every = every(scene.output.checkpoint_interval, dt);
     // The profile averages the samples of the last fifth of the planned run.
     let profile_from = (0.8 * total_steps as f64) as u64;
-    let mut last = world.sample();
-    series.record(&last, &mut ts)?;
-
     let start = Instant::now();
-    let mut progress = Progress::new(total_steps);
+    let mut progress = Progress::new(total_steps, world.step_count());
     let mut failure = None;
     let mut steady: Option<Steady> = None;
-    let mut mach_warned = false;
     while world.step_count() < total_steps {
         if let Err(e) = world.step() {
             failure = Some(e.to_string());
             break;
         }
-        if world.step_count() % sample_every == 0 || world.step_count() == total_steps {
+        let step = world.step_count();
+        if step % sample_every == 0 || step == total_steps {
             last = world.sample();
-            series.record(&last, &mut ts)?;
+            state.series.record(&last, &mut ts)?;
             if let Some(f) = &last.fluid {
-                if f.max_mach > 0.1 && !mach_warned {
+                if f.max_mach > 0.1 && !state.mach_warned {
                     eprintln!(
-                        "warning: step {}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
-                        world.step_count(),
+                        "warning: step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
                         f.max_mach
                     );
-                    mach_warned = true;
+                    state.mach_warned = true;
                 }
             }
-            if world.sph.is_some() && world.step_count() >= profile_from {
-                profile.add(&world);
+            if world.sph.is_some() && step >= profile_from {
+                state.profile.add(&world);
             }
-            if until_steady {
-                steady = series.steady();
-                if steady.is_some() {
-                    break;
-                }
+            if state.until_steady {
+                steady = state.series.steady();
             }
         }
-        progress.tick(world.step_count(), world.time(), start.elapsed().as_secs_f64());
+        if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
+            if step % k == 0 || step == total_steps {
+                s.write(&world)?;
+            }
+        }
+        if let Some(k) = checkpoint_every {
+            if step % k == 0 {
+                ts.flush()?;
+                state.frames = snapshots.as_ref().map_or(Vec::new(), |s| s.frames().to_vec());
+                let wall = state.wall_before + start.elapsed().as_secs_f64();
+                let cp = CheckpointFile {
+                    world: world.state(),
+                    run: RunState {
+                        wall_before: wall,
+                        ..std::mem::replace(&mut state, placeholder())
+                    },
+                };
+                write_atomic(&out.join("checkpoint.json"), &serde_json::to_string(&cp)?)?;
+                state = RunState {
+                    wall_before: state.wall_before,
+                    ..cp.run
+                };
+            }
+        }
+        if stop_after == Some(step) {
+            ts.flush()?;
+            std::process::exit(3);
+        }
+        progress.tick(step, world.time(), start.elapsed().as_secs_f64());
+        if steady.is_some() {
+            break;
+        }
     }
     progress.finish();
     ts.flush()?;
     if world.sph.is_some() {
-        if profile.bins.iter().all(|b| b.1 == 0) {
+        if state.profile.bins.iter().all(|b| b.1 == 0) {
             // Stopped early (steady or failed): the profile of the last state.
-            profile.add(&world);
+            state.profile.add(&world);
         }
-        profile.write(&out.join("profile.csv"))?;
+        state.profile.write(&out.join("profile.csv"))?;
     }
     if steady.is_none() {
-        steady = series.steady();
+        steady = state.series.steady();
     }
-    let wall = start.elapsed().as_secs_f64();
+    let wall = state.wall_before + start.elapsed().as_secs_f64();
     let d = &world.derived;
     let steps = world.step_count();
     let summary = last.dem.as_ref().map(|s| &s.summary);
@@ -243,28 +381,42 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         })),
         "warnings": d.warnings,
     });
-    std::fs::write(
-        out.join("summary.json"),
-        serde_json::to_string_pretty(&doc)? + "\n",
-    )
-    .context("cannot write summary.json")?;
+    write_atomic(
+        &out.join("summary.json"),
+        &(serde_json::to_string_pretty(&doc)? + "\n"),
+    )?;
     match failure {
         Some(e) => anyhow::bail!("run failed: {e} (outputs so far kept in {})", out.display()),
         None => Ok(()),
     }
 }
 
+/// An empty run state, only to move the real one through a checkpoint.
+fn placeholder() -> RunState {
+    RunState {
+        total_steps: 0,
+        until_steady: false,
+        series: Series::default(),
+        profile: Profile::new(1, 1.0),
+        mach_warned: false,
+        frames: Vec::new(),
+        wall_before: 0.0,
+    }
+}
+
 /// Progress on stderr: a live line on a terminal, a plain line every 10 s otherwise.
 struct Progress {
     total: u64,
+    first: u64,
     terminal: bool,
     last_report: f64,
 }
 
 impl Progress {
-    fn new(total: u64) -> Self {
+    fn new(total: u64, first: u64) -> Self {
         Self {
             total,
+            first,
             terminal: std::io::stderr().is_terminal(),
             last_report: 0.0,
         }
@@ -277,16 +429,12 @@ impl Progress {
         }
         self.last_report = wall;
         let frac = step as f64 / self.total as f64;
-        let eta = if frac > 0.0 {
-            wall * (1.0 - frac) / frac
-        } else {
-            0.0
-        };
+        let rate = (step - self.first) as f64 / wall;
+        let eta = (self.total - step) as f64 / rate.max(1e-300);
         let line = format!(
-            "step {step}/{} ({:.1} %), t = {time:.4e} s, {:.0} steps/s, ETA {eta:.0} s",
+            "step {step}/{} ({:.1} %), t = {time:.4e} s, {rate:.0} steps/s, ETA {eta:.0} s",
             self.total,
             100.0 * frac,
-            step as f64 / wall
         );
         if self.terminal {
             eprint!("\r{line}   ");

@@ -22,10 +22,12 @@
 //! assert_eq!(world.step_count(), 10);
 //! ```
 
+mod checkpoint;
 mod dem;
 mod sph;
 mod world;
 
+pub use checkpoint::{DemState, SphState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
 pub use dem::{DemModule, DemSample};
 pub use sph::SphModule;
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

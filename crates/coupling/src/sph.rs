@@ -48,9 +48,9 @@ pub struct SphModule {
     wall_velocity: WallVelocity,
     v_viscous: Vec<DVec3>,
     viscosity_correction: bool,
-    moment: Vec<f64>,
+    pub(crate) moment: Vec<f64>,
     is_fluid: Vec<bool>,
-    v_est: Vec<DVec3>,
+    pub(crate) v_est: Vec<DVec3>,
     v_sum: Vec<DVec3>,
     scratch: SphScratch,
 }
@@ -103,6 +103,18 @@ impl SphModule {
             AnyKernel::Lucy(k) => k.support(),
             AnyKernel::Wendland(k) => k.support(),
         }
+    }
+
+    /// Rebuilds the pair list exactly as it was built at `reference` (a checkpoint).
+    pub(crate) fn rebuild_pairs_at(&mut self, b: &SimBox, reference: &[DVec3]) -> Result<(), NeighbourError> {
+        let h = self.support();
+        let is_fluid = &self.is_fluid;
+        self.pairs.build(
+            b,
+            reference,
+            h,
+            |i, j| if is_fluid[i] || is_fluid[j] { h } else { 0.0 },
+        )
     }
 
     /// SPH sums at the current positions: densities (summation or boundary extrapolation, if

@@ -16,6 +16,9 @@ pub enum WorldError {
     /// The neighbour search refuses the geometry.
     #[error("neighbour search: {0}")]
     Neighbour(#[from] NeighbourError),
+    /// A checkpoint that cannot be resumed.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
     /// The scene needs a module this build does not have yet.
     #[error("{0}")]
     Unsupported(String),
@@ -163,6 +166,12 @@ impl World {
             time: 0.0,
             step: 0,
         })
+    }
+
+    /// Sets the step counter (and the time) of a restored world.
+    pub(crate) fn set_step(&mut self, step: u64) {
+        self.step = step;
+        self.time = step as f64 * self.derived.dt;
     }
 
     /// Outer steps taken.

@@ -93,6 +93,12 @@ impl PairList {
         self.neighbours.is_empty()
     }
 
+    /// Positions at the last build (a checkpoint stores them, so that a resumed run rebuilds
+    /// the very same list).
+    pub fn reference_positions(&self) -> &[DVec3] {
+        &self.reference
+    }
+
     /// The cell list of the last build.
     pub fn cells(&self) -> &CellList {
         &self.cells

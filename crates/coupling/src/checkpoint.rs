@@ -1,0 +1,168 @@
+//! Checkpoints: every state that the next step reads, so that a resumed run equals an
+//! unbroken one bit for bit (positions, velocities, densities, angular velocities, forces and
+//! density rates of the last evaluation, the SPH velocity estimate and viscous moment, contact
+//! histories, and the positions at which each pair list was last built, so that the resumed
+//! run rebuilds the very same lists and sums in the same order).
+
+use floc_core::{DVec3, ParticleStore, Scene};
+use floc_dem_contact::{ContactHistory, ContactState, PairKey};
+use serde::{Deserialize, Serialize};
+
+use crate::world::{World, WorldError};
+
+/// Format tag of a checkpoint.
+pub const CHECKPOINT_FORMAT: &str = "floc-checkpoint";
+/// Version of the checkpoint layout.
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// DEM state beyond the particles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DemState {
+    /// Contact force on each primary, N.
+    pub force: Vec<DVec3>,
+    /// Contact torque on each primary, N·m.
+    pub torque: Vec<DVec3>,
+    /// SPH force held on each primary, N.
+    pub external_force: Vec<DVec3>,
+    /// Contact histories in key order.
+    pub history: Vec<(PairKey, ContactState)>,
+    /// Primary positions at the last pair-list build.
+    pub pair_reference: Vec<DVec3>,
+}
+
+/// SPH state beyond the particles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SphState {
+    /// SPH force on every particle, N.
+    pub force: Vec<DVec3>,
+    /// Density rate of every particle.
+    pub density_rate: Vec<f64>,
+    /// Velocity estimate of the fluid.
+    pub v_est: Vec<DVec3>,
+    /// Viscous moment of the last evaluation.
+    pub moment: Vec<f64>,
+    /// Positions at the last pair-list build.
+    pub pair_reference: Vec<DVec3>,
+}
+
+/// A whole world, serialisable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldState {
+    /// Always [`CHECKPOINT_FORMAT`].
+    pub format: String,
+    /// Always [`CHECKPOINT_VERSION`].
+    pub version: u32,
+    /// The scene.
+    pub scene: Scene,
+    /// Outer steps taken.
+    pub step: u64,
+    /// Particles.
+    pub particles: ParticleStore,
+    /// DEM state.
+    pub dem: Option<DemState>,
+    /// SPH state.
+    pub sph: Option<SphState>,
+}
+
+impl World {
+    /// The state a checkpoint stores.
+    pub fn state(&self) -> WorldState {
+        WorldState {
+            format: CHECKPOINT_FORMAT.into(),
+            version: CHECKPOINT_VERSION,
+            scene: self.scene.clone(),
+            step: self.step_count(),
+            particles: self.particles.clone(),
+            dem: self.dem.as_ref().map(|d| DemState {
+                force: d.force.clone(),
+                torque: d.torque.clone(),
+                external_force: d.external_force.clone(),
+                history: d.history.sorted(),
+                pair_reference: d.pairs.reference_positions().to_vec(),
+            }),
+            sph: self.sph.as_ref().map(|s| SphState {
+                force: s.force.clone(),
+                density_rate: s.density_rate.clone(),
+                v_est: s.v_est.clone(),
+                moment: s.moment.clone(),
+                pair_reference: s.pairs.reference_positions().to_vec(),
+            }),
+        }
+    }
+
+    /// A world from a checkpoint's state. Refuses a foreign or inconsistent state with an
+    /// error that says what does not fit.
+    pub fn from_state(state: WorldState) -> Result<World, WorldError> {
+        let bad = |m: String| WorldError::Checkpoint(m);
+        if state.format != CHECKPOINT_FORMAT {
+            return Err(bad(format!("not a floc checkpoint (format `{}`)", state.format)));
+        }
+        if state.version != CHECKPOINT_VERSION {
+            return Err(bad(format!(
+                "checkpoint version {} (this floc reads {CHECKPOINT_VERSION})",
+                state.version
+            )));
+        }
+        let mut world = World::new(&state.scene)?;
+        let n = world.particles.len();
+        if state.particles.len() != n
+            || !state.particles.is_consistent()
+            || state.particles.kind != world.particles.kind
+        {
+            return Err(bad(format!(
+                "the checkpoint holds {} particles that do not match its scene ({n})",
+                state.particles.len()
+            )));
+        }
+        world.particles = state.particles;
+        let b = world.derived.sim_box;
+        match (&mut world.dem, state.dem) {
+            (Some(dem), Some(s)) => {
+                let ns = dem.solids.len();
+                if [
+                    s.force.len(),
+                    s.torque.len(),
+                    s.external_force.len(),
+                    s.pair_reference.len(),
+                ]
+                .iter()
+                .any(|&l| l != ns)
+                {
+                    return Err(bad("DEM arrays do not match the primaries".into()));
+                }
+                dem.force = s.force;
+                dem.torque = s.torque;
+                dem.external_force = s.external_force;
+                dem.history = ContactHistory::from_sorted(&s.history);
+                let cutoff = dem.cutoff;
+                dem.pairs.build(&b, &s.pair_reference, cutoff, |_, _| cutoff)?;
+            }
+            (None, None) => {}
+            _ => return Err(bad("DEM state does not match the scene".into())),
+        }
+        match (&mut world.sph, state.sph) {
+            (Some(sph), Some(s)) => {
+                if [
+                    s.force.len(),
+                    s.density_rate.len(),
+                    s.v_est.len(),
+                    s.pair_reference.len(),
+                ]
+                .iter()
+                .any(|&l| l != n)
+                {
+                    return Err(bad("SPH arrays do not match the particles".into()));
+                }
+                sph.force = s.force;
+                sph.density_rate = s.density_rate;
+                sph.v_est = s.v_est;
+                sph.moment = s.moment;
+                sph.rebuild_pairs_at(&b, &s.pair_reference)?;
+            }
+            (None, None) => {}
+            _ => return Err(bad("SPH state does not match the scene".into())),
+        }
+        world.set_step(state.step);
+        Ok(world)
+    }
+}

@@ -1,0 +1,177 @@
+//! End-to-end: checkpoints, `floc resume`, snapshots, and a killed run's outputs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn floc(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(args)
+        .output()
+        .expect("floc runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("floc-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The reference cell with 60 sticky primaries, 600 steps, samples, snapshots and checkpoints.
+const SETTINGS: [&str; 14] = [
+    "--set",
+    "solids.amount=Count(60)",
+    "--set",
+    "solids.surface_energy=AdhesionNumber(6e-2)",
+    "--set",
+    "time.end=Steps(600)",
+    "--set",
+    "output.sample_interval=3e-5",
+    "--set",
+    "output.snapshot_interval=Some(3e-4)",
+    "--set",
+    "output.checkpoint_interval=Some(9e-4)",
+    "--set",
+    "output.vtk=true",
+];
+
+fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec!["run", "--out", out];
+    v.extend_from_slice(&SETTINGS);
+    v.extend_from_slice(extra);
+    v
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    // Wall-clock figures differ between any two runs.
+    v.as_object_mut().unwrap().remove("wall_time_s");
+    v.as_object_mut().unwrap().remove("particle_steps_per_s");
+    v
+}
+
+#[test]
+fn a_killed_and_resumed_run_equals_the_unbroken_one() {
+    let (a, b) = (tmp("unbroken"), tmp("broken"));
+    let (ok, err) = floc(&run_args(a.to_str().unwrap(), &[]));
+    assert!(ok, "{err}");
+    // The same run, "killed" right after step 350 (the last checkpoint was at step 298 or so).
+    let (ok, _) = floc(&run_args(b.to_str().unwrap(), &["--stop-after", "350"]));
+    assert!(!ok, "the hook exits like a killed run");
+    assert!(!b.join("summary.json").exists());
+    assert!(b.join("checkpoint.json").exists());
+    let (ok, err) = floc(&["resume", b.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let ts = |d: &Path| std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+    assert_eq!(ts(&a), ts(&b), "timeseries differ");
+    assert_eq!(summary(&a), summary(&b));
+    let dumps = |d: &Path| {
+        let mut v: Vec<_> = std::fs::read_dir(d.join("snapshots"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(dumps(&a), dumps(&b));
+    for name in dumps(&a) {
+        let (x, y) = (
+            std::fs::read(a.join("snapshots").join(&name)).unwrap(),
+            std::fs::read(b.join("snapshots").join(&name)).unwrap(),
+        );
+        assert!(x == y, "snapshot {name:?} differs");
+    }
+    assert_eq!(
+        std::fs::read_to_string(a.join("snapshots.pvd")).unwrap(),
+        std::fs::read_to_string(b.join("snapshots.pvd")).unwrap()
+    );
+}
+
+#[test]
+fn the_dump_reads_back_with_its_columns_and_counts() {
+    let a = tmp("dump");
+    let (ok, err) = floc(&run_args(a.to_str().unwrap(), &["--set", "time.end=Steps(100)"]));
+    assert!(ok, "{err}");
+    let dump = a.join("snapshots").join("dump.000000100.lammpstrj");
+    let text = std::fs::read_to_string(&dump).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "ITEM: TIMESTEP");
+    assert_eq!(lines[1], "100");
+    assert_eq!(
+        lines[3],
+        "882\n294\n60"
+            .lines()
+            .map(|n| n.parse::<usize>().unwrap())
+            .sum::<usize>()
+            .to_string()
+    );
+    assert_eq!(lines[4], "ITEM: BOX BOUNDS pp ff pp");
+    assert_eq!(lines[8], "ITEM: ATOMS id type x y z vx vy vz radius aggregate");
+    assert_eq!(lines.len(), 9 + 1236);
+    let solids = lines[9..]
+        .iter()
+        .filter(|l| l.split(' ').nth(1) == Some("3"))
+        .count();
+    assert_eq!(solids, 60);
+    // Any reader of the format — ours here — measures the primaries in it.
+    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(["analyse", dump.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["primaries"], 60);
+    let vtp = std::fs::read_to_string(a.join("snapshots").join("snap.000000100.vtp")).unwrap();
+    assert!(vtp.contains("NumberOfPoints=\"1236\"") && vtp.contains("Name=\"aggregate\""));
+}
+
+#[test]
+fn a_run_killed_mid_way_leaves_readable_outputs() {
+    let a = tmp("kill");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(run_args(
+            a.to_str().unwrap(),
+            &["--set", "time.end=Steps(1000000)"],
+        ))
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait for a checkpoint and a few samples, then kill without warning.
+    let t0 = std::time::Instant::now();
+    while !a.join("checkpoint.json").exists() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let ts = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    let cols = ts.lines().next().unwrap().split(',').count();
+    assert!(ts.lines().count() > 3);
+    for line in ts.lines() {
+        assert_eq!(line.split(',').count(), cols, "a torn row: {line}");
+    }
+    assert!(ts.ends_with('\n'));
+    // The checkpoint is whole, and the run resumes from it.
+    let cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("checkpoint.json")).unwrap()).unwrap();
+    assert_eq!(cp["world"]["format"], "floc-checkpoint");
+    let (ok, err) = floc(&[
+        "resume",
+        a.to_str().unwrap(),
+        "--stop-after",
+        &(cp["world"]["step"].as_u64().unwrap() + 5).to_string(),
+    ]);
+    assert!(!ok && !err.contains("error"), "{err}");
+    // A truncated checkpoint is refused with a clear message.
+    let text = std::fs::read_to_string(a.join("checkpoint.json")).unwrap();
+    std::fs::write(a.join("checkpoint.json"), &text[..text.len() / 2]).unwrap();
+    let (ok, err) = floc(&["resume", a.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("truncated, corrupt or not a floc checkpoint"),
+        "{err}"
+    );
+}
