@@ -19,7 +19,7 @@ use crate::derived::Derived;
 use crate::error::SceneError;
 use crate::particles::{Particle, ParticleKind, ParticleStore};
 use crate::rng::PortableRng;
-use crate::scene::{Placement, Scene};
+use crate::scene::{InitialFlow, Placement, Scene};
 
 /// Attempts per primary before placement gives up.
 pub const PLACEMENT_TRIES: usize = 20_000;
@@ -43,12 +43,19 @@ pub fn build_particles(scene: &Scene, derived: &Derived) -> Result<ParticleStore
             density: f.density,
         };
         let at = |i: u32, y: f64, k: u32| DVec3::new((i as f64 + 0.5) * dx, y, (k as f64 + 0.5) * dz);
+        let couette = f.initial == InitialFlow::Couette && scene.walls.is_some();
         for j in 0..ny {
             let y = (j as f64 + 0.5) * dy;
+            let u = if couette {
+                derived.top_velocity * y / scene.domain.size[1]
+            } else {
+                0.0
+            };
             for k in 0..nz {
                 for i in 0..nx {
                     store.push(Particle {
                         position: at(i, y, k),
+                        velocity: DVec3::new(u, 0.0, 0.0),
                         ..base
                     });
                 }
@@ -79,12 +86,24 @@ pub fn build_particles(scene: &Scene, derived: &Derived) -> Result<ParticleStore
             Placement::Random => {
                 let (x, mut rng) = place_solids(scene, derived)?;
                 // Random directions, uniform on the sphere, from the same stream after placement.
-                let v = (0..x.len())
-                    .map(|_| {
+                let couette = scene.walls.is_some()
+                    && scene
+                        .fluid
+                        .as_ref()
+                        .is_some_and(|f| f.initial == InitialFlow::Couette);
+                let h = scene.domain.size[1];
+                let v = x
+                    .iter()
+                    .map(|p| {
+                        let flow = if couette {
+                            DVec3::new(derived.top_velocity * p.y / h, 0.0, 0.0)
+                        } else {
+                            DVec3::ZERO
+                        };
                         let z = rng.uniform_in(-1.0, 1.0);
                         let phi = rng.uniform_in(0.0, 2.0 * PI);
                         let s = (1.0 - z * z).sqrt();
-                        DVec3::new(s * phi.cos(), s * phi.sin(), z) * so.initial_speed
+                        flow + DVec3::new(s * phi.cos(), s * phi.sin(), z) * so.initial_speed
                     })
                     .collect();
                 (x, v)

@@ -85,6 +85,18 @@ pub struct Fluid {
     pub spacing: f64,
     /// Body force per unit mass (e.g. a pressure gradient for Poiseuille flow), m/s².
     pub body_force: [f64; 3],
+    /// Initial flow of the fluid (and of randomly placed primaries).
+    pub initial: InitialFlow,
+}
+
+/// Initial velocity field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InitialFlow {
+    /// At rest (the reference study; Couette start-up).
+    Rest,
+    /// The steady Couette profile u = U y/H along x, skipping the start-up transient;
+    /// randomly placed primaries start with the local fluid velocity.
+    Couette,
 }
 
 impl Default for Fluid {
@@ -94,6 +106,7 @@ impl Default for Fluid {
             viscosity: 1.0e-3,
             spacing: 1.11e-5,
             body_force: [0.0; 3],
+            initial: InitialFlow::Rest,
         }
     }
 }

@@ -22,8 +22,8 @@ pub struct DemState {
     pub force: Vec<DVec3>,
     /// Contact torque on each primary, N·m.
     pub torque: Vec<DVec3>,
-    /// SPH force held on each primary, N.
-    pub external_force: Vec<DVec3>,
+    /// Solid–wall contact force of the last evaluation, N.
+    pub wall_force: DVec3,
     /// Contact histories in key order.
     pub history: Vec<(PairKey, ContactState)>,
     /// Primary positions at the last pair-list build.
@@ -56,6 +56,8 @@ pub struct WorldState {
     pub scene: Scene,
     /// Outer steps taken.
     pub step: u64,
+    /// Wall impulse so far, N·s.
+    pub wall_impulse: DVec3,
     /// Particles.
     pub particles: ParticleStore,
     /// DEM state.
@@ -72,11 +74,12 @@ impl World {
             version: CHECKPOINT_VERSION,
             scene: self.scene.clone(),
             step: self.step_count(),
+            wall_impulse: self.wall_impulse(),
             particles: self.particles.clone(),
             dem: self.dem.as_ref().map(|d| DemState {
                 force: d.force.clone(),
                 torque: d.torque.clone(),
-                external_force: d.external_force.clone(),
+                wall_force: d.wall_force,
                 history: d.history.sorted(),
                 pair_reference: d.pairs.reference_positions().to_vec(),
             }),
@@ -119,20 +122,15 @@ impl World {
         match (&mut world.dem, state.dem) {
             (Some(dem), Some(s)) => {
                 let ns = dem.solids.len();
-                if [
-                    s.force.len(),
-                    s.torque.len(),
-                    s.external_force.len(),
-                    s.pair_reference.len(),
-                ]
-                .iter()
-                .any(|&l| l != ns)
+                if [s.force.len(), s.torque.len(), s.pair_reference.len()]
+                    .iter()
+                    .any(|&l| l != ns)
                 {
                     return Err(bad("DEM arrays do not match the primaries".into()));
                 }
                 dem.force = s.force;
                 dem.torque = s.torque;
-                dem.external_force = s.external_force;
+                dem.wall_force = s.wall_force;
                 dem.history = ContactHistory::from_sorted(&s.history);
                 let cutoff = dem.cutoff;
                 dem.pairs.build(&b, &s.pair_reference, cutoff, |_, _| cutoff)?;
@@ -163,6 +161,7 @@ impl World {
             _ => return Err(bad("SPH state does not match the scene".into())),
         }
         world.set_step(state.step);
+        world.set_wall_impulse(state.wall_impulse);
         Ok(world)
     }
 }

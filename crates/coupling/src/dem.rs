@@ -41,8 +41,10 @@ pub struct DemModule {
     pub force: Vec<DVec3>,
     /// Contact torque on each primary, N·m.
     pub torque: Vec<DVec3>,
-    /// Force from other modules (SPH), held over the sub-steps, N.
-    pub external_force: Vec<DVec3>,
+    /// Impulse of the solid–wall contacts since it was last taken, N·s.
+    pub wall_impulse: DVec3,
+    /// Solid–wall contact force of the last evaluation (total), N.
+    pub wall_force: DVec3,
     /// Moment of inertia of each primary, kg·m².
     pub inertia: Vec<f64>,
     /// Whether primaries rotate.
@@ -135,7 +137,8 @@ impl DemModule {
             cutoff,
             force: vec![DVec3::ZERO; n],
             torque: vec![DVec3::ZERO; n],
-            external_force: vec![DVec3::ZERO; n],
+            wall_impulse: DVec3::ZERO,
+            wall_force: DVec3::ZERO,
             inertia,
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,
@@ -159,8 +162,10 @@ impl DemModule {
             force,
             torque,
             positions,
+            wall_force,
             ..
         } = self;
+        *wall_force = DVec3::ZERO;
         let solids: &[usize] = solids;
         positions.clear();
         positions.extend(solids.iter().map(|&i| p.position[i]));
@@ -209,6 +214,7 @@ impl DemModule {
                 if state.touching {
                     force[k] += f.force;
                     torque[k] += f.torque_i;
+                    *wall_force += f.force;
                 }
             }
         }
@@ -227,9 +233,10 @@ impl DemModule {
         Ok(())
     }
 
-    fn kick(&self, p: &mut ParticleStore, h: f64) {
+    fn kick(&mut self, p: &mut ParticleStore, h: f64) {
+        self.wall_impulse += self.wall_force * h;
         for (k, &i) in self.solids.iter().enumerate() {
-            p.velocity[i] += (self.force[k] + self.external_force[k]) * (h / p.mass[i]);
+            p.velocity[i] += self.force[k] * (h / p.mass[i]);
             if self.rotation {
                 p.angular_velocity[i] += self.torque[k] * (h / self.inertia[k]);
             }

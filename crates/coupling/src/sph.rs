@@ -50,6 +50,7 @@ pub struct SphModule {
     viscosity_correction: bool,
     pub(crate) moment: Vec<f64>,
     is_fluid: Vec<bool>,
+    has_solids: bool,
     pub(crate) v_est: Vec<DVec3>,
     v_sum: Vec<DVec3>,
     scratch: SphScratch,
@@ -89,6 +90,7 @@ impl SphModule {
             viscosity_correction: scene.sph.viscosity_correction,
             moment: Vec::new(),
             is_fluid: p.kind.iter().map(|&k| k == ParticleKind::Fluid).collect(),
+            has_solids: p.kind.contains(&ParticleKind::Solid),
             v_est: p.velocity.clone(),
             v_sum: Vec::with_capacity(n),
             scratch: SphScratch::default(),
@@ -161,7 +163,11 @@ impl SphModule {
             summation_density(k, &input, &self.pairs, &mut out);
             p.density = out;
         }
-        if self.wall_density == WallDensity::Extrapolated {
+        // Solids move through the liquid: integrating a continuity density for a point
+        // boundary particle that keeps meeting new fluid drifts without bound (measured: a
+        // sheared doublet's density passed 2 ρ0 within 5 000 steps). Their density is always
+        // Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`.
+        if self.has_solids || self.wall_density == WallDensity::Extrapolated {
             let mut rho = p.density.clone();
             let input = SphInput {
                 sim_box: b,
@@ -173,7 +179,8 @@ impl SphModule {
                 mass: &p.mass,
                 density: &p.density,
             };
-            extrapolate_boundary_density(k, &input, &self.pairs, self.params.rest_density, &mut rho);
+            let walls = self.wall_density == WallDensity::Extrapolated;
+            extrapolate_boundary_density(k, &input, &self.pairs, self.params.rest_density, walls, &mut rho);
             p.density = rho;
         }
         let mut input = SphInput {
@@ -217,7 +224,8 @@ impl SphModule {
         match (self.density_method, kind) {
             (DensityMethod::Summation, _) => false,
             (DensityMethod::Continuity, ParticleKind::Fluid) => true,
-            (DensityMethod::Continuity, _) => self.wall_density == WallDensity::Continuity,
+            (DensityMethod::Continuity, ParticleKind::Solid) => false,
+            (DensityMethod::Continuity, ParticleKind::Wall) => self.wall_density == WallDensity::Continuity,
         }
     }
 
@@ -251,6 +259,14 @@ impl SphModule {
                 p.density[i] += self.density_rate[i] * (0.5 * dt);
             }
         }
+    }
+
+    /// Total SPH force on the wall particles, N (minus the force the walls exert on the rest).
+    pub fn wall_force(&self, p: &ParticleStore) -> DVec3 {
+        (0..p.len())
+            .filter(|&i| p.kind[i] == ParticleKind::Wall)
+            .map(|i| self.force[i])
+            .sum()
     }
 
     /// Largest fluid speed divided by c0.

@@ -1,6 +1,6 @@
 //! The world of a run and its outer step.
 
-use floc_core::{build_particles, Derived, ParticleKind, ParticleStore, Scene, SceneError};
+use floc_core::{build_particles, DVec3, Derived, ParticleKind, ParticleStore, Scene, SceneError};
 use floc_neighbour::NeighbourError;
 use thiserror::Error;
 
@@ -130,6 +130,14 @@ pub struct World {
     pub sph: Option<SphModule>,
     time: f64,
     step: u64,
+    wall_impulse: DVec3,
+}
+
+/// Kicks the primaries with their SPH force over `h`.
+fn kick_solids(dem: &DemModule, sph: &SphModule, p: &mut ParticleStore, h: f64) {
+    for &i in &dem.solids {
+        p.velocity[i] += sph.force[i] * (h / p.mass[i]);
+    }
 }
 
 impl World {
@@ -147,16 +155,11 @@ impl World {
             Some(_) => Some(SphModule::new(scene, &derived, &mut particles)?),
             None => None,
         };
-        let mut dem = if particles.count(ParticleKind::Solid) > 0 {
+        let dem = if particles.count(ParticleKind::Solid) > 0 {
             Some(DemModule::new(scene, &derived, &particles)?)
         } else {
             None
         };
-        if let (Some(dem), Some(sph)) = (&mut dem, &sph) {
-            for (k, &i) in dem.solids.iter().enumerate() {
-                dem.external_force[k] = sph.force[i];
-            }
-        }
         Ok(World {
             scene: scene.clone(),
             derived,
@@ -165,6 +168,7 @@ impl World {
             sph,
             time: 0.0,
             step: 0,
+            wall_impulse: DVec3::ZERO,
         })
     }
 
@@ -172,6 +176,10 @@ impl World {
     pub(crate) fn set_step(&mut self, step: u64) {
         self.step = step;
         self.time = step as f64 * self.derived.dt;
+    }
+
+    pub(crate) fn set_wall_impulse(&mut self, j: DVec3) {
+        self.wall_impulse = j;
     }
 
     /// Outer steps taken.
@@ -189,15 +197,27 @@ impl World {
         self.derived.dt
     }
 
-    /// Advances one outer step: the SPH first half, the DEM sub-steps (with the SPH force on
-    /// the solids of the previous evaluation held fixed), the SPH forces, the SPH second half,
-    /// then the guards.
+    /// Advances one outer step, as a two-level (RESPA) velocity Verlet:
+    ///
+    /// ```text
+    /// fluid: SPH first half (kick Δt/2, drift)      solids: kick with their SPH force, Δt/2
+    /// solids: DEM sub-steps (contact forces only, each a velocity Verlet of Δt/n)
+    /// SPH forces at the new positions
+    /// fluid: SPH second half (kick Δt/2)            solids: kick with their new SPH force, Δt/2
+    /// ```
+    ///
+    /// Fluid and solids receive each fluid–solid pair force with the same weights, so the
+    /// momentum of fluid + solids changes only by the wall impulse. Then the guards.
     pub fn step(&mut self) -> Result<(), StepError> {
         let step = self.step + 1;
         let b = self.derived.sim_box;
         let dt = self.derived.dt;
         if let Some(sph) = &mut self.sph {
+            self.wall_impulse += sph.wall_force(&self.particles) * (-0.5 * dt);
             sph.first_half(&b, &mut self.particles, dt);
+            if let Some(dem) = &self.dem {
+                kick_solids(dem, sph, &mut self.particles, 0.5 * dt);
+            }
         }
         if let Some(dem) = &mut self.dem {
             let h = dem.substep;
@@ -205,20 +225,27 @@ impl World {
                 dem.substep_once(&b, &mut self.particles, h)
                     .map_err(|source| StepError::Neighbour { step, source })?;
             }
+            self.wall_impulse += std::mem::take(&mut dem.wall_impulse);
         }
         if let Some(sph) = &mut self.sph {
             sph.compute(&b, &mut self.particles)
                 .map_err(|source| StepError::Neighbour { step, source })?;
             sph.second_half(&mut self.particles, dt);
-            if let Some(dem) = &mut self.dem {
-                for (k, &i) in dem.solids.iter().enumerate() {
-                    dem.external_force[k] = sph.force[i];
-                }
+            if let Some(dem) = &self.dem {
+                kick_solids(dem, sph, &mut self.particles, 0.5 * dt);
             }
+            self.wall_impulse += sph.wall_force(&self.particles) * (-0.5 * dt);
         }
         self.step = step;
         self.time = step as f64 * self.derived.dt;
         self.guard()
+    }
+
+    /// Impulse that the walls have given fluid and solids since the start (SPH wall forces
+    /// and solid–wall contacts, as the integrator applied them), N·s. With no body force,
+    /// the momentum of fluid + solids changes by exactly this (verification case 10).
+    pub fn wall_impulse(&self) -> DVec3 {
+        self.wall_impulse
     }
 
     /// Stops on NaN or a primary outside the channel.

@@ -294,11 +294,14 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairLi
 /// Shepard extrapolation of the fluid density to the boundary particles (walls and solids):
 /// ρ_b = Σ_f m_f W_bf / Σ_f (m_f/ρ_f) W_bf, or ρ0 without fluid neighbours. Fluid densities
 /// in `density` are left as they are.
+///
+/// `walls` says whether wall particles are set too; solids always are.
 pub fn extrapolate_boundary_density<K: Kernel>(
     kernel: &K,
     input: &SphInput,
     pairs: &PairList,
     rest_density: f64,
+    walls: bool,
     density: &mut [f64],
 ) {
     let n = input.position.len();
@@ -330,7 +333,12 @@ pub fn extrapolate_boundary_density<K: Kernel>(
         }
     }
     for i in 0..n {
-        if input.kind[i] != ParticleKind::Fluid {
+        let set = match input.kind[i] {
+            ParticleKind::Fluid => false,
+            ParticleKind::Wall => walls,
+            ParticleKind::Solid => true,
+        };
+        if set {
             density[i] = if den[i] > 0.0 {
                 num[i] / den[i]
             } else {

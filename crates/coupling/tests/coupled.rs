@@ -1,0 +1,152 @@
+//! Coupled SPH–DEM checks (spec verification.md cases 10 and 12).
+
+use floc_core::scene::*;
+use floc_core::{DVec3, ParticleKind, Scene};
+use floc_coupling::World;
+
+const D: f64 = 6e-6;
+const H: f64 = 2e-4;
+
+fn momentum(w: &World) -> DVec3 {
+    let p = &w.particles;
+    (0..p.len())
+        .filter(|&i| p.kind[i] != ParticleKind::Wall)
+        .map(|i| p.velocity[i] * p.mass[i])
+        .sum()
+}
+
+#[test]
+fn fluid_and_solids_gain_exactly_the_wall_impulse() {
+    // The reference cell with 60 sticky primaries at Re = 50: SPH wall forces and solid–wall
+    // contacts are the only external forces.
+    let mut s = Scene::default();
+    s.solids.as_mut().unwrap().amount = Amount::Count(60);
+    s.solids.as_mut().unwrap().surface_energy = SurfaceEnergy::AdhesionNumber(6e-2);
+    s.walls.as_mut().unwrap().top = TopWall::Reynolds(50.0);
+    s.sph.sound_speed = SoundSpeed::MachFactor(10.0);
+    let mut w = World::new(&s).unwrap();
+    let p0 = momentum(&w);
+    let mut scale: f64 = 0.0;
+    for _ in 0..400 {
+        w.step().unwrap();
+        let p = &w.particles;
+        scale = scale.max((0..p.len()).map(|i| (p.velocity[i] * p.mass[i]).length()).sum());
+    }
+    let change = momentum(&w) - p0;
+    let j = w.wall_impulse();
+    eprintln!("momentum change {change:?}, wall impulse {j:?}, Σ|m v| {scale:e}");
+    assert!(j.length() > 1e-6 * scale, "the walls did work: {j:?}");
+    assert!(
+        (change - j).length() < 1e-11 * scale,
+        "imbalance {:?}",
+        change - j
+    );
+}
+
+/// Two primaries at mid-channel, offset in y by less than a diameter, the upper one behind:
+/// the steady shear carries the upper one onto the lower one.
+fn two_primaries(adhesion: AdhesionModel) -> Scene {
+    two_primaries_at(adhesion, 5.0, 6e-2)
+}
+
+fn two_primaries_at(adhesion: AdhesionModel, re: f64, ad: f64) -> Scene {
+    let u = re * 1e-3 / (1000.0 * H);
+    let (ya, yb) = (0.5 * H + 2e-6, 0.5 * H - 2e-6);
+    let z = 3.75e-5;
+    Scene {
+        name: "pair-in-shear".into(),
+        fluid: Some(Fluid {
+            initial: InitialFlow::Couette,
+            ..Fluid::default()
+        }),
+        walls: Some(Walls {
+            layers: None,
+            top: TopWall::Reynolds(re),
+        }),
+        solids: Some(Solids {
+            amount: Amount::Count(2),
+            adhesion,
+            // Measured: at Re = 5 a JKR doublet holds from Ad = 6e-2 (at Re = 1.5 from 6e-3);
+            // at Re = 50 it breaks even at Ad = 0.6 (see the note on the coupling issue).
+            surface_energy: SurfaceEnergy::AdhesionNumber(ad),
+            placement: Placement::Explicit(vec![
+                Primary {
+                    position: [1.5e-5, ya, z],
+                    velocity: [u * ya / H, 0.0, 0.0],
+                },
+                Primary {
+                    position: [3.5e-5, yb, z],
+                    velocity: [u * yb / H, 0.0, 0.0],
+                },
+            ]),
+            ..Solids::default()
+        }),
+        sph: Sph {
+            sound_speed: SoundSpeed::MachFactor(10.0),
+            ..Sph::default()
+        },
+        time: Time {
+            end: End::Steps(u64::MAX),
+            ..Time::default()
+        },
+        ..Scene::default()
+    }
+}
+
+/// Runs the pair for `t` seconds: (touched at some point, in contact at the end, x_upper − x_lower at the end).
+fn carry(adhesion: AdhesionModel, t: f64) -> (bool, bool, f64) {
+    let mut w = World::new(&two_primaries(adhesion)).unwrap();
+    let (a, b) = (
+        w.particles.indices_of(ParticleKind::Solid)[0],
+        w.particles.indices_of(ParticleKind::Solid)[1],
+    );
+    let mut touched = false;
+    while w.time() < t {
+        w.step().unwrap();
+        touched |= !w.dem.as_ref().unwrap().contact_pairs(&w.particles).is_empty();
+    }
+    let sep = w
+        .derived
+        .sim_box
+        .separation(w.particles.position[b], w.particles.position[a]);
+    let contact = !w.dem.as_ref().unwrap().contact_pairs(&w.particles).is_empty();
+    eprintln!("{adhesion:?}: touched {touched}, in contact at the end {contact}, separation {sep:?} (|r| = {:.3} d)", sep.length() / D);
+    (touched, contact, sep.x)
+}
+
+#[test]
+fn two_primaries_carried_together_stick_with_adhesion_and_pass_without() {
+    // Re = 5: relative speed γ̇ Δy = (U/H)·4 µm = 0.5 mm/s; they meet after ≈ 31 ms.
+    let t = 0.08;
+    let (touched, stuck, _) = carry(AdhesionModel::Jkr, t);
+    assert!(touched && stuck, "with adhesion the pair must stick");
+    let (touched, stuck, dx) = carry(AdhesionModel::Hertz, t);
+    assert!(touched, "the shear must bring them into contact");
+    assert!(!stuck, "without adhesion they must part again");
+    assert!(
+        dx > 0.0,
+        "the upper primary overtakes the lower one (x_upper − x_lower = {dx:e})"
+    );
+}
+
+#[test]
+#[ignore]
+fn explore_sticking() {
+    for (re, ad) in [(5.0, 0.6), (5.0, 6e-2), (1.5, 6e-2), (1.5, 6e-3), (50.0, 6.0)] {
+        let mut w = World::new(&two_primaries_at(AdhesionModel::Jkr, re, ad)).unwrap();
+        let gdot = re * 1e-3 / (1000.0 * H) / H;
+        let t = 10.0 * (2e-5 / (gdot * 4e-6));
+        let mut touched = false;
+        let mut first_touch = None;
+        while w.time() < t {
+            w.step().unwrap();
+            let c = !w.dem.as_ref().unwrap().contact_pairs(&w.particles).is_empty();
+            if c && !touched {
+                first_touch = Some(w.time());
+            }
+            touched |= c;
+        }
+        let c = !w.dem.as_ref().unwrap().contact_pairs(&w.particles).is_empty();
+        eprintln!("Re {re} Ad {ad}: touched {touched} at {first_touch:?}, contact at end ({t:.2e} s) {c}");
+    }
+}
