@@ -24,6 +24,8 @@ pub struct DemState {
     pub torque: Vec<DVec3>,
     /// Solid–wall contact force of the last evaluation, N.
     pub wall_force: DVec3,
+    /// Spin of each primary at the last fluid-torque evaluation, rad/s.
+    pub spin_at_evaluation: Vec<DVec3>,
     /// Contact histories in key order.
     pub history: Vec<(PairKey, ContactState)>,
     /// Primary positions at the last pair-list build.
@@ -41,6 +43,10 @@ pub struct SphState {
     pub v_est: Vec<DVec3>,
     /// Viscous moment of the last evaluation.
     pub moment: Vec<f64>,
+    /// Fluid torque on the solids of the last evaluation.
+    pub torque: Vec<DVec3>,
+    /// Its spin stiffness.
+    pub spin_stiffness: Vec<f64>,
     /// Positions at the last pair-list build.
     pub pair_reference: Vec<DVec3>,
 }
@@ -80,6 +86,7 @@ impl World {
                 force: d.force.clone(),
                 torque: d.torque.clone(),
                 wall_force: d.wall_force,
+                spin_at_evaluation: d.spin_at_evaluation.clone(),
                 history: d.history.sorted(),
                 pair_reference: d.pairs.reference_positions().to_vec(),
             }),
@@ -88,6 +95,8 @@ impl World {
                 density_rate: s.density_rate.clone(),
                 v_est: s.v_est.clone(),
                 moment: s.moment.clone(),
+                torque: s.torque().to_vec(),
+                spin_stiffness: s.spin_stiffness().to_vec(),
                 pair_reference: s.pairs.reference_positions().to_vec(),
             }),
         }
@@ -131,6 +140,7 @@ impl World {
                 dem.force = s.force;
                 dem.torque = s.torque;
                 dem.wall_force = s.wall_force;
+                dem.spin_at_evaluation = s.spin_at_evaluation;
                 dem.history = ContactHistory::from_sorted(&s.history);
                 let cutoff = dem.cutoff;
                 dem.pairs.build(&b, &s.pair_reference, cutoff, |_, _| cutoff)?;
@@ -155,6 +165,7 @@ impl World {
                 sph.density_rate = s.density_rate;
                 sph.v_est = s.v_est;
                 sph.moment = s.moment;
+                sph.set_torque(s.torque, s.spin_stiffness);
                 sph.rebuild_pairs_at(&b, &s.pair_reference)?;
             }
             (None, None) => {}

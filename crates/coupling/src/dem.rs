@@ -45,6 +45,8 @@ pub struct DemModule {
     pub wall_impulse: DVec3,
     /// Solid–wall contact force of the last evaluation (total), N.
     pub wall_force: DVec3,
+    /// Angular velocity of each primary when the fluid torque was last evaluated, rad/s.
+    pub spin_at_evaluation: Vec<DVec3>,
     /// Moment of inertia of each primary, kg·m².
     pub inertia: Vec<f64>,
     /// Whether primaries rotate.
@@ -69,6 +71,16 @@ pub struct DemSample {
     pub rotational_energy: f64,
     /// Solid–solid contacts.
     pub contacts: usize,
+}
+
+fn solids_spin(p: &ParticleStore, n: usize) -> Vec<DVec3> {
+    let s: Vec<DVec3> = p
+        .indices_of(ParticleKind::Solid)
+        .into_iter()
+        .map(|i| p.angular_velocity[i])
+        .collect();
+    debug_assert_eq!(s.len(), n);
+    s
 }
 
 impl DemModule {
@@ -139,6 +151,7 @@ impl DemModule {
             torque: vec![DVec3::ZERO; n],
             wall_impulse: DVec3::ZERO,
             wall_force: DVec3::ZERO,
+            spin_at_evaluation: solids_spin(particles, n),
             inertia,
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,

@@ -51,6 +51,7 @@ pub struct SphModule {
     pub(crate) moment: Vec<f64>,
     is_fluid: Vec<bool>,
     has_solids: bool,
+    solid_spin: bool,
     pub(crate) v_est: Vec<DVec3>,
     v_sum: Vec<DVec3>,
     scratch: SphScratch,
@@ -91,6 +92,7 @@ impl SphModule {
             moment: Vec::new(),
             is_fluid: p.kind.iter().map(|&k| k == ParticleKind::Fluid).collect(),
             has_solids: p.kind.contains(&ParticleKind::Solid),
+            solid_spin: scene.dem.rotation && p.kind.contains(&ParticleKind::Solid),
             v_est: p.velocity.clone(),
             v_sum: Vec::with_capacity(n),
             scratch: SphScratch::default(),
@@ -157,6 +159,7 @@ impl SphModule {
                 velocity: v,
                 viscous_velocity: v,
                 viscous_moment: None,
+                solid_spin: None,
                 mass: &p.mass,
                 density: &p.density,
             };
@@ -176,6 +179,7 @@ impl SphModule {
                 velocity: v,
                 viscous_velocity: v,
                 viscous_moment: None,
+                solid_spin: None,
                 mass: &p.mass,
                 density: &p.density,
             };
@@ -190,12 +194,16 @@ impl SphModule {
             velocity: v,
             viscous_velocity: v,
             viscous_moment: None,
+            solid_spin: None,
             mass: &p.mass,
             density: &p.density,
         };
         if self.wall_velocity == WallVelocity::Extrapolated {
             extrapolate_wall_velocity(k, &input, &self.pairs, &mut self.v_viscous);
             input.viscous_velocity = &self.v_viscous;
+        }
+        if self.solid_spin {
+            input.solid_spin = Some((&p.radius, &p.angular_velocity));
         }
         if self.viscosity_correction && self.params.viscosity > 0.0 {
             // M of the previous evaluation (accumulated in its pair loop), one step old: it
@@ -259,6 +267,21 @@ impl SphModule {
                 p.density[i] += self.density_rate[i] * (0.5 * dt);
             }
         }
+    }
+
+    /// Torque of the fluid on every particle (non-zero on rotating solids only), N·m.
+    pub fn torque(&self) -> &[DVec3] {
+        &self.scratch.torque
+    }
+
+    /// Spin stiffness K of the fluid torque on every solid (see `floc_sph::SphScratch`), N·m·s.
+    pub fn spin_stiffness(&self) -> &[f64] {
+        &self.scratch.spin_stiffness
+    }
+
+    pub(crate) fn set_torque(&mut self, torque: Vec<DVec3>, stiffness: Vec<f64>) {
+        self.scratch.torque = torque;
+        self.scratch.spin_stiffness = stiffness;
     }
 
     /// Total SPH force on the wall particles, N (minus the force the walls exert on the rest).

@@ -133,10 +133,21 @@ pub struct World {
     wall_impulse: DVec3,
 }
 
-/// Kicks the primaries with their SPH force over `h`.
-fn kick_solids(dem: &DemModule, sph: &SphModule, p: &mut ParticleStore, h: f64) {
-    for &i in &dem.solids {
+/// Kicks the primaries with their SPH force and torque over `h`.
+///
+/// The fluid torque is a relaxation T = −K (ω_eval − ω_f) towards the fluid's rotation ω_f,
+/// with I/K (≈ 1e-7 s for a 6 µm sphere) far below any SPH step: an explicit kick would blow
+/// up, so the spin is advanced exactly for that linear relaxation,
+/// ω ← ω_f + (ω − ω_f) e^{−K h / I}, ω_f = ω_eval + T/K.
+fn kick_solids(dem: &DemModule, sph: &SphModule, p: &mut ParticleStore, h: f64, omega_eval: &[DVec3]) {
+    let (torque, stiffness) = (sph.torque(), sph.spin_stiffness());
+    for (k, &i) in dem.solids.iter().enumerate() {
         p.velocity[i] += sph.force[i] * (h / p.mass[i]);
+        if dem.rotation && !torque.is_empty() && stiffness[i] > 0.0 {
+            let target = omega_eval[k] + torque[i] / stiffness[i];
+            let decay = (-stiffness[i] * h / dem.inertia[k]).exp();
+            p.angular_velocity[i] = target + (p.angular_velocity[i] - target) * decay;
+        }
     }
 }
 
@@ -215,8 +226,8 @@ impl World {
         if let Some(sph) = &mut self.sph {
             self.wall_impulse += sph.wall_force(&self.particles) * (-0.5 * dt);
             sph.first_half(&b, &mut self.particles, dt);
-            if let Some(dem) = &self.dem {
-                kick_solids(dem, sph, &mut self.particles, 0.5 * dt);
+            if let Some(dem) = &mut self.dem {
+                kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
             }
         }
         if let Some(dem) = &mut self.dem {
@@ -231,8 +242,14 @@ impl World {
             sph.compute(&b, &mut self.particles)
                 .map_err(|source| StepError::Neighbour { step, source })?;
             sph.second_half(&mut self.particles, dt);
-            if let Some(dem) = &self.dem {
-                kick_solids(dem, sph, &mut self.particles, 0.5 * dt);
+            if let Some(dem) = &mut self.dem {
+                // The torque just evaluated used the spin of this moment.
+                dem.spin_at_evaluation = dem
+                    .solids
+                    .iter()
+                    .map(|&i| self.particles.angular_velocity[i])
+                    .collect();
+                kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
             }
             self.wall_impulse += sph.wall_force(&self.particles) * (-0.5 * dt);
         }

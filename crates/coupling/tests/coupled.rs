@@ -150,3 +150,72 @@ fn explore_sticking() {
         eprintln!("Re {re} Ad {ad}: touched {touched} at {first_touch:?}, contact at end ({t:.2e} s) {c}");
     }
 }
+
+#[test]
+fn a_lone_primary_follows_the_shear_and_spins_at_half_the_shear_rate() {
+    // Verification case 11: one neutrally buoyant primary, started at rest at y = 0.6 H in
+    // steady Couette flow (Re = 5), relaxes to the local fluid velocity U y/H and spins at
+    // ω_z = −γ̇/2 (the vorticity of simple shear is −γ̇).
+    let re = 5.0;
+    let u = re * 1e-3 / (1000.0 * H);
+    let gdot = u / H;
+    let y0 = 0.6 * H;
+    let scene = Scene {
+        name: "lone-primary".into(),
+        fluid: Some(Fluid {
+            initial: InitialFlow::Couette,
+            ..Fluid::default()
+        }),
+        walls: Some(Walls {
+            layers: None,
+            top: TopWall::Reynolds(re),
+        }),
+        solids: Some(Solids {
+            amount: Amount::Count(1),
+            placement: Placement::Explicit(vec![Primary {
+                position: [3e-5, y0, 3e-5],
+                velocity: [0.0; 3],
+            }]),
+            ..Solids::default()
+        }),
+        sph: Sph {
+            sound_speed: SoundSpeed::MachFactor(10.0),
+            ..Sph::default()
+        },
+        time: Time {
+            end: End::Steps(u64::MAX),
+            ..Time::default()
+        },
+        ..Scene::default()
+    };
+    let mut w = World::new(&scene).unwrap();
+    let s = w.particles.indices_of(ParticleKind::Solid)[0];
+    let (mut sum_slip, mut sum_w, mut n) = (0.0, 0.0, 0.0);
+    while w.time() < 0.02 {
+        w.step().unwrap();
+        if w.time() > 0.01 {
+            let p = &w.particles;
+            sum_slip += p.velocity[s].x - u * p.position[s].y / H;
+            sum_w += p.angular_velocity[s].z;
+            n += 1.0;
+        }
+    }
+    let (slip, spin) = (sum_slip / n, sum_w / n);
+    let y = w.particles.position[s].y;
+    eprintln!(
+        "lone primary at y = {:.3} H: velocity error {:.3e} m/s ({:.2} % of the local {:.3e}), spin {:.4e} rad/s vs −γ̇/2 = {:.4e} ({:.1} %)",
+        y / H,
+        slip,
+        100.0 * slip / (u * y / H),
+        u * y / H,
+        spin,
+        -gdot / 2.0,
+        100.0 * (spin / (-gdot / 2.0) - 1.0)
+    );
+    assert!(slip.abs() < 0.05 * u * y / H, "velocity error {slip:e}");
+    assert!(
+        (spin / (-gdot / 2.0) - 1.0).abs() < 0.25,
+        "spin {spin:e} vs {:e}",
+        -gdot / 2.0
+    );
+}

@@ -55,6 +55,11 @@ pub struct SphInput<'a> {
     /// Per-particle normalisation of the Morris term (see [`viscous_moment`]); `None` = the
     /// plain Morris form.
     pub viscous_moment: Option<&'a [f64]>,
+    /// Radii and angular velocities of the particles, for the no-slip of rotating solids:
+    /// in a fluid–solid pair the viscous term sees the solid's rigid-body velocity at the
+    /// fluid particle, v_s + ω_s × (x_f − x_s), and the solid feels the torque R_s r̂ × F of
+    /// the pair force acting on its surface. `None`: solids are non-rotating points.
+    pub solid_spin: Option<(&'a [f64], &'a [DVec3])>,
     /// Masses, kg.
     pub mass: &'a [f64],
     /// Densities, kg/m³.
@@ -85,6 +90,8 @@ struct Partial {
     force: Vec<DVec3>,
     density_rate: Vec<f64>,
     moment: Vec<f64>,
+    torque: Vec<DVec3>,
+    spin_stiffness: Vec<f64>,
 }
 
 /// Scratch space of [`compute_rates`], and the viscous moment M (see [`viscous_moment`]) of
@@ -96,6 +103,13 @@ pub struct SphScratch {
     partials: Vec<Partial>,
     /// M of every particle at the positions of the last [`compute_rates`] call.
     pub moment: Vec<f64>,
+    /// Torque of the fluid on every solid of the last call (zero elsewhere, and without
+    /// [`SphInput::solid_spin`]), N·m.
+    pub torque: Vec<DVec3>,
+    /// d|T|/d|ω| of that torque, N·m·s (isotropic part of −∂T/∂ω): the fluid relaxes a
+    /// solid's spin with the time I/K, far below the step for micron spheres, so the
+    /// integrator must treat it implicitly.
+    pub spin_stiffness: Vec<f64>,
 }
 
 /// Forces (N) and density rates (kg/(m³·s)) of every particle from the pairs of `pairs`
@@ -128,6 +142,10 @@ pub fn compute_rates<K: Kernel>(
         part.density_rate.resize(n, 0.0);
         part.moment.clear();
         part.moment.resize(n, 0.0);
+        part.torque.clear();
+        part.torque.resize(n, DVec3::ZERO);
+        part.spin_stiffness.clear();
+        part.spin_stiffness.resize(n, 0.0);
         let range = (k * rows / CHUNKS)..((k + 1) * rows / CHUNKS);
         accumulate_rows(kernel, params, input, pairs, pr, cs, range, part);
     };
@@ -172,6 +190,22 @@ pub fn compute_rates<K: Kernel>(
             .for_each(reduce);
     }
     scratch.moment = moment;
+    let mut torque = std::mem::take(&mut scratch.torque);
+    torque.clear();
+    torque.resize(n, DVec3::ZERO);
+    let mut stiffness = std::mem::take(&mut scratch.spin_stiffness);
+    stiffness.clear();
+    stiffness.resize(n, 0.0);
+    if input.solid_spin.is_some() {
+        for i in 0..n {
+            if input.kind[i] == ParticleKind::Solid {
+                torque[i] = parts.iter().map(|p| p.torque[i]).sum();
+                stiffness[i] = parts.iter().map(|p| p.spin_stiffness[i]).sum();
+            }
+        }
+    }
+    scratch.torque = torque;
+    scratch.spin_stiffness = stiffness;
 }
 
 /// The pair sums of rows `range` into `out` (see the module documentation).
@@ -203,6 +237,8 @@ fn accumulate_rows<K: Kernel>(
         force,
         density_rate,
         moment,
+        torque,
+        spin_stiffness,
     } = out;
     for row in range {
         let (i, js) = pairs.row(row);
@@ -243,6 +279,13 @@ fn accumulate_rows<K: Kernel>(
             }
             let mm = mi * m[j];
             let mut f = grad * (-mm * pij);
+            // A rotating solid: its rigid-body velocity at the fluid particle (d = x_i − x_j).
+            let spin = match input.solid_spin {
+                Some((_, omega)) if kind[i] == ParticleKind::Solid => omega[i].cross(-d),
+                Some((_, omega)) if kind[j] == ParticleKind::Solid => -omega[j].cross(d),
+                _ => DVec3::ZERO,
+            };
+            let mut visc_coeff = 0.0;
             if two_mu > 0.0 {
                 let scale = match input.viscous_moment {
                     None => 1.0,
@@ -252,7 +295,19 @@ fn accumulate_rows<K: Kernel>(
                         _ => 1.0 / mom[j],
                     },
                 };
-                f += (vvi - vv[j]) * (scale * mm * two_mu / (rhoi * rho[j]) * (r * dw) / (r2 + eps_h2));
+                visc_coeff = scale * mm * two_mu / (rhoi * rho[j]) * (r * dw) / (r2 + eps_h2);
+                f += (vvi - vv[j] + spin) * visc_coeff;
+            }
+            if let Some((radius, _)) = input.solid_spin {
+                // Pair force on the solid acting at its surface, towards the fluid particle.
+                // −∂T/∂ω = |c| R r (1 − r̂r̂): its isotropic part (2/3)|c| R r.
+                if kind[i] == ParticleKind::Solid {
+                    torque[i] += (-d * (radius[i] / r)).cross(f);
+                    spin_stiffness[i] += visc_coeff.abs() * radius[i] * r * (2.0 / 3.0);
+                } else if kind[j] == ParticleKind::Solid {
+                    torque[j] += (d * (radius[j] / r)).cross(-f);
+                    spin_stiffness[j] += visc_coeff.abs() * radius[j] * r * (2.0 / 3.0);
+                }
             }
             fi += f;
             force[j] -= f;

@@ -87,7 +87,7 @@ proptest! {
         pairs.build(&b, &x, h, |_, _| h).unwrap();
         let params = SphParams { rest_density: 1000.0, sound_speed: 10.0, viscosity: 1e-3, beta: 0.5 };
         let run = |v: &[DVec3]| {
-            let input = SphInput { sim_box: &b, kind: &kind, position: &x, velocity: v, viscous_velocity: v, viscous_moment: None, mass: &m, density: &rho };
+            let input = SphInput { sim_box: &b, kind: &kind, position: &x, velocity: v, viscous_velocity: v, viscous_moment: None, solid_spin: None, mass: &m, density: &rho };
             let mut f = vec![DVec3::ZERO; x.len()];
             let mut d = vec![0.0; x.len()];
             let mut s = SphScratch::default();
