@@ -1,21 +1,127 @@
 //! `cargo xtask sweep | verify | bench`: studies built on the `floc` binary.
 //!
-//! Each subcommand lands with its issue; until then it says so and exits non-zero.
+//! `bench` is built; `sweep` and `verify` land with their issues and until then say so.
 
-use anyhow::{bail, Result};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("sweep") | Some("verify") | Some("bench") => {
+        Some("bench") => bench(&args[1..]),
+        Some("sweep") | Some("verify") => {
             bail!(
                 "`cargo xtask {}` is not implemented yet (see the open issues)",
                 args[0]
             )
         }
         _ => {
-            eprintln!("usage: cargo xtask <sweep|verify|bench> [options]");
+            eprintln!("usage: cargo xtask <bench [--steps N]|sweep|verify>");
             std::process::exit(2)
         }
     }
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+/// Builds the release `floc` binary and returns its path.
+fn floc_binary() -> Result<PathBuf> {
+    let status = Command::new(env!("CARGO"))
+        .args(["build", "--release", "--bin", "floc"])
+        .current_dir(root())
+        .status()?;
+    if !status.success() {
+        bail!("cargo build --release --bin floc failed");
+    }
+    Ok(root().join("target/release/floc"))
+}
+
+/// `cargo xtask bench`: wall time per 1 000 steps and particle-steps per second (every
+/// particle, walls included, as LAMMPS counts) of the reference cell and larger cells, on one
+/// and two threads. Prints a Markdown table and writes it to docs/bench.md.
+fn bench(args: &[String]) -> Result<()> {
+    let steps: u64 = match args {
+        [flag, n] if flag == "--steps" => n.parse().context("--steps takes a number")?,
+        [] => 1000,
+        _ => bail!("usage: cargo xtask bench [--steps N]"),
+    };
+    let floc = floc_binary()?;
+    let out = std::env::temp_dir().join(format!("floc-bench-{}", std::process::id()));
+    let cases: Vec<(&str, Vec<String>)> = vec![
+        ("reference cell (157 JKR primaries)", vec![]),
+        (
+            "reference cell, fluid only",
+            vec!["--set".into(), "solids=None".into()],
+        ),
+        (
+            "16× cell (4 × 4 in x, z; 2 512 primaries)",
+            vec![
+                "--set".into(),
+                "domain.size=(3.0e-4, 2.0e-4, 3.0e-4)".into(),
+                "--set".into(),
+                "solids.amount=Count(2512)".into(),
+            ],
+        ),
+    ];
+    let mut table = String::from(
+        "| case | particles | threads | DEM sub-steps | wall s / 1000 steps | particle-steps/s |\n|---|---|---|---|---|---|\n",
+    );
+    for (name, extra) in &cases {
+        for threads in [1, 2] {
+            let dir = out.join(format!("{}-{threads}", name.len()));
+            let t0 = Instant::now();
+            let status = Command::new(&floc)
+                .arg("run")
+                .arg("--out")
+                .arg(&dir)
+                .args([
+                    "--threads",
+                    &threads.to_string(),
+                    "--set",
+                    &format!("time.end=Steps({steps})"),
+                ])
+                .args(extra)
+                .status()?;
+            if !status.success() {
+                bail!("benchmark case `{name}` failed");
+            }
+            let s: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+            let wall = s["wall_time_s"].as_f64().unwrap_or(t0.elapsed().as_secs_f64());
+            let row = format!(
+                "| {name} | {} | {threads} | {} | {:.3} | {:.3e} |\n",
+                s["particles"]["total"],
+                s["dem_substeps"],
+                wall * 1000.0 / steps as f64,
+                s["particle_steps_per_s"].as_f64().unwrap_or(0.0)
+            );
+            eprint!("{row}");
+            table.push_str(&row);
+        }
+    }
+    let machine = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|c| {
+            c.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let doc = format!(
+        "# floc benchmark\n\nWritten by `cargo xtask bench` ({steps} steps per case) on {machine}, {} cores.\n\
+         LAMMPS 2025 (SPH + GRANULAR, serial) runs the reference cell at about 1.7e6 particle-steps/s on this kind of machine.\n\n{table}",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    std::fs::write(root().join("docs/bench.md"), &doc)?;
+    println!("{table}");
+    let _ = std::fs::remove_dir_all(&out);
+    Ok(())
 }

@@ -133,7 +133,9 @@ impl DemModule {
             law.jkr_reference = Some(JkrScale::new(law.e_eff, rmax / 2.0, law.gamma));
         }
         let cutoff = 2.0 * rmax + law.reach(rmax / 2.0);
-        let skin = 0.1 * rmax;
+        // Primaries move ~U Δt per step; a skin of half a radius keeps rebuilds to one in
+        // several sub-steps.
+        let skin = 0.5 * rmax;
         let inertia = solids
             .iter()
             .map(|&i| 0.4 * particles.mass[i] * particles.radius[i].powi(2))

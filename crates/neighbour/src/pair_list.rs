@@ -200,12 +200,16 @@ impl PairList {
             for cy in 0..dims[1] {
                 for cx in 0..dims[0] {
                     let c = cx + dims[0] * (cy + dims[1] * cz);
-                    self.cells
-                        .stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
                     let (start, end) = (
                         self.cells.cell_start[c] as usize,
                         self.cells.cell_start[c + 1] as usize,
                     );
+                    if start == end {
+                        // Sparse systems (DEM primaries) leave most cells empty.
+                        continue;
+                    }
+                    self.cells
+                        .stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
                     for k in start..end {
                         let i = self.cells.sorted[k] as usize;
                         let xi = self.sorted_positions[k];

@@ -374,6 +374,10 @@ pub fn extrapolate_boundary_density<K: Kernel>(
             if fi == fj {
                 continue;
             }
+            let boundary = if fi { j } else { i };
+            if input.kind[boundary] == ParticleKind::Wall && !walls {
+                continue;
+            }
             let r2 = input
                 .sim_box
                 .min_image(input.position[i] - input.position[j])
