@@ -39,7 +39,8 @@ fn bench(c: &mut Criterion) {
         let mut states = vec![
             ContactState {
                 touching: true,
-                xi: DVec3::new(1e-10, 0.0, 0.0)
+                xi: DVec3::new(1e-10, 0.0, 0.0),
+                contact_radius: 0.0
             };
             cases.len()
         ];

@@ -14,6 +14,10 @@ pub struct ContactState {
     pub touching: bool,
     /// Accumulated tangential displacement ξ, m, in the contact plane.
     pub xi: DVec3,
+    /// Contact radius at the last evaluation, m (0 before the first): the JKR law starts its
+    /// Newton iteration from it.
+    #[serde(default)]
+    pub contact_radius: f64,
 }
 
 /// Key of a contact: (smaller id, larger id) for a pair of particles, or (id, WALL_BASE + k)

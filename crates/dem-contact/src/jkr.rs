@@ -124,3 +124,27 @@ pub fn jkr_pull_off_force(gamma: f64, r_eff: f64) -> f64 {
 pub fn jkr_zero_force_radius(e_eff: f64, r_eff: f64, gamma: f64) -> f64 {
     (9.0 * PI * gamma * r_eff * r_eff / e_eff).cbrt()
 }
+
+/// Scaled JKR contact radius A(Δ) by Newton's method from a nearby radius `a_start` (> 0),
+/// iterating on s = √A, for which the relation s⁴ − 2s = Δ needs no square root:
+/// s ← s − (s⁴ − 2s − Δ)/(4s³ − 2). On the stable branch (s ≥ (3/2)^{1/3} > 2^{−1/3}) the
+/// iteration converges quadratically. Returns `None` when it has not converged to round-off
+/// within four steps (the caller then uses the closed form).
+#[inline]
+pub fn jkr_scaled_radius_from(d: f64, a_start: f64) -> Option<f64> {
+    let mut s = a_start.sqrt();
+    for _ in 0..4 {
+        let s3 = s * s * s;
+        let g = s3 * s - 2.0 * s - d;
+        let dg = 4.0 * s3 - 2.0;
+        if dg <= 0.0 {
+            return None;
+        }
+        let step = g / dg;
+        s -= step;
+        if step.abs() <= 1e-15 * s {
+            return Some(s * s);
+        }
+    }
+    None
+}

@@ -21,6 +21,7 @@ use crate::hertz::{hertz_contact_radius, hertz_force};
 use crate::history::ContactState;
 use crate::jkr::{
     jkr_critical_overlap, jkr_force_from_radius, jkr_length, jkr_pull_off_force, jkr_scaled_radius,
+    jkr_scaled_radius_from,
 };
 
 /// Normal contact model.
@@ -186,6 +187,36 @@ impl ContactLaw {
         }
     }
 
+    /// [`normal_contact`](Self::normal_contact) for a pair with history: the JKR contact
+    /// radius is found by Newton's method from the previous one (`state.contact_radius`),
+    /// which costs no cube root; the closed form is the fallback.
+    #[inline]
+    pub fn normal_contact_from(&self, r_eff: f64, delta: f64, state: &ContactState) -> Option<NormalContact> {
+        if self.model != NormalModel::Jkr
+            || self.gamma <= 0.0
+            || state.contact_radius <= 0.0
+            || !state.touching
+        {
+            return self.normal_contact(r_eff, delta, state.touching);
+        }
+        let scale = match self.jkr_reference {
+            Some(s) if s.r_eff == r_eff => s,
+            _ => JkrScale::new(self.e_eff, r_eff, self.gamma),
+        };
+        if delta < scale.critical_overlap {
+            return None;
+        }
+        let l = scale.length;
+        let d = delta * r_eff / (l * l);
+        let big_a =
+            jkr_scaled_radius_from(d, state.contact_radius / l).unwrap_or_else(|| jkr_scaled_radius(d));
+        let a = l * big_a;
+        Some(NormalContact {
+            force: jkr_force_from_radius(self.e_eff, r_eff, self.gamma, a),
+            contact_radius: a,
+        })
+    }
+
     /// Full contact of bodies i and j with `r_ij = x_j − x_i` (minimum image), over a step
     /// `dt` (s) that advances the tangential history in `state`. Returns zero forces and
     /// clears `state` when the pair is not in contact.
@@ -200,11 +231,12 @@ impl ContactLaw {
         let r = r_ij.length();
         let delta = bi.radius + bj.radius - r;
         let r_eff = harmonic(bi.radius, bj.radius);
-        let Some(normal) = self.normal_contact(r_eff, delta, state.touching) else {
+        let Some(normal) = self.normal_contact_from(r_eff, delta, state) else {
             *state = ContactState::default();
             return PairForces::default();
         };
         state.touching = true;
+        state.contact_radius = normal.contact_radius;
         let n = r_ij / r;
         // Levers to the radical plane (for a wall, j is infinite: the plane itself).
         let l_i = if bj.radius.is_finite() {

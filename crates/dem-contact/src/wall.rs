@@ -64,11 +64,12 @@ impl WallPlane {
             return PairForces::default();
         };
         let delta = -c.dist;
-        let Some(normal) = self.law.normal_contact(body.radius, delta, state.touching) else {
+        let Some(normal) = self.law.normal_contact_from(body.radius, delta, state) else {
             *state = ContactState::default();
             return PairForces::default();
         };
         state.touching = true;
+        state.contact_radius = normal.contact_radius;
         // From the sphere (i) toward the wall (j).
         let n = -c.normal1;
         let wall = Body {

@@ -177,6 +177,7 @@ fn evaluate(c: &PairCase, rot: DQuat) -> (PairForces, ContactState) {
     let mut state = ContactState {
         touching: true,
         xi: rot * (c.xi - c.xi.dot(n) * n),
+        contact_radius: 0.0,
     };
     let f = c.law.pair_forces(&mut state, rij, &bi, &bj, 1e-9);
     (f, state)
@@ -258,4 +259,25 @@ fn jkr_contact_forms_at_touching_with_the_jump_and_holds_in_tension() {
         law.normal_contact(r, 1.001 * dc, true).is_none(),
         "and breaks beyond δ_c"
     );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// The Newton warm start (used by pairs with history) agrees with the closed form.
+    #[test]
+    fn warm_started_jkr_radius_equals_the_closed_form(d0 in -0.57f64..1e6, jump in -0.3f64..0.3) {
+        let d1 = (d0 + jump * (1.0 + d0.abs())).max(-0.57);
+        let a0 = jkr_scaled_radius(d0);
+        let exact = jkr_scaled_radius(d1);
+        match jkr_scaled_radius_from(d1, a0) {
+            Some(a) => prop_assert!((a - exact).abs() <= 1e-12 * exact, "{a} vs {exact}"),
+            None => {} // the caller falls back to the closed form
+        }
+        // A small step always converges.
+        let near = jkr_scaled_radius_from(d0 * (1.0 + 1e-6) + 1e-9, a0);
+        prop_assert!(near.is_some());
+        let exact = jkr_scaled_radius(d0 * (1.0 + 1e-6) + 1e-9);
+        prop_assert!((near.unwrap() - exact).abs() <= 1e-12 * exact);
+    }
 }
