@@ -270,9 +270,9 @@ proptest! {
         let d1 = (d0 + jump * (1.0 + d0.abs())).max(-0.57);
         let a0 = jkr_scaled_radius(d0);
         let exact = jkr_scaled_radius(d1);
-        match jkr_scaled_radius_from(d1, a0) {
-            Some(a) => prop_assert!((a - exact).abs() <= 1e-12 * exact, "{a} vs {exact}"),
-            None => {} // the caller falls back to the closed form
+        // (None: the caller falls back to the closed form.)
+        if let Some(a) = jkr_scaled_radius_from(d1, a0) {
+            prop_assert!((a - exact).abs() <= 1e-12 * exact, "{a} vs {exact}");
         }
         // A small step always converges.
         let near = jkr_scaled_radius_from(d0 * (1.0 + 1e-6) + 1e-9, a0);
