@@ -150,7 +150,7 @@ fn degenerate_scenes_have_clear_outcomes() {
     let vmax = bounded_run(&overlap, 2000);
     // Energy bound: the Hertz energy of the overlap, U = (8/15) E √R δ^{5/2}, shared by the
     // two primaries, gives each at most v = √(U/m).
-    let (e, r, delta) = (
+    let (e, r, delta): (f64, f64, f64) = (
         floc_dem_contact::effective_modulus(1e5, 0.33, 1e5, 0.33),
         1.5e-6,
         1e-6,
