@@ -1,18 +1,7 @@
 //! End-to-end: `floc analyse` on hand-written LAMMPS dumps.
 
-use std::process::Command;
-
-fn floc(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
-        .args(args)
-        .output()
-        .expect("floc runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::floc;
 
 fn write(name: &str, text: &str) -> String {
     let dir = std::env::temp_dir().join(format!("floc-analyse-{}", std::process::id()));

@@ -1,18 +1,7 @@
 //! End-to-end: `floc check` on the embedded default and on bad scenes.
 
-use std::process::Command;
-
-fn floc(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
-        .args(args)
-        .output()
-        .expect("floc runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::floc;
 
 #[test]
 fn check_default_scene_prints_groups_counts_and_binding_bound() {

@@ -1,19 +1,9 @@
 //! End-to-end: `floc run` on DEM-only scenes, its outputs, and its failures.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::floc;
 
-fn floc(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
-        .args(args)
-        .output()
-        .expect("floc runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("floc-run-{}-{name}", std::process::id()));

@@ -152,17 +152,7 @@ impl SphModule {
         let v = &self.v_sum;
         if self.density_method == DensityMethod::Summation {
             let mut out = vec![0.0; p.len()];
-            let input = SphInput {
-                sim_box: b,
-                kind: &p.kind,
-                position: &p.position,
-                velocity: v,
-                viscous_velocity: v,
-                viscous_moment: None,
-                solid_spin: None,
-                mass: &p.mass,
-                density: &p.density,
-            };
+            let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
             summation_density(k, &input, &self.pairs, &mut out);
             p.density = out;
         }
@@ -172,32 +162,12 @@ impl SphModule {
         // Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`.
         if self.has_solids || self.wall_density == WallDensity::Extrapolated {
             let mut rho = p.density.clone();
-            let input = SphInput {
-                sim_box: b,
-                kind: &p.kind,
-                position: &p.position,
-                velocity: v,
-                viscous_velocity: v,
-                viscous_moment: None,
-                solid_spin: None,
-                mass: &p.mass,
-                density: &p.density,
-            };
+            let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
             let walls = self.wall_density == WallDensity::Extrapolated;
             extrapolate_boundary_density(k, &input, &self.pairs, self.params.rest_density, walls, &mut rho);
             p.density = rho;
         }
-        let mut input = SphInput {
-            sim_box: b,
-            kind: &p.kind,
-            position: &p.position,
-            velocity: v,
-            viscous_velocity: v,
-            viscous_moment: None,
-            solid_spin: None,
-            mass: &p.mass,
-            density: &p.density,
-        };
+        let mut input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
         if self.wall_velocity == WallVelocity::Extrapolated {
             extrapolate_wall_velocity(k, &input, &self.pairs, &mut self.v_viscous);
             input.viscous_velocity = &self.v_viscous;

@@ -66,6 +66,30 @@ pub struct SphInput<'a> {
     pub density: &'a [f64],
 }
 
+impl<'a> SphInput<'a> {
+    /// The plain input: the same velocity everywhere, no viscous normalisation, no spin.
+    pub fn plain(
+        sim_box: &'a SimBox,
+        kind: &'a [ParticleKind],
+        position: &'a [DVec3],
+        velocity: &'a [DVec3],
+        mass: &'a [f64],
+        density: &'a [f64],
+    ) -> Self {
+        SphInput {
+            sim_box,
+            kind,
+            position,
+            velocity,
+            viscous_velocity: velocity,
+            viscous_moment: None,
+            solid_spin: None,
+            mass,
+            density,
+        }
+    }
+}
+
 /// Pressure/ρ² and sound speed of every particle, computed once per evaluation.
 fn per_particle(params: &SphParams, density: &[f64], p_over_rho2: &mut Vec<f64>, sound: &mut Vec<f64>) {
     p_over_rho2.clear();

@@ -1,0 +1,16 @@
+//! Helpers shared by the end-to-end tests.
+
+use std::process::Command;
+
+/// Runs the `floc` binary: (success, stdout, stderr).
+pub fn floc(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(args)
+        .output()
+        .expect("floc runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
