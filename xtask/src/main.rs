@@ -1,6 +1,8 @@
 //! `cargo xtask sweep | verify | bench`: studies built on the `floc` binary.
 //!
-//! `bench` is built; `sweep` and `verify` land with their issues and until then say so.
+//! `bench` and `sweep` are built; `verify` lands with its issue and until then says so.
+
+mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -12,17 +14,85 @@ fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("bench") => bench(&args[1..]),
-        Some("sweep") | Some("verify") => {
+        Some("sweep") => sweep_cmd(&args[1..]),
+        Some("verify") => {
             bail!(
                 "`cargo xtask {}` is not implemented yet (see the open issues)",
                 args[0]
             )
         }
         _ => {
-            eprintln!("usage: cargo xtask <bench [--steps N]|sweep|verify>");
+            eprintln!("usage: cargo xtask <bench [--steps N] | sweep [options] | verify>");
             std::process::exit(2)
         }
     }
+}
+
+/// `cargo xtask sweep [--preset quick|paper] [--re ..] [--ad ..] [--alpha ..] [--model ..]
+/// [--seeds K] [--time T] [--jobs N] [--shard I/N] [--out DIR]`.
+fn sweep_cmd(args: &[String]) -> Result<()> {
+    let mut it = args.iter();
+    let mut preset = "quick".to_string();
+    let mut opts: Vec<(String, String)> = Vec::new();
+    while let Some(a) = it.next() {
+        let v = it.next().with_context(|| format!("{a} needs a value"))?;
+        match a.as_str() {
+            "--preset" => preset = v.clone(),
+            "--re" | "--ad" | "--alpha" | "--model" | "--seeds" | "--time" | "--jobs" | "--shard"
+            | "--out" => opts.push((a.clone(), v.clone())),
+            other => bail!("unknown option {other}"),
+        }
+    }
+    let mut grid = sweep::Grid::preset(&preset)?;
+    let mut jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut shard = (1usize, 1usize);
+    let mut out = root().join(sweep::default_out());
+    for (k, v) in opts {
+        match k.as_str() {
+            "--re" => grid.re = sweep::parse_list(&k, &v)?,
+            "--ad" => grid.ad = sweep::parse_list(&k, &v)?,
+            "--alpha" => grid.alpha = sweep::parse_list(&k, &v)?,
+            "--model" => {
+                grid.model = v
+                    .split(',')
+                    .map(|m| m.trim().to_lowercase())
+                    .filter(|m| !m.is_empty())
+                    .collect()
+            }
+            "--seeds" => {
+                grid.seeds = v
+                    .parse()
+                    .with_context(|| format!("--seeds: `{v}` is not a count"))?
+            }
+            "--time" => {
+                grid.time = v
+                    .parse()
+                    .with_context(|| format!("--time: `{v}` is not a number"))?
+            }
+            "--jobs" => {
+                jobs = v
+                    .parse()
+                    .with_context(|| format!("--jobs: `{v}` is not a count"))?;
+                if jobs == 0 {
+                    bail!("--jobs: must be at least 1");
+                }
+            }
+            "--shard" => {
+                let (i, n) = v
+                    .split_once('/')
+                    .with_context(|| format!("--shard {v}: expected I/N"))?;
+                let (i, n): (usize, usize) = (i.parse()?, n.parse()?);
+                if n == 0 || i == 0 || i > n {
+                    bail!("--shard {v}: I must lie in 1..=N");
+                }
+                shard = (i, n);
+            }
+            _ => out = PathBuf::from(v),
+        }
+    }
+    grid.validate()?;
+    let floc = floc_binary()?;
+    sweep::run(&floc, &grid, &out, jobs, shard)
 }
 
 fn root() -> PathBuf {
