@@ -29,12 +29,23 @@ fn main() -> Result<()> {
 }
 
 /// `cargo xtask sweep [--preset quick|paper] [--re ..] [--ad ..] [--alpha ..] [--model ..]
-/// [--seeds K] [--time T] [--jobs N] [--shard I/N] [--out DIR]`.
+/// [--seeds K] [--time T] [--jobs N] [--shard I/N] [--out DIR]`, and
+/// `cargo xtask sweep merge [the same grid options] --out DIR SHARD_DIR...`.
 fn sweep_cmd(args: &[String]) -> Result<()> {
+    // `sweep merge [options] DIR...`: the shard folders come last, after the options.
+    let (merge, args) = match args.first().map(String::as_str) {
+        Some("merge") => (true, &args[1..]),
+        _ => (false, args),
+    };
+    let mut shards: Vec<PathBuf> = Vec::new();
     let mut it = args.iter();
     let mut preset = "quick".to_string();
     let mut opts: Vec<(String, String)> = Vec::new();
     while let Some(a) = it.next() {
+        if merge && !a.starts_with("--") {
+            shards.push(PathBuf::from(a));
+            continue;
+        }
         let v = it.next().with_context(|| format!("{a} needs a value"))?;
         match a.as_str() {
             "--preset" => preset = v.clone(),
@@ -91,6 +102,9 @@ fn sweep_cmd(args: &[String]) -> Result<()> {
         }
     }
     grid.validate()?;
+    if merge {
+        return sweep::merge(&grid, &out, &shards);
+    }
     let floc = floc_binary()?;
     sweep::run(&floc, &grid, &out, jobs, shard)
 }

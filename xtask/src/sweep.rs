@@ -246,6 +246,45 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     report(grid, out)
 }
 
+/// `sweep merge`: gathers the case folders of several shard outputs into `out` (a case is
+/// taken from the first folder where it finished) and writes the tables and maps of the grid.
+pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
+    grid.validate()?;
+    if shards.is_empty() {
+        bail!("sweep merge: give the shard folders to merge");
+    }
+    std::fs::create_dir_all(out.join("cases"))?;
+    for case in grid.cases() {
+        let target = out.join("cases").join(case.name());
+        if matches!(read_outcome(&target), Some(o) if o.error.is_none()) {
+            continue;
+        }
+        for shard in shards {
+            let source = shard.join("cases").join(case.name());
+            if read_outcome(&source).is_some() {
+                copy_dir(&source, &target)?;
+                break;
+            }
+        }
+    }
+    report(grid, out)
+}
+
+fn copy_dir(from: &Path, to: &Path) -> Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let dest = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_dir(&entry.path(), &dest)?;
+        } else {
+            std::fs::copy(entry.path(), &dest)
+                .with_context(|| format!("cannot copy {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
+}
+
 fn regime(n_star: f64) -> &'static str {
     if n_star < 0.015 {
         "low"
@@ -591,5 +630,17 @@ mod tests {
         run(&fake, &grid, &b, 1, (2, 2)).unwrap();
         let count = |d: &Path| std::fs::read_dir(d.join("cases")).unwrap().count();
         assert_eq!(count(&a) + count(&b), 6);
+        // Their merge gives the unsharded sweep's tables.
+        let merged = dir.join("merged");
+        merge(&grid, &merged, &[a.clone(), b.clone()]).unwrap();
+        for file in [
+            "jkr-a4.2-n_star.csv",
+            "jkr-a4.2-rg_star.csv",
+            "jkr-a4.2-regime.csv",
+            "jkr-a4.2.md",
+        ] {
+            let read = |d: &Path| std::fs::read_to_string(d.join("tables").join(file)).unwrap();
+            assert_eq!(read(&merged), read(&out), "{file}");
+        }
     }
 }
