@@ -2,7 +2,8 @@
 //! parallel, with the tables and regime maps of each α and model.
 //!
 //! Every case is a plain scene file `cases/<name>/scene-in.ron` run by `floc run`; a case whose
-//! `summary.json` says `"status": "ok"` is never rerun. α is given in the reference study's
+//! `summary.json` says `"status": "ok"` is never rerun, and an interrupted one continues from
+//! its checkpoint (`floc resume`, every tenth of the case's time). α is given in the reference study's
 //! per cent (its 4.2 % holds 157 primaries in the reference cell, so N = round(157 α / 4.2)).
 
 use std::collections::BTreeMap;
@@ -136,7 +137,7 @@ fn scene_text(c: &Case, g: &Grid) -> String {
         _ => "Hertz",
     };
     format!(
-        "// Sweep case {name}: written by `cargo xtask sweep`; rerun with `floc run` on this file.\n(\n    name: \"{name}\",\n    seed: {seed},\n    walls: Some((top: Reynolds({re:?}))),\n    solids: Some((amount: Count({n}), adhesion: {model}, surface_energy: AdhesionNumber({ad:e}))),\n    // c0 = 10 U_max keeps Ma = 0.1 at every Re (the reference c0 = 1 m/s gives Ma 0.75 at Re 150).\n    sph: (sound_speed: MachFactor(10.0)),\n    time: (end: Time({t:?}), until_steady: {us}),\n    output: (sample_interval: {si:e}),\n)\n",
+        "// Sweep case {name}: written by `cargo xtask sweep`; rerun with `floc run` on this file.\n(\n    name: \"{name}\",\n    seed: {seed},\n    walls: Some((top: Reynolds({re:?}))),\n    solids: Some((amount: Count({n}), adhesion: {model}, surface_energy: AdhesionNumber({ad:e}))),\n    // c0 = 10 U_max keeps Ma = 0.1 at every Re (the reference c0 = 1 m/s gives Ma 0.75 at Re 150).\n    sph: (sound_speed: MachFactor(10.0)),\n    time: (end: Time({t:?}), until_steady: {us}),\n    output: (sample_interval: {si:e}, checkpoint_interval: Some({ci:e})),\n)\n",
         name = c.name(),
         seed = 1000 + c.seed,
         re = c.re,
@@ -145,6 +146,7 @@ fn scene_text(c: &Case, g: &Grid) -> String {
         t = g.time,
         us = g.until_steady,
         si = g.time / 200.0,
+        ci = g.time / 10.0,
     )
 }
 
@@ -213,12 +215,16 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                 let dir = out.join("cases").join(case.name());
                 let _ = std::fs::create_dir_all(&dir);
                 let scene = dir.join("scene-in.ron");
-                let _ = std::fs::write(&scene, scene_text(&case, &grid));
-                let status = Command::new(&floc)
-                    .arg("run")
-                    .arg(&scene)
-                    .arg("--out")
-                    .arg(&dir)
+                // An interrupted case continues from its last checkpoint.
+                let resume = dir.join("checkpoint.json").exists();
+                let mut cmd = Command::new(&floc);
+                if resume {
+                    cmd.arg("resume").arg(&dir);
+                } else {
+                    let _ = std::fs::write(&scene, scene_text(&case, &grid));
+                    cmd.arg("run").arg(&scene).arg("--out").arg(&dir);
+                }
+                let status = cmd
                     .args(["--threads", "1"])
                     .stderr(
                         std::fs::File::create(dir.join("stderr.txt"))
