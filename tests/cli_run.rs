@@ -1,7 +1,7 @@
 //! End-to-end: `floc run` on DEM-only scenes, its outputs, and its failures.
 
 mod common;
-use common::floc;
+use common::{floc, summary};
 
 use std::path::PathBuf;
 
@@ -20,8 +20,7 @@ fn dem_pair_run_writes_the_contract_outputs() {
     let out = tmp("pair");
     let (ok, _, err) = floc(&["run", &scene("dem-pair-jkr.ron"), "--out", out.to_str().unwrap()]);
     assert!(ok, "{err}");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     for key in [
         "steps",
         "sim_time_s",
@@ -70,8 +69,7 @@ fn overrides_apply_and_bad_ones_are_refused() {
         "time.end=Steps(50)",
     ]);
     assert!(ok, "{err}");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     assert_eq!(s["steps"], 50);
     let (ok, _, err) = floc(&[
         "run",
@@ -117,8 +115,7 @@ fn a_failing_run_names_step_particle_and_quantity_and_keeps_its_outputs() {
         err.contains("step") && err.contains("solid particle 0") && err.contains("bottom wall"),
         "{err}"
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     assert_eq!(s["status"], "failed");
     assert!(s["error"].as_str().unwrap().contains("left the channel"));
     let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
@@ -143,8 +140,7 @@ fn fluid_only_run_writes_the_profile() {
     let rows: Vec<&str> = prof.lines().collect();
     assert_eq!(rows[0], "y_m,u_x_m_per_s,count");
     assert_eq!(rows.len(), 11, "10 bins");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     assert_eq!(s["particles"]["fluid"], 882);
     assert_eq!(s["particles"]["wall"], 294);
     assert!((s["re"].as_f64().unwrap() - 15.0).abs() < 1e-9);
@@ -178,8 +174,7 @@ fn a_blow_up_stops_with_step_particle_and_quantity_and_keeps_the_files() {
         err.contains("step ") && err.contains("Fluid particle") && err.contains("density"),
         "{err}"
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     assert_eq!(s["status"], "failed");
     assert!(s["steps"].as_u64().unwrap() < 20000);
     assert!(

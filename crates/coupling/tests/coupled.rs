@@ -49,12 +49,10 @@ fn two_primaries(adhesion: AdhesionModel) -> Scene {
     two_primaries_at(adhesion, 5.0, 6e-2)
 }
 
-fn two_primaries_at(adhesion: AdhesionModel, re: f64, ad: f64) -> Scene {
-    let u = re * 1e-3 / (1000.0 * H);
-    let (ya, yb) = (0.5 * H + 2e-6, 0.5 * H - 2e-6);
-    let z = 3.75e-5;
+/// The reference cell in steady Couette flow at `re` (c0 = 10 U) with the given primaries.
+fn sheared(name: &str, re: f64, solids: Solids) -> Scene {
     Scene {
-        name: "pair-in-shear".into(),
+        name: name.into(),
         fluid: Some(Fluid {
             initial: InitialFlow::Couette,
             ..Fluid::default()
@@ -63,24 +61,7 @@ fn two_primaries_at(adhesion: AdhesionModel, re: f64, ad: f64) -> Scene {
             layers: None,
             top: TopWall::Reynolds(re),
         }),
-        solids: Some(Solids {
-            amount: Amount::Count(2),
-            adhesion,
-            // Measured: at Re = 5 a JKR doublet holds from Ad = 6e-2 (at Re = 1.5 from 6e-3);
-            // at Re = 50 it breaks even at Ad = 0.6 (see the note on the coupling issue).
-            surface_energy: SurfaceEnergy::AdhesionNumber(ad),
-            placement: Placement::Explicit(vec![
-                Primary {
-                    position: [1.5e-5, ya, z],
-                    velocity: [u * ya / H, 0.0, 0.0],
-                },
-                Primary {
-                    position: [3.5e-5, yb, z],
-                    velocity: [u * yb / H, 0.0, 0.0],
-                },
-            ]),
-            ..Solids::default()
-        }),
+        solids: Some(solids),
         sph: Sph {
             sound_speed: SoundSpeed::MachFactor(10.0),
             ..Sph::default()
@@ -91,6 +72,31 @@ fn two_primaries_at(adhesion: AdhesionModel, re: f64, ad: f64) -> Scene {
         },
         ..Scene::default()
     }
+}
+
+fn two_primaries_at(adhesion: AdhesionModel, re: f64, ad: f64) -> Scene {
+    let u = re * 1e-3 / (1000.0 * H);
+    let (ya, yb) = (0.5 * H + 2e-6, 0.5 * H - 2e-6);
+    let z = 3.75e-5;
+    let solids = Solids {
+        amount: Amount::Count(2),
+        adhesion,
+        // Measured: at Re = 5 a JKR doublet holds from Ad = 6e-2 (at Re = 1.5 from 6e-3);
+        // at Re = 50 it breaks even at Ad = 0.6 (see the note on the coupling issue).
+        surface_energy: SurfaceEnergy::AdhesionNumber(ad),
+        placement: Placement::Explicit(vec![
+            Primary {
+                position: [1.5e-5, ya, z],
+                velocity: [u * ya / H, 0.0, 0.0],
+            },
+            Primary {
+                position: [3.5e-5, yb, z],
+                velocity: [u * yb / H, 0.0, 0.0],
+            },
+        ]),
+        ..Solids::default()
+    };
+    sheared("pair-in-shear", re, solids)
 }
 
 /// Runs the pair for `t` seconds: (touched at some point, in contact at the end, x_upper − x_lower at the end).
@@ -160,34 +166,15 @@ fn a_lone_primary_follows_the_shear_and_spins_at_half_the_shear_rate() {
     let u = re * 1e-3 / (1000.0 * H);
     let gdot = u / H;
     let y0 = 0.6 * H;
-    let scene = Scene {
-        name: "lone-primary".into(),
-        fluid: Some(Fluid {
-            initial: InitialFlow::Couette,
-            ..Fluid::default()
-        }),
-        walls: Some(Walls {
-            layers: None,
-            top: TopWall::Reynolds(re),
-        }),
-        solids: Some(Solids {
-            amount: Amount::Count(1),
-            placement: Placement::Explicit(vec![Primary {
-                position: [3e-5, y0, 3e-5],
-                velocity: [0.0; 3],
-            }]),
-            ..Solids::default()
-        }),
-        sph: Sph {
-            sound_speed: SoundSpeed::MachFactor(10.0),
-            ..Sph::default()
-        },
-        time: Time {
-            end: End::Steps(u64::MAX),
-            ..Time::default()
-        },
-        ..Scene::default()
+    let solids = Solids {
+        amount: Amount::Count(1),
+        placement: Placement::Explicit(vec![Primary {
+            position: [3e-5, y0, 3e-5],
+            velocity: [0.0; 3],
+        }]),
+        ..Solids::default()
     };
+    let scene = sheared("lone-primary", re, solids);
     let mut w = World::new(&scene).unwrap();
     let s = w.particles.indices_of(ParticleKind::Solid)[0];
     let (mut sum_slip, mut sum_w, mut n) = (0.0, 0.0, 0.0);
