@@ -259,6 +259,12 @@ fn drive(
     let checkpoint_every = every(scene.output.checkpoint_interval, dt);
     // The profile averages the samples of the last fifth of the planned run.
     let profile_from = (0.8 * total_steps as f64) as u64;
+    // A steady state is only declared after 10 shear strains (γ̇ t ≥ 10), so that a series
+    // still flat because no primaries have met yet is not taken for a plateau.
+    let min_steady_time = match world.derived.top_velocity.abs() {
+        u if u > 0.0 => 10.0 * scene.domain.size[1] / u,
+        _ => 0.0,
+    };
     let start = Instant::now();
     let mut progress = Progress::new(total_steps, world.step_count());
     let mut failure = None;
@@ -284,7 +290,7 @@ fn drive(
             if world.sph.is_some() && step >= profile_from {
                 state.profile.add(&world);
             }
-            if state.until_steady {
+            if state.until_steady && world.time() >= min_steady_time {
                 steady = state.series.steady();
             }
         }
@@ -330,7 +336,7 @@ fn drive(
         }
         state.profile.write(&out.join("profile.csv"))?;
     }
-    if steady.is_none() {
+    if steady.is_none() && world.time() >= min_steady_time {
         steady = state.series.steady();
     }
     let wall = state.wall_before + start.elapsed().as_secs_f64();
