@@ -342,19 +342,20 @@ fn accumulate_rows<K: Kernel>(
     }
 }
 
-/// Summation density ρ_i = m_i W(0) + Σ_j m_j W_ij over the pairs with at least one fluid
-/// particle, for every particle.
-pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairList, out: &mut [f64]) {
-    let w0 = kernel.value(0.0);
-    for (i, o) in out.iter_mut().enumerate().take(input.position.len()) {
-        *o = input.mass[i] * w0;
-    }
-    let h2 = kernel.support().powi(2);
+/// The walk shared by the auxiliary sums below: for every listed pair (i, j), in list order,
+/// whose kinds pass `keep` and whose minimum-image distance² r2 is below `h2`, calls f(i, j, r2).
+fn for_near_pairs(
+    input: &SphInput,
+    pairs: &PairList,
+    h2: f64,
+    keep: impl Fn(ParticleKind, ParticleKind) -> bool,
+    mut f: impl FnMut(usize, usize, f64),
+) {
     for row in 0..pairs.rows() {
         let (i, js) = pairs.row(row);
         for &j in js {
             let j = j as usize;
-            if input.kind[i] != ParticleKind::Fluid && input.kind[j] != ParticleKind::Fluid {
+            if !keep(input.kind[i], input.kind[j]) {
                 continue;
             }
             let r2 = input
@@ -362,12 +363,25 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairLi
                 .min_image(input.position[i] - input.position[j])
                 .length_squared();
             if r2 < h2 {
-                let w = kernel.value(r2.sqrt());
-                out[i] += input.mass[j] * w;
-                out[j] += input.mass[i] * w;
+                f(i, j, r2);
             }
         }
     }
+}
+
+/// Summation density ρ_i = m_i W(0) + Σ_j m_j W_ij over the pairs with at least one fluid
+/// particle, for every particle.
+pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairList, out: &mut [f64]) {
+    let w0 = kernel.value(0.0);
+    for (i, o) in out.iter_mut().enumerate().take(input.position.len()) {
+        *o = input.mass[i] * w0;
+    }
+    let any_fluid = |a, b| a == ParticleKind::Fluid || b == ParticleKind::Fluid;
+    for_near_pairs(input, pairs, kernel.support().powi(2), any_fluid, |i, j, r2| {
+        let w = kernel.value(r2.sqrt());
+        out[i] += input.mass[j] * w;
+        out[j] += input.mass[i] * w;
+    });
 }
 
 /// Shepard extrapolation of the fluid density to the boundary particles (walls and solids):
@@ -386,35 +400,25 @@ pub fn extrapolate_boundary_density<K: Kernel>(
     let n = input.position.len();
     let mut num = vec![0.0; n];
     let mut den = vec![0.0; n];
-    let h2 = kernel.support().powi(2);
-    for row in 0..pairs.rows() {
-        let (i, js) = pairs.row(row);
-        for &j in js {
-            let j = j as usize;
-            let (fi, fj) = (
-                input.kind[i] == ParticleKind::Fluid,
-                input.kind[j] == ParticleKind::Fluid,
-            );
-            if fi == fj {
-                continue;
-            }
-            let boundary = if fi { j } else { i };
-            if input.kind[boundary] == ParticleKind::Wall && !walls {
-                continue;
-            }
-            let r2 = input
-                .sim_box
-                .min_image(input.position[i] - input.position[j])
-                .length_squared();
-            if r2 >= h2 {
-                continue;
-            }
-            let w = kernel.value(r2.sqrt());
-            let (b, f) = if fi { (j, i) } else { (i, j) };
-            num[b] += input.mass[f] * w;
-            den[b] += input.mass[f] / input.density[f] * w;
-        }
-    }
+    // Fluid–boundary pairs; fluid–wall ones only when walls are set too.
+    let keep = |a: ParticleKind, b: ParticleKind| {
+        let boundary = match (a == ParticleKind::Fluid, b == ParticleKind::Fluid) {
+            (true, false) => b,
+            (false, true) => a,
+            _ => return false,
+        };
+        walls || boundary != ParticleKind::Wall
+    };
+    for_near_pairs(input, pairs, kernel.support().powi(2), keep, |i, j, r2| {
+        let w = kernel.value(r2.sqrt());
+        let (b, f) = if input.kind[i] == ParticleKind::Fluid {
+            (j, i)
+        } else {
+            (i, j)
+        };
+        num[b] += input.mass[f] * w;
+        den[b] += input.mass[f] / input.density[f] * w;
+    });
     for i in 0..n {
         let set = match input.kind[i] {
             ParticleKind::Fluid => false,
@@ -443,35 +447,22 @@ pub fn extrapolate_wall_velocity<K: Kernel>(
     let n = input.position.len();
     let mut sum = vec![DVec3::ZERO; n];
     let mut weight = vec![0.0; n];
-    let h2 = kernel.support().powi(2);
-    for row in 0..pairs.rows() {
-        let (i, js) = pairs.row(row);
-        for &j in js {
-            let j = j as usize;
-            let (wi, wj) = (
-                input.kind[i] == ParticleKind::Wall,
-                input.kind[j] == ParticleKind::Wall,
-            );
-            let (fi, fj) = (
-                input.kind[i] == ParticleKind::Fluid,
-                input.kind[j] == ParticleKind::Fluid,
-            );
-            let (w, f) = match (wi && fj, wj && fi) {
-                (true, _) => (i, j),
-                (_, true) => (j, i),
-                _ => continue,
-            };
-            let r2 = input
-                .sim_box
-                .min_image(input.position[i] - input.position[j])
-                .length_squared();
-            if r2 < h2 {
-                let k = kernel.value(r2.sqrt());
-                sum[w] += input.velocity[f] * k;
-                weight[w] += k;
-            }
-        }
-    }
+    let wall_fluid = |a, b| {
+        matches!(
+            (a, b),
+            (ParticleKind::Wall, ParticleKind::Fluid) | (ParticleKind::Fluid, ParticleKind::Wall)
+        )
+    };
+    for_near_pairs(input, pairs, kernel.support().powi(2), wall_fluid, |i, j, r2| {
+        let (w, f) = if input.kind[i] == ParticleKind::Wall {
+            (i, j)
+        } else {
+            (j, i)
+        };
+        let k = kernel.value(r2.sqrt());
+        sum[w] += input.velocity[f] * k;
+        weight[w] += k;
+    });
     out.clear();
     out.extend((0..n).map(|i| {
         if input.kind[i] == ParticleKind::Wall && weight[i] > 0.0 {
@@ -500,32 +491,20 @@ pub fn viscous_moment<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairList,
     out.resize(n, 0.0);
     let h = kernel.support();
     let (h2, eps_h2) = (h * h, EPSILON * h * h);
-    for row in 0..pairs.rows() {
-        let (i, js) = pairs.row(row);
-        let fi = input.kind[i] == ParticleKind::Fluid;
-        for &j in js {
-            let j = j as usize;
-            let fj = input.kind[j] == ParticleKind::Fluid;
-            if !fi && !fj {
-                continue;
-            }
-            let r2 = input
-                .sim_box
-                .min_image(input.position[i] - input.position[j])
-                .length_squared();
-            if r2 >= h2 || r2 == 0.0 {
-                continue;
-            }
-            let r = r2.sqrt();
-            let t = -(r * kernel.derivative(r)) * r2 / (r2 + eps_h2) / 3.0;
-            if fi {
-                out[i] += input.mass[j] / input.density[j] * t;
-            }
-            if fj {
-                out[j] += input.mass[i] / input.density[i] * t;
-            }
+    let any_fluid = |a, b| a == ParticleKind::Fluid || b == ParticleKind::Fluid;
+    for_near_pairs(input, pairs, h2, any_fluid, |i, j, r2| {
+        if r2 == 0.0 {
+            return;
         }
-    }
+        let r = r2.sqrt();
+        let t = -(r * kernel.derivative(r)) * r2 / (r2 + eps_h2) / 3.0;
+        if input.kind[i] == ParticleKind::Fluid {
+            out[i] += input.mass[j] / input.density[j] * t;
+        }
+        if input.kind[j] == ParticleKind::Fluid {
+            out[j] += input.mass[i] / input.density[i] * t;
+        }
+    });
     for i in 0..n {
         if input.kind[i] != ParticleKind::Fluid || out[i] <= 0.0 {
             out[i] = 1.0;
