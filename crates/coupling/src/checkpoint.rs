@@ -131,9 +131,14 @@ impl World {
         match (&mut world.dem, state.dem) {
             (Some(dem), Some(s)) => {
                 let ns = dem.solids.len();
-                if [s.force.len(), s.torque.len(), s.pair_reference.len()]
-                    .iter()
-                    .any(|&l| l != ns)
+                if [
+                    s.force.len(),
+                    s.torque.len(),
+                    s.pair_reference.len(),
+                    s.spin_at_evaluation.len(),
+                ]
+                .iter()
+                .any(|&l| l != ns)
                 {
                     return Err(bad("DEM arrays do not match the primaries".into()));
                 }
@@ -150,14 +155,19 @@ impl World {
         }
         match (&mut world.sph, state.sph) {
             (Some(sph), Some(s)) => {
+                // The moment is empty until the first normalised evaluation; the torque and its
+                // stiffness are written by every evaluation.
                 if [
                     s.force.len(),
                     s.density_rate.len(),
                     s.v_est.len(),
                     s.pair_reference.len(),
+                    s.torque.len(),
+                    s.spin_stiffness.len(),
                 ]
                 .iter()
                 .any(|&l| l != n)
+                    || !(s.moment.is_empty() || s.moment.len() == n)
                 {
                     return Err(bad("SPH arrays do not match the particles".into()));
                 }

@@ -61,6 +61,15 @@ fn foreign_or_mismatched_checkpoints_are_refused() {
     state.particles.swap_remove(0);
     let e = World::from_state(state).unwrap_err().to_string();
     assert!(e.contains("do not match"), "{e}");
+    // Truncated module arrays are refused, not indexed out of bounds later.
+    let mut state = w.state();
+    state.sph.as_mut().unwrap().torque.pop();
+    let e = World::from_state(state).unwrap_err().to_string();
+    assert!(e.contains("SPH arrays do not match"), "{e}");
+    let mut state = w.state();
+    state.dem.as_mut().unwrap().spin_at_evaluation.pop();
+    let e = World::from_state(state).unwrap_err().to_string();
+    assert!(e.contains("DEM arrays do not match"), "{e}");
     let mut state = w.state();
     state.version = 99;
     assert!(World::from_state(state)
