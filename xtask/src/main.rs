@@ -1,8 +1,12 @@
 //! `cargo xtask sweep | verify | bench`: studies built on the `floc` binary.
 //!
-//! `bench` and `sweep` are built; `verify` lands with its issue and until then says so.
+//! - `bench`: wall time and particle-steps per second of the reference cell → docs/bench.md.
+//! - `sweep`: the Re × Ad × α × model agglomeration study (see sweep.rs).
+//! - `verify`: the verification report → docs/verification.md (see verify.rs).
 
+mod picture;
 mod sweep;
+mod verify;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -15,14 +19,9 @@ fn main() -> Result<()> {
     match args.first().map(String::as_str) {
         Some("bench") => bench(&args[1..]),
         Some("sweep") => sweep_cmd(&args[1..]),
-        Some("verify") => {
-            bail!(
-                "`cargo xtask {}` is not implemented yet (see the open issues)",
-                args[0]
-            )
-        }
+        Some("verify") => verify::verify_cmd(&root(), &args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <bench [--steps N] | sweep [options] | verify>");
+            eprintln!("usage: cargo xtask <bench [--steps N] | sweep [options] | verify [--quick] [--case N,..] [--out DIR]>");
             std::process::exit(2)
         }
     }

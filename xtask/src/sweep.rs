@@ -342,7 +342,7 @@ pub fn report(grid: &Grid, out: &Path) -> Result<()> {
                 (!v.is_empty()).then(|| mean_std(&v))
             };
             let mut md = format!(
-                "# {model}, α = {alpha} % ({} primaries)\n\n![regime map]({tag}-map.svg)\n\n",
+                "# {model}, α = {alpha} % ({} primaries)\n\n![regime map]({tag}-map.png) ([SVG]({tag}-map.svg))\n\n",
                 (157.0 * alpha / 4.2_f64).round()
             );
             for (qname, f) in [
@@ -425,11 +425,10 @@ pub fn report(grid: &Grid, out: &Path) -> Result<()> {
             }
             std::fs::write(tables.join(format!("{tag}-regime.csv")), csv)?;
             std::fs::write(tables.join(format!("{tag}.md")), &md)?;
-            std::fs::write(
-                tables.join(format!("{tag}-map.svg")),
-                map_svg(&format!("{model}, α = {alpha} %"), &res, &ads, &grid_regimes),
-            )?;
-            let _ = writeln!(index, "- [{model}, α = {alpha} %](tables/{tag}.md): [map](tables/{tag}-map.svg), CSV: [n*](tables/{tag}-n_star.csv), [R_g*](tables/{tag}-rg_star.csv), [regime and shape](tables/{tag}-regime.csv)");
+            let svg = map_svg(&format!("{model}, α = {alpha} %"), &res, &ads, &grid_regimes);
+            std::fs::write(tables.join(format!("{tag}-map.svg")), &svg)?;
+            crate::picture::write_png(&svg, &tables.join(format!("{tag}-map.png")))?;
+            let _ = writeln!(index, "- [{model}, α = {alpha} %](tables/{tag}.md): map [PNG](tables/{tag}-map.png) [SVG](tables/{tag}-map.svg), CSV: [n*](tables/{tag}-n_star.csv), [R_g*](tables/{tag}-rg_star.csv), [regime and shape](tables/{tag}-regime.csv)");
         }
     }
     index.push_str("\nEvery case keeps its scene, summary.json and timeseries.csv under cases/.\n");
@@ -626,6 +625,10 @@ mod tests {
             let v: Vec<f64> = row.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
             assert!(v.windows(2).all(|w| w[0] < w[1]), "{row}");
         }
+        assert_eq!(
+            &std::fs::read(out.join("tables/jkr-a4.2-map.png")).unwrap()[1..4],
+            b"PNG"
+        );
         assert!(std::fs::read_to_string(out.join("tables/jkr-a4.2-map.svg"))
             .unwrap()
             .contains("<svg"));

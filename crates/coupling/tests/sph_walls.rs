@@ -1,0 +1,109 @@
+//! SPH wall boundary choices (spec §6) through the real stepper: the frozen-wall slip of the
+//! LAMMPS cell against extrapolated no-slip walls, and the viscous step bound. The
+//! verification cases of the spec (1–5) live in `floc-verify`.
+
+use floc_core::scene::*;
+use floc_core::{ParticleKind, Scene};
+use floc_coupling::World;
+
+const H: f64 = 1e-4;
+/// The reference gap and spacing (spec §1), for the checks at the reference resolution.
+const H_REF: f64 = 2e-4;
+const SC_REF: f64 = 1.11e-5;
+const NU: f64 = 1e-6;
+
+fn channel(sc: f64, top: TopWall, body_force: f64, wall_velocity: WallVelocity) -> Scene {
+    channel_h(H, sc, top, body_force, wall_velocity)
+}
+
+fn channel_h(height: f64, sc: f64, top: TopWall, body_force: f64, wall_velocity: WallVelocity) -> Scene {
+    let w = 8.0 * sc;
+    Scene {
+        name: "channel".into(),
+        domain: Domain {
+            size: [w, height, w],
+            periodic: [true, false, true],
+        },
+        fluid: Some(Fluid {
+            spacing: sc,
+            body_force: [body_force, 0.0, 0.0],
+            ..Fluid::default()
+        }),
+        walls: Some(Walls { layers: None, top }),
+        solids: None,
+        sph: Sph {
+            support: Support::Ratio(2.34),
+            sound_speed: SoundSpeed::MachFactor(10.0),
+            wall_velocity,
+            ..Sph::default()
+        },
+        time: Time {
+            end: End::Steps(u64::MAX),
+            ..Time::default()
+        },
+        ..Scene::default()
+    }
+}
+
+fn run_to(w: &mut World, t: f64) {
+    while w.time() < t - 0.5 * w.dt() {
+        w.step().unwrap();
+    }
+}
+
+#[test]
+fn frozen_walls_slip_and_extrapolated_walls_do_not() {
+    // The measured LAMMPS behaviour (spec §6): with the wall velocity prescribed on the frozen
+    // particles, the no-slip plane lies beyond the wall and the interior shear rate is below U/H.
+    let u = 1.5 * 1e-3 / (1000.0 * H);
+    let slope = |wall_velocity| {
+        let mut w = World::new(&channel(1.25e-5, TopWall::Reynolds(1.5), 0.0, wall_velocity)).unwrap();
+        run_to(&mut w, 3.0 * H * H / NU);
+        let p = &w.particles;
+        let pts: Vec<(f64, f64)> = p
+            .indices_of(ParticleKind::Fluid)
+            .into_iter()
+            .map(|i| (p.position[i].y, p.velocity[i].x))
+            .filter(|&(y, _)| y > 0.25 * H && y < 0.75 * H)
+            .collect();
+        let n = pts.len() as f64;
+        let (my, mu) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let sxy: f64 = pts.iter().map(|p| (p.0 - my) * (p.1 - mu)).sum();
+        let sxx: f64 = pts.iter().map(|p| (p.0 - my).powi(2)).sum();
+        sxy / sxx / (u / H)
+    };
+    let (frozen, extrapolated) = (slope(WallVelocity::Prescribed), slope(WallVelocity::Extrapolated));
+    eprintln!("interior slope / (U/H): prescribed walls {frozen:.4}, extrapolated walls {extrapolated:.4}");
+    assert!((extrapolated - 1.0).abs() < 0.02, "extrapolated {extrapolated}");
+    assert!(frozen < 0.97, "prescribed {frozen}");
+}
+
+#[test]
+fn the_viscous_bound_is_stable_when_it_binds() {
+    // Re = 0.1 with c0 = 10 U: the viscous bound 0.03 h²/ν sets the step. (With 0.125 or 0.05
+    // this channel blows up within a few hundred steps.)
+    let mut scene = channel_h(
+        H_REF,
+        SC_REF,
+        TopWall::Reynolds(0.1),
+        0.0,
+        WallVelocity::Extrapolated,
+    );
+    scene.time.end = End::Steps(5000);
+    let mut w = World::new(&scene).unwrap();
+    assert_eq!(w.derived.binding, "viscous");
+    for _ in 0..5000 {
+        w.step().unwrap();
+    }
+    let u = 0.1 * 1e-3 / (1000.0 * H_REF);
+    let vmax = w
+        .particles
+        .velocity
+        .iter()
+        .map(|v| v.length())
+        .fold(0.0, f64::max);
+    assert!(vmax <= 1.05 * u, "fluid faster than the wall: {vmax:e} vs {u:e}");
+}

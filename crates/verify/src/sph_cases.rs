@@ -1,0 +1,423 @@
+//! SPH cases 1–5: kernels, fluid at rest, Couette and Poiseuille start-up, effective viscosity.
+//!
+//! The channel: gap H = 1e-4 m, 8 Δx wide in x and z (periodic), Re = 1.5 with c0 = 10 U
+//! (Ma = 0.1). Plane Couette and Poiseuille flows have no convective term, so their exact
+//! solutions do not depend on Re; the ladder refines the fluid spacing Δx with h = 2.34 Δx,
+//! and the automatic time step follows.
+
+use floc_core::scene::*;
+use floc_core::{DVec3, ParticleKind, Scene};
+use floc_coupling::World;
+use floc_sph::{Kernel, Lucy, WendlandC2};
+
+use crate::exact::{couette_start_up, fit_couette_viscosity, poiseuille_start_up, simpson};
+use crate::{timed, Case, CaseError, Mode, Rung};
+
+/// Channel gap, m.
+const H: f64 = 1e-4;
+/// Kinematic viscosity of water, m²/s.
+const NU: f64 = 1e-6;
+/// Spacings of the ladder, coarse to fine (5, 8, 10 and 15 layers across H).
+const LADDER: [f64; 4] = [2.0e-5, 1.25e-5, 1.0e-5, 6.667e-6];
+
+fn ladder(mode: Mode) -> &'static [f64] {
+    match mode {
+        Mode::Quick => &LADDER[..3],
+        Mode::Full => &LADDER,
+    }
+}
+
+/// The channel scene at spacing `sc` (m).
+pub(crate) fn channel(sc: f64, top: TopWall, body_force: f64) -> Scene {
+    let w = 8.0 * sc;
+    Scene {
+        name: "channel".into(),
+        domain: Domain {
+            size: [w, H, w],
+            periodic: [true, false, true],
+        },
+        fluid: Some(Fluid {
+            spacing: sc,
+            body_force: [body_force, 0.0, 0.0],
+            ..Fluid::default()
+        }),
+        walls: Some(Walls { layers: None, top }),
+        solids: None,
+        sph: Sph {
+            support: Support::Ratio(2.34),
+            sound_speed: SoundSpeed::MachFactor(10.0),
+            ..Sph::default()
+        },
+        time: Time {
+            end: End::Steps(u64::MAX),
+            ..Time::default()
+        },
+        ..Scene::default()
+    }
+}
+
+/// Steps until `t` (s), to the nearest step.
+pub(crate) fn run_to(w: &mut World, t: f64) -> Result<(), CaseError> {
+    while w.time() < t - 0.5 * w.dt() {
+        w.step()?;
+    }
+    Ok(())
+}
+
+/// Relative L2 error of the fluid x-velocity against `exact(y)` at the particles.
+fn l2_error(w: &World, exact: impl Fn(f64) -> f64) -> f64 {
+    let p = &w.particles;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in p.indices_of(ParticleKind::Fluid) {
+        let e = exact(p.position[i].y);
+        num += (p.velocity[i].x - e).powi(2);
+        den += e * e;
+    }
+    (num / den).sqrt()
+}
+
+/// (y, u_x) of every fluid particle.
+fn profile(w: &World) -> Vec<(f64, f64)> {
+    let p = &w.particles;
+    p.indices_of(ParticleKind::Fluid)
+        .into_iter()
+        .map(|i| (p.position[i].y, p.velocity[i].x))
+        .collect()
+}
+
+fn max_speed(w: &World) -> f64 {
+    w.particles
+        .velocity
+        .iter()
+        .map(|v| v.length())
+        .fold(0.0, f64::max)
+}
+
+fn sc_label(sc: f64) -> String {
+    format!("Δx = {sc:.3e} m ({:.0} layers)", H / sc)
+}
+
+/// Case 1: ∫W dV = 1 (Simpson over the support, ladder in the number of intervals) and the
+/// analytic gradient against a central difference (ladder in the difference step), for Lucy
+/// and Wendland C2; compact support and antisymmetry as checks.
+pub(crate) fn kernel_cases(_mode: Mode) -> Result<Vec<Case>, CaseError> {
+    let h = 2.6e-5;
+    let (lucy, wendland) = (Lucy::new(h), WendlandC2::new(h));
+    fn integral<K: Kernel>(k: &K, n: usize) -> f64 {
+        let four_pi = 4.0 * std::f64::consts::PI;
+        simpson(|r| four_pi * r * r * k.value(r), 0.0, k.support(), n)
+    }
+    let mut norm = Case::new(
+        "1a",
+        "Kernel normalisation ∫W dV = 1",
+        "max over Lucy and Wendland C2 of |∫W dV − 1| (composite Simpson in r)",
+        "Simpson step / h",
+        1e-6,
+    );
+    norm.expected_order = Some((3.8, 4.2));
+    norm.monotone = true;
+    norm.note = "The radial integrands r²W(r) are polynomials of degree 6 (Lucy) and 7 \
+                 (Wendland C2): Simpson's rule converges at exactly fourth order, so the \
+                 order measures the quadrature, and its limit (1 to round-off) the kernel."
+        .into();
+    for n in [8usize, 16, 32, 64, 128] {
+        let ((el, ew), s) = timed(|| {
+            (
+                (integral(&lucy, n) - 1.0).abs(),
+                (integral(&wendland, n) - 1.0).abs(),
+            )
+        });
+        norm.rungs.push(Rung {
+            setting: format!("n = {n} intervals"),
+            param: 1.0 / n as f64,
+            error: el.max(ew),
+            seconds: s,
+            detail: format!("Lucy {el:.2e}, Wendland {ew:.2e}"),
+        });
+    }
+    let mut grad = Case::new(
+        "1b",
+        "Kernel gradient against a central difference",
+        "max over q ∈ {0.02 … 0.95} and both kernels of |FD − dW/dr| / (W(0)/h)",
+        "difference step / h",
+        1e-5,
+    );
+    grad.expected_order = Some((1.8, 2.2));
+    grad.monotone = true;
+    grad.note = "A central difference is second order; the analytic derivative is exact, so \
+                 the error is the difference's alone."
+        .into();
+    fn grad_error<K: Kernel>(k: &K, eps: f64) -> f64 {
+        let h = k.support();
+        let scale = k.value(0.0) / h;
+        [0.02, 0.1, 0.3, 0.5, 0.77, 0.95]
+            .iter()
+            .map(|q| {
+                let r = q * h;
+                let e = eps * h;
+                let fd = (k.value(r + e) - k.value(r - e)) / (2.0 * e);
+                (fd - k.derivative(r)).abs() / scale
+            })
+            .fold(0.0, f64::max)
+    }
+    for eps in [1.6e-2, 8e-3, 4e-3, 2e-3, 1e-3, 5e-4] {
+        let (e, s) = timed(|| grad_error(&lucy, eps).max(grad_error(&wendland, eps)));
+        grad.rungs.push(Rung {
+            setting: format!("ε = {eps:.1e} h"),
+            param: eps,
+            error: e,
+            seconds: s,
+            detail: String::new(),
+        });
+    }
+    fn compact<K: Kernel>(k: &K) -> bool {
+        let h = k.support();
+        [1.0, 1.0 + 1e-12, 1.5, 10.0]
+            .iter()
+            .all(|q| k.value(q * h) == 0.0 && k.derivative(q * h) == 0.0)
+            && k.value(0.999999 * h) < 1e-12 * k.value(0.0)
+    }
+    fn antisymmetric<K: Kernel>(k: &K) -> bool {
+        // ∇_i W(r_ij) = W'(r) r_ij/r: swapping i and j flips it exactly.
+        let r_ij = DVec3::new(0.31, -0.22, 0.17) * k.support();
+        let g = |d: DVec3| d / d.length() * k.derivative(d.length());
+        g(r_ij) == -g(-r_ij) && k.derivative(0.5 * k.support()) < 0.0
+    }
+    grad.checks.push((
+        "W and ∇W vanish at and beyond the support (both kernels)".into(),
+        compact(&lucy) && compact(&wendland),
+    ));
+    grad.checks.push((
+        "∇W is antisymmetric in i, j and points inward (both kernels)".into(),
+        antisymmetric(&lucy) && antisymmetric(&wendland),
+    ));
+    Ok(vec![norm, grad])
+}
+
+/// Case 2: fluid at rest between still walls with a ±0.2 % density disturbance (c0 = 1 m/s):
+/// the largest speed after 1e4 steps, against c0.
+pub(crate) fn rest_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
+    let mut c = Case::new(
+        "2",
+        "Fluid at rest stays at rest",
+        "largest particle speed after 10⁴ steps / c0 (c0 = 1 m/s, density disturbed by ±0.2 %)",
+        "Δx (m)",
+        1e-3,
+    );
+    c.note = "Not a convergence study: a lattice at rest density feels no force, so the fluid is \
+              disturbed and the case measures how the scheme damps the acoustic noise. No order \
+              is expected; the tolerance is the issue's 1e-3 c0."
+        .into();
+    let spacings: &[f64] = match mode {
+        Mode::Quick => &[1e-5],
+        Mode::Full => &[2e-5, 1e-5],
+    };
+    for &sc in spacings {
+        let (r, s) = timed(|| -> Result<(f64, f64), CaseError> {
+            let mut scene = channel(sc, TopWall::AtRest, 0.0);
+            scene.sph.sound_speed = SoundSpeed::Fixed(1.0);
+            let mut w = World::new(&scene)?;
+            let mut rng = floc_core::PortableRng::new(11);
+            for i in w.particles.indices_of(ParticleKind::Fluid) {
+                w.particles.density[i] *= 1.0 + 0.004 * (rng.uniform() - 0.5);
+            }
+            let mut peak: f64 = 0.0;
+            for _ in 0..10_000 {
+                w.step()?;
+                peak = peak.max(max_speed(&w));
+            }
+            Ok((max_speed(&w), peak))
+        });
+        let (v, peak) = r?;
+        c.checks.push((
+            format!("the disturbance moved the fluid at {}", sc_label(sc)),
+            peak > 0.0,
+        ));
+        c.rungs.push(Rung {
+            setting: sc_label(sc),
+            param: sc,
+            error: v / 1.0,
+            seconds: s,
+            detail: format!("peak speed during the run {peak:.2e} m/s"),
+        });
+    }
+    Ok(c.into_vec())
+}
+
+impl Case {
+    fn into_vec(self) -> Vec<Case> {
+        vec![self]
+    }
+}
+
+/// Cases 3 and 5a: Couette start-up against the series at t = 0.1, 0.3, 1 and 3 H²/ν over the
+/// spacing ladder; the steady profile; and ν fitted from the transient at 0.1 H²/ν.
+pub(crate) fn couette_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
+    let u = 1.5 * NU / H;
+    let t_visc = H * H / NU;
+    let mut transient = Case::new(
+        "3a",
+        "Couette start-up (transient)",
+        "max over t = 0.1, 0.3, 1 H²/ν of the relative L2 error of u_x at the fluid particles",
+        "Δx (m)",
+        0.05,
+    );
+    transient.monotone = true;
+    transient.note = "Refining Δx refines h = 2.34 Δx and the step with it. The error is \
+                      largest early (t = 0.1 H²/ν), where the profile has the steepest \
+                      gradients near the moving wall."
+        .into();
+    let mut steady = Case::new(
+        "3b",
+        "Couette steady profile is linear",
+        "relative L2 error of u_x against U y/H at t = 3 H²/ν",
+        "Δx (m)",
+        0.02,
+    );
+    steady.note = "An error floor, not a convergence: SPH reproduces a linear field exactly on a \
+                   lattice, so what remains is the wall boundary (where the no-slip plane sits \
+                   within a fraction of Δx) and sub-per-mille acoustic noise."
+        .into();
+    let mut viscosity = Case::new(
+        "5a",
+        "Effective viscosity from the Couette transient (Morris viscosity)",
+        "|ν_eff/ν − 1|, ν_eff fitted to the profile at t = 0.1 H²/ν",
+        "Δx (m)",
+        0.05,
+    );
+    viscosity.monotone = true;
+    viscosity.note = "The coarsest rung has five layers across H; the fitted viscosity \
+                      approaches the physical one as the channel is resolved."
+        .into();
+    for &sc in ladder(mode) {
+        let (r, s) = timed(|| -> Result<(Vec<f64>, f64), CaseError> {
+            let mut w = World::new(&channel(sc, TopWall::Reynolds(1.5), 0.0))?;
+            let mut at = Vec::new();
+            let mut nu_eff = 0.0;
+            for frac in [0.1, 0.3, 1.0, 3.0] {
+                run_to(&mut w, frac * t_visc)?;
+                let t = w.time();
+                at.push(l2_error(&w, |y| couette_start_up(y, t, u, H, NU)));
+                if frac == 0.1 {
+                    nu_eff = fit_couette_viscosity(&profile(&w), t, u, H, NU);
+                }
+            }
+            Ok((at, nu_eff))
+        });
+        let (at, nu_eff) = r?;
+        transient.rungs.push(Rung {
+            setting: sc_label(sc),
+            param: sc,
+            error: at[..3].iter().copied().fold(0.0, f64::max),
+            seconds: s,
+            detail: format!(
+                "at 0.1/0.3/1/3 H²/ν: {:.2e} / {:.2e} / {:.2e} / {:.2e}",
+                at[0], at[1], at[2], at[3]
+            ),
+        });
+        steady.rungs.push(Rung {
+            setting: sc_label(sc),
+            param: sc,
+            error: at[3],
+            seconds: s,
+            detail: String::new(),
+        });
+        viscosity.rungs.push(Rung {
+            setting: sc_label(sc),
+            param: sc,
+            error: (nu_eff / NU - 1.0).abs(),
+            seconds: s,
+            detail: format!("ν_eff/ν = {:.4}", nu_eff / NU),
+        });
+    }
+    Ok(vec![transient, steady, viscosity])
+}
+
+/// Case 4: Poiseuille start-up under a body force (centre-line speed 0.015 m/s) against the
+/// series at t = 0.1, 0.3 and 1 H²/ν.
+pub(crate) fn poiseuille_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
+    let g = 8.0 * NU * 0.015 / (H * H);
+    let t_visc = H * H / NU;
+    let mut c = Case::new(
+        "4",
+        "Poiseuille start-up",
+        "max over t = 0.1, 0.3, 1 H²/ν of the relative L2 error of u_x",
+        "Δx (m)",
+        0.02,
+    );
+    c.note = "Still walls (extrapolated no-slip), body force along x; by t = H²/ν the series \
+              has decayed to e^{−π²} ≈ 5e-5 of its start, so the last time is the steady parabola."
+        .into();
+    for &sc in ladder(mode) {
+        let (r, s) = timed(|| -> Result<Vec<f64>, CaseError> {
+            let mut w = World::new(&channel(sc, TopWall::AtRest, g))?;
+            let mut at = Vec::new();
+            for frac in [0.1, 0.3, 1.0] {
+                run_to(&mut w, frac * t_visc)?;
+                let t = w.time();
+                at.push(l2_error(&w, |y| poiseuille_start_up(y, t, g, H, NU)));
+            }
+            Ok(at)
+        });
+        let at = r?;
+        c.rungs.push(Rung {
+            setting: sc_label(sc),
+            param: sc,
+            error: at.iter().copied().fold(0.0, f64::max),
+            seconds: s,
+            detail: format!("at 0.1/0.3/1 H²/ν: {:.2e} / {:.2e} / {:.2e}", at[0], at[1], at[2]),
+        });
+    }
+    Ok(c.into_vec())
+}
+
+/// Case 5b: artificial viscosity alone (no Morris term): ν_eff fitted from the Couette
+/// transient, reported against β h c0; ν_eff ∝ β checked between β = 0.5 and 1.
+pub(crate) fn artificial_viscosity_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
+    let u = 1.5 * NU / H;
+    let mut c = Case::new(
+        "5b",
+        "Effective viscosity of artificial viscosity alone",
+        "|k(β = 1)/k(β = 0.5) − 1| with k = ν_eff/(β h c0)",
+        "Δx (m)",
+        0.25,
+    );
+    c.note = "No exact value: Monaghan's term acts as a viscosity ν_eff = k β h c0 whose \
+              coefficient k depends on the kernel, the support convention and the lattice. The \
+              case checks ν_eff ∝ β and reports k."
+        .into();
+    let spacings: &[f64] = match mode {
+        Mode::Quick => &[1.25e-5],
+        Mode::Full => &[1.25e-5, 1e-5],
+    };
+    for &sc in spacings {
+        let (r, s) = timed(|| -> Result<Vec<f64>, CaseError> {
+            let mut ks = Vec::new();
+            for beta in [0.5, 1.0] {
+                let mut scene = channel(sc, TopWall::Reynolds(1.5), 0.0);
+                scene.sph.viscosity = Viscosity::Artificial(beta);
+                let mut w = World::new(&scene)?;
+                let (h, c0) = (
+                    w.derived.support.unwrap_or(f64::NAN),
+                    w.derived.sound_speed.unwrap_or(f64::NAN),
+                );
+                // Fit where the transient is developed: t = 0.1 H²/ν_AV with ν_AV ≈ β h c0/40.
+                run_to(&mut w, 0.1 * H * H / (beta * h * c0 / 40.0))?;
+                let nu_eff = fit_couette_viscosity(&profile(&w), w.time(), u, H, NU);
+                ks.push(nu_eff / (beta * h * c0));
+            }
+            Ok(ks)
+        });
+        let ks = r?;
+        c.checks
+            .push((format!("k > 0 at {}", sc_label(sc)), ks.iter().all(|&k| k > 0.0)));
+        c.rungs.push(Rung {
+            setting: sc_label(sc),
+            param: sc,
+            error: (ks[1] / ks[0] - 1.0).abs(),
+            seconds: s,
+            detail: format!("k = {:.4} (β = 0.5), {:.4} (β = 1)", ks[0], ks[1]),
+        });
+    }
+    Ok(c.into_vec())
+}
