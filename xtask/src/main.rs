@@ -28,7 +28,7 @@ fn main() -> Result<()> {
 }
 
 /// `cargo xtask sweep [--preset quick|paper] [--re ..] [--ad ..] [--alpha ..] [--model ..]
-/// [--seeds K] [--time T] [--jobs N] [--shard I/N] [--out DIR]`, and
+/// [--seeds K] [--time T] [--jobs N] [--shard I/N] [--out DIR] [--emit-slurm FILE [--shards N]]`,
 /// `cargo xtask sweep merge [the same grid options] --out DIR SHARD_DIR...`.
 fn sweep_cmd(args: &[String]) -> Result<()> {
     // `sweep merge [options] DIR...`: the shard folders come last, after the options.
@@ -49,13 +49,26 @@ fn sweep_cmd(args: &[String]) -> Result<()> {
         match a.as_str() {
             "--preset" => preset = v.clone(),
             "--re" | "--ad" | "--alpha" | "--model" | "--seeds" | "--time" | "--jobs" | "--shard"
-            | "--out" => opts.push((a.clone(), v.clone())),
+            | "--out" | "--emit-slurm" | "--shards" => opts.push((a.clone(), v.clone())),
             other => bail!("unknown option {other}"),
         }
     }
     let mut grid = sweep::Grid::preset(&preset)?;
+    // The grid options as given, for a SLURM script that reruns this grid shard by shard.
+    let mut grid_args: Vec<String> = vec!["--preset".into(), preset.clone()];
+    for (k, v) in &opts {
+        if matches!(
+            k.as_str(),
+            "--re" | "--ad" | "--alpha" | "--model" | "--seeds" | "--time"
+        ) {
+            grid_args.extend([k.clone(), v.clone()]);
+        }
+    }
+    let mut emit_slurm: Option<PathBuf> = None;
+    let mut shards_opt: Option<usize> = None;
     let mut jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut shard = (1usize, 1usize);
+    let mut jobs_given: Option<usize> = None;
     let mut out = root().join(sweep::default_out());
     for (k, v) in opts {
         match k.as_str() {
@@ -86,6 +99,7 @@ fn sweep_cmd(args: &[String]) -> Result<()> {
                 if jobs == 0 {
                     bail!("--jobs: must be at least 1");
                 }
+                jobs_given = Some(jobs);
             }
             "--shard" => {
                 let (i, n) = v
@@ -97,10 +111,36 @@ fn sweep_cmd(args: &[String]) -> Result<()> {
                 }
                 shard = (i, n);
             }
+            "--emit-slurm" => emit_slurm = Some(PathBuf::from(v)),
+            "--shards" => {
+                let n: usize = v
+                    .parse()
+                    .with_context(|| format!("--shards: `{v}` is not a count"))?;
+                if n == 0 {
+                    bail!("--shards: must be at least 1");
+                }
+                shards_opt = Some(n);
+            }
             _ => out = PathBuf::from(v),
         }
     }
     grid.validate()?;
+    if let Some(file) = emit_slurm {
+        let n = shards_opt
+            .unwrap_or_else(|| grid.cases().len())
+            .min(grid.cases().len().max(1));
+        let out = std::path::absolute(&out)?;
+        sweep::emit_slurm(&file, &root(), &grid_args, &out, n, jobs_given.unwrap_or(1))?;
+        eprintln!(
+            "sweep: wrote {} ({n} array tasks + a merge job); submit it with `bash {}`",
+            file.display(),
+            file.display()
+        );
+        return Ok(());
+    }
+    if shards_opt.is_some() {
+        bail!("--shards only goes with --emit-slurm (use --shard I/N to run one slice here)");
+    }
     if merge {
         return sweep::merge(&grid, &out, &shards);
     }
@@ -115,8 +155,16 @@ fn root() -> PathBuf {
         .to_path_buf()
 }
 
-/// Builds the release `floc` binary and returns its path.
+/// Builds the release `floc` binary and returns its path; `FLOC_BIN` names a prebuilt one
+/// instead (cluster tasks, which must not each run cargo).
 fn floc_binary() -> Result<PathBuf> {
+    if let Some(bin) = std::env::var_os("FLOC_BIN") {
+        let bin = PathBuf::from(bin);
+        if !bin.is_file() {
+            bail!("FLOC_BIN = {}: no such file", bin.display());
+        }
+        return Ok(bin);
+    }
     let status = Command::new(env!("CARGO"))
         .args(["build", "--release", "--bin", "floc"])
         .current_dir(root())

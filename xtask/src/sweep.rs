@@ -197,10 +197,12 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     );
     let queue = Arc::new(Mutex::new(todo.clone()));
     let done = Arc::new(Mutex::new(0usize));
+    let running = Arc::new(std::sync::atomic::AtomicUsize::new(0));
     let start = Instant::now();
     let total = todo.len();
     let handles: Vec<_> = (0..jobs.max(1))
         .map(|_| {
+            let running = running.clone();
             let (queue, done, floc, out, grid) = (
                 queue.clone(),
                 done.clone(),
@@ -212,6 +214,7 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                 let Some(case) = queue.lock().unwrap().pop() else {
                     break;
                 };
+                running.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                 let dir = out.join("cases").join(case.name());
                 let _ = std::fs::create_dir_all(&dir);
                 let scene = dir.join("scene-in.ron");
@@ -234,11 +237,12 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                     .status();
                 let mut d = done.lock().unwrap();
                 *d += 1;
+                let now_running = running.fetch_sub(1, std::sync::atomic::Ordering::SeqCst) - 1;
                 let elapsed = start.elapsed().as_secs_f64();
                 let eta = elapsed / *d as f64 * (total - *d) as f64;
                 let ok = matches!(status, Ok(s) if s.success());
                 eprintln!(
-                    "sweep: {}/{total} done ({} {}), ETA {eta:.0} s",
+                    "sweep: {}/{total} done, {now_running} running, ETA {eta:.0} s (last: {} {})",
                     *d,
                     case.name(),
                     if ok { "ok" } else { "FAILED, see its stderr.txt" }
@@ -250,6 +254,76 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
         let _ = h.join();
     }
     report(grid, out)
+}
+
+/// Quotes `s` for bash (single quotes).
+fn shell_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// `--emit-slurm FILE`: writes a bash script that submits the grid to SLURM as a job array of
+/// `shards` tasks (task I runs `xtask sweep <grid> --shard I/shards` into `OUT/shard-I`, with
+/// `cpus` cases at a time) and a merge job that runs after every task succeeded and writes the
+/// tables and maps into `OUT`. `bash FILE` builds the binaries once on the submit host and
+/// submits; extra sbatch options (partition, account, time) go in `FLOC_SBATCH_OPTS`.
+pub fn emit_slurm(
+    file: &Path,
+    root: &Path,
+    grid_args: &[String],
+    out: &Path,
+    shards: usize,
+    cpus: usize,
+) -> Result<()> {
+    let grid: Vec<String> = grid_args.iter().map(|a| shell_quote(a)).collect();
+    let script = format!(
+        r#"#!/usr/bin/env bash
+# floc sweep on SLURM, written by `cargo xtask sweep --emit-slurm`.
+#   bash THIS_FILE             builds once, then submits {shards} array tasks and a merge job
+#   FLOC_SBATCH_OPTS="--partition=p --time=2:00:00" bash THIS_FILE   adds sbatch options
+# Task I runs shard I/{shards} of the grid into OUT/shard-I (resumable: resubmitting skips
+# finished cases); the merge job, after every task succeeded, writes OUT/index.md, the tables
+# and the maps.
+set -euo pipefail
+REPO={repo}
+OUT={out}
+SHARDS={shards}
+CPUS={cpus}
+GRID=({grid})
+XTASK="$REPO/target/release/xtask"
+export FLOC_BIN="$REPO/target/release/floc"
+case "${{1:-submit}}" in
+shard)
+    exec "$XTASK" sweep "${{GRID[@]}}" --jobs "$CPUS" --shard "$SLURM_ARRAY_TASK_ID/$SHARDS" --out "$OUT/shard-$SLURM_ARRAY_TASK_ID"
+    ;;
+merge)
+    dirs=()
+    for i in $(seq 1 "$SHARDS"); do dirs+=("$OUT/shard-$i"); done
+    exec "$XTASK" sweep merge "${{GRID[@]}}" --out "$OUT" "${{dirs[@]}}"
+    ;;
+submit)
+    (cd "$REPO" && cargo build --release -p xtask -p floc)
+    mkdir -p "$OUT/slurm"
+    read -r -a extra <<< "${{FLOC_SBATCH_OPTS:-}}"
+    array=$(sbatch --parsable "${{extra[@]}}" --job-name=floc-sweep --array="1-$SHARDS"         --cpus-per-task="$CPUS" --output="$OUT/slurm/shard-%a.out" "$0" shard)
+    array=${{array%%;*}}
+    merge=$(sbatch --parsable "${{extra[@]}}" --job-name=floc-merge --dependency="afterok:$array"         --output="$OUT/slurm/merge.out" "$0" merge)
+    echo "submitted job array $array ($SHARDS tasks) and merge job ${{merge%%;*}}; results in $OUT/index.md"
+    ;;
+*)
+    echo "usage: bash $0 [submit|shard|merge]" >&2
+    exit 2
+    ;;
+esac
+"#,
+        repo = shell_quote(&root.display().to_string()),
+        out = shell_quote(&out.display().to_string()),
+        grid = grid.join(" "),
+    );
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(file, script).with_context(|| format!("writing {}", file.display()))?;
+    Ok(())
 }
 
 /// `sweep merge`: gathers the case folders of several shard outputs into `out` (a case is
@@ -546,6 +620,44 @@ pub fn default_out() -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_slurm_script_is_valid_bash_with_an_array_and_a_dependent_merge() {
+        let dir = std::env::temp_dir().join(format!("floc-slurm-emit-{}", std::process::id()));
+        let file = dir.join("sweep.sbatch");
+        let grid = vec![
+            "--preset".to_string(),
+            "quick".into(),
+            "--re".into(),
+            "1.5,15".into(),
+            "--model".into(),
+            "it's".into(),
+        ];
+        emit_slurm(&file, Path::new("/repo dir"), &grid, Path::new("/out"), 3, 2).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        let syntax = Command::new("bash").arg("-n").arg(&file).status().unwrap();
+        assert!(syntax.success(), "bash -n rejects the script:\n{text}");
+        for want in [
+            "SHARDS=3",
+            "CPUS=2",
+            "REPO='/repo dir'",
+            "GRID=('--preset' 'quick' '--re' '1.5,15' '--model' 'it'\\''s')",
+            "--array=\"1-$SHARDS\"",
+            "--dependency=\"afterok:$array\"",
+            "--shard \"$SLURM_ARRAY_TASK_ID/$SHARDS\"",
+        ] {
+            assert!(text.contains(want), "missing `{want}` in\n{text}");
+        }
+        // An unknown mode is refused.
+        let st = Command::new("bash")
+            .arg(&file)
+            .arg("bogus")
+            .stderr(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert_eq!(st.code(), Some(2));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn bad_grids_are_refused_with_the_key() {

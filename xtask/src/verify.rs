@@ -224,16 +224,21 @@ fn write_report(
             }
             doc.push('\n');
         }
+        let what = if c.reports_order() {
+            "Observed order p"
+        } else {
+            "Slope (not a convergence study, see below) p"
+        };
         match (c.order(), c.cost_order()) {
             (Some(p), Some(q)) => {
                 let _ = writeln!(
                     doc,
-                    "Observed order p = {p:.2} in {}; error ∝ (run time)^{q:.2}.\n",
+                    "{what} = {p:.2} in {}; error ∝ (run time)^{q:.2}.\n",
                     c.param
                 );
             }
             (Some(p), None) => {
-                let _ = writeln!(doc, "Observed order p = {p:.2} in {}.\n", c.param);
+                let _ = writeln!(doc, "{what} = {p:.2} in {}.\n", c.param);
             }
             _ => {}
         }

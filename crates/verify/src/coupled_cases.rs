@@ -178,42 +178,69 @@ pub(crate) fn lone_primary_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
     Ok(vec![vel, spin])
 }
 
-/// Two primaries at mid-channel in steady shear at Re = 5, offset in y by 4 µm (< d), the
-/// upper one behind: the shear carries it onto the lower one within ≈ 31 ms.
-fn doublet(adhesion: AdhesionModel, re: f64, ad: f64, c0: SoundSpeed) -> Scene {
-    let u = re * 1e-3 / (1000.0 * H);
-    let (ya, yb) = (0.5 * H + 2e-6, 0.5 * H - 2e-6);
-    let z = 3.75e-5;
+/// How a doublet approaches: two primaries at mid-channel in steady shear, the upper one
+/// `dy` above and `head_start` behind the lower one, so that the shear carries it onto it
+/// (relative speed γ̇ dy).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Approach {
+    /// Reynolds number of the cell.
+    pub re: f64,
+    /// Adhesion number.
+    pub ad: f64,
+    /// Sound speed setting.
+    pub c0: SoundSpeed,
+    /// y offset, m (below d = 6 µm for a collision course).
+    pub dy: f64,
+    /// x distance the upper one starts behind, m.
+    pub head_start: f64,
+    /// Simulated time, s.
+    pub time: f64,
+}
+
+fn doublet(adhesion: AdhesionModel, ap: &Approach) -> Scene {
+    let u = ap.re * 1e-3 / (1000.0 * H);
+    let (ya, yb) = (0.5 * H + ap.dy / 2.0, 0.5 * H - ap.dy / 2.0);
+    let (z, x) = (3.75e-5, 2.5e-5);
     let solids = Solids {
         amount: Amount::Count(2),
         adhesion,
-        surface_energy: SurfaceEnergy::AdhesionNumber(ad),
+        surface_energy: SurfaceEnergy::AdhesionNumber(ap.ad),
         placement: Placement::Explicit(vec![
             Primary {
-                position: [1.5e-5, ya, z],
+                position: [x - ap.head_start / 2.0, ya, z],
                 velocity: [u * ya / H, 0.0, 0.0],
             },
             Primary {
-                position: [3.5e-5, yb, z],
+                position: [x + ap.head_start / 2.0, yb, z],
                 velocity: [u * yb / H, 0.0, 0.0],
             },
         ]),
         ..Solids::default()
     };
-    sheared("pair-in-shear", re, solids, c0)
+    sheared("pair-in-shear", ap.re, solids, ap.c0)
 }
 
-/// The doublet of case 12 at Reynolds number `re` and adhesion number `ad`, run for `t`
-/// seconds: (touched at some point, in contact at the end, x_upper − x_lower at the end,
-/// |r| / d at the end).
-pub fn carry(
-    adhesion: AdhesionModel,
-    re: f64,
-    ad: f64,
-    c0: SoundSpeed,
-    t: f64,
-) -> Result<(bool, bool, f64, f64), CaseError> {
-    let mut w = World::new(&doublet(adhesion, re, ad, c0))?;
+/// What a doublet run showed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Carried {
+    /// The pair touched at some point.
+    pub touched: bool,
+    /// The pair is in contact at the end.
+    pub in_contact: bool,
+    /// x_upper − x_lower at the end, m (starts at −head_start).
+    pub dx: f64,
+    /// |r| / d at the end.
+    pub distance: f64,
+    /// The smallest |r| / d during the run.
+    pub closest: f64,
+    /// |y_upper − y_lower| / d at the closest approach (starts at dy/d).
+    pub dy_at_closest: f64,
+}
+
+/// Runs a doublet on its approach with the given adhesion model.
+pub fn carry(adhesion: AdhesionModel, ap: &Approach) -> Result<Carried, CaseError> {
+    let t = ap.time;
+    let mut w = World::new(&doublet(adhesion, ap))?;
     let solid = w.particles.indices_of(ParticleKind::Solid);
     let (a, b) = (solid[0], solid[1]);
     let in_contact = |w: &World| {
@@ -221,16 +248,31 @@ pub fn carry(
             .as_ref()
             .is_some_and(|d| !d.contact_pairs(&w.particles).is_empty())
     };
+    let separation = |w: &World| {
+        w.derived
+            .sim_box
+            .separation(w.particles.position[b], w.particles.position[a])
+    };
     let mut touched = false;
+    let (mut closest, mut dy_at_closest) = (f64::INFINITY, f64::NAN);
     while w.time() < t {
         w.step()?;
         touched |= in_contact(&w);
+        let r = separation(&w);
+        if r.length() / D < closest {
+            closest = r.length() / D;
+            dy_at_closest = r.y.abs() / D;
+        }
     }
-    let sep = w
-        .derived
-        .sim_box
-        .separation(w.particles.position[b], w.particles.position[a]);
-    Ok((touched, in_contact(&w), sep.x, sep.length() / D))
+    let sep = separation(&w);
+    Ok(Carried {
+        touched,
+        in_contact: in_contact(&w),
+        dx: sep.x,
+        distance: sep.length() / D,
+        closest,
+        dy_at_closest,
+    })
 }
 
 /// Case 12: the doublet sticks with JKR adhesion (Ad = 6e-2) and passes with Hertz.
@@ -238,31 +280,71 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
     let mut c = Case::new(
         "12",
         "Two primaries carried together: stick with adhesion, pass without",
-        "checks only (Re = 5, Ad = 6e-2, 80 ms)",
+        "checks only (Re = 5, Ad = 6e-2)",
         "-",
         0.0,
     );
     c.note = "Measured on the coupling issue: at Re = 5 a JKR doublet holds from Ad = 6e-2, at \
               Re = 1.5 from 6e-3; at Re = 50 it breaks even at Ad = 0.6."
         .into();
-    for (c0, label) in sound_speeds(mode) {
+    let base = Approach {
+        re: 5.0,
+        ad: 6e-2,
+        c0: SoundSpeed::MachFactor(10.0),
+        dy: 4e-6,
+        head_start: 2e-5,
+        time: 0.08,
+    };
+    let mut approaches = vec![(base, "c0 = 10 U, Δy = 4 µm")];
+    if mode == Mode::Full {
+        // At the literal c0 the approach deflects the pair apart in y (below), so the collision
+        // course needs a smaller offset; a shorter head start keeps the run short.
+        approaches.push((
+            Approach {
+                c0: SoundSpeed::Fixed(1.0),
+                dy: 2e-6,
+                head_start: 1e-5,
+                time: 0.12,
+                ..base
+            },
+            "c0 = 1 m/s (reference), Δy = 2 µm",
+        ));
+    }
+    for (ap, label) in approaches {
         let ((jkr, hertz), s) = timed(|| -> (Result<_, CaseError>, Result<_, CaseError>) {
-            (
-                carry(AdhesionModel::Jkr, 5.0, 6e-2, c0, 0.08),
-                carry(AdhesionModel::Hertz, 5.0, 6e-2, c0, 0.08),
-            )
+            (carry(AdhesionModel::Jkr, &ap), carry(AdhesionModel::Hertz, &ap))
         });
-        let (jt, js, _, jr) = jkr?;
-        let (ht, hs, hdx, hr) = hertz?;
+        let (j, h) = (jkr?, hertz?);
         c.checks.push((
-            format!("{label}: with JKR the pair touches and stays in contact (|r| = {jr:.3} d at the end)"),
-            jt && js,
+            format!(
+                "{label}: with JKR the pair touches and stays in contact (|r| = {:.3} d at the end; closest {:.3} d with |Δy| = {:.3} d)",
+                j.distance, j.closest, j.dy_at_closest
+            ),
+            j.touched && j.in_contact,
         ));
         c.checks.push((
-            format!("{label}: with Hertz the pair touches, parts and the upper one overtakes (|r| = {hr:.2} d, Δx = {hdx:.2e} m)"),
-            ht && !hs && hdx > 0.0,
+            format!(
+                "{label}: with Hertz the pair touches and parts again, ending more than 1.5 d apart (|r| = {:.2} d, x_upper − x_lower = {:.2e} m at the end; closest {:.3} d with |Δy| = {:.3} d)",
+                h.distance, h.dx, h.closest, h.dy_at_closest
+            ),
+            h.touched && !h.in_contact && h.distance > 1.5,
         ));
         c.note.push_str(&format!(" Both runs at {label}: {s:.1} s."));
+    }
+    if mode == Mode::Full {
+        // The finding: the same approach as the cheap rung, at the literal c0.
+        let ap = Approach {
+            c0: SoundSpeed::Fixed(1.0),
+            ..base
+        };
+        let j = carry(AdhesionModel::Jkr, &ap)?;
+        c.note.push_str(&format!(
+            " Finding: at c0 = 1 m/s the Δy = 4 µm approach of the cheap rung does not collide: the pair is pushed apart \
+             to |Δy| = {:.3} d at its closest ({:.3} d) and passes (touched: {}). At c0 = 10 U the same approach narrows to \
+             |Δy| ≈ 0.59 d. The deflection is a fluid-mediated interaction at the kernel scale h = 26 µm ≫ d, whose strength \
+             depends on c0: it sets how often primaries meet, so n* maps at the literal and at the reduced c0 can differ.",
+            j.dy_at_closest, j.closest, j.touched
+        ));
     }
     Ok(vec![c])
 }

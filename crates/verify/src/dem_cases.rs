@@ -461,8 +461,10 @@ pub(crate) fn tangential_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
     );
     roll.note = "The sphere is held on the wall by DMT adhesion at its equilibrium overlap; \
                  angular momentum about the contact point is conserved through the sliding \
-                 phase, so the final speed is exact up to the lever; once rolling the error is \
-                 the integrator's and far below the tolerance at every step."
+                 phase, so the final speed is exact up to the lever. What remains (a few 1e-6) is \
+                 the residual oscillation of the damped tangential spring inside the averaging \
+                 window (the mean slip is of the same size), not a discretisation error: it does \
+                 not fall with Δt, and no order is expected."
         .into();
     let fractions: &[f64] = match mode {
         Mode::Quick => &[0.02],

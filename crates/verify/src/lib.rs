@@ -102,6 +102,12 @@ impl Case {
         log_slope(self.rungs.iter().map(|r| (r.param, r.error)))
     }
 
+    /// Whether the ladder is a convergence study (an order is expected, or the error must fall):
+    /// otherwise the slope of the error is reported as a slope, not as an order.
+    pub fn reports_order(&self) -> bool {
+        self.expected_order.is_some() || self.monotone
+    }
+
     /// Error against cost: least-squares slope of ln(error) against ln(run time).
     pub fn cost_order(&self) -> Option<f64> {
         log_slope(self.rungs.iter().map(|r| (r.seconds, r.error)))
@@ -149,7 +155,7 @@ impl Case {
                 ),
                 None => "PASS".to_string(),
             };
-            if let Some(p) = self.order() {
+            if let (Some(p), true) = (self.order(), self.reports_order()) {
                 line.push_str(&format!(", observed order {p:.2}"));
             }
             if !self.checks.is_empty() {

@@ -17,8 +17,8 @@ use crate::{timed, Case, CaseError, Mode, Rung};
 const H: f64 = 1e-4;
 /// Kinematic viscosity of water, m²/s.
 const NU: f64 = 1e-6;
-/// Spacings of the ladder, coarse to fine (5, 8, 10 and 15 layers across H).
-const LADDER: [f64; 4] = [2.0e-5, 1.25e-5, 1.0e-5, 6.667e-6];
+/// Spacings of the ladder, coarse to fine (5, 8, 10, 15 and 20 layers across H).
+const LADDER: [f64; 5] = [2.0e-5, 1.25e-5, 1.0e-5, 6.667e-6, 5.0e-6];
 
 fn ladder(mode: Mode) -> &'static [f64] {
     match mode {
@@ -210,7 +210,7 @@ pub(crate) fn rest_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
         .into();
     let spacings: &[f64] = match mode {
         Mode::Quick => &[1e-5],
-        Mode::Full => &[2e-5, 1e-5],
+        Mode::Full => &[2e-5, 1e-5, 5e-6],
     };
     for &sc in spacings {
         let (r, s) = timed(|| -> Result<(f64, f64), CaseError> {
@@ -345,6 +345,7 @@ pub(crate) fn poiseuille_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
         "Δx (m)",
         0.02,
     );
+    c.monotone = true;
     c.note = "Still walls (extrapolated no-slip), body force along x; by t = H²/ν the series \
               has decayed to e^{−π²} ≈ 5e-5 of its start, so the last time is the steady parabola."
         .into();

@@ -114,12 +114,20 @@ fn cases_13_to_15_stability_table() {
 #[ignore]
 fn explore_sticking() {
     use floc_core::scene::{AdhesionModel, SoundSpeed};
+    use floc_verify::coupled_cases::{carry, Approach};
     for (re, ad) in [(5.0, 0.6), (5.0, 6e-2), (1.5, 6e-2), (1.5, 6e-3), (50.0, 0.6)] {
         // Ten meeting times: the relative speed is γ̇ · 4 µm over a 20 µm head start.
         let gdot = re * 1e-6 / (2e-4 * 2e-4);
         let t = 10.0 * 2e-5 / (gdot * 4e-6);
-        let r =
-            floc_verify::coupled_cases::carry(AdhesionModel::Jkr, re, ad, SoundSpeed::MachFactor(10.0), t);
-        eprintln!("Re {re} Ad {ad} over {t:.2e} s: (touched, in contact at the end, Δx, |r|/d) = {r:?}");
+        let ap = Approach {
+            re,
+            ad,
+            c0: SoundSpeed::MachFactor(10.0),
+            dy: 4e-6,
+            head_start: 2e-5,
+            time: t,
+        };
+        let r = carry(AdhesionModel::Jkr, &ap);
+        eprintln!("Re {re} Ad {ad} over {t:.2e} s: {r:?}");
     }
 }
