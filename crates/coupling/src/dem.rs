@@ -17,8 +17,8 @@ use floc_analysis::{find_aggregates, summarize, Summary};
 use floc_core::scene::{AdhesionModel, Scene};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_dem_contact::{
-    effective_modulus, effective_shear_modulus, Body, ContactHistory, ContactLaw, JkrScale, NormalModel,
-    WallPlane, WALL_BASE,
+    effective_modulus, effective_shear_modulus, harmonic, Body, ContactHistory, ContactLaw, JkrScale,
+    NormalModel, WallPlane, WALL_BASE,
 };
 use floc_neighbour::{NeighbourError, PairList};
 
@@ -127,10 +127,13 @@ impl DemModule {
             walls.push(WallPlane::new(DVec3::ZERO, DVec3::Y, DVec3::ZERO, wall_law));
             walls.push(WallPlane::new(DVec3::new(0.0, h, 0.0), -DVec3::Y, top, wall_law));
         }
-        // Monodisperse primaries share one effective radius: precompute its JKR scales.
+        // Monodisperse primaries share one effective radius: precompute its JKR scales. The
+        // law matches the reference by exact equality, so it must be computed as a pair's
+        // is, harmonic(R, R) = R²/(2R), which differs from R/2 in the last bit for many R
+        // (3 µm among them).
         let mut law = law;
         if model == NormalModel::Jkr && law.gamma > 0.0 {
-            law.jkr_reference = Some(JkrScale::new(law.e_eff, rmax / 2.0, law.gamma));
+            law.jkr_reference = Some(JkrScale::new(law.e_eff, harmonic(rmax, rmax), law.gamma));
         }
         let cutoff = 2.0 * rmax + law.reach(rmax / 2.0);
         // Primaries move ~U Δt per step; a skin of half a radius keeps rebuilds to one in
@@ -197,21 +200,37 @@ impl DemModule {
                 mass: p.mass[i],
             }
         };
-        history.begin_pass();
+        // History slots follow the pair list: re-keyed only when the list was rebuilt.
+        if !history.is_aligned_to(pairs.builds()) {
+            let id = |k: usize| p.id[solids[k]];
+            let pair_keys = (0..pairs.rows()).flat_map(|r| {
+                let (a, js) = pairs.row(r);
+                js.iter()
+                    .map(move |&j| ContactHistory::key(id(a), id(j as usize)))
+            });
+            let n_walls = walls.len() as u64;
+            let wall_keys = solids
+                .iter()
+                .flat_map(|&i| (0..n_walls).map(move |w| (p.id[i], WALL_BASE + w)));
+            history.align(pairs.builds(), pair_keys.chain(wall_keys));
+        }
+        let mut slot = 0;
         for r in 0..pairs.rows() {
             let (a, js) = pairs.row(r);
             let ba = body(a);
             for &j in js {
+                let k = slot;
+                slot += 1;
                 let j = j as usize;
                 let rij = b.separation(positions[a], positions[j]);
-                // Only pairs within contact range (JKR reach included) touch the history.
+                // Pairs beyond contact range (JKR reach included) hold no contact.
                 if rij.length_squared() > cutoff * cutoff {
+                    history.clear_slot(k);
                     continue;
                 }
-                let key = ContactHistory::key(p.id[solids[a]], p.id[solids[j]]);
-                let mut state = history.get(key);
+                let mut state = history.slot(k);
                 let f = law.pair_forces(&mut state, rij, &ba, &body(j), dt);
-                history.put(key, state);
+                history.set_slot(k, state);
                 if state.touching {
                     force[a] += f.force;
                     force[j] -= f.force;
@@ -222,10 +241,10 @@ impl DemModule {
         }
         for (k, &i) in solids.iter().enumerate() {
             for (w, wall) in walls.iter().enumerate() {
-                let key = (p.id[i], WALL_BASE + w as u64);
-                let mut state = history.get(key);
+                let idx = slot + k * walls.len() + w;
+                let mut state = history.slot(idx);
                 let f = wall.contact(&mut state, p.position[i], &body(k), dt);
-                history.put(key, state);
+                history.set_slot(idx, state);
                 if state.touching {
                     force[k] += f.force;
                     torque[k] += f.torque_i;
@@ -233,7 +252,6 @@ impl DemModule {
                 }
             }
         }
-        history.end_pass();
         Ok(())
     }
 

@@ -128,8 +128,10 @@ pub fn jkr_zero_force_radius(e_eff: f64, r_eff: f64, gamma: f64) -> f64 {
 /// Scaled JKR contact radius A(Δ) by Newton's method from a nearby radius `a_start` (> 0),
 /// iterating on s = √A, for which the relation s⁴ − 2s = Δ needs no square root:
 /// s ← s − (s⁴ − 2s − Δ)/(4s³ − 2). On the stable branch (s ≥ (3/2)^{1/3} > 2^{−1/3}) the
-/// iteration converges quadratically. Returns `None` when it has not converged to round-off
-/// within four steps (the caller then uses the closed form).
+/// iteration converges quadratically, with |error after| ≤ C·step², C = 6s²/(4s³ − 2) ≤ 2 on
+/// that branch: a step below 1e-8 s leaves an error below round-off, so the iteration stops
+/// there. Returns `None` when it has not converged within four steps (the caller then uses the
+/// closed form).
 #[inline]
 pub fn jkr_scaled_radius_from(d: f64, a_start: f64) -> Option<f64> {
     let mut s = a_start.sqrt();
@@ -142,7 +144,7 @@ pub fn jkr_scaled_radius_from(d: f64, a_start: f64) -> Option<f64> {
         }
         let step = g / dg;
         s -= step;
-        if step.abs() <= 1e-15 * s {
+        if step.abs() <= 1e-8 * s {
             return Some(s * s);
         }
     }

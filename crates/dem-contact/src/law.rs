@@ -220,6 +220,7 @@ impl ContactLaw {
     /// Full contact of bodies i and j with `r_ij = x_j − x_i` (minimum image), over a step
     /// `dt` (s) that advances the tangential history in `state`. Returns zero forces and
     /// clears `state` when the pair is not in contact.
+    #[inline]
     pub fn pair_forces(
         &self,
         state: &mut ContactState,
@@ -285,12 +286,13 @@ impl ContactLaw {
         // Mindlin tangential spring with history.
         let v_t = v_rel - v_n * n;
         let mut xi = state.xi;
-        let len = xi.length();
-        if len > 0.0 {
+        let len2 = xi.length_squared();
+        if len2 > 0.0 {
+            // Rotate into the plane keeping the length: one square root, of the length ratio.
             let in_plane = xi - xi.dot(n) * n;
-            let l2 = in_plane.length();
+            let l2 = in_plane.length_squared();
             xi = if l2 > 0.0 {
-                in_plane * (len / l2)
+                in_plane * (len2 / l2).sqrt()
             } else {
                 DVec3::ZERO
             };
@@ -300,9 +302,9 @@ impl ContactLaw {
         let trial = -k * xi - eta * v_t;
         let f_n0 = (normal.force + 2.0 * self.pull_off_force(r_eff)).abs();
         let cap = self.friction * f_n0;
-        let t_mag = trial.length();
-        let f_t = if t_mag > cap {
-            let f = trial * (cap / t_mag);
+        let t_mag2 = trial.length_squared();
+        let f_t = if t_mag2 > cap * cap {
+            let f = trial * (cap / t_mag2.sqrt());
             xi = if k > 0.0 { -f / k } else { DVec3::ZERO };
             f
         } else {

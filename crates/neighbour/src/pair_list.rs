@@ -256,6 +256,12 @@ impl PairList {
         }
         let limit = 0.25 * self.skin * self.skin;
         positions.iter().zip(&self.reference).any(|(&x, &x0)| {
+            let raw = (x - x0).length_squared();
+            // The minimum image is never longer than the raw difference: only a particle that
+            // seems to have moved far (or crossed a periodic face) needs the folding.
+            if raw <= limit {
+                return false;
+            }
             let moved = sim_box.min_image(x - x0).length_squared();
             // A NaN displacement also forces a rebuild, whose checks then report it.
             moved > limit || moved.is_nan()
