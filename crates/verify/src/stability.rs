@@ -221,51 +221,52 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
             bounded(2.0 * u_ref),
         ));
     }
-    for re in [150.0, 1500.0] {
+    // Strong shear runs 2000 steps (1000 quick): long enough for the instabilities measured at
+    // Re = 1500 to show (steps 808 and 458), which must end in a guard's message, not in NaN.
+    rows.push((
+        "14",
+        format!(
+            "reference cell, Re = 150 (reference c0 = 1 m/s: Ma = {:.2})",
+            150.0 * u_ref / 15.0
+        ),
+        reference(|s| {
+            if let Some(w) = s.walls.as_mut() {
+                w.top = TopWall::Reynolds(150.0)
+            }
+        }),
+        steps(2000),
+        Expect::Bounded {
+            max_speed: 3.0 * u_ref * 10.0,
+            warning: Some("Mach"),
+        },
+    ));
+    for (name, ad) in [("", None), (" with Ad = 6e-2", Some(6e-2))] {
         rows.push((
             "14",
-            format!(
-                "reference cell, Re = {re} (reference c0 = 1 m/s: Ma = {:.2})",
-                re * u_ref / 15.0
-            ),
+            format!("reference cell, Re = 1500{name} (reference c0 = 1 m/s: Ma = {:.1}): warned, then the density guard stops it", 100.0 * u_ref),
             reference(|s| {
                 if let Some(w) = s.walls.as_mut() {
-                    w.top = TopWall::Reynolds(re)
+                    w.top = TopWall::Reynolds(1500.0)
+                }
+                if let Some(ad) = ad {
+                    solids(s).surface_energy = SurfaceEnergy::AdhesionNumber(ad);
                 }
             }),
-            steps(100),
-            Expect::Bounded {
-                max_speed: 3.0 * u_ref * re / 15.0,
-                warning: Some("Mach"),
-            },
+            steps(2000),
+            Expect::Refused("outside [5e2, 2e3]"),
         ));
     }
     rows.push((
         "14",
-        "reference cell, Re = 1500 with Ad = 6e-2".into(),
-        reference(|s| {
-            if let Some(w) = s.walls.as_mut() {
-                w.top = TopWall::Reynolds(1500.0)
-            }
-            solids(s).surface_energy = SurfaceEnergy::AdhesionNumber(6e-2);
-        }),
-        steps(100),
-        Expect::Bounded {
-            max_speed: 3.0 * u_ref * 100.0,
-            warning: Some("Mach"),
-        },
-    ));
-    rows.push((
-        "14",
-        "reference cell, Re = 1500 with c0 = 10 U (the fix the Mach warning suggests)".into(),
+        "reference cell, Re = 1500 with c0 = 10 U (Ma = 0.1): the fluid load drives a soft (E = 1e5 Pa) primary through the top wall, and the channel guard stops it".into(),
         reference(|s| {
             if let Some(w) = s.walls.as_mut() {
                 w.top = TopWall::Reynolds(1500.0)
             }
             s.sph.sound_speed = SoundSpeed::MachFactor(10.0);
         }),
-        steps(100),
-        bounded(3.0 * u_ref * 100.0),
+        steps(2000),
+        Expect::Refused("left the channel"),
     ));
     // 15: degenerate scenes.
     rows.push((
