@@ -26,6 +26,8 @@ use serde_json::json;
 
 use crate::snapshot::{write_atomic, Snapshots};
 
+/// Shear strains γ̇ t before a steady state may be declared.
+const MIN_STEADY_STRAINS: f64 = 50.0;
 /// Options of one run beyond the scene.
 pub struct RunOptions {
     /// Stop once ⟨n⟩ is steady.
@@ -259,10 +261,12 @@ fn drive(
     let checkpoint_every = every(scene.output.checkpoint_interval, dt);
     // The profile averages the samples of the last fifth of the planned run.
     let profile_from = (0.8 * total_steps as f64) as u64;
-    // A steady state is only declared after 10 shear strains (γ̇ t ≥ 10), so that a series
-    // still flat because no primaries have met yet is not taken for a plateau.
+    // A steady state is only declared after 50 shear strains (γ̇ t ≥ 50), so that a series
+    // still flat because primaries have barely met is not taken for a plateau. (Measured: the
+    // reference cell looked steady at ⟨n⟩ = 1.08 after 16 strains, then rose to a 1.1–1.8 band
+    // by 40 strains; 10 strains was too few.)
     let min_steady_time = match world.derived.top_velocity.abs() {
-        u if u > 0.0 => 10.0 * scene.domain.size[1] / u,
+        u if u > 0.0 => MIN_STEADY_STRAINS * scene.domain.size[1] / u,
         _ => 0.0,
     };
     let start = Instant::now();

@@ -286,6 +286,9 @@ fn write_report(
                     warning.map_or(String::new(), |w| format!(", warns about {w}"))
                 ),
                 floc_verify::Expect::Refused(s) => format!("refused, naming `{s}`"),
+                floc_verify::Expect::WarnedThenBoundedOrStopped { max_speed, warning } => {
+                    format!("warns about {warning}, then bounded (speed ≤ {max_speed:.2e} m/s) or stopped by a guard")
+                }
             };
             let _ = writeln!(
                 doc,

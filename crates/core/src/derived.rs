@@ -376,9 +376,16 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
                 non_negative("sph.viscosity", b)?;
             }
         }
+        in_range(
+            "sph.density_diffusion",
+            s.sph.density_diffusion,
+            0.0,
+            1.0,
+            "δ of δ-SPH; 0.1 is the usual value",
+        )?;
         modules.push(format!(
-            "sph: {:?} kernel h = {hh:.3e} m, {:?} viscosity, {:?} density, c0 = {c0:.4} m/s",
-            s.sph.kernel, s.sph.viscosity, s.sph.density
+            "sph: {:?} kernel h = {hh:.3e} m, {:?} viscosity, {:?} density (diffusion δ = {}), c0 = {c0:.4} m/s",
+            s.sph.kernel, s.sph.viscosity, s.sph.density, s.sph.density_diffusion
         ));
         sound_speed = Some(c0);
         mach = Some(ma);

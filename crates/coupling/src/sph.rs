@@ -79,6 +79,7 @@ impl SphModule {
                 sound_speed: derived.sound_speed.expect("a fluid has a sound speed"),
                 viscosity,
                 beta,
+                density_diffusion: scene.sph.density_diffusion,
             },
             pairs: PairList::new(0.2 * h),
             force: vec![DVec3::ZERO; n],

@@ -9,7 +9,16 @@
 //! F_i     = − Σ_j m_i m_j (p_i/ρ_i² + p_j/ρ_j² + Π_ij) ∇_i W_ij
 //!           + Σ_j m_i m_j (μ_i + μ_j)/(ρ_i ρ_j) · (r_ij · ∇_i W_ij)/(r_ij² + ε h²) · v_ij
 //! Π_ij    = − β h (c_i + c_j)/(ρ_i + ρ_j) · (v_ij · r_ij)/(r_ij² + ε h²)   if v_ij · r_ij < 0, else 0
+//! D_i     = δ h c0 Σ_fluid j 2 (ρ_j − ρ_i) (−r_ij · ∇_i W_ij)/(r_ij² + ε h²) · m_j/ρ_j   (added to dρ_i/dt)
 //! ```
+//!
+//! D is the density diffusion of δ-SPH (Molteni & Colagrossi 2009, δ = 0.1 by default, h here
+//! the support, i.e. about twice the smoothing length of that paper): without it the continuity
+//! density of a fluid particle is tied to nothing but its own history, and in the sheared cell
+//! with large aggregates single particles near a wall drift to 0.5 ρ0 (measured: the
+//! reference cell stopped at t = 0.17 s, step 57 703). It conserves mass pair by pair (the
+//! term for j is the negative of the term for i, weighted by the other's volume) and vanishes
+//! for a uniform density, so the verification flows are untouched.
 //!
 //! Every pair force is added to i and subtracted from j, so momentum is conserved pair by pair.
 //! Pairs interact only when at least one of them is fluid: wall–wall, wall–solid and
@@ -35,6 +44,8 @@ pub struct SphParams {
     pub viscosity: f64,
     /// Artificial-viscosity factor β (0 = off).
     pub beta: f64,
+    /// Density diffusion δ (Molteni & Colagrossi 2009; 0 = off), fluid–fluid pairs only.
+    pub density_diffusion: f64,
 }
 
 /// Read-only particle data the sums need (slices of the particle store).
@@ -248,6 +259,7 @@ fn accumulate_rows<K: Kernel>(
     let h2 = h * h;
     let eps_h2 = EPSILON * h2;
     let two_mu = 2.0 * params.viscosity;
+    let diffusion = params.density_diffusion * h * params.sound_speed;
     let vv = input.viscous_velocity;
     let (x, v, m, rho, kind) = (
         input.position,
@@ -289,6 +301,11 @@ fn accumulate_rows<K: Kernel>(
             let v_dot_grad = vij.dot(grad);
             drho_i += m[j] * v_dot_grad;
             density_rate[j] += mi * v_dot_grad;
+            if diffusion > 0.0 && fluid_i && fluid_j {
+                let psi = 2.0 * diffusion * (rho[j] - rhoi) * -(r * dw) / (r2 + eps_h2);
+                drho_i += psi * m[j] / rho[j];
+                density_rate[j] -= psi * mi / rhoi;
+            }
             let mut pij = pri + pr[j];
             let vr = vij.dot(d);
             if params.beta > 0.0 && vr < 0.0 {

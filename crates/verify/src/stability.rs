@@ -24,6 +24,15 @@ pub enum Expect {
     },
     /// Refused, with a message containing this.
     Refused(&'static str),
+    /// Warned with a message containing `warning`, then either bounded by `max_speed` or
+    /// stopped by a guard with its message (spec case 14: "warned, still bounded or refused
+    /// with a clear message").
+    WarnedThenBoundedOrStopped {
+        /// Speed bound, m/s.
+        max_speed: f64,
+        /// A substring the warnings must contain.
+        warning: &'static str,
+    },
 }
 
 /// What a row did.
@@ -82,6 +91,17 @@ impl StabilityRow {
                     && warning.is_none_or(|s| warnings.iter().any(|w| w.contains(s)))
             }
             (Expect::Refused(s), Outcome::Refused(m)) => m.contains(s),
+            (
+                Expect::WarnedThenBoundedOrStopped { max_speed, warning },
+                Outcome::Bounded {
+                    max_speed: v,
+                    warnings,
+                    ..
+                },
+            ) => v.is_finite() && v <= max_speed && warnings.iter().any(|w| w.contains(warning)),
+            (Expect::WarnedThenBoundedOrStopped { .. }, Outcome::Refused(m)) => {
+                m.starts_with("stopped by a guard")
+            }
             _ => false,
         }
     }
@@ -222,7 +242,9 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
         ));
     }
     // Strong shear runs 2000 steps (1000 quick): long enough for the instabilities measured at
-    // Re = 1500 to show (steps 808 and 458), which must end in a guard's message, not in NaN.
+    // Re = 1500 to show (without density diffusion the Ma 7.5 cell stopped at step 808; at
+    // Ma 0.1 a primary is pushed through the wall at step 458), which must end in a guard's
+    // message, not in NaN.
     rows.push((
         "14",
         format!(
@@ -243,7 +265,7 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
     for (name, ad) in [("", None), (" with Ad = 6e-2", Some(6e-2))] {
         rows.push((
             "14",
-            format!("reference cell, Re = 1500{name} (reference c0 = 1 m/s: Ma = {:.1}): warned, then the density guard stops it", 100.0 * u_ref),
+            format!("reference cell, Re = 1500{name} (reference c0 = 1 m/s: Ma = {:.1}): warned, then bounded or stopped by a guard", 100.0 * u_ref),
             reference(|s| {
                 if let Some(w) = s.walls.as_mut() {
                     w.top = TopWall::Reynolds(1500.0)
@@ -253,7 +275,10 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
                 }
             }),
             steps(2000),
-            Expect::Refused("outside [5e2, 2e3]"),
+            Expect::WarnedThenBoundedOrStopped {
+                max_speed: 3.0 * u_ref * 100.0,
+                warning: "Mach",
+            },
         ));
     }
     rows.push((
