@@ -151,6 +151,21 @@ impl Series {
     fn steady(&self) -> Option<Steady> {
         detect_steady(&self.times, &self.n_means, &SteadyOptions::default())
     }
+
+    /// Mean and spread over the last quarter of the samples (at least 4 samples in it): the
+    /// estimate of ⟨n⟩ for a run that ended before its steady state — one sample is as noisy
+    /// as ⟨n⟩ itself (±5 % in the reference cell).
+    fn last_quarter(&self) -> Option<(f64, f64, f64, f64, usize)> {
+        let n = self.n_means.len().min(self.times.len());
+        let k = n / 4;
+        if k < 4 {
+            return None;
+        }
+        let y = &self.n_means[n - k..n];
+        let m = y.iter().sum::<f64>() / k as f64;
+        let sd = (y.iter().map(|v| (v - m).powi(2)).sum::<f64>() / k as f64).sqrt();
+        Some((self.times[n - k], self.times[n - 1], m, sd, k))
+    }
 }
 
 /// Runs a scene into `out`. Returns an error (after writing the summary) when the run fails.
@@ -347,7 +362,15 @@ fn drive(
     let d = &world.derived;
     let steps = world.step_count();
     let summary = last.dem.as_ref().map(|s| &s.summary);
-    let n_mean = steady.map(|s| s.mean).or(summary.map(|s| s.n_mean));
+    // Not steady: ⟨n⟩ averaged over the last quarter of the samples.
+    let tail = match (steady, summary) {
+        (None, Some(_)) => state.series.last_quarter(),
+        _ => None,
+    };
+    let n_mean = steady
+        .map(|s| s.mean)
+        .or(tail.map(|t| t.2))
+        .or(summary.map(|s| s.n_mean));
     let n_star = match (n_mean, summary) {
         (Some(n), Some(s)) if s.primaries > 0 => Some(n / s.primaries as f64),
         _ => None,
@@ -388,6 +411,13 @@ fn drive(
             "mean": s.mean,
             "std": s.std,
             "samples": s.samples,
+        })),
+        "average_window": tail.map(|(start, end, mean, std, samples)| json!({
+            "start_time_s": start,
+            "end_time_s": end,
+            "mean": mean,
+            "std": std,
+            "samples": samples,
         })),
         "warnings": d.warnings,
     });

@@ -55,6 +55,23 @@ fn dem_pair_run_writes_the_contract_outputs() {
         "never one aggregate: no contact"
     );
     assert!(out.join("scene.ron").exists());
+    // ⟨n⟩ is the steady mean, or — not steady — the mean over the last quarter of the samples.
+    let n: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    let want = if s["steady"] == true {
+        s["steady_window"]["mean"].as_f64().unwrap()
+    } else {
+        let q = &n[n.len() - n.len() / 4..];
+        assert_eq!(s["average_window"]["samples"], q.len());
+        q.iter().sum::<f64>() / q.len() as f64
+    };
+    assert!(
+        (s["n_mean"].as_f64().unwrap() - want).abs() < 1e-5,
+        "{} vs {want}",
+        s["n_mean"]
+    );
 }
 
 #[test]
@@ -185,4 +202,39 @@ fn a_blow_up_stops_with_step_particle_and_quantity_and_keeps_the_files() {
             >= 2
     );
     assert!(out.join("profile.csv").exists());
+}
+
+#[test]
+fn an_unsteady_run_reports_the_last_quarter_mean_of_its_samples() {
+    // 2000 steps of the reference cell (6 ms, 2 shear strains): far from steady.
+    let out = tmp("unsteady");
+    let (ok, _, err) = floc(&[
+        "run",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=Steps(2000)",
+        "--set",
+        "output.sample_interval=2e-4",
+    ]);
+    assert!(ok, "{err}");
+    let s = summary(&out);
+    assert_eq!(s["steady"], false);
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let n: Vec<f64> = ts
+        .lines()
+        .skip(1)
+        .map(|r| r.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    let q = &n[n.len() - n.len() / 4..];
+    assert!(q.len() >= 4, "{} samples", n.len());
+    assert_eq!(s["average_window"]["samples"], q.len());
+    let want = q.iter().sum::<f64>() / q.len() as f64;
+    assert!(
+        (s["n_mean"].as_f64().unwrap() - want).abs() < 1e-5,
+        "{} vs {want}",
+        s["n_mean"]
+    );
+    let primaries = s["particles"]["solid"].as_f64().unwrap();
+    assert!((s["n_star"].as_f64().unwrap() - want / primaries).abs() < 1e-7);
 }
