@@ -361,7 +361,7 @@ pub struct Sph {
     /// Optional short-range fluid–solid repulsion for fast flows (spec §5).
     pub solid_repulsion: bool,
     /// δ of the Molteni–Colagrossi density diffusion in the continuity equation (0 = off):
-    /// dρ_i/dt += δ h c0 Σ_fluid j 2 (ρ_j − ρ_i)(−r W′)/(r² + ε h²) V_j, h the support.
+    /// dρ_i/dt += δ (h/2) c0 Σ_fluid j 2 (ρ_j − ρ_i)(−r W′)/(r² + ε h²) V_j, h the support.
     pub density_diffusion: f64,
 }
 

@@ -9,11 +9,11 @@
 //! F_i     = − Σ_j m_i m_j (p_i/ρ_i² + p_j/ρ_j² + Π_ij) ∇_i W_ij
 //!           + Σ_j m_i m_j (μ_i + μ_j)/(ρ_i ρ_j) · (r_ij · ∇_i W_ij)/(r_ij² + ε h²) · v_ij
 //! Π_ij    = − β h (c_i + c_j)/(ρ_i + ρ_j) · (v_ij · r_ij)/(r_ij² + ε h²)   if v_ij · r_ij < 0, else 0
-//! D_i     = δ h c0 Σ_fluid j 2 (ρ_j − ρ_i) (−r_ij · ∇_i W_ij)/(r_ij² + ε h²) · m_j/ρ_j   (added to dρ_i/dt)
+//! D_i     = δ (h/2) c0 Σ_fluid j 2 (ρ_j − ρ_i) (−r_ij · ∇_i W_ij)/(r_ij² + ε h²) · m_j/ρ_j   (added to dρ_i/dt)
 //! ```
 //!
-//! D is the density diffusion of δ-SPH (Molteni & Colagrossi 2009, δ = 0.1 by default, h here
-//! the support, i.e. about twice the smoothing length of that paper): without it the continuity
+//! D is the density diffusion of δ-SPH (Molteni & Colagrossi 2009, δ = 0.1 by default, h/2 the
+//! smoothing length of that paper for the support h of floc's kernels): without it the continuity
 //! density of a fluid particle is tied to nothing but its own history, and in the sheared cell
 //! with large aggregates single particles near a wall drift to 0.5 ρ0 (measured: the
 //! reference cell stopped at t = 0.17 s, step 57 703). It conserves mass pair by pair (the
@@ -259,7 +259,8 @@ fn accumulate_rows<K: Kernel>(
     let h2 = h * h;
     let eps_h2 = EPSILON * h2;
     let two_mu = 2.0 * params.viscosity;
-    let diffusion = params.density_diffusion * h * params.sound_speed;
+    // δ h_s c0 with the smoothing length h_s = h/2 of the Molteni–Colagrossi paper.
+    let diffusion = params.density_diffusion * 0.5 * h * params.sound_speed;
     let vv = input.viscous_velocity;
     let (x, v, m, rho, kind) = (
         input.position,

@@ -304,7 +304,9 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
                 c0: SoundSpeed::Fixed(1.0),
                 dy: 2e-6,
                 head_start: 1e-5,
-                time: 0.12,
+                // Half the relative speed of the 4 µm approach: meeting after ≈ 40 ms, rolling
+                // over each other for as long again before they part.
+                time: 0.16,
                 ..base
             },
             "c0 = 1 m/s (reference), Δy = 2 µm",
