@@ -238,18 +238,10 @@ fn bench(args: &[String]) -> Result<()> {
             table.push_str(&row);
         }
     }
-    let machine = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|c| {
-            c.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
     let doc = format!(
-        "# floc benchmark\n\nWritten by `cargo xtask bench` ({steps} steps per case) on {machine}, {} cores.\n\
+        "# floc benchmark\n\nWritten by `cargo xtask bench` ({steps} steps per case) on {}.\n\
          LAMMPS 2025 (SPH + GRANULAR, serial) runs the reference cell at about 1.7e6 particle-steps/s on this kind of machine.\n\n{table}",
-        std::thread::available_parallelism().map_or(1, |n| n.get())
+        verify::machine()
     );
     std::fs::write(root().join("docs/bench.md"), &doc)?;
     println!("{table}");

@@ -84,8 +84,8 @@ pub fn verify_cmd(root: &Path, args: &[String]) -> Result<()> {
     }
 }
 
-/// The machine line of the report: CPU model and core count.
-fn machine() -> String {
+/// The machine line of the reports (verification and bench): CPU model and core count.
+pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|c| {
