@@ -11,6 +11,32 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// Checks that summary.json's ⟨n⟩ is the steady-window mean or, not steady, the mean over the
+/// last quarter of timeseries.csv (at least 4 samples); returns it.
+fn assert_n_mean_is_its_window_mean(out: &std::path::Path) -> f64 {
+    let s = summary(out);
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let n: Vec<f64> = ts
+        .lines()
+        .skip(1)
+        .map(|r| r.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    let want = if s["steady"] == true {
+        s["steady_window"]["mean"].as_f64().unwrap()
+    } else {
+        let q = &n[n.len() - n.len() / 4..];
+        assert!(q.len() >= 4, "{} samples", n.len());
+        assert_eq!(s["average_window"]["samples"], q.len());
+        q.iter().sum::<f64>() / q.len() as f64
+    };
+    assert!(
+        (s["n_mean"].as_f64().unwrap() - want).abs() < 1e-5,
+        "{} vs {want}",
+        s["n_mean"]
+    );
+    want
+}
+
 fn scene(name: &str) -> String {
     format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"))
 }
@@ -55,23 +81,7 @@ fn dem_pair_run_writes_the_contract_outputs() {
         "never one aggregate: no contact"
     );
     assert!(out.join("scene.ron").exists());
-    // ⟨n⟩ is the steady mean, or — not steady — the mean over the last quarter of the samples.
-    let n: Vec<f64> = rows[1..]
-        .iter()
-        .map(|r| r.split(',').nth(2).unwrap().parse().unwrap())
-        .collect();
-    let want = if s["steady"] == true {
-        s["steady_window"]["mean"].as_f64().unwrap()
-    } else {
-        let q = &n[n.len() - n.len() / 4..];
-        assert_eq!(s["average_window"]["samples"], q.len());
-        q.iter().sum::<f64>() / q.len() as f64
-    };
-    assert!(
-        (s["n_mean"].as_f64().unwrap() - want).abs() < 1e-5,
-        "{} vs {want}",
-        s["n_mean"]
-    );
+    assert_n_mean_is_its_window_mean(&out);
 }
 
 #[test]
@@ -220,21 +230,7 @@ fn an_unsteady_run_reports_the_last_quarter_mean_of_its_samples() {
     assert!(ok, "{err}");
     let s = summary(&out);
     assert_eq!(s["steady"], false);
-    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
-    let n: Vec<f64> = ts
-        .lines()
-        .skip(1)
-        .map(|r| r.split(',').nth(2).unwrap().parse().unwrap())
-        .collect();
-    let q = &n[n.len() - n.len() / 4..];
-    assert!(q.len() >= 4, "{} samples", n.len());
-    assert_eq!(s["average_window"]["samples"], q.len());
-    let want = q.iter().sum::<f64>() / q.len() as f64;
-    assert!(
-        (s["n_mean"].as_f64().unwrap() - want).abs() < 1e-5,
-        "{} vs {want}",
-        s["n_mean"]
-    );
+    let want = assert_n_mean_is_its_window_mean(&out);
     let primaries = s["particles"]["solid"].as_f64().unwrap();
     assert!((s["n_star"].as_f64().unwrap() - want / primaries).abs() < 1e-7);
 }
