@@ -241,13 +241,7 @@ pub(crate) fn rest_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
             detail: format!("peak speed during the run {peak:.2e} m/s"),
         });
     }
-    Ok(c.into_vec())
-}
-
-impl Case {
-    fn into_vec(self) -> Vec<Case> {
-        vec![self]
-    }
+    Ok(vec![c])
 }
 
 /// Cases 3 and 5a: Couette start-up against the series at t = 0.1, 0.3, 1 and 3 H²/ν over the
@@ -369,7 +363,7 @@ pub(crate) fn poiseuille_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
             detail: format!("at 0.1/0.3/1 H²/ν: {:.2e} / {:.2e} / {:.2e}", at[0], at[1], at[2]),
         });
     }
-    Ok(c.into_vec())
+    Ok(vec![c])
 }
 
 /// Case 5b: artificial viscosity alone (no Morris term): ν_eff fitted from the Couette
@@ -420,5 +414,5 @@ pub(crate) fn artificial_viscosity_case(mode: Mode) -> Result<Vec<Case>, CaseErr
             detail: format!("k = {:.4} (β = 0.5), {:.4} (β = 1)", ks[0], ks[1]),
         });
     }
-    Ok(c.into_vec())
+    Ok(vec![c])
 }

@@ -77,30 +77,27 @@ pub struct StabilityRow {
 impl StabilityRow {
     /// Whether the outcome is the expected one.
     pub fn pass(&self) -> bool {
-        match (&self.expect, &self.outcome) {
-            (
-                Expect::Bounded { max_speed, warning },
-                Outcome::Bounded {
-                    max_speed: v,
-                    warnings,
-                    ..
-                },
-            ) => {
+        // Every speed finite and within the bound, and the expected warning given.
+        let within = |max_speed: f64, warning: Option<&str>| match &self.outcome {
+            Outcome::Bounded {
+                max_speed: v,
+                warnings,
+                ..
+            } => {
                 v.is_finite()
-                    && v <= max_speed
+                    && *v <= max_speed
                     && warning.is_none_or(|s| warnings.iter().any(|w| w.contains(s)))
             }
+            _ => false,
+        };
+        match (&self.expect, &self.outcome) {
+            (Expect::Bounded { max_speed, warning }, _) => within(*max_speed, *warning),
             (Expect::Refused(s), Outcome::Refused(m)) => m.contains(s),
-            (
-                Expect::WarnedThenBoundedOrStopped { max_speed, warning },
-                Outcome::Bounded {
-                    max_speed: v,
-                    warnings,
-                    ..
-                },
-            ) => v.is_finite() && v <= max_speed && warnings.iter().any(|w| w.contains(warning)),
             (Expect::WarnedThenBoundedOrStopped { .. }, Outcome::Refused(m)) => {
                 m.starts_with("stopped by a guard")
+            }
+            (Expect::WarnedThenBoundedOrStopped { max_speed, warning }, _) => {
+                within(*max_speed, Some(warning))
             }
             _ => false,
         }
