@@ -74,6 +74,41 @@ impl SimBox {
         )
     }
 
+    /// [`min_image`](Self::min_image) of the separation of two wrapped positions (each in
+    /// `[lo, hi)` along the periodic axes, so |d| < L), without a branch on the data: pair
+    /// loops over small periodic boxes meet both signs of fold at random, and a mispredicted
+    /// branch per pair costs more than the arithmetic.
+    #[inline(always)]
+    pub fn min_image_wrapped(&self, d: DVec3) -> DVec3 {
+        #[inline(always)]
+        fn fold_once(x: f64, l: f64) -> f64 {
+            let half = 0.5 * l;
+            x - l * f64::from((x > half) as i32 - (x < -half) as i32)
+        }
+        debug_assert!(
+            (0..3).all(|a| !self.periodic[a] || d[a].abs() < (self.hi - self.lo)[a]),
+            "min_image_wrapped of {d:?}: positions not wrapped"
+        );
+        let l = self.hi - self.lo;
+        DVec3::new(
+            if self.periodic[0] {
+                fold_once(d.x, l.x)
+            } else {
+                d.x
+            },
+            if self.periodic[1] {
+                fold_once(d.y, l.y)
+            } else {
+                d.y
+            },
+            if self.periodic[2] {
+                fold_once(d.z, l.z)
+            } else {
+                d.z
+            },
+        )
+    }
+
     /// Minimum-image vector from particle position `xi` to `xj`.
     #[inline]
     pub fn separation(&self, xi: DVec3, xj: DVec3) -> DVec3 {
@@ -146,6 +181,15 @@ mod tests {
             let d = b.min_image(DVec3::new(dx, dy, 0.3));
             prop_assert!(d.x.abs() <= l / 2.0 + 1e-12 && d.y.abs() <= l / 2.0 + 1e-12);
             prop_assert_eq!(d.z, 0.3);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn branch_free_fold_equals_min_image_for_wrapped_positions(a in prop::array::uniform3(0.0f64..1.0), b in prop::array::uniform3(0.0f64..1.0)) {
+            let sb = SimBox::new(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0), [true, false, true]);
+            let (xa, xb) = (sb.wrap(DVec3::from_array(a) * sb.lengths()), sb.wrap(DVec3::from_array(b) * sb.lengths()));
+            prop_assert_eq!(sb.min_image_wrapped(xa - xb), sb.min_image(xa - xb));
         }
     }
 

@@ -49,6 +49,8 @@ pub struct DemModule {
     pub spin_at_evaluation: Vec<DVec3>,
     /// Moment of inertia of each primary, kg·m².
     pub inertia: Vec<f64>,
+    /// Contact reach of each primary against the walls (the walls share one law), m.
+    wall_reach: Vec<f64>,
     /// Whether primaries rotate.
     pub rotation: bool,
     /// Sub-step length, s.
@@ -143,6 +145,10 @@ impl DemModule {
             .iter()
             .map(|&i| 0.4 * particles.mass[i] * particles.radius[i].powi(2))
             .collect();
+        let wall_reach = match walls.first() {
+            Some(w) => solids.iter().map(|&i| w.law.reach(particles.radius[i])).collect(),
+            None => Vec::new(),
+        };
         let n = solids.len();
         let substeps = derived.dem_substeps.max(1);
         let mut dem = DemModule {
@@ -158,6 +164,7 @@ impl DemModule {
             wall_force: DVec3::ZERO,
             spin_at_evaluation: solids_spin(particles, n),
             inertia,
+            wall_reach,
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,
             substeps,
@@ -181,6 +188,7 @@ impl DemModule {
             torque,
             positions,
             wall_force,
+            wall_reach,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
@@ -243,7 +251,7 @@ impl DemModule {
             for (w, wall) in walls.iter().enumerate() {
                 let idx = slot + k * walls.len() + w;
                 let mut state = history.slot(idx);
-                let f = wall.contact(&mut state, p.position[i], &body(k), dt);
+                let f = wall.contact_within(&mut state, p.position[i], &body(k), dt, wall_reach[k]);
                 history.set_slot(idx, state);
                 if state.touching {
                     force[k] += f.force;

@@ -20,7 +20,7 @@ use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{NeighbourError, PairList};
 use floc_sph::{
     compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
-    viscous_moment, Kernel, Lucy, SphInput, SphParams, SphScratch, WendlandC2,
+    viscous_moment, Kernel, Lucy, SphInput, SphPairs, SphParams, SphScratch, WendlandC2,
 };
 
 #[derive(Clone, Copy, Debug)]
@@ -37,6 +37,8 @@ pub struct SphModule {
     pub params: SphParams,
     /// Pair list over every particle (pairs without fluid are never used).
     pub pairs: PairList,
+    /// The pairs of `pairs` with fluid, split by kind after every rebuild.
+    sph_pairs: SphPairs,
     /// SPH force on every particle, N.
     pub force: Vec<DVec3>,
     /// Density rate of every particle, kg/(m³·s).
@@ -82,6 +84,7 @@ impl SphModule {
                 density_diffusion: scene.sph.density_diffusion,
             },
             pairs: PairList::new(0.2 * h),
+            sph_pairs: SphPairs::default(),
             force: vec![DVec3::ZERO; n],
             density_rate: vec![0.0; n],
             body_force: DVec3::from_array(f.body_force),
@@ -134,6 +137,7 @@ impl SphModule {
                 0.0
             }
         })?;
+        self.sph_pairs.sort(&self.pairs, &p.kind);
         self.v_sum.clear();
         self.v_sum.extend((0..p.len()).map(|i| {
             if self.is_fluid[i] {
@@ -154,7 +158,7 @@ impl SphModule {
         if self.density_method == DensityMethod::Summation {
             let mut out = vec![0.0; p.len()];
             let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
-            summation_density(k, &input, &self.pairs, &mut out);
+            summation_density(k, &input, &self.sph_pairs, &mut out);
             p.density = out;
         }
         // Solids move through the liquid: integrating a continuity density for a point
@@ -165,12 +169,19 @@ impl SphModule {
             let mut rho = p.density.clone();
             let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
             let walls = self.wall_density == WallDensity::Extrapolated;
-            extrapolate_boundary_density(k, &input, &self.pairs, self.params.rest_density, walls, &mut rho);
+            extrapolate_boundary_density(
+                k,
+                &input,
+                &self.sph_pairs,
+                self.params.rest_density,
+                walls,
+                &mut rho,
+            );
             p.density = rho;
         }
         let mut input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
         if self.wall_velocity == WallVelocity::Extrapolated {
-            extrapolate_wall_velocity(k, &input, &self.pairs, &mut self.v_viscous);
+            extrapolate_wall_velocity(k, &input, &self.sph_pairs, &mut self.v_viscous);
             input.viscous_velocity = &self.v_viscous;
         }
         if self.solid_spin {
@@ -180,7 +191,7 @@ impl SphModule {
             // M of the previous evaluation (accumulated in its pair loop), one step old: it
             // changes by O(|v| Δt / h) ≈ 1e-3 a step. The first evaluation computes it afresh.
             if self.moment.len() != p.len() {
-                viscous_moment(k, &input, &self.pairs, &mut self.moment);
+                viscous_moment(k, &input, &self.sph_pairs, &mut self.moment);
             }
             input.viscous_moment = Some(&self.moment);
         }
@@ -188,7 +199,7 @@ impl SphModule {
             k,
             &self.params,
             &input,
-            &self.pairs,
+            &self.sph_pairs,
             &mut self.scratch,
             &mut self.force,
             &mut self.density_rate,

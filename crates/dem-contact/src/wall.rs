@@ -46,7 +46,21 @@ impl WallPlane {
 
     /// Contact of a primary with this wall: zero forces (and `state` cleared) when apart.
     pub fn contact(&self, state: &mut ContactState, centre: DVec3, body: &Body, dt: f64) -> PairForces {
-        let reach = self.law.reach(body.radius);
+        self.contact_within(state, centre, body, dt, self.law.reach(body.radius))
+    }
+
+    /// [`contact`](Self::contact) with the law's reach for this primary's radius given
+    /// (`self.law.reach(body.radius)`, m): a JKR reach costs a cube root, and a stepper that
+    /// tests every primary against every wall at each sub-step computes it once per primary.
+    #[inline]
+    pub fn contact_within(
+        &self,
+        state: &mut ContactState,
+        centre: DVec3,
+        body: &Body,
+        dt: f64,
+        reach: f64,
+    ) -> PairForces {
         // Cheap rejection with the plane equation before the shape query.
         if self.gap(centre, body.radius) > reach {
             *state = ContactState::default();

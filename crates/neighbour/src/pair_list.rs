@@ -210,9 +210,18 @@ impl PairList {
                     }
                     self.cells
                         .stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
+                    let candidates: usize = around
+                        .iter()
+                        .map(|&(c2, _)| (self.cells.cell_start[c2 + 1] - self.cells.cell_start[c2]) as usize)
+                        .sum();
                     for k in start..end {
                         let i = self.cells.sorted[k] as usize;
                         let xi = self.sorted_positions[k];
+                        // Every candidate is written and the end advances only for accepted
+                        // ones: about one candidate in five is kept, at random, and a
+                        // mispredicted branch per candidate would cost more than the write.
+                        let mut len = self.neighbours.len();
+                        self.neighbours.resize(len + candidates, 0);
                         for &(c2, shift) in &around {
                             let (s2, e2) = (
                                 self.cells.cell_start[c2] as usize,
@@ -220,19 +229,16 @@ impl PairList {
                             );
                             for k2 in s2..e2 {
                                 let j = self.cells.sorted[k2] as usize;
-                                if j <= i {
-                                    continue;
-                                }
                                 let mut d = self.sorted_positions[k2] + shift - xi;
                                 if narrow {
-                                    d = sim_box.min_image(d);
+                                    d = sim_box.min_image_wrapped(d);
                                 }
                                 let rc = cutoff(i, j) + skin;
-                                if d.length_squared() < rc * rc {
-                                    self.neighbours.push(j as u32);
-                                }
+                                self.neighbours[len] = j as u32;
+                                len += ((j > i) & (d.length_squared() < rc * rc)) as usize;
                             }
                         }
+                        self.neighbours.truncate(len);
                         self.row_of[i] = self.row_particle.len() as u32;
                         self.row_particle.push(i as u32);
                         self.offsets.push(self.neighbours.len() as u32);

@@ -25,10 +25,10 @@
 //! solid–solid pairs have no SPH interaction (solids meet through DEM only, spec §5).
 
 use floc_core::{DVec3, ParticleKind, SimBox};
-use floc_neighbour::PairList;
 
 use crate::eos::{tait_pressure, tait_sound_speed};
 use crate::kernel::Kernel;
+use crate::pairs::SphPairs;
 
 /// Regularisation ε of the 1/r² terms (spec §3).
 pub const EPSILON: f64 = 0.01;
@@ -101,22 +101,42 @@ impl<'a> SphInput<'a> {
     }
 }
 
-/// Pressure/ρ² and sound speed of every particle, computed once per evaluation.
-fn per_particle(params: &SphParams, density: &[f64], p_over_rho2: &mut Vec<f64>, sound: &mut Vec<f64>) {
-    p_over_rho2.clear();
-    sound.clear();
-    for &rho in density {
-        let p = tait_pressure(rho, params.rest_density, params.sound_speed);
-        p_over_rho2.push(p / (rho * rho));
-        sound.push(tait_sound_speed(rho, params.rest_density, params.sound_speed));
+/// Per-particle factors of the pair terms, computed once per evaluation: p/ρ², volume m/ρ,
+/// 1/ρ, and the local sound speed (only with artificial viscosity).
+#[derive(Clone, Debug, Default)]
+struct PerParticle {
+    p_over_rho2: Vec<f64>,
+    volume: Vec<f64>,
+    inv_rho: Vec<f64>,
+    sound: Vec<f64>,
+}
+
+impl PerParticle {
+    fn compute(&mut self, params: &SphParams, mass: &[f64], density: &[f64]) {
+        self.p_over_rho2.clear();
+        self.volume.clear();
+        self.inv_rho.clear();
+        self.sound.clear();
+        for (&m, &rho) in mass.iter().zip(density) {
+            let p = tait_pressure(rho, params.rest_density, params.sound_speed);
+            let inv = 1.0 / rho;
+            self.p_over_rho2.push(p * inv * inv);
+            self.volume.push(m * inv);
+            self.inv_rho.push(inv);
+            if params.beta > 0.0 {
+                self.sound
+                    .push(tait_sound_speed(rho, params.rest_density, params.sound_speed));
+            }
+        }
     }
 }
 
-/// Fixed number of row chunks of [`compute_rates`]: each chunk sums into its own buffers and
-/// the buffers are added in chunk order, so results do not depend on the thread count.
+/// Number of row chunks of [`compute_rates`] from [`PARALLEL_MIN`] particles on: each chunk
+/// sums into its own buffers and the buffers are added in chunk order, so results depend on
+/// the particle count only, never on the thread count. Smaller systems run as one chunk.
 pub const CHUNKS: usize = 8;
 
-/// Particle count from which [`compute_rates`] uses the rayon pool.
+/// Particle count from which [`compute_rates`] splits its rows and uses the rayon pool.
 pub const PARALLEL_MIN: usize = 4096;
 
 /// Partial sums of one chunk of rows.
@@ -127,14 +147,29 @@ struct Partial {
     moment: Vec<f64>,
     torque: Vec<DVec3>,
     spin_stiffness: Vec<f64>,
+    near: Vec<Near>,
+}
+
+impl Partial {
+    fn zero(&mut self, n: usize, spin: bool) {
+        fn reset<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
+            v.clear();
+            v.resize(n, zero);
+        }
+        reset(&mut self.force, n, DVec3::ZERO);
+        reset(&mut self.density_rate, n, 0.0);
+        reset(&mut self.moment, n, 0.0);
+        let m = if spin { n } else { 0 };
+        reset(&mut self.torque, m, DVec3::ZERO);
+        reset(&mut self.spin_stiffness, m, 0.0);
+    }
 }
 
 /// Scratch space of [`compute_rates`], and the viscous moment M (see [`viscous_moment`]) of
 /// the configuration it last saw, accumulated in the same pair loop.
 #[derive(Clone, Debug, Default)]
 pub struct SphScratch {
-    p_over_rho2: Vec<f64>,
-    sound: Vec<f64>,
+    per: PerParticle,
     partials: Vec<Partial>,
     /// M of every particle at the positions of the last [`compute_rates`] call.
     pub moment: Vec<f64>,
@@ -147,47 +182,36 @@ pub struct SphScratch {
     pub spin_stiffness: Vec<f64>,
 }
 
-/// Forces (N) and density rates (kg/(m³·s)) of every particle from the pairs of `pairs`
-/// (a half list over the same particles, cutoff ≥ the kernel support). Overwrites `force`
-/// and `density_rate`. Runs on the rayon thread pool, [`CHUNKS`] chunks of rows.
+/// Forces (N) and density rates (kg/(m³·s)) of every particle from the SPH pairs `pairs`
+/// (sorted from a half list over the same particles, cutoff ≥ the kernel support).
+/// Overwrites `force` and `density_rate`. Large systems run on the rayon thread pool,
+/// [`CHUNKS`] chunks of rows.
 pub fn compute_rates<K: Kernel>(
     kernel: &K,
     params: &SphParams,
     input: &SphInput,
-    pairs: &PairList,
+    pairs: &SphPairs,
     scratch: &mut SphScratch,
     force: &mut [DVec3],
     density_rate: &mut [f64],
 ) {
     use rayon::prelude::*;
     let n = input.position.len();
-    per_particle(
-        params,
-        input.density,
-        &mut scratch.p_over_rho2,
-        &mut scratch.sound,
-    );
-    scratch.partials.resize_with(CHUNKS, Partial::default);
+    scratch.per.compute(params, input.mass, input.density);
+    let chunks = if n < PARALLEL_MIN { 1 } else { CHUNKS };
+    scratch.partials.resize_with(chunks, Partial::default);
     let rows = pairs.rows();
-    let (pr, cs) = (&scratch.p_over_rho2, &scratch.sound);
+    let spin = input.solid_spin.is_some();
+    let per = &scratch.per;
     let chunk = |(k, part): (usize, &mut Partial)| {
-        part.force.clear();
-        part.force.resize(n, DVec3::ZERO);
-        part.density_rate.clear();
-        part.density_rate.resize(n, 0.0);
-        part.moment.clear();
-        part.moment.resize(n, 0.0);
-        part.torque.clear();
-        part.torque.resize(n, DVec3::ZERO);
-        part.spin_stiffness.clear();
-        part.spin_stiffness.resize(n, 0.0);
-        let range = (k * rows / CHUNKS)..((k + 1) * rows / CHUNKS);
-        accumulate_rows(kernel, params, input, pairs, pr, cs, range, part);
+        part.zero(n, spin);
+        let range = (k * rows / chunks)..((k + 1) * rows / chunks);
+        accumulate_rows(kernel, params, input, pairs, per, range, part);
     };
-    // Small systems run the same chunks in order on this thread: handing work to the pool
-    // costs more than it saves below a few thousand particles. The arithmetic is identical.
-    if n < PARALLEL_MIN {
-        scratch.partials.iter_mut().enumerate().for_each(chunk);
+    // Small systems run as one chunk on this thread: handing work to the pool costs more than
+    // it saves below a few thousand particles.
+    if chunks == 1 {
+        chunk((0, &mut scratch.partials[0]));
     } else {
         scratch.partials.par_iter_mut().enumerate().for_each(chunk);
     }
@@ -231,7 +255,7 @@ pub fn compute_rates<K: Kernel>(
     let mut stiffness = std::mem::take(&mut scratch.spin_stiffness);
     stiffness.clear();
     stiffness.resize(n, 0.0);
-    if input.solid_spin.is_some() {
+    if spin {
         for i in 0..n {
             if input.kind[i] == ParticleKind::Solid {
                 torque[i] = parts.iter().map(|p| p.torque[i]).sum();
@@ -243,15 +267,70 @@ pub fn compute_rates<K: Kernel>(
     scratch.spin_stiffness = stiffness;
 }
 
-/// The pair sums of rows `range` into `out` (see the module documentation).
-#[allow(clippy::too_many_arguments)]
+/// A neighbour j of the row's particle i within the support: its index, r_ij = x_i − x_j (m)
+/// and r_ij² (m²).
+#[derive(Clone, Copy, Debug, Default)]
+struct Near {
+    j: usize,
+    d: DVec3,
+    r2: f64,
+}
+
+/// Writes the neighbours `js` of the particle at `xi` that lie within the support to the front
+/// of `near` and returns how many. Half the listed pairs are beyond the support, at random:
+/// the cut is made without a branch (each pair is written, the count advances only for those
+/// inside), so that the pair loops after it run without an unpredictable one.
+#[inline(always)]
+fn gather_near(b: &SimBox, h2: f64, x: &[DVec3], xi: DVec3, js: &[u32], near: &mut Vec<Near>) -> usize {
+    if near.len() < js.len() + 1 {
+        near.resize(js.len() + 1, Near::default());
+    }
+    let mut k = 0;
+    for &j in js {
+        let j = j as usize;
+        let d = b.min_image_wrapped(xi - x[j]);
+        let r2 = d.length_squared();
+        near[k] = Near { j, d, r2 };
+        k += (r2 < h2) as usize;
+    }
+    k
+}
+
+/// What the three pair loops share: the pair geometry and the terms every kind of pair has.
+struct PairTerms {
+    /// r_ij, m.
+    d: DVec3,
+    /// |r_ij|², m².
+    r2: f64,
+    /// ∇_i W_ij, 1/m⁴.
+    grad: DVec3,
+    /// r_ij · ∇_i W_ij = r dW/dr, 1/m³ (≤ 0).
+    r_dw: f64,
+    /// 1/(r² + ε h²), 1/m².
+    inv_reg: f64,
+}
+
+/// The kernel terms of a pair within the support.
+#[inline(always)]
+fn pair_terms<K: Kernel>(kernel: &K, eps_h2: f64, n: &Near) -> PairTerms {
+    let f = kernel.derivative_over_r(n.r2.sqrt());
+    PairTerms {
+        d: n.d,
+        r2: n.r2,
+        grad: n.d * f,
+        r_dw: f * n.r2,
+        inv_reg: 1.0 / (n.r2 + eps_h2),
+    }
+}
+
+/// The pair sums of rows `range` into `out` (see the module documentation): fluid–fluid
+/// pairs, then the fluid particle's walls, then its solids.
 fn accumulate_rows<K: Kernel>(
     kernel: &K,
     params: &SphParams,
     input: &SphInput,
-    pairs: &PairList,
-    pr: &[f64],
-    cs: &[f64],
+    pairs: &SphPairs,
+    per: &PerParticle,
     range: std::ops::Range<usize>,
     out: &mut Partial,
 ) {
@@ -260,96 +339,112 @@ fn accumulate_rows<K: Kernel>(
     let eps_h2 = EPSILON * h2;
     let two_mu = 2.0 * params.viscosity;
     // δ h_s c0 with the smoothing length h_s = h/2 of the Molteni–Colagrossi paper.
-    let diffusion = params.density_diffusion * 0.5 * h * params.sound_speed;
-    let vv = input.viscous_velocity;
-    let (x, v, m, rho, kind) = (
+    let diffusion = 2.0 * params.density_diffusion * 0.5 * h * params.sound_speed;
+    let beta_h = params.beta * h;
+    let (x, v, vv, m, rho) = (
         input.position,
         input.velocity,
+        input.viscous_velocity,
         input.mass,
         input.density,
-        input.kind,
     );
+    let (pr, vol, inv_rho, cs) = (&per.p_over_rho2, &per.volume, &per.inv_rho, &per.sound);
     let b = input.sim_box;
+    // Morris term normalisation of the fluid particle(s) (see `viscous_moment`).
+    let mom = input.viscous_moment;
+    // Artificial viscosity of one pair, added to p_i/ρ_i² + p_j/ρ_j².
+    let artificial = |i: usize, j: usize, t: &PairTerms, vij: DVec3| -> f64 {
+        let vr = vij.dot(t.d);
+        if beta_h > 0.0 && vr < 0.0 {
+            -beta_h * (cs[i] + cs[j]) / (rho[i] + rho[j]) * vr * t.inv_reg
+        } else {
+            0.0
+        }
+    };
     let Partial {
         force,
         density_rate,
         moment,
         torque,
         spin_stiffness,
+        near,
     } = out;
     for row in range {
-        let (i, js) = pairs.row(row);
-        let fluid_i = kind[i] == ParticleKind::Fluid;
-        let (xi, vi, vvi, mi, rhoi, pri) = (x[i], v[i], vv[i], m[i], rho[i], pr[i]);
+        let i = pairs.row_particle[row] as usize;
+        let (xi, vi, mi, rhoi, pri, voli, inv_rhoi) = (x[i], v[i], m[i], rho[i], pr[i], vol[i], inv_rho[i]);
+        let mu_i = two_mu * mi * inv_rhoi;
         let mut fi = DVec3::ZERO;
         let mut drho_i = 0.0;
         let mut moment_i = 0.0;
-        for &j in js {
-            let j = j as usize;
-            let fluid_j = kind[j] == ParticleKind::Fluid;
-            if !fluid_i && !fluid_j {
-                continue;
-            }
-            let d = b.min_image(xi - x[j]);
-            let r2 = d.length_squared();
-            if r2 >= h2 || r2 == 0.0 {
-                continue;
-            }
-            let r = r2.sqrt();
-            let dw = kernel.derivative(r);
-            let grad = d * (dw / r);
+        // Fluid–fluid: continuity with density diffusion, pressure, Morris viscosity.
+        let k = gather_near(b, h2, x, xi, pairs.fluid.of(row), near);
+        for n in &near[..k] {
+            let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
             let vij = vi - v[j];
-            let v_dot_grad = vij.dot(grad);
-            drho_i += m[j] * v_dot_grad;
-            density_rate[j] += mi * v_dot_grad;
-            if diffusion > 0.0 && fluid_i && fluid_j {
-                let psi = 2.0 * diffusion * (rho[j] - rhoi) * -(r * dw) / (r2 + eps_h2);
-                drho_i += psi * m[j] / rho[j];
-                density_rate[j] -= psi * mi / rhoi;
-            }
-            let mut pij = pri + pr[j];
-            let vr = vij.dot(d);
-            if params.beta > 0.0 && vr < 0.0 {
-                pij -= params.beta * h * (cs[i] + cs[j]) / (rhoi + rho[j]) * vr / (r2 + eps_h2);
-            }
-            let t = -(r * dw) * r2 / (r2 + eps_h2) / 3.0;
-            if fluid_i {
-                moment_i += m[j] / rho[j] * t;
-            }
-            if fluid_j {
-                moment[j] += mi / rhoi * t;
-            }
-            let mm = mi * m[j];
-            let mut f = grad * (-mm * pij);
-            // A rotating solid: its rigid-body velocity at the fluid particle (d = x_i − x_j).
-            let spin = match input.solid_spin {
-                Some((_, omega)) if kind[i] == ParticleKind::Solid => omega[i].cross(-d),
-                Some((_, omega)) if kind[j] == ParticleKind::Solid => -omega[j].cross(d),
-                _ => DVec3::ZERO,
-            };
-            let mut visc_coeff = 0.0;
+            let v_dot_grad = vij.dot(t.grad);
+            let psi = diffusion * (rho[j] - rhoi) * -t.r_dw * t.inv_reg;
+            drho_i += m[j] * v_dot_grad + psi * vol[j];
+            density_rate[j] += mi * v_dot_grad - psi * voli;
+            let pij = pri + pr[j] + artificial(i, j, &t, vij);
+            let mt = -t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0);
+            moment_i += vol[j] * mt;
+            moment[j] += voli * mt;
+            let mut f = t.grad * (-mi * m[j] * pij);
             if two_mu > 0.0 {
-                let scale = match input.viscous_moment {
+                let scale = match mom {
                     None => 1.0,
-                    Some(mom) => match (fluid_i, fluid_j) {
-                        (true, true) => 2.0 / (mom[i] + mom[j]),
-                        (true, false) => 1.0 / mom[i],
-                        _ => 1.0 / mom[j],
-                    },
+                    Some(mom) => 2.0 / (mom[i] + mom[j]),
                 };
-                visc_coeff = scale * mm * two_mu / (rhoi * rho[j]) * (r * dw) / (r2 + eps_h2);
-                f += (vvi - vv[j] + spin) * visc_coeff;
+                f += vij * (scale * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg);
+            }
+            fi += f;
+            force[j] -= f;
+        }
+        // The fluid particle's boundary neighbours: its own normalisation only.
+        let scale_i = match mom {
+            Some(mom) if two_mu > 0.0 => 1.0 / mom[i],
+            _ => 1.0,
+        };
+        let boundary = |j: usize, t: &PairTerms, vij: DVec3, moment_i: &mut f64, drho_i: &mut f64| {
+            let v_dot_grad = vij.dot(t.grad);
+            *drho_i += m[j] * v_dot_grad;
+            *moment_i += vol[j] * (-t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0));
+            let pij = pri + pr[j] + artificial(i, j, t, vij);
+            (t.grad * (-mi * m[j] * pij), mi * v_dot_grad)
+        };
+        // Fluid–wall: the wall's (possibly extrapolated no-slip) velocity in the viscous term.
+        let k = gather_near(b, h2, x, xi, pairs.walls.of(row), near);
+        for n in &near[..k] {
+            let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
+            let (mut f, drho_j) = boundary(j, &t, vi - v[j], &mut moment_i, &mut drho_i);
+            density_rate[j] += drho_j;
+            if two_mu > 0.0 {
+                let c = scale_i * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg;
+                f += (vi - vv[j]) * c;
+            }
+            fi += f;
+            force[j] -= f;
+        }
+        // Fluid–solid: a rotating solid's rigid-body velocity at the fluid particle,
+        // v_s + ω_s × (x_f − x_s), and the pair force acting on its surface.
+        let k = gather_near(b, h2, x, xi, pairs.solids.of(row), near);
+        for n in &near[..k] {
+            let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
+            let (mut f, drho_j) = boundary(j, &t, vi - v[j], &mut moment_i, &mut drho_i);
+            density_rate[j] += drho_j;
+            let c = scale_i * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg;
+            let spin = match input.solid_spin {
+                Some((_, omega)) => omega[j].cross(t.d),
+                None => DVec3::ZERO,
+            };
+            if two_mu > 0.0 {
+                f += (vi - v[j] - spin) * c;
             }
             if let Some((radius, _)) = input.solid_spin {
-                // Pair force on the solid acting at its surface, towards the fluid particle.
                 // −∂T/∂ω = |c| R r (1 − r̂r̂): its isotropic part (2/3)|c| R r.
-                if kind[i] == ParticleKind::Solid {
-                    torque[i] += (-d * (radius[i] / r)).cross(f);
-                    spin_stiffness[i] += visc_coeff.abs() * radius[i] * r * (2.0 / 3.0);
-                } else if kind[j] == ParticleKind::Solid {
-                    torque[j] += (d * (radius[j] / r)).cross(-f);
-                    spin_stiffness[j] += visc_coeff.abs() * radius[j] * r * (2.0 / 3.0);
-                }
+                let r = t.r2.sqrt();
+                torque[j] += (t.d * (radius[j] / r)).cross(-f);
+                spin_stiffness[j] += c.abs() * radius[j] * r * (2.0 / 3.0);
             }
             fi += f;
             force[j] -= f;
@@ -360,28 +455,31 @@ fn accumulate_rows<K: Kernel>(
     }
 }
 
-/// The walk shared by the auxiliary sums below: for every listed pair (i, j), in list order,
-/// whose kinds pass `keep` and whose minimum-image distance² r2 is below `h2`, calls f(i, j, r2).
+/// For every SPH pair (fluid f, other j) within the support, in row order, calls
+/// g(f, j, r) — fluid–fluid pairs if `fluid`, fluid–wall if `walls`, fluid–solid if `solids`.
 fn for_near_pairs(
     input: &SphInput,
-    pairs: &PairList,
-    h2: f64,
-    keep: impl Fn(ParticleKind, ParticleKind) -> bool,
-    mut f: impl FnMut(usize, usize, f64),
+    pairs: &SphPairs,
+    h: f64,
+    [fluid, walls, solids]: [bool; 3],
+    mut g: impl FnMut(usize, usize, f64),
 ) {
+    let h2 = h * h;
+    let mut near = Vec::new();
     for row in 0..pairs.rows() {
-        let (i, js) = pairs.row(row);
-        for &j in js {
-            let j = j as usize;
-            if !keep(input.kind[i], input.kind[j]) {
+        let f = pairs.row_particle[row] as usize;
+        let xf = input.position[f];
+        for (on, runs) in [
+            (fluid, &pairs.fluid),
+            (walls, &pairs.walls),
+            (solids, &pairs.solids),
+        ] {
+            if !on {
                 continue;
             }
-            let r2 = input
-                .sim_box
-                .min_image(input.position[i] - input.position[j])
-                .length_squared();
-            if r2 < h2 {
-                f(i, j, r2);
+            let k = gather_near(input.sim_box, h2, input.position, xf, runs.of(row), &mut near);
+            for n in &near[..k] {
+                g(f, n.j, n.r2.sqrt());
             }
         }
     }
@@ -389,14 +487,13 @@ fn for_near_pairs(
 
 /// Summation density ρ_i = m_i W(0) + Σ_j m_j W_ij over the pairs with at least one fluid
 /// particle, for every particle.
-pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairList, out: &mut [f64]) {
+pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPairs, out: &mut [f64]) {
     let w0 = kernel.value(0.0);
     for (i, o) in out.iter_mut().enumerate().take(input.position.len()) {
         *o = input.mass[i] * w0;
     }
-    let any_fluid = |a, b| a == ParticleKind::Fluid || b == ParticleKind::Fluid;
-    for_near_pairs(input, pairs, kernel.support().powi(2), any_fluid, |i, j, r2| {
-        let w = kernel.value(r2.sqrt());
+    for_near_pairs(input, pairs, kernel.support(), [true; 3], |i, j, r| {
+        let w = kernel.value(r);
         out[i] += input.mass[j] * w;
         out[j] += input.mass[i] * w;
     });
@@ -410,7 +507,7 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairLi
 pub fn extrapolate_boundary_density<K: Kernel>(
     kernel: &K,
     input: &SphInput,
-    pairs: &PairList,
+    pairs: &SphPairs,
     rest_density: f64,
     walls: bool,
     density: &mut [f64],
@@ -418,22 +515,8 @@ pub fn extrapolate_boundary_density<K: Kernel>(
     let n = input.position.len();
     let mut num = vec![0.0; n];
     let mut den = vec![0.0; n];
-    // Fluid–boundary pairs; fluid–wall ones only when walls are set too.
-    let keep = |a: ParticleKind, b: ParticleKind| {
-        let boundary = match (a == ParticleKind::Fluid, b == ParticleKind::Fluid) {
-            (true, false) => b,
-            (false, true) => a,
-            _ => return false,
-        };
-        walls || boundary != ParticleKind::Wall
-    };
-    for_near_pairs(input, pairs, kernel.support().powi(2), keep, |i, j, r2| {
-        let w = kernel.value(r2.sqrt());
-        let (b, f) = if input.kind[i] == ParticleKind::Fluid {
-            (j, i)
-        } else {
-            (i, j)
-        };
+    for_near_pairs(input, pairs, kernel.support(), [false, walls, true], |f, b, r| {
+        let w = kernel.value(r);
         num[b] += input.mass[f] * w;
         den[b] += input.mass[f] / input.density[f] * w;
     });
@@ -459,25 +542,14 @@ pub fn extrapolate_boundary_density<K: Kernel>(
 pub fn extrapolate_wall_velocity<K: Kernel>(
     kernel: &K,
     input: &SphInput,
-    pairs: &PairList,
+    pairs: &SphPairs,
     out: &mut Vec<DVec3>,
 ) {
     let n = input.position.len();
     let mut sum = vec![DVec3::ZERO; n];
     let mut weight = vec![0.0; n];
-    let wall_fluid = |a, b| {
-        matches!(
-            (a, b),
-            (ParticleKind::Wall, ParticleKind::Fluid) | (ParticleKind::Fluid, ParticleKind::Wall)
-        )
-    };
-    for_near_pairs(input, pairs, kernel.support().powi(2), wall_fluid, |i, j, r2| {
-        let (w, f) = if input.kind[i] == ParticleKind::Wall {
-            (i, j)
-        } else {
-            (j, i)
-        };
-        let k = kernel.value(r2.sqrt());
+    for_near_pairs(input, pairs, kernel.support(), [false, true, false], |f, w, r| {
+        let k = kernel.value(r);
         sum[w] += input.velocity[f] * k;
         weight[w] += k;
     });
@@ -503,24 +575,18 @@ pub fn extrapolate_wall_velocity<K: Kernel>(
 /// viscosity would be 7 % low. Dividing each pair's viscous force by the mean M of its fluid
 /// particles makes the discrete Laplacian exact for quadratic fields on any lattice and
 /// keeps the pair forces equal and opposite.
-pub fn viscous_moment<K: Kernel>(kernel: &K, input: &SphInput, pairs: &PairList, out: &mut Vec<f64>) {
+pub fn viscous_moment<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPairs, out: &mut Vec<f64>) {
     let n = input.position.len();
     out.clear();
     out.resize(n, 0.0);
     let h = kernel.support();
-    let (h2, eps_h2) = (h * h, EPSILON * h * h);
-    let any_fluid = |a, b| a == ParticleKind::Fluid || b == ParticleKind::Fluid;
-    for_near_pairs(input, pairs, h2, any_fluid, |i, j, r2| {
-        if r2 == 0.0 {
-            return;
-        }
-        let r = r2.sqrt();
-        let t = -(r * kernel.derivative(r)) * r2 / (r2 + eps_h2) / 3.0;
-        if input.kind[i] == ParticleKind::Fluid {
-            out[i] += input.mass[j] / input.density[j] * t;
-        }
+    let eps_h2 = EPSILON * h * h;
+    for_near_pairs(input, pairs, h, [true; 3], |f, j, r| {
+        let r2 = r * r;
+        let t = -(r2 * kernel.derivative_over_r(r)) * r2 / (r2 + eps_h2) / 3.0;
+        out[f] += input.mass[j] / input.density[j] * t;
         if input.kind[j] == ParticleKind::Fluid {
-            out[j] += input.mass[i] / input.density[i] * t;
+            out[j] += input.mass[f] / input.density[f] * t;
         }
     });
     for i in 0..n {

@@ -18,12 +18,22 @@ pub trait Kernel: Copy + Send + Sync {
     fn value(&self, r: f64) -> f64;
     /// dW/dr at r, 1/m⁴ (≤ 0).
     fn derivative(&self, r: f64) -> f64;
+    /// (dW/dr)/r, 1/m⁵ (≤ 0), finite at r = 0: ∇_i W_ij = r_ij (dW/dr)/r without a division
+    /// in the pair loops.
+    fn derivative_over_r(&self, r: f64) -> f64 {
+        if r > 0.0 {
+            self.derivative(r) / r
+        } else {
+            self.derivative_over_r(f64::MIN_POSITIVE)
+        }
+    }
 }
 
 /// Lucy's quartic kernel (the reference).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lucy {
     h: f64,
+    inv_h: f64,
     w0: f64,
     dw0: f64,
 }
@@ -33,6 +43,7 @@ impl Lucy {
     pub fn new(h: f64) -> Self {
         Self {
             h,
+            inv_h: 1.0 / h,
             w0: 105.0 / (16.0 * PI * h.powi(3)),
             dw0: -315.0 / (4.0 * PI * h.powi(4)),
         }
@@ -45,22 +56,31 @@ impl Kernel for Lucy {
     }
     #[inline]
     fn value(&self, r: f64) -> f64 {
-        let q = r / self.h;
-        if q >= 1.0 {
+        if r >= self.h {
             0.0
         } else {
+            let q = r * self.inv_h;
             let s = 1.0 - q;
             self.w0 * (1.0 + 3.0 * q) * s * s * s
         }
     }
     #[inline]
     fn derivative(&self, r: f64) -> f64 {
-        let q = r / self.h;
-        if q >= 1.0 {
+        if r >= self.h {
             0.0
         } else {
+            let q = r * self.inv_h;
             let s = 1.0 - q;
             self.dw0 * q * s * s
+        }
+    }
+    #[inline]
+    fn derivative_over_r(&self, r: f64) -> f64 {
+        if r >= self.h {
+            0.0
+        } else {
+            let s = 1.0 - r * self.inv_h;
+            self.dw0 * self.inv_h * s * s
         }
     }
 }
@@ -69,6 +89,7 @@ impl Kernel for Lucy {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WendlandC2 {
     h: f64,
+    inv_h: f64,
     w0: f64,
     dw0: f64,
 }
@@ -78,6 +99,7 @@ impl WendlandC2 {
     pub fn new(h: f64) -> Self {
         Self {
             h,
+            inv_h: 1.0 / h,
             w0: 21.0 / (2.0 * PI * h.powi(3)),
             dw0: -210.0 / (PI * h.powi(4)),
         }
@@ -90,22 +112,31 @@ impl Kernel for WendlandC2 {
     }
     #[inline]
     fn value(&self, r: f64) -> f64 {
-        let q = r / self.h;
-        if q >= 1.0 {
+        if r >= self.h {
             0.0
         } else {
+            let q = r * self.inv_h;
             let s = 1.0 - q;
             self.w0 * s * s * s * s * (1.0 + 4.0 * q)
         }
     }
     #[inline]
     fn derivative(&self, r: f64) -> f64 {
-        let q = r / self.h;
-        if q >= 1.0 {
+        if r >= self.h {
             0.0
         } else {
+            let q = r * self.inv_h;
             let s = 1.0 - q;
             self.dw0 * q * s * s * s
+        }
+    }
+    #[inline]
+    fn derivative_over_r(&self, r: f64) -> f64 {
+        if r >= self.h {
+            0.0
+        } else {
+            let s = 1.0 - r * self.inv_h;
+            self.dw0 * self.inv_h * s * s * s
         }
     }
 }

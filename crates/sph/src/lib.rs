@@ -3,6 +3,7 @@
 //! Weakly compressible SPH for the liquid (spec physics.md §3), usable on its own:
 //! - [`kernel`]: the [`Kernel`] trait with [`Lucy`] (the reference) and [`WendlandC2`];
 //! - [`eos`]: the Tait equation of state;
+//! - [`pairs`]: the SPH pairs of a neighbour list, split by kind once per build;
 //! - [`forces`]: the continuity density rate, pressure forces with Monaghan artificial
 //!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density.
 //!
@@ -11,7 +12,8 @@
 //!
 //! It owns SPH pair physics only. It must not integrate in time, own particle storage, build
 //! neighbour lists or know about DEM contacts: it reads `floc-core` particle data and a
-//! `floc-neighbour` pair list and writes forces and density rates.
+//! `floc-neighbour` pair list (which it only sorts by kind, [`SphPairs`]) and writes forces
+//! and density rates.
 //!
 //! ```
 //! use floc_sph::{Kernel, Lucy};
@@ -23,6 +25,7 @@
 pub mod eos;
 pub mod forces;
 pub mod kernel;
+pub mod pairs;
 
 pub use eos::{tait_pressure, tait_sound_speed};
 pub use forces::{
@@ -30,3 +33,4 @@ pub use forces::{
     viscous_moment, SphInput, SphParams, SphScratch,
 };
 pub use kernel::{Kernel, Lucy, WendlandC2};
+pub use pairs::SphPairs;

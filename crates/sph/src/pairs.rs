@@ -1,0 +1,191 @@
+//! The pairs that carry SPH interactions, sorted by kind once per neighbour-list build.
+//!
+//! A pair list over all particles also holds pairs without fluid (wall–wall, wall–solid,
+//! solid–solid), and its fluid–boundary pairs come in either order. The sums of
+//! [`crate::forces`] want neither branch in their loops: [`SphPairs::sort`] splits the list
+//! into one row per fluid particle f with three neighbour runs,
+//!
+//! ```text
+//! fluid:  fluid j > f (each fluid–fluid pair once)
+//! walls:  every wall particle listed with f
+//! solids: every solid listed with f
+//! ```
+//!
+//! so that every loop runs over one kind of pair, with the fluid particle first. The rows keep
+//! the pair list's row order (cell order) and each run keeps the list order, so the sums are
+//! deterministic. A pair list is sorted again only after it was rebuilt.
+
+use floc_core::ParticleKind;
+use floc_neighbour::PairList;
+
+/// Neighbour runs of one kind, row by row (compressed rows).
+#[derive(Clone, Debug, Default)]
+pub struct Runs {
+    offsets: Vec<u32>,
+    neighbours: Vec<u32>,
+}
+
+impl Runs {
+    /// The neighbours of row `r`.
+    #[inline]
+    pub fn of(&self, r: usize) -> &[u32] {
+        &self.neighbours[self.offsets[r] as usize..self.offsets[r + 1] as usize]
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.neighbours.len()
+    }
+
+    /// True when there is no pair.
+    pub fn is_empty(&self) -> bool {
+        self.neighbours.is_empty()
+    }
+
+    /// Fills the runs from per-row counts with `emit(push)` calling push(row, j) in list order.
+    fn fill(&mut self, counts: &[u32], emit: impl FnOnce(&mut dyn FnMut(usize, u32))) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        let mut total = 0u32;
+        for &c in counts {
+            total += c;
+            self.offsets.push(total);
+        }
+        self.neighbours.clear();
+        self.neighbours.resize(total as usize, 0);
+        let mut next: Vec<u32> = self.offsets[..counts.len()].to_vec();
+        emit(&mut |r, j| {
+            self.neighbours[next[r] as usize] = j;
+            next[r] += 1;
+        });
+    }
+}
+
+/// The SPH pairs of a pair list, one row per fluid particle (see the module documentation).
+#[derive(Clone, Debug, Default)]
+pub struct SphPairs {
+    /// Fluid particle of each row.
+    pub row_particle: Vec<u32>,
+    /// Fluid neighbours j (each fluid–fluid pair once).
+    pub fluid: Runs,
+    /// Wall neighbours.
+    pub walls: Runs,
+    /// Solid neighbours.
+    pub solids: Runs,
+    /// [`PairList::builds`] of the list these were sorted from (0 = never sorted).
+    sorted_from: u64,
+    row_of: Vec<u32>,
+    counts: [Vec<u32>; 3],
+}
+
+/// Which run a pair (fluid f, other j) belongs to, or `None` for pairs without fluid.
+#[inline]
+fn class(kind: &[ParticleKind], i: usize, j: usize) -> Option<(usize, usize, usize)> {
+    use ParticleKind::*;
+    match (kind[i], kind[j]) {
+        (Fluid, Fluid) => Some((0, i, j)),
+        (Fluid, Wall) => Some((1, i, j)),
+        (Wall, Fluid) => Some((1, j, i)),
+        (Fluid, Solid) => Some((2, i, j)),
+        (Solid, Fluid) => Some((2, j, i)),
+        _ => None,
+    }
+}
+
+impl SphPairs {
+    /// Number of rows (fluid particles).
+    pub fn rows(&self) -> usize {
+        self.row_particle.len()
+    }
+
+    /// Sorts `list` (a half list over particles of kinds `kind`) unless it is the list these
+    /// pairs were last sorted from, unchanged since. Returns whether it sorted.
+    pub fn sort(&mut self, list: &PairList, kind: &[ParticleKind]) -> bool {
+        if self.sorted_from == list.builds() && self.sorted_from != 0 && self.row_of.len() == kind.len() {
+            return false;
+        }
+        let n = kind.len();
+        self.row_particle.clear();
+        self.row_of.clear();
+        self.row_of.resize(n, u32::MAX);
+        for r in 0..list.rows() {
+            let (i, _) = list.row(r);
+            if kind[i] == ParticleKind::Fluid {
+                self.row_of[i] = self.row_particle.len() as u32;
+                self.row_particle.push(i as u32);
+            }
+        }
+        let rows = self.row_particle.len();
+        for c in &mut self.counts {
+            c.clear();
+            c.resize(rows, 0);
+        }
+        for (i, j) in list.pairs() {
+            if let Some((c, f, _)) = class(kind, i, j) {
+                self.counts[c][self.row_of[f] as usize] += 1;
+            }
+        }
+        let row_of = &self.row_of;
+        for (c, runs) in [&mut self.fluid, &mut self.walls, &mut self.solids]
+            .into_iter()
+            .enumerate()
+        {
+            runs.fill(&self.counts[c], |push| {
+                for (i, j) in list.pairs() {
+                    if let Some((k, f, other)) = class(kind, i, j) {
+                        if k == c {
+                            push(row_of[f] as usize, other as u32);
+                        }
+                    }
+                }
+            });
+        }
+        self.sorted_from = list.builds();
+        true
+    }
+
+    /// Sorts a list every time (for one-off sums on a freshly built list).
+    pub fn from_list(list: &PairList, kind: &[ParticleKind]) -> Self {
+        let mut s = SphPairs::default();
+        s.sort(list, kind);
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use floc_core::{DVec3, SimBox};
+
+    #[test]
+    fn every_pair_with_fluid_appears_once_with_the_fluid_particle_first() {
+        use ParticleKind::*;
+        let b = SimBox::new(DVec3::ZERO, DVec3::splat(1.0), [true; 3]);
+        let kinds = [Fluid, Wall, Solid, Fluid, Wall, Fluid, Solid, Solid];
+        let x: Vec<DVec3> = (0..kinds.len())
+            .map(|k| DVec3::new(0.05 * k as f64, 0.03 * (k % 3) as f64, 0.0))
+            .collect();
+        let mut list = PairList::new(0.0);
+        list.build(&b, &x, 0.45, |_, _| 0.45).unwrap();
+        let s = SphPairs::from_list(&list, &kinds);
+        let mut seen = Vec::new();
+        for r in 0..s.rows() {
+            let f = s.row_particle[r] as usize;
+            assert_eq!(kinds[f], Fluid);
+            for (runs, kind) in [(&s.fluid, Fluid), (&s.walls, Wall), (&s.solids, Solid)] {
+                for &j in runs.of(r) {
+                    assert_eq!(kinds[j as usize], kind);
+                    seen.push((f.min(j as usize), f.max(j as usize)));
+                }
+            }
+        }
+        seen.sort();
+        let mut expected: Vec<(usize, usize)> = list
+            .pairs()
+            .filter(|&(i, j)| kinds[i] == Fluid || kinds[j] == Fluid)
+            .collect();
+        expected.sort();
+        assert_eq!(seen, expected);
+        assert!(!expected.is_empty());
+    }
+}
