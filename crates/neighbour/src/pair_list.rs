@@ -40,6 +40,88 @@ pub enum NeighbourError {
     },
 }
 
+/// Particle count from which a build scans its slabs on the rayon pool.
+pub const PARALLEL_MIN: usize = 4096;
+
+/// Cells of the full reach and a 3 × 3 × 3 stencil. (Half-reach cells with a 5 × 5 × 5
+/// stencil scan 42 % less space but measured slower at SPH densities: more, emptier cells.)
+const STENCIL: usize = 1;
+
+/// Number of z-slabs of a parallel build.
+const SLABS: usize = 16;
+
+/// Rows of one slab of cells: their particles, the end of each row in `neighbours`.
+struct Slab {
+    row_particle: Vec<u32>,
+    row_end: Vec<u32>,
+    neighbours: Vec<u32>,
+}
+
+/// Scans the cells with z index in `zs` (see [`PairList::build`]).
+fn scan_slab(
+    cells: &CellList,
+    sorted_positions: &[DVec3],
+    sim_box: &SimBox,
+    narrow: bool,
+    skin: f64,
+    cutoff: &(impl Fn(usize, usize) -> f64 + Sync),
+    zs: std::ops::Range<usize>,
+) -> Slab {
+    let dims = cells.dims;
+    let mut out = Slab {
+        row_particle: Vec::new(),
+        row_end: Vec::new(),
+        neighbours: Vec::new(),
+    };
+    let mut around = Vec::new();
+    let mut len = 0;
+    for cz in zs {
+        for cy in 0..dims[1] {
+            for cx in 0..dims[0] {
+                let c = cx + dims[0] * (cy + dims[1] * cz);
+                let (start, end) = (cells.cell_start[c] as usize, cells.cell_start[c + 1] as usize);
+                if start == end {
+                    // Sparse systems (DEM primaries) leave most cells empty.
+                    continue;
+                }
+                cells.stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
+                let candidates: usize = around
+                    .iter()
+                    .map(|&(c2, _)| (cells.cell_start[c2 + 1] - cells.cell_start[c2]) as usize)
+                    .sum();
+                for k in start..end {
+                    let i = cells.sorted[k] as usize;
+                    let xi = sorted_positions[k];
+                    // Every candidate is written and the end advances only for accepted ones:
+                    // about one candidate in five is kept, at random, and a mispredicted
+                    // branch per candidate would cost more than the write.
+                    // `out.neighbours` only grows (no zero-fill per row); cut at the end.
+                    if out.neighbours.len() < len + candidates {
+                        out.neighbours.resize(len + candidates, 0);
+                    }
+                    for &(c2, shift) in &around {
+                        let (s2, e2) = (cells.cell_start[c2] as usize, cells.cell_start[c2 + 1] as usize);
+                        for k2 in s2..e2 {
+                            let j = cells.sorted[k2] as usize;
+                            let mut d = sorted_positions[k2] + shift - xi;
+                            if narrow {
+                                d = sim_box.min_image_wrapped(d);
+                            }
+                            let rc = cutoff(i, j) + skin;
+                            out.neighbours[len] = j as u32;
+                            len += ((j > i) & (d.length_squared() < rc * rc)) as usize;
+                        }
+                    }
+                    out.row_particle.push(i as u32);
+                    out.row_end.push(len as u32);
+                }
+            }
+        }
+    }
+    out.neighbours.truncate(len);
+    out
+}
+
 /// Half pair list: for each particle `i`, the particles `j > i` with
 /// |x_j − x_i|_min-image < cutoff(i, j) + skin at the last build.
 ///
@@ -60,7 +142,6 @@ pub struct PairList {
     reference: Vec<DVec3>,
     cells: CellList,
     sorted_positions: Vec<DVec3>,
-    scratch_cells: Vec<(usize, DVec3)>,
     builds: u64,
 }
 
@@ -139,7 +220,7 @@ impl PairList {
         sim_box: &SimBox,
         positions: &[DVec3],
         max_cutoff: f64,
-        cutoff: impl Fn(usize, usize) -> f64,
+        cutoff: impl Fn(usize, usize) -> f64 + Sync,
     ) -> Result<(), NeighbourError> {
         let skin = self.skin;
         if !(max_cutoff.is_finite() && max_cutoff >= 0.0 && skin.is_finite() && skin >= 0.0) {
@@ -167,9 +248,6 @@ impl PairList {
         }
         let reach = max_cutoff + skin;
         // Zero reach (no interaction) would make infinitely many cells: use the box instead.
-        // Cells of the full reach and a 3 × 3 × 3 stencil. (Half-reach cells with a 5 × 5 × 5
-        // stencil scan 42 % less space but measured slower at SPH densities: more, emptier cells.)
-        const STENCIL: usize = 1;
         let min_cell = if reach > 0.0 {
             reach / STENCIL as f64
         } else {
@@ -179,6 +257,7 @@ impl PairList {
         self.sorted_positions.clear();
         self.sorted_positions
             .extend(self.cells.sorted.iter().map(|&i| positions[i as usize]));
+        let cutoff = &cutoff;
         // Along an axis at least 3 cells wide, the image of a neighbour cell is fixed by the
         // wrap of its index, so the pair vector is x_j + shift − x_i with no minimum-image
         // arithmetic. Narrower periodic axes fold several offsets onto one cell; there the
@@ -186,6 +265,28 @@ impl PairList {
         let narrow = (0..3).any(|a| sim_box.periodic[a] && self.cells.dims[a] < 2 * STENCIL + 1);
 
         let n = positions.len();
+        let dims = self.cells.dims;
+        // Rows are scanned in slabs of cells along z; each slab's rows and neighbours are
+        // appended in slab order, so the list is the same for any number of slabs or threads.
+        let slabs = if n >= PARALLEL_MIN { dims[2].min(SLABS) } else { 1 };
+        let scan = |k: usize| {
+            let zs = (k * dims[2] / slabs)..((k + 1) * dims[2] / slabs);
+            scan_slab(
+                &self.cells,
+                &self.sorted_positions,
+                sim_box,
+                narrow,
+                skin,
+                &cutoff,
+                zs,
+            )
+        };
+        let parts: Vec<Slab> = if slabs == 1 {
+            vec![scan(0)]
+        } else {
+            use rayon::prelude::*;
+            (0..slabs).into_par_iter().map(scan).collect()
+        };
         self.offsets.clear();
         self.offsets.reserve(n + 1);
         self.offsets.push(0);
@@ -194,59 +295,15 @@ impl PairList {
         self.row_of.clear();
         self.row_of.resize(n, 0);
         self.neighbours.clear();
-        let mut around = std::mem::take(&mut self.scratch_cells);
-        let dims = self.cells.dims;
-        for cz in 0..dims[2] {
-            for cy in 0..dims[1] {
-                for cx in 0..dims[0] {
-                    let c = cx + dims[0] * (cy + dims[1] * cz);
-                    let (start, end) = (
-                        self.cells.cell_start[c] as usize,
-                        self.cells.cell_start[c + 1] as usize,
-                    );
-                    if start == end {
-                        // Sparse systems (DEM primaries) leave most cells empty.
-                        continue;
-                    }
-                    self.cells
-                        .stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
-                    let candidates: usize = around
-                        .iter()
-                        .map(|&(c2, _)| (self.cells.cell_start[c2 + 1] - self.cells.cell_start[c2]) as usize)
-                        .sum();
-                    for k in start..end {
-                        let i = self.cells.sorted[k] as usize;
-                        let xi = self.sorted_positions[k];
-                        // Every candidate is written and the end advances only for accepted
-                        // ones: about one candidate in five is kept, at random, and a
-                        // mispredicted branch per candidate would cost more than the write.
-                        let mut len = self.neighbours.len();
-                        self.neighbours.resize(len + candidates, 0);
-                        for &(c2, shift) in &around {
-                            let (s2, e2) = (
-                                self.cells.cell_start[c2] as usize,
-                                self.cells.cell_start[c2 + 1] as usize,
-                            );
-                            for k2 in s2..e2 {
-                                let j = self.cells.sorted[k2] as usize;
-                                let mut d = self.sorted_positions[k2] + shift - xi;
-                                if narrow {
-                                    d = sim_box.min_image_wrapped(d);
-                                }
-                                let rc = cutoff(i, j) + skin;
-                                self.neighbours[len] = j as u32;
-                                len += ((j > i) & (d.length_squared() < rc * rc)) as usize;
-                            }
-                        }
-                        self.neighbours.truncate(len);
-                        self.row_of[i] = self.row_particle.len() as u32;
-                        self.row_particle.push(i as u32);
-                        self.offsets.push(self.neighbours.len() as u32);
-                    }
-                }
+        for part in &parts {
+            let base = self.neighbours.len() as u32;
+            for (&i, &end) in part.row_particle.iter().zip(&part.row_end) {
+                self.row_of[i as usize] = self.row_particle.len() as u32;
+                self.row_particle.push(i);
+                self.offsets.push(base + end);
             }
+            self.neighbours.extend_from_slice(&part.neighbours);
         }
-        self.scratch_cells = around;
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.max_cutoff = max_cutoff;
@@ -280,7 +337,7 @@ impl PairList {
         sim_box: &SimBox,
         positions: &[DVec3],
         max_cutoff: f64,
-        cutoff: impl Fn(usize, usize) -> f64,
+        cutoff: impl Fn(usize, usize) -> f64 + Sync,
     ) -> Result<bool, NeighbourError> {
         if max_cutoff > self.max_cutoff || self.needs_rebuild(sim_box, positions) {
             self.build(sim_box, positions, max_cutoff, cutoff)?;

@@ -405,49 +405,43 @@ fn accumulate_rows<K: Kernel>(
             Some(mom) if two_mu > 0.0 => 1.0 / mom[i],
             _ => 1.0,
         };
-        let boundary = |j: usize, t: &PairTerms, vij: DVec3, moment_i: &mut f64, drho_i: &mut f64| {
-            let v_dot_grad = vij.dot(t.grad);
-            *drho_i += m[j] * v_dot_grad;
-            *moment_i += vol[j] * (-t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0));
-            let pij = pri + pr[j] + artificial(i, j, t, vij);
-            (t.grad * (-mi * m[j] * pij), mi * v_dot_grad)
-        };
-        // Fluid–wall: the wall's (possibly extrapolated no-slip) velocity in the viscous term.
-        let k = gather_near(b, h2, x, xi, pairs.walls.of(row), near);
-        for n in &near[..k] {
-            let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
-            let (mut f, drho_j) = boundary(j, &t, vi - v[j], &mut moment_i, &mut drho_i);
-            density_rate[j] += drho_j;
-            if two_mu > 0.0 {
+        // Fluid–wall, then fluid–solid. Walls: the wall's (possibly extrapolated no-slip)
+        // velocity in the viscous term. Solids: a rotating solid's rigid-body velocity at the
+        // fluid particle, v_s + ω_s × (x_f − x_s), and the pair force acting on its surface.
+        for (solid, runs) in [(false, &pairs.walls), (true, &pairs.solids)] {
+            let k = gather_near(b, h2, x, xi, runs.of(row), near);
+            for n in &near[..k] {
+                let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
+                let vij = vi - v[j];
+                let v_dot_grad = vij.dot(t.grad);
+                drho_i += m[j] * v_dot_grad;
+                density_rate[j] += mi * v_dot_grad;
+                moment_i += vol[j] * (-t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0));
+                let pij = pri + pr[j] + artificial(i, j, &t, vij);
+                let mut f = t.grad * (-mi * m[j] * pij);
                 let c = scale_i * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg;
-                f += (vi - vv[j]) * c;
+                if !solid {
+                    if two_mu > 0.0 {
+                        f += (vi - vv[j]) * c;
+                    }
+                } else {
+                    let spin = match input.solid_spin {
+                        Some((_, omega)) => omega[j].cross(t.d),
+                        None => DVec3::ZERO,
+                    };
+                    if two_mu > 0.0 {
+                        f += (vij - spin) * c;
+                    }
+                    if let Some((radius, _)) = input.solid_spin {
+                        // −∂T/∂ω = |c| R r (1 − r̂r̂): its isotropic part (2/3)|c| R r.
+                        let r = t.r2.sqrt();
+                        torque[j] += (t.d * (radius[j] / r)).cross(-f);
+                        spin_stiffness[j] += c.abs() * radius[j] * r * (2.0 / 3.0);
+                    }
+                }
+                fi += f;
+                force[j] -= f;
             }
-            fi += f;
-            force[j] -= f;
-        }
-        // Fluid–solid: a rotating solid's rigid-body velocity at the fluid particle,
-        // v_s + ω_s × (x_f − x_s), and the pair force acting on its surface.
-        let k = gather_near(b, h2, x, xi, pairs.solids.of(row), near);
-        for n in &near[..k] {
-            let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
-            let (mut f, drho_j) = boundary(j, &t, vi - v[j], &mut moment_i, &mut drho_i);
-            density_rate[j] += drho_j;
-            let c = scale_i * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg;
-            let spin = match input.solid_spin {
-                Some((_, omega)) => omega[j].cross(t.d),
-                None => DVec3::ZERO,
-            };
-            if two_mu > 0.0 {
-                f += (vi - v[j] - spin) * c;
-            }
-            if let Some((radius, _)) = input.solid_spin {
-                // −∂T/∂ω = |c| R r (1 − r̂r̂): its isotropic part (2/3)|c| R r.
-                let r = t.r2.sqrt();
-                torque[j] += (t.d * (radius[j] / r)).cross(-f);
-                spin_stiffness[j] += c.abs() * radius[j] * r * (2.0 / 3.0);
-            }
-            fi += f;
-            force[j] -= f;
         }
         force[i] += fi;
         density_rate[i] += drho_i;
@@ -499,6 +493,52 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPai
     });
 }
 
+/// For every boundary row whose particle passes `keep`, the kernel-weighted sum
+/// `term(f, W_bf)` over its fluid neighbours f within the support, written as (b, sum). A
+/// gather per boundary particle: rows are independent, large systems run them on the rayon
+/// pool, and the result does not depend on the thread count.
+fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = T>>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &SphPairs,
+    keep: impl Fn(ParticleKind) -> bool + Sync,
+    zero: T,
+    term: impl Fn(usize, f64) -> T + Sync,
+) -> Vec<(usize, T)> {
+    use rayon::prelude::*;
+    let h2 = kernel.support().powi(2);
+    let row = |near: &mut Vec<Near>, r: usize| -> Option<(usize, T)> {
+        let b = pairs.boundary_particle[r] as usize;
+        if !keep(input.kind[b]) {
+            return None;
+        }
+        let k = gather_near(
+            input.sim_box,
+            h2,
+            input.position,
+            input.position[b],
+            pairs.boundary_fluid.of(r),
+            near,
+        );
+        let sum = near[..k]
+            .iter()
+            .fold(zero, |acc, n| acc + term(n.j, kernel.value(n.r2.sqrt())));
+        Some((b, sum))
+    };
+    if input.position.len() < PARALLEL_MIN {
+        let mut near = Vec::new();
+        (0..pairs.boundary_rows())
+            .filter_map(|r| row(&mut near, r))
+            .collect()
+    } else {
+        (0..pairs.boundary_rows())
+            .into_par_iter()
+            .map_init(Vec::new, row)
+            .flatten_iter()
+            .collect()
+    }
+}
+
 /// Shepard extrapolation of the fluid density to the boundary particles (walls and solids):
 /// ρ_b = Σ_f m_f W_bf / Σ_f (m_f/ρ_f) W_bf, or ρ0 without fluid neighbours. Fluid densities
 /// in `density` are left as they are.
@@ -512,26 +552,23 @@ pub fn extrapolate_boundary_density<K: Kernel>(
     walls: bool,
     density: &mut [f64],
 ) {
-    let n = input.position.len();
-    let mut num = vec![0.0; n];
-    let mut den = vec![0.0; n];
-    for_near_pairs(input, pairs, kernel.support(), [false, walls, true], |f, b, r| {
-        let w = kernel.value(r);
-        num[b] += input.mass[f] * w;
-        den[b] += input.mass[f] / input.density[f] * w;
+    let set = |k: ParticleKind| match k {
+        ParticleKind::Fluid => false,
+        ParticleKind::Wall => walls,
+        ParticleKind::Solid => true,
+    };
+    for (i, &k) in input.kind.iter().enumerate() {
+        if set(k) {
+            density[i] = rest_density;
+        }
+    }
+    let (m, rho) = (input.mass, input.density);
+    let sums = gather_on_boundary(kernel, input, pairs, set, glam::DVec2::ZERO, |f, w| {
+        glam::DVec2::new(m[f] * w, m[f] / rho[f] * w)
     });
-    for i in 0..n {
-        let set = match input.kind[i] {
-            ParticleKind::Fluid => false,
-            ParticleKind::Wall => walls,
-            ParticleKind::Solid => true,
-        };
-        if set {
-            density[i] = if den[i] > 0.0 {
-                num[i] / den[i]
-            } else {
-                rest_density
-            };
+    for (b, s) in sums {
+        if s.y > 0.0 {
+            density[b] = s.x / s.y;
         }
     }
 }
@@ -545,22 +582,18 @@ pub fn extrapolate_wall_velocity<K: Kernel>(
     pairs: &SphPairs,
     out: &mut Vec<DVec3>,
 ) {
-    let n = input.position.len();
-    let mut sum = vec![DVec3::ZERO; n];
-    let mut weight = vec![0.0; n];
-    for_near_pairs(input, pairs, kernel.support(), [false, true, false], |f, w, r| {
-        let k = kernel.value(r);
-        sum[w] += input.velocity[f] * k;
-        weight[w] += k;
-    });
     out.clear();
-    out.extend((0..n).map(|i| {
-        if input.kind[i] == ParticleKind::Wall && weight[i] > 0.0 {
-            2.0 * input.velocity[i] - sum[i] / weight[i]
-        } else {
-            input.velocity[i]
+    out.extend_from_slice(input.velocity);
+    let v = input.velocity;
+    let is_wall = |k| k == ParticleKind::Wall;
+    let sums = gather_on_boundary(kernel, input, pairs, is_wall, glam::DVec4::ZERO, |f, w| {
+        (v[f] * w).extend(w)
+    });
+    for (b, s) in sums {
+        if s.w > 0.0 {
+            out[b] = 2.0 * v[b] - s.truncate() / s.w;
         }
-    }));
+    }
 }
 
 /// Normalisation of the Morris viscous term: for every fluid particle,

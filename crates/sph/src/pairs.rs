@@ -72,10 +72,16 @@ pub struct SphPairs {
     pub walls: Runs,
     /// Solid neighbours.
     pub solids: Runs,
+    /// Boundary particle (wall or solid) of each boundary row.
+    pub boundary_particle: Vec<u32>,
+    /// The fluid neighbours of each boundary row: the wall and solid runs seen from the
+    /// boundary side, for the sums that gather onto boundary particles.
+    pub boundary_fluid: Runs,
     /// [`PairList::builds`] of the list these were sorted from (0 = never sorted).
     sorted_from: u64,
     row_of: Vec<u32>,
     counts: [Vec<u32>; 3],
+    scratch: Vec<(u8, u32, u32)>,
 }
 
 /// Which run a pair (fluid f, other j) belongs to, or `None` for pairs without fluid.
@@ -120,28 +126,66 @@ impl SphPairs {
             c.clear();
             c.resize(rows, 0);
         }
-        for (i, j) in list.pairs() {
-            if let Some((c, f, _)) = class(kind, i, j) {
-                self.counts[c][self.row_of[f] as usize] += 1;
+        // One classification pass (class, row, neighbour), then a scatter into the runs.
+        let mut sorted = std::mem::take(&mut self.scratch);
+        sorted.clear();
+        for r in 0..list.rows() {
+            let (i, js) = list.row(r);
+            for &j in js {
+                if let Some((c, f, other)) = class(kind, i, j as usize) {
+                    let row = self.row_of[f];
+                    self.counts[c][row as usize] += 1;
+                    sorted.push((c as u8, row, other as u32));
+                }
             }
         }
-        let row_of = &self.row_of;
         for (c, runs) in [&mut self.fluid, &mut self.walls, &mut self.solids]
             .into_iter()
             .enumerate()
         {
             runs.fill(&self.counts[c], |push| {
-                for (i, j) in list.pairs() {
-                    if let Some((k, f, other)) = class(kind, i, j) {
-                        if k == c {
-                            push(row_of[f] as usize, other as u32);
-                        }
+                for &(k, row, other) in &sorted {
+                    if k as usize == c {
+                        push(row as usize, other);
                     }
                 }
             });
         }
+        self.scratch = sorted;
+        // The boundary side: rows in particle order, fluid neighbours in fluid-row order.
+        let mut count = vec![0u32; n];
+        for runs in [&self.walls, &self.solids] {
+            for &b in &runs.neighbours {
+                count[b as usize] += 1;
+            }
+        }
+        self.boundary_particle.clear();
+        self.boundary_particle
+            .extend((0..n as u32).filter(|&b| count[b as usize] > 0));
+        let mut brow = vec![u32::MAX; n];
+        for (r, &b) in self.boundary_particle.iter().enumerate() {
+            brow[b as usize] = r as u32;
+        }
+        let counts: Vec<u32> = self
+            .boundary_particle
+            .iter()
+            .map(|&b| count[b as usize])
+            .collect();
+        let (walls, solids, fluid_of) = (&self.walls, &self.solids, &self.row_particle);
+        self.boundary_fluid.fill(&counts, |push| {
+            for (r, &f) in fluid_of.iter().enumerate() {
+                for &b in walls.of(r).iter().chain(solids.of(r)) {
+                    push(brow[b as usize] as usize, f);
+                }
+            }
+        });
         self.sorted_from = list.builds();
         true
+    }
+
+    /// Number of boundary rows (walls and solids with a fluid neighbour).
+    pub fn boundary_rows(&self) -> usize {
+        self.boundary_particle.len()
     }
 
     /// Sorts a list every time (for one-off sums on a freshly built list).
@@ -179,6 +223,23 @@ mod tests {
                 }
             }
         }
+        let mut from_boundary = Vec::new();
+        for r in 0..s.boundary_rows() {
+            let b = s.boundary_particle[r] as usize;
+            assert_ne!(kinds[b], Fluid);
+            for &f in s.boundary_fluid.of(r) {
+                assert_eq!(kinds[f as usize], Fluid);
+                from_boundary.push((b.min(f as usize), b.max(f as usize)));
+            }
+        }
+        from_boundary.sort();
+        let mut boundary_pairs: Vec<(usize, usize)> = seen
+            .iter()
+            .copied()
+            .filter(|&(i, j)| kinds[i] != Fluid || kinds[j] != Fluid)
+            .collect();
+        boundary_pairs.sort();
+        assert_eq!(from_boundary, boundary_pairs);
         seen.sort();
         let mut expected: Vec<(usize, usize)> = list
             .pairs()
