@@ -17,10 +17,16 @@ use floc_analysis::{find_aggregates, summarize, Summary};
 use floc_core::scene::{AdhesionModel, Scene};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_dem_contact::{
-    effective_modulus, effective_shear_modulus, harmonic, Body, ContactHistory, ContactLaw, JkrScale,
-    NormalModel, WallPlane, WALL_BASE,
+    effective_modulus, effective_shear_modulus, harmonic, Body, ContactHistory, ContactLaw, ContactState,
+    JkrScale, NormalModel, WallPlane, WALL_BASE,
 };
 use floc_neighbour::{NeighbourError, PairList};
+
+/// Primary count from which the contact loop splits its rows among the rayon pool.
+pub const PARALLEL_MIN: usize = 1024;
+
+/// Number of row chunks of the contact loop from [`PARALLEL_MIN`] primaries on.
+const CHUNKS: usize = 8;
 
 /// State of the DEM module.
 #[derive(Clone, Debug)]
@@ -47,6 +53,9 @@ pub struct DemModule {
     pub wall_force: DVec3,
     /// Angular velocity of each primary when the fluid torque was last evaluated, rad/s.
     pub spin_at_evaluation: Vec<DVec3>,
+    /// Displacement of each primary over the sub-steps of the current outer step, m (reset
+    /// by [`DemModule::substeps_of_step`]).
+    pub step_displacement: Vec<DVec3>,
     /// Moment of inertia of each primary, kg·m².
     pub inertia: Vec<f64>,
     /// Contact reach of each primary against the walls (the walls share one law), m.
@@ -163,6 +172,7 @@ impl DemModule {
             wall_impulse: DVec3::ZERO,
             wall_force: DVec3::ZERO,
             spin_at_evaluation: solids_spin(particles, n),
+            step_displacement: vec![DVec3::ZERO; n],
             inertia,
             wall_reach,
             rotation: scene.dem.rotation,
@@ -222,29 +232,73 @@ impl DemModule {
                 .flat_map(|&i| (0..n_walls).map(move |w| (p.id[i], WALL_BASE + w)));
             history.align(pairs.builds(), pair_keys.chain(wall_keys));
         }
+        // Pair contacts in row chunks, each summing into its own buffers, added in chunk order:
+        // the chunking depends on the primary count only, never on the thread count.
+        let n = solids.len();
+        let rows = pairs.rows();
+        let chunks = if n >= PARALLEL_MIN { CHUNKS } else { 1 };
+        // (first row, first slot) of each chunk, and the end.
+        let mut bounds = Vec::with_capacity(chunks + 1);
         let mut slot = 0;
-        for r in 0..pairs.rows() {
-            let (a, js) = pairs.row(r);
-            let ba = body(a);
-            for &j in js {
-                let k = slot;
-                slot += 1;
-                let j = j as usize;
-                let rij = b.separation(positions[a], positions[j]);
-                // Pairs beyond contact range (JKR reach included) hold no contact.
-                if rij.length_squared() > cutoff * cutoff {
-                    history.clear_slot(k);
-                    continue;
+        for c in 0..chunks {
+            let (r0, r1) = (c * rows / chunks, (c + 1) * rows / chunks);
+            bounds.push((r0, slot));
+            slot += (r0..r1).map(|r| pairs.row(r).1.len()).sum::<usize>();
+        }
+        bounds.push((rows, slot));
+        let (pair_slots, _) = history.slots_mut().split_at_mut(slot);
+        let mut pieces = Vec::with_capacity(chunks);
+        let mut rest = pair_slots;
+        for c in 0..chunks {
+            let (piece, tail) = rest.split_at_mut(bounds[c + 1].1 - bounds[c].1);
+            pieces.push((bounds[c].0..bounds[c + 1].0, piece));
+            rest = tail;
+        }
+        let law = &*law;
+        let pairs = &*pairs;
+        let positions = &*positions;
+        let chunk = |(range, slots): (std::ops::Range<usize>, &mut [ContactState])| {
+            let mut f_out = vec![DVec3::ZERO; n];
+            let mut t_out = vec![DVec3::ZERO; n];
+            let mut k = 0;
+            for r in range {
+                let (a, js) = pairs.row(r);
+                let ba = body(a);
+                for &j in js {
+                    let state = &mut slots[k];
+                    k += 1;
+                    let j = j as usize;
+                    let rij = b.separation(positions[a], positions[j]);
+                    // Pairs beyond contact range (JKR reach included) hold no contact.
+                    if rij.length_squared() > cutoff * cutoff {
+                        if state.touching {
+                            *state = ContactState::default();
+                        }
+                        continue;
+                    }
+                    let f = law.pair_forces(state, rij, &ba, &body(j), dt);
+                    if state.touching {
+                        f_out[a] += f.force;
+                        f_out[j] -= f.force;
+                        t_out[a] += f.torque_i;
+                        t_out[j] += f.torque_j;
+                    } else {
+                        *state = ContactState::default();
+                    }
                 }
-                let mut state = history.slot(k);
-                let f = law.pair_forces(&mut state, rij, &ba, &body(j), dt);
-                history.set_slot(k, state);
-                if state.touching {
-                    force[a] += f.force;
-                    force[j] -= f.force;
-                    torque[a] += f.torque_i;
-                    torque[j] += f.torque_j;
-                }
+            }
+            (f_out, t_out)
+        };
+        let sums: Vec<(Vec<DVec3>, Vec<DVec3>)> = if chunks == 1 {
+            pieces.into_iter().map(chunk).collect()
+        } else {
+            use rayon::prelude::*;
+            pieces.into_par_iter().map(chunk).collect()
+        };
+        for (f_c, t_c) in &sums {
+            for k in 0..n {
+                force[k] += f_c[k];
+                torque[k] += t_c[k];
             }
         }
         for (k, &i) in solids.iter().enumerate() {
@@ -266,11 +320,24 @@ impl DemModule {
     /// Advances the primaries by one sub-step of length `h` (velocity Verlet, see module doc).
     pub fn substep_once(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) -> Result<(), NeighbourError> {
         self.kick(p, 0.5 * h);
-        for &i in &self.solids {
-            p.position[i] = b.wrap(p.position[i] + p.velocity[i] * h);
+        for (k, &i) in self.solids.iter().enumerate() {
+            let dx = p.velocity[i] * h;
+            self.step_displacement[k] += dx;
+            p.position[i] = b.wrap(p.position[i] + dx);
         }
         self.compute_forces(b, p, h)?;
         self.kick(p, 0.5 * h);
+        Ok(())
+    }
+
+    /// The `substeps` sub-steps of one outer step; afterwards `step_displacement` holds each
+    /// primary's displacement over the step.
+    pub fn substeps_of_step(&mut self, b: &SimBox, p: &mut ParticleStore) -> Result<(), NeighbourError> {
+        self.step_displacement.iter_mut().for_each(|d| *d = DVec3::ZERO);
+        let h = self.substep;
+        for _ in 0..self.substeps {
+            self.substep_once(b, p, h)?;
+        }
         Ok(())
     }
 

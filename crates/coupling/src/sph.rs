@@ -101,7 +101,7 @@ impl SphModule {
             v_sum: Vec::with_capacity(n),
             scratch: SphScratch::default(),
         };
-        sph.compute(&derived.sim_box, p)?;
+        sph.compute(&derived.sim_box, p, None)?;
         Ok(sph)
     }
 
@@ -127,7 +127,22 @@ impl SphModule {
 
     /// SPH sums at the current positions: densities (summation or boundary extrapolation, if
     /// chosen), then forces and density rates.
-    pub fn compute(&mut self, b: &SimBox, p: &mut ParticleStore) -> Result<(), NeighbourError> {
+    ///
+    /// `moved` = (solid indices, their displacements over the step, Δt): the sums then see
+    /// each solid at its mean velocity over the step rather than its velocity now. A primary
+    /// in a stiff contact vibrates with a period of a few SPH steps (the contact time is
+    /// 1.5 Δt in the reference cell); sampling that vibration once a step aliases it into the
+    /// fluid's continuity density, which in an aggregate then drifts (measured: the mean fluid
+    /// density of the reference cell rose to 1.035 ρ0 at t = 0.5 s once ⟨n⟩ passed 10, and
+    /// the over-pressured fluid was pushed into the walls at t = 0.6 s). The mean velocity is
+    /// the one the position change was made with, so the continuity density of a fluid
+    /// particle follows its summation density over the step.
+    pub fn compute(
+        &mut self,
+        b: &SimBox,
+        p: &mut ParticleStore,
+        moved: Option<(&[usize], &[DVec3], f64)>,
+    ) -> Result<(), NeighbourError> {
         let h = self.support();
         let is_fluid = &self.is_fluid;
         self.pairs.update(b, &p.position, h, |i, j| {
@@ -146,6 +161,11 @@ impl SphModule {
                 p.velocity[i]
             }
         }));
+        if let Some((solids, displacement, dt)) = moved {
+            for (&i, &dx) in solids.iter().zip(displacement) {
+                self.v_sum[i] = dx / dt;
+            }
+        }
         match self.kernel {
             AnyKernel::Lucy(k) => self.sums(&k, b, p),
             AnyKernel::Wendland(k) => self.sums(&k, b, p),

@@ -231,15 +231,18 @@ impl World {
             }
         }
         if let Some(dem) = &mut self.dem {
-            let h = dem.substep;
-            for _ in 0..dem.substeps {
-                dem.substep_once(&b, &mut self.particles, h)
-                    .map_err(|source| StepError::Neighbour { step, source })?;
-            }
+            dem.substeps_of_step(&b, &mut self.particles)
+                .map_err(|source| StepError::Neighbour { step, source })?;
             self.wall_impulse += std::mem::take(&mut dem.wall_impulse);
         }
         if let Some(sph) = &mut self.sph {
-            sph.compute(&b, &mut self.particles)
+            // The fluid sees each primary move with its mean velocity over the step, the one
+            // its SPH position change was made with (see `SphModule::compute`).
+            let moved = self
+                .dem
+                .as_ref()
+                .map(|d| (&d.solids[..], &d.step_displacement[..], dt));
+            sph.compute(&b, &mut self.particles, moved)
                 .map_err(|source| StepError::Neighbour { step, source })?;
             sph.second_half(&mut self.particles, dt);
             if let Some(dem) = &mut self.dem {

@@ -104,6 +104,12 @@ impl ContactHistory {
         self.aligned_to = Some(tag);
     }
 
+    /// All slots, for a force loop that splits the candidates among threads (store a state
+    /// that is not touching as `ContactState::default()`, as [`set_slot`](Self::set_slot) does).
+    pub fn slots_mut(&mut self) -> &mut [ContactState] {
+        &mut self.slots
+    }
+
     /// The state in slot `k` (the caller's candidate k since the last [`align`](Self::align)).
     #[inline]
     pub fn slot(&self, k: usize) -> ContactState {

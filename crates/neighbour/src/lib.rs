@@ -3,7 +3,7 @@
 //! Neighbour search for particle methods, and nothing else:
 //! - [`CellList`]: particles binned into cells of at least a given size by a counting sort into
 //!   contiguous arrays (`cell_start`, `sorted`), on a [`SimBox`] periodic along any subset of axes;
-//! - [`PairList`]: a half Verlet list (each pair once, `i < j`) with a skin, where the cutoff may
+//! - [`PairList`]: a half Verlet list (each pair once, in the row of the particle whose cell comes first) with a skin, where the cutoff may
 //!   differ per pair (SPH support, or a contact range that extends past touching for JKR),
 //!   rebuilt only when some particle has moved more than half the skin since the last build.
 //!

@@ -85,8 +85,11 @@ fn scan_slab(
                     continue;
                 }
                 cells.stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
+                // Each pair once: a pair of distinct cells is scanned from the lower one (the
+                // stencil is symmetric), a cell with itself from the particle sorted first.
                 let candidates: usize = around
                     .iter()
+                    .filter(|&&(c2, _)| c2 >= c)
                     .map(|&(c2, _)| (cells.cell_start[c2 + 1] - cells.cell_start[c2]) as usize)
                     .sum();
                 for k in start..end {
@@ -100,7 +103,15 @@ fn scan_slab(
                         out.neighbours.resize(len + candidates, 0);
                     }
                     for &(c2, shift) in &around {
-                        let (s2, e2) = (cells.cell_start[c2] as usize, cells.cell_start[c2 + 1] as usize);
+                        if c2 < c {
+                            continue;
+                        }
+                        let s2 = if c2 == c {
+                            k + 1
+                        } else {
+                            cells.cell_start[c2] as usize
+                        };
+                        let e2 = cells.cell_start[c2 + 1] as usize;
                         for k2 in s2..e2 {
                             let j = cells.sorted[k2] as usize;
                             let mut d = sorted_positions[k2] + shift - xi;
@@ -109,7 +120,7 @@ fn scan_slab(
                             }
                             let rc = cutoff(i, j) + skin;
                             out.neighbours[len] = j as u32;
-                            len += ((j > i) & (d.length_squared() < rc * rc)) as usize;
+                            len += (d.length_squared() < rc * rc) as usize;
                         }
                     }
                     out.row_particle.push(i as u32);
@@ -122,7 +133,7 @@ fn scan_slab(
     out
 }
 
-/// Half pair list: for each particle `i`, the particles `j > i` with
+/// Half pair list: each pair (i, j) once, in the row of i, with
 /// |x_j − x_i|_min-image < cutoff(i, j) + skin at the last build.
 ///
 /// Between builds it stays complete for the true cutoffs as long as no particle has moved
@@ -185,7 +196,7 @@ impl PairList {
         &self.cells
     }
 
-    /// Neighbours `j > i` of particle `i`.
+    /// The neighbours listed in the row of particle `i` (each pair is in one of its two rows).
     #[inline]
     pub fn neighbours(&self, i: usize) -> &[u32] {
         self.row(self.row_of[i] as usize).1
@@ -196,7 +207,7 @@ impl PairList {
         self.row_particle.len()
     }
 
-    /// Row `r`: its particle `i` and the neighbours `j > i`.
+    /// Row `r`: its particle `i` and the neighbours listed with it.
     #[inline]
     pub fn row(&self, r: usize) -> (usize, &[u32]) {
         (
@@ -205,7 +216,7 @@ impl PairList {
         )
     }
 
-    /// All pairs `(i, j)`, `i < j`, row by row.
+    /// All pairs `(i, j)`, each once (i the row's particle), row by row.
     pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         (0..self.rows()).flat_map(move |r| {
             let (i, js) = self.row(r);

@@ -47,9 +47,16 @@ fn brute_pairs(
 }
 
 fn listed(list: &PairList, b: &SimBox, x: &[DVec3]) -> BTreeMap<(usize, usize), DVec3> {
-    list.pairs()
-        .map(|(i, j)| ((i, j), b.separation(x[i], x[j])))
-        .collect()
+    let mut out = BTreeMap::new();
+    for (i, j) in list.pairs() {
+        let (i, j) = (i.min(j), i.max(j));
+        assert!(i != j, "a particle listed with itself");
+        assert!(
+            out.insert((i, j), b.separation(x[i], x[j])).is_none(),
+            "pair ({i}, {j}) listed twice"
+        );
+    }
+    out
 }
 
 #[derive(Debug, Clone)]

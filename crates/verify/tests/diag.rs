@@ -59,3 +59,95 @@ fn watch_lowest_density() {
         }
     }
 }
+
+/// Resume a checkpoint and follow one fluid particle (stable id `FLOC_DIAG_ID`) until the run
+/// stops: its height, velocity, density and what surrounds it.
+#[test]
+#[ignore]
+fn follow_particle() {
+    let path = std::env::var("FLOC_DIAG_CHECKPOINT").unwrap_or("/tmp/run1s-b/checkpoint.json".into());
+    let id: u64 = std::env::var("FLOC_DIAG_ID").map_or(835, |s| s.parse().unwrap());
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let state: WorldState = serde_json::from_value(v["world"].clone()).unwrap();
+    let mut w = World::from_state(state).unwrap();
+    let h = w.derived.support.unwrap();
+    let b = w.derived.sim_box;
+    for k in 0..20000 {
+        let stop = w.step().err();
+        let p = &w.particles;
+        let i = (0..p.len()).find(|&i| p.id[i] == id).unwrap();
+        if k % 200 == 0 || stop.is_some() || p.position[i].y > 2.0e-4 || p.position[i].y < 0.0 {
+            let mut count = [0usize; 3];
+            let (mut wall_rho, mut solid_near) = (f64::INFINITY, f64::INFINITY);
+            for j in 0..p.len() {
+                let d = b.separation(p.position[i], p.position[j]).length();
+                if j != i && d < h {
+                    count[p.kind[j] as usize] += 1;
+                    if p.kind[j] == ParticleKind::Wall {
+                        wall_rho = wall_rho.min(p.density[j]);
+                    }
+                    if p.kind[j] == ParticleKind::Solid {
+                        solid_near = solid_near.min(d);
+                    }
+                }
+            }
+            let sph = w.sph.as_ref().unwrap();
+            eprintln!(
+                "step {}: y = {:.4e}, v = ({:.3e}, {:.3e}, {:.3e}), ρ = {:.2}, F/m = {:.3e}, nb (f, w, s) = {count:?}, min wall ρ {wall_rho:.2}, nearest solid {solid_near:.2e}",
+                w.step_count(),
+                p.position[i].y,
+                p.velocity[i].x,
+                p.velocity[i].y,
+                p.velocity[i].z,
+                p.density[i],
+                sph.force[i].y / p.mass[i],
+            );
+        }
+        if let Some(e) = stop {
+            eprintln!("stopped: {e}");
+            break;
+        }
+    }
+}
+
+/// Run the default scene (with `FLOC_DIAG_SET`, `;`-separated overrides) for `FLOC_DIAG_STEPS`
+/// steps and print the mean densities of fluid and walls every 5 000 steps.
+#[test]
+#[ignore]
+fn watch_mean_density() {
+    let mut scene = floc_core::Scene::embedded_default();
+    for a in std::env::var("FLOC_DIAG_SET")
+        .unwrap_or_default()
+        .split(';')
+        .filter(|s| !s.is_empty())
+    {
+        scene = scene.with_override(a).unwrap();
+    }
+    let steps: u64 = std::env::var("FLOC_DIAG_STEPS").map_or(100_000, |s| s.parse().unwrap());
+    let mut w = World::new(&scene).unwrap();
+    let mean = |w: &World, k: ParticleKind| {
+        let p = &w.particles;
+        let idx = p.indices_of(k);
+        idx.iter().map(|&i| p.density[i]).sum::<f64>() / idx.len().max(1) as f64
+    };
+    for s in 0..steps {
+        if let Err(e) = w.step() {
+            eprintln!("stopped: {e}");
+            break;
+        }
+        if s % 5000 == 0 {
+            let n = w
+                .dem
+                .as_ref()
+                .map(|d| d.sample(&w.derived.sim_box, &w.particles).summary.n_mean);
+            eprintln!(
+                "t = {:.4} s: mean ρ fluid {:.2}, walls {:.2}, solids {:.2}, ⟨n⟩ {:?}",
+                w.time(),
+                mean(&w, ParticleKind::Fluid),
+                mean(&w, ParticleKind::Wall),
+                mean(&w, ParticleKind::Solid),
+                n
+            );
+        }
+    }
+}
