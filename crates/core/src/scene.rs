@@ -360,7 +360,8 @@ pub struct Sph {
     pub viscosity_correction: bool,
     /// Optional short-range fluid–solid repulsion for fast flows (spec §5).
     pub solid_repulsion: bool,
-    /// δ of the Molteni–Colagrossi density diffusion in the continuity equation (0 = off):
+    /// δ of the Molteni–Colagrossi density diffusion in the continuity equation (0 = off, the
+    /// plain continuity of spec §3, the default):
     /// dρ_i/dt += δ (h/2) c0 Σ_fluid j 2 (ρ_j − ρ_i)(−r W′)/(r² + ε h²) V_j, h the support.
     pub density_diffusion: f64,
 }
@@ -377,7 +378,7 @@ impl Default for Sph {
             wall_velocity: WallVelocity::Extrapolated,
             viscosity_correction: true,
             solid_repulsion: false,
-            density_diffusion: 0.1,
+            density_diffusion: 0.0,
         }
     }
 }

@@ -127,10 +127,10 @@ pub(crate) fn lone_primary_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
         "-",
         0.05,
     );
-    spin.note = "A torque-free sphere in simple shear spins at half the vorticity, −γ̇/2. Open: at \
-                 the literal c0 = 1 m/s the spin falls short of −γ̇/2 by more than the tolerance \
-                 since the δ-SPH density diffusion (sph.density_diffusion) was added, whose \
-                 coefficient δ (h/2) c0 grows with c0 to about ν there; at c0 = 10 U it is within 1 %."
+    spin.note = "A torque-free sphere in simple shear spins at half the vorticity, −γ̇/2. The \
+                 deficit at the literal c0 = 1 m/s is close to the tolerance; δ-SPH density \
+                 diffusion (sph.density_diffusion = 0.1, off by default) would add 6 % to it, \
+                 its coefficient δ (h/2) c0 being about ν there."
         .into();
     let re = 5.0;
     let u = re * 1e-3 / (1000.0 * H);

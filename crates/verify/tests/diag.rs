@@ -111,7 +111,7 @@ fn follow_particle() {
 }
 
 /// Run the default scene (with `FLOC_DIAG_SET`, `;`-separated overrides) for `FLOC_DIAG_STEPS`
-/// steps and print the mean densities of fluid and walls every 5 000 steps.
+/// steps and print the mean densities of fluid, walls and solids and ⟨n⟩ every 5 000 steps.
 #[test]
 #[ignore]
 fn watch_mean_density() {
@@ -124,7 +124,14 @@ fn watch_mean_density() {
         scene = scene.with_override(a).unwrap();
     }
     let steps: u64 = std::env::var("FLOC_DIAG_STEPS").map_or(100_000, |s| s.parse().unwrap());
-    let mut w = World::new(&scene).unwrap();
+    // Or resume `FLOC_DIAG_CHECKPOINT` (its own scene).
+    let mut w = match std::env::var("FLOC_DIAG_CHECKPOINT") {
+        Ok(path) => {
+            let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+            World::from_state(serde_json::from_value(v["world"].clone()).unwrap()).unwrap()
+        }
+        Err(_) => World::new(&scene).unwrap(),
+    };
     let mean = |w: &World, k: ParticleKind| {
         let p = &w.particles;
         let idx = p.indices_of(k);
