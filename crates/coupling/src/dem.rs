@@ -28,6 +28,9 @@ pub const PARALLEL_MIN: usize = 1024;
 /// Number of row chunks of the contact loop from [`PARALLEL_MIN`] primaries on.
 const CHUNKS: usize = 8;
 
+/// One contact's share for one primary: (index into `solids`, force N, torque N·m).
+type Contribution = (u32, DVec3, DVec3);
+
 /// State of the DEM module.
 #[derive(Clone, Debug)]
 pub struct DemModule {
@@ -60,6 +63,8 @@ pub struct DemModule {
     pub inertia: Vec<f64>,
     /// Contact reach of each primary against the walls (the walls share one law), m.
     wall_reach: Vec<f64>,
+    /// Scratch: the contact contributions of each chunk of the pair loop.
+    contributions: Vec<Vec<Contribution>>,
     /// Whether primaries rotate.
     pub rotation: bool,
     /// Sub-step length, s.
@@ -175,6 +180,7 @@ impl DemModule {
             step_displacement: vec![DVec3::ZERO; n],
             inertia,
             wall_reach,
+            contributions: Vec::new(),
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,
             substeps,
@@ -199,6 +205,7 @@ impl DemModule {
             positions,
             wall_force,
             wall_reach,
+            contributions,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
@@ -232,8 +239,7 @@ impl DemModule {
                 .flat_map(|&i| (0..n_walls).map(move |w| (p.id[i], WALL_BASE + w)));
             history.align(pairs.builds(), pair_keys.chain(wall_keys));
         }
-        // Pair contacts in row chunks, each summing into its own buffers, added in chunk order:
-        // the chunking depends on the primary count only, never on the thread count.
+        // Pair contacts in row chunks (in parallel from PARALLEL_MIN primaries).
         let n = solids.len();
         let rows = pairs.rows();
         let chunks = if n >= PARALLEL_MIN { CHUNKS } else { 1 };
@@ -257,9 +263,15 @@ impl DemModule {
         let law = &*law;
         let pairs = &*pairs;
         let positions = &*positions;
-        let chunk = |(range, slots): (std::ops::Range<usize>, &mut [ContactState])| {
-            let mut f_out = vec![DVec3::ZERO; n];
-            let mut t_out = vec![DVec3::ZERO; n];
+        // Each chunk lists its contacts' contributions (primary, force, torque) in pair order;
+        // applied chunk after chunk, every primary receives them in the order of a serial loop,
+        // so the sums are the same for any chunking and thread count.
+        contributions.resize_with(chunks, Vec::new);
+        let chunk = |((range, slots), out): (
+            (std::ops::Range<usize>, &mut [ContactState]),
+            &mut Vec<Contribution>,
+        )| {
+            out.clear();
             let mut k = 0;
             for r in range {
                 let (a, js) = pairs.row(r);
@@ -278,27 +290,27 @@ impl DemModule {
                     }
                     let f = law.pair_forces(state, rij, &ba, &body(j), dt);
                     if state.touching {
-                        f_out[a] += f.force;
-                        f_out[j] -= f.force;
-                        t_out[a] += f.torque_i;
-                        t_out[j] += f.torque_j;
+                        out.push((a as u32, f.force, f.torque_i));
+                        out.push((j as u32, -f.force, f.torque_j));
                     } else {
                         *state = ContactState::default();
                     }
                 }
             }
-            (f_out, t_out)
         };
-        let sums: Vec<(Vec<DVec3>, Vec<DVec3>)> = if chunks == 1 {
-            pieces.into_iter().map(chunk).collect()
+        if chunks == 1 {
+            pieces.into_iter().zip(contributions.iter_mut()).for_each(chunk);
         } else {
             use rayon::prelude::*;
-            pieces.into_par_iter().map(chunk).collect()
-        };
-        for (f_c, t_c) in &sums {
-            for k in 0..n {
-                force[k] += f_c[k];
-                torque[k] += t_c[k];
+            pieces
+                .into_par_iter()
+                .zip(contributions.par_iter_mut())
+                .for_each(chunk);
+        }
+        for list in contributions.iter() {
+            for &(k, f, t) in list {
+                force[k as usize] += f;
+                torque[k as usize] += t;
             }
         }
         for (k, &i) in solids.iter().enumerate() {
