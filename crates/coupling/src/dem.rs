@@ -316,6 +316,11 @@ impl DemModule {
         for (k, &i) in solids.iter().enumerate() {
             for (w, wall) in walls.iter().enumerate() {
                 let idx = slot + k * walls.len() + w;
+                // Most primaries are far from both walls: nothing to read or write.
+                if wall.gap(p.position[i], p.radius[i]) > wall_reach[k] {
+                    history.clear_slot(idx);
+                    continue;
+                }
                 let mut state = history.slot(idx);
                 let f = wall.contact_within(&mut state, p.position[i], &body(k), dt, wall_reach[k]);
                 history.set_slot(idx, state);
