@@ -1,15 +1,21 @@
-//! Diagnostic (by hand): resume a checkpoint and watch the lowest fluid density.
+//! Diagnostics (by hand, ignored): resume a checkpoint and watch the lowest fluid density,
+//! follow one fluid particle, or watch the mean densities of a run.
 
 use floc_core::ParticleKind;
 use floc_coupling::{World, WorldState};
+
+/// The world of a run's checkpoint file.
+fn resume(path: &str) -> World {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let state: WorldState = serde_json::from_value(v["world"].clone()).unwrap();
+    World::from_state(state).unwrap()
+}
 
 #[test]
 #[ignore]
 fn watch_lowest_density() {
     let path = std::env::var("FLOC_DIAG_CHECKPOINT").unwrap_or("/tmp/fail10u/checkpoint.json".into());
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let state: WorldState = serde_json::from_value(v["world"].clone()).unwrap();
-    let mut w = World::from_state(state).unwrap();
+    let mut w = resume(&path);
     let h = w.derived.support.unwrap();
     let b = w.derived.sim_box;
     for k in 0..4000 {
@@ -67,9 +73,7 @@ fn watch_lowest_density() {
 fn follow_particle() {
     let path = std::env::var("FLOC_DIAG_CHECKPOINT").unwrap_or("/tmp/run1s-b/checkpoint.json".into());
     let id: u64 = std::env::var("FLOC_DIAG_ID").map_or(835, |s| s.parse().unwrap());
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let state: WorldState = serde_json::from_value(v["world"].clone()).unwrap();
-    let mut w = World::from_state(state).unwrap();
+    let mut w = resume(&path);
     let h = w.derived.support.unwrap();
     let b = w.derived.sim_box;
     for k in 0..20000 {
@@ -126,10 +130,7 @@ fn watch_mean_density() {
     let steps: u64 = std::env::var("FLOC_DIAG_STEPS").map_or(100_000, |s| s.parse().unwrap());
     // Or resume `FLOC_DIAG_CHECKPOINT` (its own scene).
     let mut w = match std::env::var("FLOC_DIAG_CHECKPOINT") {
-        Ok(path) => {
-            let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-            World::from_state(serde_json::from_value(v["world"].clone()).unwrap()).unwrap()
-        }
+        Ok(path) => resume(&path),
         Err(_) => World::new(&scene).unwrap(),
     };
     let mean = |w: &World, k: ParticleKind| {
