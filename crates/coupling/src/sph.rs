@@ -136,7 +136,7 @@ impl SphModule {
     /// density of the reference cell rose to 1.035 ρ0 at t = 0.5 s once ⟨n⟩ passed 10, and
     /// the over-pressured fluid was pushed into the walls at t = 0.6 s). The mean velocity is
     /// the one the position change was made with; with it the mean fluid density no longer
-    /// rises with aggregation (measured over 1 s from rest, and from a state with ⟨n⟩ = 6.5–9).
+    /// rises with aggregation (measured over 0.54 s from rest, and from a state with ⟨n⟩ = 6.5–9).
     pub fn compute(
         &mut self,
         b: &SimBox,
