@@ -334,8 +334,9 @@ impl DemModule {
         Ok(())
     }
 
-    /// Advances the primaries by one sub-step of length `h` (velocity Verlet, see module doc).
-    pub fn substep_once(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) -> Result<(), NeighbourError> {
+    /// Advances the primaries by one sub-step of length `h` (velocity Verlet, see module doc),
+    /// adding their displacement to `step_displacement`.
+    fn substep_once(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) -> Result<(), NeighbourError> {
         self.kick(p, 0.5 * h);
         for (k, &i) in self.solids.iter().enumerate() {
             let dx = p.velocity[i] * h;
