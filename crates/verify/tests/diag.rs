@@ -159,3 +159,29 @@ fn watch_mean_density() {
         }
     }
 }
+
+/// Resume `FLOC_DIAG_CHECKPOINT` and print the contact count, the largest aggregate and the
+/// mean fluid density every 10 steps for `FLOC_DIAG_STEPS` steps.
+#[test]
+#[ignore]
+fn watch_contacts() {
+    let path = std::env::var("FLOC_DIAG_CHECKPOINT").unwrap_or("/tmp/run1s-c/checkpoint.json".into());
+    let steps: u64 = std::env::var("FLOC_DIAG_STEPS").map_or(3000, |s| s.parse().unwrap());
+    let mut w = resume(&path);
+    for s in 0..steps {
+        w.step().unwrap();
+        if s % 10 == 0 {
+            let d = w.dem.as_ref().unwrap().sample(&w.derived.sim_box, &w.particles);
+            let p = &w.particles;
+            let fl = p.indices_of(ParticleKind::Fluid);
+            let rho = fl.iter().map(|&i| p.density[i]).sum::<f64>() / fl.len() as f64;
+            eprintln!(
+                "t = {:.6} s: contacts {}, largest {}, aggregates {}, mean fluid ρ {rho:.3}",
+                w.time(),
+                d.contacts,
+                d.summary.largest,
+                d.summary.aggregates
+            );
+        }
+    }
+}
