@@ -263,54 +263,39 @@ impl DemModule {
         let law = &*law;
         let pairs = &*pairs;
         let positions = &*positions;
-        // Each chunk lists its contacts' contributions (primary, force, torque) in pair order;
-        // applied chunk after chunk, every primary receives them in the order of a serial loop,
-        // so the sums are the same for any chunking and thread count.
-        contributions.resize_with(chunks, Vec::new);
-        let chunk = |((range, slots), out): (
-            (std::ops::Range<usize>, &mut [ContactState]),
-            &mut Vec<Contribution>,
-        )| {
-            out.clear();
-            let mut k = 0;
-            for r in range {
-                let (a, js) = pairs.row(r);
-                let ba = body(a);
-                for &j in js {
-                    let state = &mut slots[k];
-                    k += 1;
-                    let j = j as usize;
-                    let rij = b.separation(positions[a], positions[j]);
-                    // Pairs beyond contact range (JKR reach included) hold no contact.
-                    if rij.length_squared() > cutoff * cutoff {
-                        if state.touching {
-                            *state = ContactState::default();
-                        }
-                        continue;
-                    }
-                    let f = law.pair_forces(state, rij, &ba, &body(j), dt);
-                    if state.touching {
-                        out.push((a as u32, f.force, f.torque_i));
-                        out.push((j as u32, -f.force, f.torque_j));
-                    } else {
-                        *state = ContactState::default();
-                    }
-                }
-            }
+        let ctx = ContactRows {
+            law,
+            pairs,
+            sim_box: b,
+            positions,
+            cutoff,
+            dt,
         };
         if chunks == 1 {
-            pieces.into_iter().zip(contributions.iter_mut()).for_each(chunk);
+            for (range, slots) in pieces {
+                ctx.run(&body, range, slots, |k, f, t| {
+                    force[k] += f;
+                    torque[k] += t;
+                });
+            }
         } else {
+            // Each chunk lists its contacts' contributions in pair order; applied chunk after
+            // chunk, every primary receives them in the order of the serial loop above, so
+            // the sums are the same for any chunking and thread count.
             use rayon::prelude::*;
+            contributions.resize_with(chunks, Vec::new);
             pieces
                 .into_par_iter()
                 .zip(contributions.par_iter_mut())
-                .for_each(chunk);
-        }
-        for list in contributions.iter() {
-            for &(k, f, t) in list {
-                force[k as usize] += f;
-                torque[k as usize] += t;
+                .for_each(|((range, slots), out)| {
+                    out.clear();
+                    ctx.run(&body, range, slots, |k, f, t| out.push((k as u32, f, t)));
+                });
+            for list in contributions.iter() {
+                for &(k, f, t) in list {
+                    force[k as usize] += f;
+                    torque[k as usize] += t;
+                }
             }
         }
         for (k, &i) in solids.iter().enumerate() {
@@ -421,6 +406,55 @@ impl DemModule {
             kinetic_energy,
             rotational_energy,
             contacts: contacts.len(),
+        }
+    }
+}
+
+/// What the contact loop over pair-list rows reads.
+struct ContactRows<'a> {
+    law: &'a ContactLaw,
+    pairs: &'a PairList,
+    sim_box: &'a SimBox,
+    positions: &'a [DVec3],
+    cutoff: f64,
+    dt: f64,
+}
+
+impl ContactRows<'_> {
+    /// The contacts of rows `range` (their history slots in `slots`, in list order): each
+    /// touching pair hands `add(primary, force, torque)` its two shares, in pair order.
+    #[inline]
+    fn run(
+        &self,
+        body: &impl Fn(usize) -> Body,
+        range: std::ops::Range<usize>,
+        slots: &mut [ContactState],
+        mut add: impl FnMut(usize, DVec3, DVec3),
+    ) {
+        let mut k = 0;
+        for r in range {
+            let (a, js) = self.pairs.row(r);
+            let ba = body(a);
+            for &j in js {
+                let state = &mut slots[k];
+                k += 1;
+                let j = j as usize;
+                let rij = self.sim_box.separation(self.positions[a], self.positions[j]);
+                // Pairs beyond contact range (JKR reach included) hold no contact.
+                if rij.length_squared() > self.cutoff * self.cutoff {
+                    if state.touching {
+                        *state = ContactState::default();
+                    }
+                    continue;
+                }
+                let f = self.law.pair_forces(state, rij, &ba, &body(j), self.dt);
+                if state.touching {
+                    add(a, f.force, f.torque_i);
+                    add(j, -f.force, f.torque_j);
+                } else {
+                    *state = ContactState::default();
+                }
+            }
         }
     }
 }
