@@ -239,51 +239,38 @@ impl DemModule {
                 .flat_map(|&i| (0..n_walls).map(move |w| (p.id[i], WALL_BASE + w)));
             history.align(pairs.builds(), pair_keys.chain(wall_keys));
         }
-        // Pair contacts in row chunks (in parallel from PARALLEL_MIN primaries).
+        // Pair contacts, in row chunks on the rayon pool from PARALLEL_MIN primaries.
         let n = solids.len();
         let rows = pairs.rows();
-        let chunks = if n >= PARALLEL_MIN { CHUNKS } else { 1 };
-        // (first row, first slot) of each chunk, and the end.
-        let mut bounds = Vec::with_capacity(chunks + 1);
-        let mut slot = 0;
-        for c in 0..chunks {
-            let (r0, r1) = (c * rows / chunks, (c + 1) * rows / chunks);
-            bounds.push((r0, slot));
-            slot += (r0..r1).map(|r| pairs.row(r).1.len()).sum::<usize>();
-        }
-        bounds.push((rows, slot));
-        let (pair_slots, _) = history.slots_mut().split_at_mut(slot);
-        let mut pieces = Vec::with_capacity(chunks);
-        let mut rest = pair_slots;
-        for c in 0..chunks {
-            let (piece, tail) = rest.split_at_mut(bounds[c + 1].1 - bounds[c].1);
-            pieces.push((bounds[c].0..bounds[c + 1].0, piece));
-            rest = tail;
-        }
-        let law = &*law;
-        let pairs = &*pairs;
-        let positions = &*positions;
+        let slot = pairs.len();
         let ctx = ContactRows {
-            law,
-            pairs,
+            law: &*law,
+            pairs: &*pairs,
             sim_box: b,
-            positions,
+            positions: &*positions,
             cutoff,
             dt,
         };
-        if chunks == 1 {
-            for (range, slots) in pieces {
-                ctx.run(&body, range, slots, |k, f, t| {
-                    force[k] += f;
-                    torque[k] += t;
-                });
-            }
+        let pair_slots = &mut history.slots_mut()[..slot];
+        if n < PARALLEL_MIN {
+            ctx.run(&body, 0..rows, pair_slots, |k, f, t| {
+                force[k] += f;
+                torque[k] += t;
+            });
         } else {
             // Each chunk lists its contacts' contributions in pair order; applied chunk after
             // chunk, every primary receives them in the order of the serial loop above, so
             // the sums are the same for any chunking and thread count.
             use rayon::prelude::*;
-            contributions.resize_with(chunks, Vec::new);
+            let mut pieces = Vec::with_capacity(CHUNKS);
+            let mut rest = pair_slots;
+            for c in 0..CHUNKS {
+                let (r0, r1) = (c * rows / CHUNKS, (c + 1) * rows / CHUNKS);
+                let (piece, tail) = rest.split_at_mut(ctx.pairs.row_start(r1) - ctx.pairs.row_start(r0));
+                pieces.push((r0..r1, piece));
+                rest = tail;
+            }
+            contributions.resize_with(CHUNKS, Vec::new);
             pieces
                 .into_par_iter()
                 .zip(contributions.par_iter_mut())
@@ -411,6 +398,7 @@ impl DemModule {
 }
 
 /// What the contact loop over pair-list rows reads.
+#[derive(Clone, Copy)]
 struct ContactRows<'a> {
     law: &'a ContactLaw,
     pairs: &'a PairList,
@@ -431,23 +419,31 @@ impl ContactRows<'_> {
         slots: &mut [ContactState],
         mut add: impl FnMut(usize, DVec3, DVec3),
     ) {
+        let ContactRows {
+            law,
+            pairs,
+            sim_box,
+            positions,
+            cutoff,
+            dt,
+        } = *self;
         let mut k = 0;
         for r in range {
-            let (a, js) = self.pairs.row(r);
+            let (a, js) = pairs.row(r);
             let ba = body(a);
             for &j in js {
                 let state = &mut slots[k];
                 k += 1;
                 let j = j as usize;
-                let rij = self.sim_box.separation(self.positions[a], self.positions[j]);
+                let rij = sim_box.separation(positions[a], positions[j]);
                 // Pairs beyond contact range (JKR reach included) hold no contact.
-                if rij.length_squared() > self.cutoff * self.cutoff {
+                if rij.length_squared() > cutoff * cutoff {
                     if state.touching {
                         *state = ContactState::default();
                     }
                     continue;
                 }
-                let f = self.law.pair_forces(state, rij, &ba, &body(j), self.dt);
+                let f = law.pair_forces(state, rij, &ba, &body(j), dt);
                 if state.touching {
                     add(a, f.force, f.torque_i);
                     add(j, -f.force, f.torque_j);

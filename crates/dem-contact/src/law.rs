@@ -190,7 +190,7 @@ impl ContactLaw {
     /// [`normal_contact`](Self::normal_contact) for a pair with history: the JKR contact
     /// radius is found by Newton's method from the previous one (`state.contact_radius`),
     /// which costs no cube root; the closed form is the fallback.
-    #[inline]
+    #[inline(always)]
     pub fn normal_contact_from(&self, r_eff: f64, delta: f64, state: &ContactState) -> Option<NormalContact> {
         if self.model != NormalModel::Jkr
             || self.gamma <= 0.0
@@ -220,7 +220,7 @@ impl ContactLaw {
     /// Full contact of bodies i and j with `r_ij = x_j − x_i` (minimum image), over a step
     /// `dt` (s) that advances the tangential history in `state`. Returns zero forces and
     /// clears `state` when the pair is not in contact.
-    #[inline]
+    #[inline(always)]
     pub fn pair_forces(
         &self,
         state: &mut ContactState,
@@ -262,7 +262,7 @@ impl ContactLaw {
 
     /// Contact forces given the geometry (unit normal `n` from i to j, levers `l_i`, `l_j`).
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     pub fn forces_at(
         &self,
         state: &mut ContactState,

@@ -216,6 +216,13 @@ impl PairList {
         )
     }
 
+    /// Index of the first pair of row `r` in list order (`r` = [`rows`](Self::rows) gives
+    /// [`len`](Self::len)).
+    #[inline]
+    pub fn row_start(&self, r: usize) -> usize {
+        self.offsets[r] as usize
+    }
+
     /// All pairs `(i, j)`, each once (i the row's particle), row by row.
     pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         (0..self.rows()).flat_map(move |r| {
