@@ -56,7 +56,7 @@ struct CheckpointFile {
 }
 
 const TIMESERIES_HEADER: &str =
-    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s";
+    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s,rho_fluid_mean_rel";
 
 fn row(s: &Sample) -> String {
     let dem = match &s.dem {
@@ -75,11 +75,16 @@ fn row(s: &Sample) -> String {
         .dem
         .as_ref()
         .map_or((0.0, 0.0), |d| (d.kinetic_energy, d.rotational_energy));
-    let (ke_f, mach, u) = s.fluid.as_ref().map_or((0.0, f64::NAN, f64::NAN), |f| {
-        (f.kinetic_energy, f.max_mach, f.mean_velocity_x)
+    let (ke_f, mach, u, drho) = s.fluid.as_ref().map_or((0.0, f64::NAN, f64::NAN, f64::NAN), |f| {
+        (
+            f.kinetic_energy,
+            f.max_mach,
+            f.mean_velocity_x,
+            f.mean_density_deviation,
+        )
     });
     format!(
-        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e}",
+        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e},{drho:.6e}",
         s.time, s.step
     )
 }

@@ -170,6 +170,18 @@ fn fluid_only_run_writes_the_profile() {
     let s = summary(&out);
     assert_eq!(s["particles"]["fluid"], 882);
     assert_eq!(s["particles"]["wall"], 294);
+    // The liquid stays weakly compressible: the mean density of the closed cell stays within
+    // Ma² = 5.6e-3 of ρ0 (Ma = 0.075), the density variation of a weakly compressible flow.
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = ts.lines().next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|&c| c == "rho_fluid_mean_rel")
+        .expect("rho_fluid_mean_rel column");
+    for r in ts.lines().skip(1) {
+        let d: f64 = r.split(',').nth(col).unwrap().parse().unwrap();
+        assert!(d.abs() < 5.6e-3, "mean fluid density off ρ0 by {d}");
+    }
     assert!((s["re"].as_f64().unwrap() - 15.0).abs() < 1e-9);
     // The top wall drags the fluid: after 200 steps the top bin moves, the bottom one barely.
     let u = |k: usize| rows[k].split(',').nth(1).unwrap().parse::<f64>().unwrap();

@@ -113,6 +113,9 @@ pub struct FluidSample {
     pub max_mach: f64,
     /// Mean x-velocity of the fluid particles, m/s.
     pub mean_velocity_x: f64,
+    /// Mean fluid density / ρ0 − 1: in a closed cell it stays near 0, and a drift of it is
+    /// a drift of the continuity density (the whole liquid's pressure level with it).
+    pub mean_density_deviation: f64,
 }
 
 /// The state of a run: plain data that the step advances.
@@ -336,11 +339,14 @@ impl World {
             dem: self.dem.as_ref().map(|d| d.sample(&self.derived.sim_box, p)),
             fluid: self.sph.as_ref().map(|s| {
                 let fluid = p.indices_of(ParticleKind::Fluid);
-                let mean = fluid.iter().map(|&i| p.velocity[i].x).sum::<f64>() / fluid.len().max(1) as f64;
+                let count = fluid.len().max(1) as f64;
+                let mean = fluid.iter().map(|&i| p.velocity[i].x).sum::<f64>() / count;
+                let rho = fluid.iter().map(|&i| p.density[i]).sum::<f64>() / count;
                 FluidSample {
                     kinetic_energy: s.kinetic_energy(p),
                     max_mach: s.max_mach(p),
                     mean_velocity_x: mean,
+                    mean_density_deviation: rho / s.params.rest_density - 1.0,
                 }
             }),
         }
