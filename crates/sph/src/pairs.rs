@@ -32,16 +32,6 @@ impl Runs {
         &self.neighbours[self.offsets[r] as usize..self.offsets[r + 1] as usize]
     }
 
-    /// Number of pairs.
-    pub fn len(&self) -> usize {
-        self.neighbours.len()
-    }
-
-    /// True when there is no pair.
-    pub fn is_empty(&self) -> bool {
-        self.neighbours.is_empty()
-    }
-
     /// Fills the runs from per-row counts with `emit(push)` calling push(row, j) in list order.
     fn fill(&mut self, counts: &[u32], emit: impl FnOnce(&mut dyn FnMut(usize, u32))) {
         self.offsets.clear();
@@ -105,10 +95,10 @@ impl SphPairs {
     }
 
     /// Sorts `list` (a half list over particles of kinds `kind`) unless it is the list these
-    /// pairs were last sorted from, unchanged since. Returns whether it sorted.
-    pub fn sort(&mut self, list: &PairList, kind: &[ParticleKind]) -> bool {
+    /// pairs were last sorted from, unchanged since.
+    pub fn sort(&mut self, list: &PairList, kind: &[ParticleKind]) {
         if self.sorted_from == list.builds() && self.sorted_from != 0 && self.row_of.len() == kind.len() {
-            return false;
+            return;
         }
         let n = kind.len();
         self.row_particle.clear();
@@ -180,7 +170,6 @@ impl SphPairs {
             }
         });
         self.sorted_from = list.builds();
-        true
     }
 
     /// Number of boundary rows (walls and solids with a fluid neighbour).
