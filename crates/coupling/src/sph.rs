@@ -20,8 +20,15 @@ use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{NeighbourError, PairList};
 use floc_sph::{
     compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
-    viscous_moment, Kernel, Lucy, SphInput, SphPairs, SphParams, SphScratch, WendlandC2,
+    viscous_moment, Kernel, Lucy, SphInput, SphPairs, SphParams, SphScratch, WendlandC2, PARALLEL_MIN,
 };
+use rayon::prelude::*;
+
+/// One particle's (index, ((v_est, v), x), ρ) in the first half of the step.
+type DriftItem<'a> = (
+    usize,
+    (((&'a mut DVec3, &'a mut DVec3), &'a mut DVec3), &'a mut f64),
+);
 
 #[derive(Clone, Copy, Debug)]
 enum AnyKernel {
@@ -52,6 +59,10 @@ pub struct SphModule {
     viscosity_correction: bool,
     pub(crate) moment: Vec<f64>,
     is_fluid: Vec<bool>,
+    /// Whether each particle's density is integrated (continuity) rather than set by a sum.
+    integrates: Vec<bool>,
+    /// The wall particles.
+    walls: Vec<usize>,
     has_solids: bool,
     solid_spin: bool,
     pub(crate) v_est: Vec<DVec3>,
@@ -95,6 +106,12 @@ impl SphModule {
             viscosity_correction: scene.sph.viscosity_correction,
             moment: Vec::new(),
             is_fluid: p.kind.iter().map(|&k| k == ParticleKind::Fluid).collect(),
+            integrates: p
+                .kind
+                .iter()
+                .map(|&k| integrates_density(scene.sph.density, scene.sph.wall_density, k))
+                .collect(),
+            walls: (0..n).filter(|&i| p.kind[i] == ParticleKind::Wall).collect(),
             has_solids: p.kind.contains(&ParticleKind::Solid),
             solid_spin: scene.dem.rotation && p.kind.contains(&ParticleKind::Solid),
             v_est: p.velocity.clone(),
@@ -153,14 +170,18 @@ impl SphModule {
             }
         })?;
         self.sph_pairs.sort(&self.pairs, &p.kind);
+        let (is_fluid, v_est) = (&self.is_fluid, &self.v_est);
+        let pick = |(i, &v): (usize, &DVec3)| if is_fluid[i] { v_est[i] } else { v };
         self.v_sum.clear();
-        self.v_sum.extend((0..p.len()).map(|i| {
-            if self.is_fluid[i] {
-                self.v_est[i]
-            } else {
-                p.velocity[i]
-            }
-        }));
+        if p.len() >= PARALLEL_MIN {
+            p.velocity
+                .par_iter()
+                .enumerate()
+                .map(pick)
+                .collect_into_vec(&mut self.v_sum);
+        } else {
+            self.v_sum.extend(p.velocity.iter().enumerate().map(pick));
+        }
         if let Some((solids, displacement, dt)) = moved {
             for (&i, &dx) in solids.iter().zip(displacement) {
                 self.v_sum[i] = dx / dt;
@@ -229,45 +250,58 @@ impl SphModule {
         }
     }
 
-    /// Whether particle `i`'s density is integrated (continuity) rather than set by a sum.
-    fn integrates_density(&self, kind: ParticleKind) -> bool {
-        match (self.density_method, kind) {
-            (DensityMethod::Summation, _) => false,
-            (DensityMethod::Continuity, ParticleKind::Fluid) => true,
-            (DensityMethod::Continuity, ParticleKind::Solid) => false,
-            (DensityMethod::Continuity, ParticleKind::Wall) => self.wall_density == WallDensity::Continuity,
-        }
-    }
-
-    fn acceleration(&self, p: &ParticleStore, i: usize) -> DVec3 {
-        self.force[i] / p.mass[i] + self.body_force
-    }
-
     /// First half of the step: fluid kick and drift, half density update.
     pub fn first_half(&mut self, b: &SimBox, p: &mut ParticleStore, dt: f64) {
-        for i in 0..p.len() {
-            if self.is_fluid[i] {
-                let a = self.acceleration(p, i);
-                self.v_est[i] = p.velocity[i] + a * dt;
-                p.velocity[i] += a * (0.5 * dt);
-                p.position[i] = b.wrap(p.position[i] + p.velocity[i] * dt);
+        let (force, rate, body) = (&self.force, &self.density_rate, self.body_force);
+        let (is_fluid, integrates, mass) = (&self.is_fluid, &self.integrates, &p.mass);
+        let one = |(i, (((v_est, v), x), rho)): DriftItem| {
+            if is_fluid[i] {
+                let a = force[i] / mass[i] + body;
+                *v_est = *v + a * dt;
+                *v += a * (0.5 * dt);
+                *x = b.wrap(*x + *v * dt);
             }
-            if self.integrates_density(p.kind[i]) {
-                p.density[i] += self.density_rate[i] * (0.5 * dt);
+            if integrates[i] {
+                *rho += rate[i] * (0.5 * dt);
             }
+        };
+        let (v_est, v, x, rho) = (&mut self.v_est, &mut p.velocity, &mut p.position, &mut p.density);
+        if v.len() >= PARALLEL_MIN {
+            v_est
+                .par_iter_mut()
+                .zip(v.par_iter_mut())
+                .zip(x.par_iter_mut())
+                .zip(rho.par_iter_mut())
+                .enumerate()
+                .for_each(one);
+        } else {
+            v_est
+                .iter_mut()
+                .zip(v.iter_mut())
+                .zip(x.iter_mut())
+                .zip(rho.iter_mut())
+                .enumerate()
+                .for_each(one);
         }
     }
 
     /// Second half of the step: fluid kick, half density update.
     pub fn second_half(&mut self, p: &mut ParticleStore, dt: f64) {
-        for i in 0..p.len() {
-            if self.is_fluid[i] {
-                let a = self.acceleration(p, i);
-                p.velocity[i] += a * (0.5 * dt);
+        let (force, rate, body) = (&self.force, &self.density_rate, self.body_force);
+        let (is_fluid, integrates, mass) = (&self.is_fluid, &self.integrates, &p.mass);
+        let one = |(i, (v, rho)): (usize, (&mut DVec3, &mut f64))| {
+            if is_fluid[i] {
+                *v += (force[i] / mass[i] + body) * (0.5 * dt);
             }
-            if self.integrates_density(p.kind[i]) {
-                p.density[i] += self.density_rate[i] * (0.5 * dt);
+            if integrates[i] {
+                *rho += rate[i] * (0.5 * dt);
             }
+        };
+        let (v, rho) = (&mut p.velocity, &mut p.density);
+        if v.len() >= PARALLEL_MIN {
+            v.par_iter_mut().zip(rho.par_iter_mut()).enumerate().for_each(one);
+        } else {
+            v.iter_mut().zip(rho.iter_mut()).enumerate().for_each(one);
         }
     }
 
@@ -287,11 +321,8 @@ impl SphModule {
     }
 
     /// Total SPH force on the wall particles, N (minus the force the walls exert on the rest).
-    pub fn wall_force(&self, p: &ParticleStore) -> DVec3 {
-        (0..p.len())
-            .filter(|&i| p.kind[i] == ParticleKind::Wall)
-            .map(|i| self.force[i])
-            .sum()
+    pub fn wall_force(&self) -> DVec3 {
+        self.walls.iter().map(|&i| self.force[i]).sum()
     }
 
     /// Largest fluid speed divided by c0.
@@ -309,5 +340,16 @@ impl SphModule {
             .filter(|&i| self.is_fluid[i])
             .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
             .sum()
+    }
+}
+
+/// Whether a particle of kind `kind` has its density integrated (continuity) rather than set
+/// by a sum.
+fn integrates_density(method: DensityMethod, walls: WallDensity, kind: ParticleKind) -> bool {
+    match (method, kind) {
+        (DensityMethod::Summation, _) => false,
+        (DensityMethod::Continuity, ParticleKind::Fluid) => true,
+        (DensityMethod::Continuity, ParticleKind::Solid) => false,
+        (DensityMethod::Continuity, ParticleKind::Wall) => walls == WallDensity::Continuity,
     }
 }

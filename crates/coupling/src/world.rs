@@ -227,7 +227,7 @@ impl World {
         let b = self.derived.sim_box;
         let dt = self.derived.dt;
         if let Some(sph) = &mut self.sph {
-            self.wall_impulse += sph.wall_force(&self.particles) * (-0.5 * dt);
+            self.wall_impulse += sph.wall_force() * (-0.5 * dt);
             sph.first_half(&b, &mut self.particles, dt);
             if let Some(dem) = &mut self.dem {
                 kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
@@ -257,7 +257,7 @@ impl World {
                     .collect();
                 kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
             }
-            self.wall_impulse += sph.wall_force(&self.particles) * (-0.5 * dt);
+            self.wall_impulse += sph.wall_force() * (-0.5 * dt);
         }
         self.step = step;
         self.time = step as f64 * self.derived.dt;
@@ -271,60 +271,76 @@ impl World {
         self.wall_impulse
     }
 
-    /// Stops on NaN or a primary outside the channel.
+    /// Stops on NaN or a primary outside the channel, naming the first particle (by index)
+    /// that fails.
     fn guard(&self) -> Result<(), StepError> {
+        use rayon::prelude::*;
+        let n = self.particles.len();
+        if n >= floc_sph::PARALLEL_MIN {
+            match (0..n)
+                .into_par_iter()
+                .find_first(|&i| self.guard_particle(i).is_err())
+            {
+                Some(i) => self.guard_particle(i),
+                None => Ok(()),
+            }
+        } else {
+            (0..n).try_for_each(|i| self.guard_particle(i))
+        }
+    }
+
+    /// The guards of particle `i`.
+    fn guard_particle(&self, i: usize) -> Result<(), StepError> {
         let p = &self.particles;
         let step = self.step;
         let walls = self.scene.walls.is_some();
         let h = self.scene.domain.size[1];
-        for i in 0..p.len() {
-            for (quantity, v) in [
-                ("position", p.position[i]),
-                ("velocity", p.velocity[i]),
-                ("angular velocity", p.angular_velocity[i]),
-            ] {
-                if !v.is_finite() {
-                    return Err(StepError::NonFinite {
-                        step,
-                        id: p.id[i],
-                        kind: p.kind[i],
-                        quantity,
-                        value: format!("{v:?}"),
-                    });
-                }
+        for (quantity, v) in [
+            ("position", p.position[i]),
+            ("velocity", p.velocity[i]),
+            ("angular velocity", p.angular_velocity[i]),
+        ] {
+            if !v.is_finite() {
+                return Err(StepError::NonFinite {
+                    step,
+                    id: p.id[i],
+                    kind: p.kind[i],
+                    quantity,
+                    value: format!("{v:?}"),
+                });
             }
-            if let Some(sph) = &self.sph {
-                let rho0 = sph.params.rest_density;
-                let (lo, hi) = (0.5 * rho0, 2.0 * rho0);
-                let rho = p.density[i];
-                if !(lo..=hi).contains(&rho) {
-                    return Err(StepError::Density {
-                        step,
-                        id: p.id[i],
-                        kind: p.kind[i],
-                        density: rho,
-                        lo,
-                        hi,
-                    });
-                }
-                let y = p.position[i].y;
-                let b = &self.derived.sim_box;
-                if p.kind[i] == ParticleKind::Fluid && walls && (y < b.lo.y || y > b.hi.y) {
-                    return Err(StepError::LeftBox { step, id: p.id[i], y });
-                }
+        }
+        if let Some(sph) = &self.sph {
+            let rho0 = sph.params.rest_density;
+            let (lo, hi) = (0.5 * rho0, 2.0 * rho0);
+            let rho = p.density[i];
+            if !(lo..=hi).contains(&rho) {
+                return Err(StepError::Density {
+                    step,
+                    id: p.id[i],
+                    kind: p.kind[i],
+                    density: rho,
+                    lo,
+                    hi,
+                });
             }
-            if walls && p.kind[i] == ParticleKind::Solid {
-                let y = p.position[i].y;
-                if y < 0.0 || y > h {
-                    let wall = if y < 0.0 { "bottom" } else { "top" };
-                    return Err(StepError::LeftChannel {
-                        step,
-                        id: p.id[i],
-                        wall,
-                        y,
-                        h,
-                    });
-                }
+            let y = p.position[i].y;
+            let b = &self.derived.sim_box;
+            if p.kind[i] == ParticleKind::Fluid && walls && (y < b.lo.y || y > b.hi.y) {
+                return Err(StepError::LeftBox { step, id: p.id[i], y });
+            }
+        }
+        if walls && p.kind[i] == ParticleKind::Solid {
+            let y = p.position[i].y;
+            if y < 0.0 || y > h {
+                let wall = if y < 0.0 { "bottom" } else { "top" };
+                return Err(StepError::LeftChannel {
+                    step,
+                    id: p.id[i],
+                    wall,
+                    y,
+                    h,
+                });
             }
         }
         Ok(())

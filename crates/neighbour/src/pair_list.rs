@@ -50,11 +50,13 @@ const STENCIL: usize = 1;
 /// Number of z-slabs of a parallel build.
 const SLABS: usize = 16;
 
-/// Rows of one slab of cells: their particles, the end of each row in `neighbours`.
+/// Rows of one slab of cells: their particles, the end of each row in `neighbours`, the first
+/// row of each z layer of cells.
 struct Slab {
     row_particle: Vec<u32>,
     row_end: Vec<u32>,
     neighbours: Vec<u32>,
+    layer_start: Vec<u32>,
 }
 
 /// Scans the cells with z index in `zs` (see [`PairList::build`]).
@@ -72,10 +74,12 @@ fn scan_slab(
         row_particle: Vec::new(),
         row_end: Vec::new(),
         neighbours: Vec::new(),
+        layer_start: Vec::new(),
     };
     let mut around = Vec::new();
     let mut len = 0;
     for cz in zs {
+        out.layer_start.push(out.row_particle.len() as u32);
         for cy in 0..dims[1] {
             for cx in 0..dims[0] {
                 let c = cx + dims[0] * (cy + dims[1] * cz);
@@ -150,6 +154,8 @@ pub struct PairList {
     row_particle: Vec<u32>,
     row_of: Vec<u32>,
     neighbours: Vec<u32>,
+    /// Rows of z layer l of cells: `layer_start[l]..layer_start[l + 1]`.
+    layer_start: Vec<u32>,
     reference: Vec<DVec3>,
     cells: CellList,
     sorted_positions: Vec<DVec3>,
@@ -221,6 +227,15 @@ impl PairList {
     #[inline]
     pub fn row_start(&self, r: usize) -> usize {
         self.offsets[r] as usize
+    }
+
+    /// The rows by z layer of cells: layer l holds rows `layer_start[l]..layer_start[l + 1]`
+    /// (one entry more than [`CellList::dims`]`[2]`). A pair joins particles of the same or
+    /// of neighbouring layers (periodically along a periodic z): the cells are at least the
+    /// reach wide, and pairs are only scanned between neighbouring cells. Loops that write
+    /// both particles of a pair can therefore run layers two or more apart at the same time.
+    pub fn layer_start(&self) -> &[u32] {
+        &self.layer_start
     }
 
     /// All pairs `(i, j)`, each once (i the row's particle), row by row.
@@ -313,7 +328,11 @@ impl PairList {
         self.row_of.clear();
         self.row_of.resize(n, 0);
         self.neighbours.clear();
+        self.layer_start.clear();
         for part in &parts {
+            let rows = self.row_particle.len() as u32;
+            self.layer_start
+                .extend(part.layer_start.iter().map(|&r| rows + r));
             let base = self.neighbours.len() as u32;
             for (&i, &end) in part.row_particle.iter().zip(&part.row_end) {
                 self.row_of[i as usize] = self.row_particle.len() as u32;
@@ -322,6 +341,7 @@ impl PairList {
             }
             self.neighbours.extend_from_slice(&part.neighbours);
         }
+        self.layer_start.push(self.row_particle.len() as u32);
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.max_cutoff = max_cutoff;
@@ -336,7 +356,7 @@ impl PairList {
             return true;
         }
         let limit = 0.25 * self.skin * self.skin;
-        positions.iter().zip(&self.reference).any(|(&x, &x0)| {
+        let moved_far = |(&x, &x0): (&DVec3, &DVec3)| {
             let raw = (x - x0).length_squared();
             // The minimum image is never longer than the raw difference: only a particle that
             // seems to have moved far (or crossed a periodic face) needs the folding.
@@ -346,7 +366,13 @@ impl PairList {
             let moved = sim_box.min_image(x - x0).length_squared();
             // A NaN displacement also forces a rebuild, whose checks then report it.
             moved > limit || moved.is_nan()
-        })
+        };
+        if positions.len() >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            positions.par_iter().zip(&self.reference).any(moved_far)
+        } else {
+            positions.iter().zip(&self.reference).any(moved_far)
+        }
     }
 
     /// Rebuilds if [`needs_rebuild`](Self::needs_rebuild); returns whether it did.

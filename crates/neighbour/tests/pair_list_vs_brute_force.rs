@@ -138,6 +138,34 @@ proptest! {
         }
     }
 
+    /// The z layers of rows: one per cell layer, in order, covering every row; a pair joins
+    /// the same or neighbouring layers (cyclically along a periodic z), which is what lets the
+    /// SPH sums write layers two apart at the same time.
+    #[test]
+    fn pairs_join_neighbouring_z_layers(c in case()) {
+        let cut = cutoff_of(&c);
+        let maxc = c.cut.iter().cloned().fold(0.0, f64::max);
+        let mut list = PairList::new(c.skin);
+        list.build(&c.b, &c.x, maxc, &cut).unwrap();
+        let starts = list.layer_start();
+        let layers = list.cells().dims[2];
+        prop_assert_eq!(starts.len(), layers + 1);
+        prop_assert_eq!(starts[0], 0);
+        prop_assert_eq!(starts[layers] as usize, list.rows());
+        prop_assert!(starts.windows(2).all(|w| w[0] <= w[1]));
+        let mut layer_of = vec![0usize; c.x.len()];
+        for l in 0..layers {
+            for r in starts[l]..starts[l + 1] {
+                layer_of[list.row(r as usize).0] = l;
+            }
+        }
+        for (i, j) in list.pairs() {
+            let gap = layer_of[i].abs_diff(layer_of[j]);
+            let gap = if c.b.periodic[2] { gap.min(layers - gap) } else { gap };
+            prop_assert!(gap <= 1, "pair ({}, {}) joins layers {} and {} of {}", i, j, layer_of[i], layer_of[j], layers);
+        }
+    }
+
     #[test]
     fn stays_complete_below_half_skin_and_rebuilds_above(c in case(), frac in 0.0f64..1.0, big in any::<bool>()) {
         let cut = cutoff_of(&c);

@@ -112,57 +112,109 @@ struct PerParticle {
 }
 
 impl PerParticle {
-    fn compute(&mut self, params: &SphParams, mass: &[f64], density: &[f64]) {
-        self.p_over_rho2.clear();
-        self.volume.clear();
-        self.inv_rho.clear();
-        self.sound.clear();
-        for (&m, &rho) in mass.iter().zip(density) {
+    fn compute(&mut self, params: &SphParams, mass: &[f64], density: &[f64], parallel: bool) {
+        use rayon::prelude::*;
+        let n = mass.len();
+        self.p_over_rho2.resize(n, 0.0);
+        self.volume.resize(n, 0.0);
+        self.inv_rho.resize(n, 0.0);
+        self.sound.resize(if params.beta > 0.0 { n } else { 0 }, 0.0);
+        let one = |(i, ((pr, vol), inv)): (usize, ((&mut f64, &mut f64), &mut f64))| {
+            let rho = density[i];
             let p = tait_pressure(rho, params.rest_density, params.sound_speed);
-            let inv = 1.0 / rho;
-            self.p_over_rho2.push(p * inv * inv);
-            self.volume.push(m * inv);
-            self.inv_rho.push(inv);
-            if params.beta > 0.0 {
-                self.sound
-                    .push(tait_sound_speed(rho, params.rest_density, params.sound_speed));
-            }
+            *inv = 1.0 / rho;
+            *pr = p * *inv * *inv;
+            *vol = mass[i] * *inv;
+        };
+        let (pr, vol, inv) = (&mut self.p_over_rho2, &mut self.volume, &mut self.inv_rho);
+        if parallel {
+            pr.par_iter_mut()
+                .zip(vol.par_iter_mut())
+                .zip(inv.par_iter_mut())
+                .enumerate()
+                .for_each(one);
+        } else {
+            pr.iter_mut()
+                .zip(vol.iter_mut())
+                .zip(inv.iter_mut())
+                .enumerate()
+                .for_each(one);
+        }
+        for (c, &rho) in self.sound.iter_mut().zip(density) {
+            *c = tait_sound_speed(rho, params.rest_density, params.sound_speed);
         }
     }
 }
 
-/// Number of row chunks of [`compute_rates`] from [`PARALLEL_MIN`] particles on: each chunk
-/// sums into its own buffers and the buffers are added in chunk order, so results depend on
-/// the particle count only, never on the thread count. Smaller systems run as one chunk.
-pub const CHUNKS: usize = 8;
-
-/// Particle count from which [`compute_rates`] splits its rows and uses the rayon pool.
+/// Particle count from which [`compute_rates`] runs its rows in chunks on the rayon pool.
 pub const PARALLEL_MIN: usize = 4096;
 
-/// Partial sums of one chunk of rows.
-#[derive(Clone, Debug, Default)]
-struct Partial {
-    force: Vec<DVec3>,
-    density_rate: Vec<f64>,
-    moment: Vec<f64>,
-    torque: Vec<DVec3>,
-    spin_stiffness: Vec<f64>,
-    near: Vec<Near>,
+/// Most row chunks of a parallel [`compute_rates`].
+const MAX_CHUNKS: usize = 16;
+
+/// Where the pair loops add their sums: the output arrays, written through raw pointers so
+/// that chunks of rows can add into them from several threads at once.
+///
+/// Safety rests on how the rows are chunked (see [`row_chunks`]): the chunks running at the
+/// same time hold rows of z layers of cells two or more apart, and a pair only joins
+/// particles of the same or neighbouring layers ([`SphPairs::layer_start`]), so no particle
+/// is written by two of them. Every index is bounds-checked.
+struct Sums {
+    n: usize,
+    force: *mut DVec3,
+    density_rate: *mut f64,
+    moment: *mut f64,
+    /// Null without solid spin.
+    torque: *mut DVec3,
+    spin_stiffness: *mut f64,
 }
 
-impl Partial {
-    fn zero(&mut self, n: usize, spin: bool) {
-        fn reset<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
-            v.clear();
-            v.resize(n, zero);
+// The pointers are only written through at indices no other thread writes (see `Sums`).
+unsafe impl Sync for Sums {}
+
+impl Sums {
+    #[inline(always)]
+    fn add(&self, i: usize, f: DVec3, density_rate: f64, moment: f64) {
+        assert!(i < self.n);
+        // SAFETY: in bounds, and no other thread writes particle i (see `Sums`).
+        unsafe {
+            *self.force.add(i) += f;
+            *self.density_rate.add(i) += density_rate;
+            *self.moment.add(i) += moment;
         }
-        reset(&mut self.force, n, DVec3::ZERO);
-        reset(&mut self.density_rate, n, 0.0);
-        reset(&mut self.moment, n, 0.0);
-        let m = if spin { n } else { 0 };
-        reset(&mut self.torque, m, DVec3::ZERO);
-        reset(&mut self.spin_stiffness, m, 0.0);
     }
+
+    #[inline(always)]
+    fn add_spin(&self, i: usize, torque: DVec3, stiffness: f64) {
+        assert!(i < self.n && !self.torque.is_null());
+        // SAFETY: as in `add`.
+        unsafe {
+            *self.torque.add(i) += torque;
+            *self.spin_stiffness.add(i) += stiffness;
+        }
+    }
+}
+
+/// The row chunks of [`compute_rates`] as (first row, end) and whether they may run in
+/// parallel. From [`PARALLEL_MIN`] particles and 4 z layers of cells on: an even number of
+/// chunks, each of at least two whole layers, so that chunks of the same parity are two or
+/// more layers apart even around a periodic z (the chunks of one parity run at the same time,
+/// then those of the other). The chunks depend on the configuration only, never on the
+/// thread count; otherwise one chunk of all rows.
+fn row_chunks(n: usize, pairs: &SphPairs) -> (Vec<(usize, usize)>, bool) {
+    let starts = &pairs.layer_start;
+    let layers = starts.len().saturating_sub(1);
+    if n < PARALLEL_MIN || layers < 4 {
+        return (vec![(0, pairs.rows())], false);
+    }
+    let chunks = (layers / 2).min(MAX_CHUNKS) & !1;
+    let bounds = (0..chunks)
+        .map(|k| {
+            let (l0, l1) = (k * layers / chunks, (k + 1) * layers / chunks);
+            (starts[l0] as usize, starts[l1] as usize)
+        })
+        .collect();
+    (bounds, true)
 }
 
 /// Scratch space of [`compute_rates`], and the viscous moment M (see [`viscous_moment`]) of
@@ -170,7 +222,7 @@ impl Partial {
 #[derive(Clone, Debug, Default)]
 pub struct SphScratch {
     per: PerParticle,
-    partials: Vec<Partial>,
+    near: Vec<Vec<Near>>,
     /// M of every particle at the positions of the last [`compute_rates`] call.
     pub moment: Vec<f64>,
     /// Torque of the fluid on every solid of the last call (zero elsewhere, and without
@@ -182,10 +234,20 @@ pub struct SphScratch {
     pub spin_stiffness: Vec<f64>,
 }
 
+/// Sets every element of `v` to `value`, on the rayon pool when `parallel`.
+fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
+    use rayon::prelude::*;
+    if parallel {
+        v.par_iter_mut().for_each(|x| *x = value);
+    } else {
+        v.fill(value);
+    }
+}
+
 /// Forces (N) and density rates (kg/(m³·s)) of every particle from the SPH pairs `pairs`
 /// (sorted from a half list over the same particles, cutoff ≥ the kernel support).
-/// Overwrites `force` and `density_rate`. Large systems run on the rayon thread pool,
-/// [`CHUNKS`] chunks of rows.
+/// Overwrites `force` and `density_rate`. Large systems run chunks of rows on the rayon
+/// thread pool (see [`row_chunks`]); the sums then depend on the configuration only.
 pub fn compute_rates<K: Kernel>(
     kernel: &K,
     params: &SphParams,
@@ -197,74 +259,72 @@ pub fn compute_rates<K: Kernel>(
 ) {
     use rayon::prelude::*;
     let n = input.position.len();
-    scratch.per.compute(params, input.mass, input.density);
-    let chunks = if n < PARALLEL_MIN { 1 } else { CHUNKS };
-    scratch.partials.resize_with(chunks, Partial::default);
-    let rows = pairs.rows();
+    let parallel = n >= PARALLEL_MIN;
+    scratch.per.compute(params, input.mass, input.density, parallel);
+    let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
     let spin = input.solid_spin.is_some();
-    let per = &scratch.per;
-    let chunk = |(k, part): (usize, &mut Partial)| {
-        part.zero(n, spin);
-        let range = (k * rows / chunks)..((k + 1) * rows / chunks);
-        accumulate_rows(kernel, params, input, pairs, per, range, part);
-    };
-    // Small systems run as one chunk on this thread: handing work to the pool costs more than
-    // it saves below a few thousand particles.
-    if chunks == 1 {
-        chunk((0, &mut scratch.partials[0]));
-    } else {
-        scratch.partials.par_iter_mut().enumerate().for_each(chunk);
-    }
-    let parts = &scratch.partials;
-    let mut moment = std::mem::take(&mut scratch.moment);
+    let (moment, torque, stiffness) = (
+        &mut scratch.moment,
+        &mut scratch.torque,
+        &mut scratch.spin_stiffness,
+    );
     moment.resize(n, 0.0);
-    let reduce = |(i, ((f, d), m)): (usize, ((&mut DVec3, &mut f64), &mut f64))| {
-        let (mut fs, mut ds, mut ms) = (DVec3::ZERO, 0.0, 0.0);
-        for p in parts {
-            fs += p.force[i];
-            ds += p.density_rate[i];
-            ms += p.moment[i];
-        }
-        *f = fs;
-        *d = ds;
-        *m = if input.kind[i] != ParticleKind::Fluid || ms <= 0.0 {
-            1.0
-        } else {
-            ms
-        };
-    };
-    if n < PARALLEL_MIN {
-        force[..n]
-            .iter_mut()
-            .zip(density_rate[..n].iter_mut())
-            .zip(moment.iter_mut())
-            .enumerate()
-            .for_each(reduce);
-    } else {
-        force[..n]
-            .par_iter_mut()
-            .zip(density_rate[..n].par_iter_mut())
-            .zip(moment.par_iter_mut())
-            .enumerate()
-            .for_each(reduce);
-    }
-    scratch.moment = moment;
-    let mut torque = std::mem::take(&mut scratch.torque);
-    torque.clear();
     torque.resize(n, DVec3::ZERO);
-    let mut stiffness = std::mem::take(&mut scratch.spin_stiffness);
-    stiffness.clear();
     stiffness.resize(n, 0.0);
-    if spin {
-        for i in 0..n {
-            if input.kind[i] == ParticleKind::Solid {
-                torque[i] = parts.iter().map(|p| p.torque[i]).sum();
-                stiffness[i] = parts.iter().map(|p| p.spin_stiffness[i]).sum();
-            }
+    fill(force, DVec3::ZERO, parallel);
+    fill(density_rate, 0.0, parallel);
+    fill(moment, 0.0, parallel);
+    fill(torque, DVec3::ZERO, parallel);
+    fill(stiffness, 0.0, parallel);
+    let sums = Sums {
+        n,
+        force: force.as_mut_ptr(),
+        density_rate: density_rate.as_mut_ptr(),
+        moment: moment.as_mut_ptr(),
+        torque: if spin {
+            torque.as_mut_ptr()
+        } else {
+            std::ptr::null_mut()
+        },
+        spin_stiffness: stiffness.as_mut_ptr(),
+    };
+    let (chunks, in_parallel) = row_chunks(n, pairs);
+    scratch.near.resize_with(chunks.len(), Vec::new);
+    let lp = PairLoop {
+        kernel,
+        params,
+        input,
+        pairs,
+        per: &scratch.per,
+    };
+    let run = |(&(r0, r1), near): (&(usize, usize), &mut Vec<Near>)| {
+        accumulate_rows(&lp, r0..r1, &sums, near);
+    };
+    if in_parallel {
+        // Even chunks at the same time, then odd ones (see `row_chunks`).
+        for parity in 0..2 {
+            chunks
+                .par_iter()
+                .zip(scratch.near.par_iter_mut())
+                .enumerate()
+                .filter(|(k, _)| k % 2 == parity)
+                .for_each(|(_, c)| run(c));
         }
+    } else {
+        chunks.iter().zip(scratch.near.iter_mut()).for_each(run);
     }
-    scratch.torque = torque;
-    scratch.spin_stiffness = stiffness;
+    // Particles without a moment of their own (boundary particles, isolated fluid) get 1.
+    let kind = input.kind;
+    let unit = |(m, k): (&mut f64, &ParticleKind)| {
+        if *k != ParticleKind::Fluid || *m <= 0.0 {
+            *m = 1.0;
+        }
+    };
+    if parallel {
+        moment.par_iter_mut().zip(kind.par_iter()).for_each(unit);
+    } else {
+        moment.iter_mut().zip(kind).for_each(unit);
+    }
 }
 
 /// A neighbour j of the row's particle i within the support: its index, r_ij = x_i − x_j (m)
@@ -323,17 +383,31 @@ fn pair_terms<K: Kernel>(kernel: &K, eps_h2: f64, n: &Near) -> PairTerms {
     }
 }
 
-/// The pair sums of rows `range` into `out` (see the module documentation): fluid–fluid
+/// What the pair loops read: the kernel, the parameters, the particles, their pairs and
+/// per-particle factors.
+struct PairLoop<'a, K> {
+    kernel: &'a K,
+    params: &'a SphParams,
+    input: &'a SphInput<'a>,
+    pairs: &'a SphPairs,
+    per: &'a PerParticle,
+}
+
+/// The pair sums of rows `range` into `sums` (see the module documentation): fluid–fluid
 /// pairs, then the fluid particle's walls, then its solids.
 fn accumulate_rows<K: Kernel>(
-    kernel: &K,
-    params: &SphParams,
-    input: &SphInput,
-    pairs: &SphPairs,
-    per: &PerParticle,
+    lp: &PairLoop<K>,
     range: std::ops::Range<usize>,
-    out: &mut Partial,
+    sums: &Sums,
+    near: &mut Vec<Near>,
 ) {
+    let PairLoop {
+        kernel,
+        params,
+        input,
+        pairs,
+        per,
+    } = *lp;
     let h = kernel.support();
     let h2 = h * h;
     let eps_h2 = EPSILON * h2;
@@ -361,14 +435,6 @@ fn accumulate_rows<K: Kernel>(
             0.0
         }
     };
-    let Partial {
-        force,
-        density_rate,
-        moment,
-        torque,
-        spin_stiffness,
-        near,
-    } = out;
     for row in range {
         let i = pairs.row_particle[row] as usize;
         let (xi, vi, mi, rhoi, pri, voli, inv_rhoi) = (x[i], v[i], m[i], rho[i], pr[i], vol[i], inv_rho[i]);
@@ -384,11 +450,9 @@ fn accumulate_rows<K: Kernel>(
             let v_dot_grad = vij.dot(t.grad);
             let psi = diffusion * (rho[j] - rhoi) * -t.r_dw * t.inv_reg;
             drho_i += m[j] * v_dot_grad + psi * vol[j];
-            density_rate[j] += mi * v_dot_grad - psi * voli;
             let pij = pri + pr[j] + artificial(i, j, &t, vij);
             let mt = -t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0);
             moment_i += vol[j] * mt;
-            moment[j] += voli * mt;
             let mut f = t.grad * (-mi * m[j] * pij);
             if two_mu > 0.0 {
                 let scale = match mom {
@@ -398,7 +462,7 @@ fn accumulate_rows<K: Kernel>(
                 f += vij * (scale * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg);
             }
             fi += f;
-            force[j] -= f;
+            sums.add(j, -f, mi * v_dot_grad - psi * voli, voli * mt);
         }
         // The fluid particle's boundary neighbours: its own normalisation only.
         let scale_i = match mom {
@@ -415,7 +479,6 @@ fn accumulate_rows<K: Kernel>(
                 let vij = vi - v[j];
                 let v_dot_grad = vij.dot(t.grad);
                 drho_i += m[j] * v_dot_grad;
-                density_rate[j] += mi * v_dot_grad;
                 moment_i += vol[j] * (-t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0));
                 let pij = pri + pr[j] + artificial(i, j, &t, vij);
                 let mut f = t.grad * (-mi * m[j] * pij);
@@ -435,17 +498,18 @@ fn accumulate_rows<K: Kernel>(
                     if let Some((radius, _)) = input.solid_spin {
                         // −∂T/∂ω = |c| R r (1 − r̂r̂): its isotropic part (2/3)|c| R r.
                         let r = t.r2.sqrt();
-                        torque[j] += (t.d * (radius[j] / r)).cross(-f);
-                        spin_stiffness[j] += c.abs() * radius[j] * r * (2.0 / 3.0);
+                        sums.add_spin(
+                            j,
+                            (t.d * (radius[j] / r)).cross(-f),
+                            c.abs() * radius[j] * r * (2.0 / 3.0),
+                        );
                     }
                 }
                 fi += f;
-                force[j] -= f;
+                sums.add(j, -f, mi * v_dot_grad, 0.0);
             }
         }
-        force[i] += fi;
-        density_rate[i] += drho_i;
-        moment[i] += moment_i;
+        sums.add(i, fi, drho_i, moment_i);
     }
 }
 
@@ -626,5 +690,142 @@ pub fn viscous_moment<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPairs,
         if input.kind[i] != ParticleKind::Fluid || out[i] <= 0.0 {
             out[i] = 1.0;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::Lucy;
+    use floc_neighbour::PairList;
+
+    /// A jittered lattice of 20 × 10 × 25 fluid particles (spacing 1) between two wall layers,
+    /// periodic in x and z: 9 z layers of cells for the reach 1.2 × 2.3, so 4 chunks, the last
+    /// one of three layers, and the first and the last neighbours across the periodic face.
+    fn lattice() -> (SimBox, Vec<ParticleKind>, Vec<DVec3>, Vec<DVec3>, Vec<f64>) {
+        let b = SimBox::new(
+            DVec3::new(0.0, -1.5, 0.0),
+            DVec3::new(20.0, 11.5, 25.0),
+            [true, false, true],
+        );
+        let (mut kind, mut x, mut v, mut rho) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut jitter = 0.37f64;
+        let mut next = || {
+            jitter = (jitter * 3.91 + 0.13).fract();
+            jitter - 0.5
+        };
+        for iy in -1..11 {
+            for iz in 0..25 {
+                for ix in 0..20 {
+                    let wall = !(0..10).contains(&iy);
+                    let j = if wall { 0.0 } else { 0.2 };
+                    x.push(DVec3::new(
+                        ix as f64 + 0.5 + j * next(),
+                        iy as f64 + j * next(),
+                        iz as f64 + 0.5 + j * next(),
+                    ));
+                    v.push(DVec3::new(next(), next(), next()));
+                    rho.push(1000.0 + 10.0 * next());
+                    kind.push(if wall {
+                        ParticleKind::Wall
+                    } else {
+                        ParticleKind::Fluid
+                    });
+                }
+            }
+        }
+        (b, kind, x, v, rho)
+    }
+
+    #[test]
+    fn chunks_of_one_parity_write_disjoint_particles() {
+        let (b, kind, x, _, _) = lattice();
+        let h = 2.3;
+        let mut list = PairList::new(0.2 * h);
+        list.build(&b, &x, h, |_, _| h).unwrap();
+        let pairs = SphPairs::from_list(&list, &kind);
+        let (chunks, parallel) = row_chunks(x.len(), &pairs);
+        assert!(parallel && chunks.len() == 4, "{} chunks", chunks.len());
+        for parity in 0..2 {
+            let mut writer = vec![usize::MAX; x.len()];
+            for (k, &(r0, r1)) in chunks.iter().enumerate().filter(|(k, _)| k % 2 == parity) {
+                for r in r0..r1 {
+                    let i = pairs.row_particle[r] as usize;
+                    let js = pairs.fluid.of(r).iter().chain(pairs.walls.of(r));
+                    for p in std::iter::once(i).chain(js.map(|&j| j as usize)) {
+                        assert!(
+                            writer[p] == usize::MAX || writer[p] == k,
+                            "particle {p} written by chunks {} and {k}",
+                            writer[p]
+                        );
+                        writer[p] = k;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn chunked_sums_equal_one_chunk_to_round_off() {
+        let (b, kind, x, v, rho) = lattice();
+        let h = 2.3;
+        let mut list = PairList::new(0.2 * h);
+        list.build(&b, &x, h, |_, _| h).unwrap();
+        let pairs = SphPairs::from_list(&list, &kind);
+        let m = vec![1000.0; x.len()];
+        let params = SphParams {
+            rest_density: 1000.0,
+            sound_speed: 10.0,
+            viscosity: 1e-3,
+            beta: 0.5,
+            density_diffusion: 0.1,
+        };
+        let input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
+        let n = x.len();
+        let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
+        compute_rates(&Lucy::new(h), &params, &input, &pairs, &mut s, &mut f, &mut d);
+        // The same sums as one chunk of all rows.
+        let mut per = PerParticle::default();
+        per.compute(&params, &m, &rho, false);
+        let (mut f1, mut d1, mut m1, mut t1, mut k1) = (
+            vec![DVec3::ZERO; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![DVec3::ZERO; n],
+            vec![0.0; n],
+        );
+        let sums = Sums {
+            n,
+            force: f1.as_mut_ptr(),
+            density_rate: d1.as_mut_ptr(),
+            moment: m1.as_mut_ptr(),
+            torque: t1.as_mut_ptr(),
+            spin_stiffness: k1.as_mut_ptr(),
+        };
+        let lp = PairLoop {
+            kernel: &Lucy::new(h),
+            params: &params,
+            input: &input,
+            pairs: &pairs,
+            per: &per,
+        };
+        accumulate_rows(&lp, 0..pairs.rows(), &sums, &mut Vec::new());
+        let fmax = f1.iter().map(|f| f.length()).fold(0.0, f64::max);
+        let dmax = d1.iter().map(|d| d.abs()).fold(0.0, f64::max);
+        assert!(fmax > 0.0 && dmax > 0.0);
+        let mut differ = 0;
+        for i in 0..n {
+            // Sums of ~60 terms in another order: a few ulps of the largest term.
+            assert!(
+                (f[i] - f1[i]).length() <= 1e-12 * fmax,
+                "force {i}: {} vs {}",
+                f[i],
+                f1[i]
+            );
+            assert!((d[i] - d1[i]).abs() <= 1e-12 * dmax, "density rate {i}");
+            differ += (f[i] != f1[i]) as usize;
+        }
+        // The chunks really ran in another order (otherwise this test shows nothing).
+        assert!(differ > 0);
     }
 }

@@ -67,11 +67,25 @@ pub struct SphPairs {
     /// The fluid neighbours of each boundary row: the wall and solid runs seen from the
     /// boundary side, for the sums that gather onto boundary particles.
     pub boundary_fluid: Runs,
+    /// Rows by z layer of cells: layer l holds rows `layer_start[l]..layer_start[l + 1]`
+    /// (see [`PairList::layer_start`]: a pair joins the same or neighbouring layers).
+    pub layer_start: Vec<u32>,
     /// [`PairList::builds`] of the list these were sorted from (0 = never sorted).
     sorted_from: u64,
     row_of: Vec<u32>,
     counts: [Vec<u32>; 3],
-    scratch: Vec<(u8, u32, u32)>,
+}
+
+/// Chunks of list rows a large [`SphPairs::sort`] scans in parallel.
+const SORT_CHUNKS: usize = 16;
+
+/// What one chunk of list rows gives [`SphPairs::sort`]: the fluid neighbours of its fluid
+/// rows and their counts, and its fluid–boundary pairs as (class, fluid row, other).
+#[derive(Default)]
+struct SortPart {
+    fluid_counts: Vec<u32>,
+    fluid: Vec<u32>,
+    boundary: Vec<(u8, u32, u32)>,
 }
 
 /// Which run a pair (fluid f, other j) belongs to, or `None` for pairs without fluid.
@@ -104,44 +118,84 @@ impl SphPairs {
         self.row_particle.clear();
         self.row_of.clear();
         self.row_of.resize(n, u32::MAX);
-        for r in 0..list.rows() {
-            let (i, _) = list.row(r);
-            if kind[i] == ParticleKind::Fluid {
-                self.row_of[i] = self.row_particle.len() as u32;
-                self.row_particle.push(i as u32);
-            }
-        }
-        let rows = self.row_particle.len();
-        for c in &mut self.counts {
-            c.clear();
-            c.resize(rows, 0);
-        }
-        // One classification pass (class, row, neighbour), then a scatter into the runs.
-        let mut sorted = std::mem::take(&mut self.scratch);
-        sorted.clear();
-        for r in 0..list.rows() {
-            let (i, js) = list.row(r);
-            for &j in js {
-                if let Some((c, f, other)) = class(kind, i, j as usize) {
-                    let row = self.row_of[f];
-                    self.counts[c][row as usize] += 1;
-                    sorted.push((c as u8, row, other as u32));
+        self.layer_start.clear();
+        for layer in list.layer_start().windows(2) {
+            self.layer_start.push(self.row_particle.len() as u32);
+            for r in layer[0] as usize..layer[1] as usize {
+                let (i, _) = list.row(r);
+                if kind[i] == ParticleKind::Fluid {
+                    self.row_of[i] = self.row_particle.len() as u32;
+                    self.row_particle.push(i as u32);
                 }
             }
         }
-        for (c, runs) in [&mut self.fluid, &mut self.walls, &mut self.solids]
-            .into_iter()
-            .enumerate()
-        {
-            runs.fill(&self.counts[c], |push| {
-                for &(k, row, other) in &sorted {
-                    if k as usize == c {
-                        push(row as usize, other);
+        self.layer_start.push(self.row_particle.len() as u32);
+        // One pass over the list in chunks of rows (in parallel for large lists): each chunk
+        // keeps its fluid rows' fluid neighbours as they are, and lists its fluid–boundary
+        // pairs as (class, fluid row, other). The chunks are joined in list order, so the
+        // runs are the same for any chunking.
+        let row_of = &self.row_of;
+        let scan = |r0: usize, r1: usize| {
+            let mut part = SortPart::default();
+            for r in r0..r1 {
+                let (i, js) = list.row(r);
+                let fluid_row = kind[i] == ParticleKind::Fluid;
+                let before = part.fluid.len();
+                for &j in js {
+                    match class(kind, i, j as usize) {
+                        Some((0, _, _)) => part.fluid.push(j),
+                        Some((c, f, other)) => part.boundary.push((c as u8, row_of[f], other as u32)),
+                        None => {}
+                    }
+                }
+                if fluid_row {
+                    part.fluid_counts.push((part.fluid.len() - before) as u32);
+                }
+            }
+            part
+        };
+        let rows_listed = list.rows();
+        let parts: Vec<SortPart> = if kind.len() >= crate::forces::PARALLEL_MIN {
+            use rayon::prelude::*;
+            (0..SORT_CHUNKS)
+                .into_par_iter()
+                .map(|k| scan(k * rows_listed / SORT_CHUNKS, (k + 1) * rows_listed / SORT_CHUNKS))
+                .collect()
+        } else {
+            vec![scan(0, rows_listed)]
+        };
+        let fluid = &mut self.fluid;
+        fluid.offsets.clear();
+        fluid.offsets.push(0);
+        fluid.neighbours.clear();
+        for part in &parts {
+            for &c in &part.fluid_counts {
+                let end = fluid.offsets.last().copied().unwrap_or(0) + c;
+                fluid.offsets.push(end);
+            }
+            fluid.neighbours.extend_from_slice(&part.fluid);
+        }
+        let rows = self.row_particle.len();
+        for c in &mut self.counts[1..] {
+            c.clear();
+            c.resize(rows, 0);
+        }
+        for part in &parts {
+            for &(c, row, _) in &part.boundary {
+                self.counts[c as usize][row as usize] += 1;
+            }
+        }
+        for (c, runs) in [(1u8, &mut self.walls), (2, &mut self.solids)] {
+            runs.fill(&self.counts[c as usize], |push| {
+                for part in &parts {
+                    for &(k, row, other) in &part.boundary {
+                        if k == c {
+                            push(row as usize, other);
+                        }
                     }
                 }
             });
         }
-        self.scratch = sorted;
         // The boundary side: rows in particle order, fluid neighbours in fluid-row order.
         let mut count = vec![0u32; n];
         for runs in [&self.walls, &self.solids] {
