@@ -151,9 +151,8 @@ fn main() {
             until_steady,
             threads,
             stop_after,
-        } => set_threads(threads)
-            .and_then(|_| load_scene(scene.as_deref(), &set))
-            .and_then(|s| {
+        } => load_scene(scene.as_deref(), &set).and_then(|s| {
+            in_pool(threads, || {
                 run::run(
                     &s,
                     &out,
@@ -162,12 +161,13 @@ fn main() {
                         stop_after,
                     },
                 )
-            }),
+            })
+        }),
         Command::Resume {
             dir,
             threads,
             stop_after,
-        } => set_threads(threads).and_then(|_| run::resume(&dir, stop_after)),
+        } => in_pool(threads, || run::resume(&dir, stop_after)),
         Command::Analyse {
             dump,
             frame,
@@ -182,18 +182,20 @@ fn main() {
     }
 }
 
-/// Sizes the global thread pool (`--threads`).
-fn set_threads(threads: Option<usize>) -> Result<()> {
+/// Runs `job` on a thread pool of `threads` threads (`--threads`; default: all cores). The
+/// job itself runs on a pool thread, so that its parallel loops start without handing work
+/// across threads: the DEM sub-steps alone make hundreds of such calls per step, and from a
+/// thread outside the pool each one wakes a worker and puts the caller to sleep (measured:
+/// 10 % of a 16× cell's time on one thread in the kernel's scheduler).
+fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         if n == 0 {
             anyhow::bail!("--threads = 0: must be at least 1");
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-            .context("cannot size the thread pool")?;
+        builder = builder.num_threads(n);
     }
-    Ok(())
+    builder.build().context("cannot size the thread pool")?.install(job)
 }
 
 /// Loads a scene file (or the embedded default) and applies `--set` overrides.
