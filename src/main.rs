@@ -195,7 +195,10 @@ fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> Result<T> + Se
         }
         builder = builder.num_threads(n);
     }
-    builder.build().context("cannot size the thread pool")?.install(job)
+    builder
+        .build()
+        .context("cannot size the thread pool")?
+        .install(job)
 }
 
 /// Loads a scene file (or the embedded default) and applies `--set` overrides.

@@ -65,6 +65,15 @@ pub struct DemModule {
     wall_reach: Vec<f64>,
     /// Scratch: the contact contributions of each chunk of the pair loop.
     contributions: Vec<Vec<Contribution>>,
+    /// The primaries (indices into `solids`) that may touch a wall before the pair list is
+    /// rebuilt: within their wall reach plus the skin of a wall when the list was last
+    /// built. Every other primary's wall slots are empty.
+    near_wall: Vec<u32>,
+    /// [`PairList::builds`] when `near_wall` was found (0 = never).
+    near_wall_build: u64,
+    /// The store range of the primaries when they are contiguous in it (as the builder lays
+    /// them out): the sub-step loops then run on slices, in parallel for many primaries.
+    contiguous: Option<std::ops::Range<usize>>,
     /// Whether primaries rotate.
     pub rotation: bool,
     /// Sub-step length, s.
@@ -181,11 +190,19 @@ impl DemModule {
             inertia,
             wall_reach,
             contributions: Vec::new(),
+            near_wall: Vec::new(),
+            near_wall_build: 0,
+            contiguous: None,
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,
             substeps,
             positions: Vec::with_capacity(n),
         };
+        if let (Some(&first), Some(&last)) = (dem.solids.first(), dem.solids.last()) {
+            if last + 1 - first == n {
+                dem.contiguous = Some(first..last + 1);
+            }
+        }
         dem.compute_forces(&derived.sim_box, particles, 0.0)?;
         Ok(dem)
     }
@@ -206,12 +223,18 @@ impl DemModule {
             wall_force,
             wall_reach,
             contributions,
+            near_wall,
+            near_wall_build,
+            contiguous,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
         let solids: &[usize] = solids;
         positions.clear();
-        positions.extend(solids.iter().map(|&i| p.position[i]));
+        match contiguous {
+            Some(range) => positions.extend_from_slice(&p.position[range.clone()]),
+            None => positions.extend(solids.iter().map(|&i| p.position[i])),
+        }
         let cutoff = *cutoff;
         pairs.update(b, positions, cutoff, |_, _| cutoff)?;
         force.iter_mut().for_each(|f| *f = DVec3::ZERO);
@@ -285,10 +308,29 @@ impl DemModule {
                 }
             }
         }
-        for (k, &i) in solids.iter().enumerate() {
+        // Most primaries are far from both walls: only those that may reach one before the
+        // next rebuild are tested (and the slots of the others emptied when they are found).
+        if *near_wall_build != pairs.builds() && !walls.is_empty() {
+            let margin = pairs.skin();
+            near_wall.clear();
+            for (k, &i) in solids.iter().enumerate() {
+                let near = walls
+                    .iter()
+                    .any(|w| w.gap(p.position[i], p.radius[i]) <= wall_reach[k] + margin);
+                if near {
+                    near_wall.push(k as u32);
+                } else {
+                    for w in 0..walls.len() {
+                        history.clear_slot(slot + k * walls.len() + w);
+                    }
+                }
+            }
+            *near_wall_build = pairs.builds();
+        }
+        for &k in near_wall.iter() {
+            let (k, i) = (k as usize, solids[k as usize]);
             for (w, wall) in walls.iter().enumerate() {
                 let idx = slot + k * walls.len() + w;
-                // Most primaries are far from both walls: nothing to read or write.
                 if wall.gap(p.position[i], p.radius[i]) > wall_reach[k] {
                     history.clear_slot(idx);
                     continue;
@@ -309,15 +351,56 @@ impl DemModule {
     /// Advances the primaries by one sub-step of length `h` (velocity Verlet, see module doc),
     /// adding their displacement to `step_displacement`.
     fn substep_once(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) -> Result<(), NeighbourError> {
-        self.kick(p, 0.5 * h);
-        for (k, &i) in self.solids.iter().enumerate() {
-            let dx = p.velocity[i] * h;
-            self.step_displacement[k] += dx;
-            p.position[i] = b.wrap(p.position[i] + dx);
-        }
+        self.wall_impulse += self.wall_force * (0.5 * h);
+        self.move_primaries(b, p, 0.5 * h, Some(h));
         self.compute_forces(b, p, h)?;
-        self.kick(p, 0.5 * h);
+        self.wall_impulse += self.wall_force * (0.5 * h);
+        self.move_primaries(b, p, 0.5 * h, None);
         Ok(())
+    }
+
+    /// Kicks every primary with its contact force and torque over `kick` (s), then, with
+    /// `drift` = Some(h), moves it by v h (adding that to `step_displacement`). On slices of
+    /// the store, in parallel, for many contiguous primaries; the same arithmetic either way.
+    fn move_primaries(&mut self, b: &SimBox, p: &mut ParticleStore, kick: f64, drift: Option<f64>) {
+        use rayon::prelude::*;
+        let (force, torque, inertia, rotation) = (&self.force, &self.torque, &self.inertia, self.rotation);
+        let one = |k: usize, m: f64, v: &mut DVec3, w: &mut DVec3, x: &mut DVec3, d: &mut DVec3| {
+            *v += force[k] * (kick / m);
+            if rotation {
+                *w += torque[k] * (kick / inertia[k]);
+            }
+            if let Some(h) = drift {
+                let dx = *v * h;
+                *d += dx;
+                *x = b.wrap(*x + dx);
+            }
+        };
+        match self.contiguous.clone() {
+            Some(range) if self.solids.len() >= PARALLEL_MIN => {
+                let m = &p.mass[range.clone()];
+                p.velocity[range.clone()]
+                    .par_iter_mut()
+                    .zip(p.angular_velocity[range.clone()].par_iter_mut())
+                    .zip(p.position[range].par_iter_mut())
+                    .zip(self.step_displacement.par_iter_mut())
+                    .enumerate()
+                    .with_min_len(256)
+                    .for_each(|(k, (((v, w), x), d))| one(k, m[k], v, w, x, d));
+            }
+            _ => {
+                for (k, &i) in self.solids.iter().enumerate() {
+                    one(
+                        k,
+                        p.mass[i],
+                        &mut p.velocity[i],
+                        &mut p.angular_velocity[i],
+                        &mut p.position[i],
+                        &mut self.step_displacement[k],
+                    );
+                }
+            }
+        }
     }
 
     /// The `substeps` sub-steps of one outer step; afterwards `step_displacement` holds each
@@ -329,16 +412,6 @@ impl DemModule {
             self.substep_once(b, p, h)?;
         }
         Ok(())
-    }
-
-    fn kick(&mut self, p: &mut ParticleStore, h: f64) {
-        self.wall_impulse += self.wall_force * h;
-        for (k, &i) in self.solids.iter().enumerate() {
-            p.velocity[i] += self.force[k] * (h / p.mass[i]);
-            if self.rotation {
-                p.angular_velocity[i] += self.torque[k] * (h / self.inertia[k]);
-            }
-        }
     }
 
     /// Solid–solid contacts as pairs of indices into `solids` (JKR contacts in tension included).

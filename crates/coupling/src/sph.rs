@@ -169,7 +169,7 @@ impl SphModule {
                 0.0
             }
         })?;
-        self.sph_pairs.sort(&self.pairs, &p.kind);
+        self.sph_pairs.sort(&self.pairs, &p.kind, b);
         let (is_fluid, v_est) = (&self.is_fluid, &self.v_est);
         let pick = |(i, &v): (usize, &DVec3)| if is_fluid[i] { v_est[i] } else { v };
         self.v_sum.clear();

@@ -28,6 +28,6 @@ mod cell_list;
 mod pair_list;
 
 pub use cell_list::CellList;
-pub use pair_list::{NeighbourError, PairList};
+pub use pair_list::{NeighbourError, PairList, PARALLEL_MIN};
 
 pub use floc_core::SimBox;

@@ -47,19 +47,18 @@ pub const PARALLEL_MIN: usize = 4096;
 /// stencil scan 42 % less space but measured slower at SPH densities: more, emptier cells.)
 const STENCIL: usize = 1;
 
-/// Number of z-slabs of a parallel build.
-const SLABS: usize = 16;
+/// Most pieces of a parallel build (each a run of x-rows of cells).
+const PIECES: usize = 64;
 
-/// Rows of one slab of cells: their particles, the end of each row in `neighbours`, the first
-/// row of each z layer of cells.
+/// Rows of one slab of cells: their particles, the end of each row in `neighbours`.
 struct Slab {
     row_particle: Vec<u32>,
     row_end: Vec<u32>,
     neighbours: Vec<u32>,
-    layer_start: Vec<u32>,
 }
 
-/// Scans the cells with z index in `zs` (see [`PairList::build`]).
+/// Scans the x-rows of cells `rows` (x-row `cy + dims[1] cz` holds the cells with those y
+/// and z indices; see [`PairList::build`]).
 fn scan_slab(
     cells: &CellList,
     sorted_positions: &[DVec3],
@@ -67,69 +66,66 @@ fn scan_slab(
     narrow: bool,
     skin: f64,
     cutoff: &(impl Fn(usize, usize) -> f64 + Sync),
-    zs: std::ops::Range<usize>,
+    rows: std::ops::Range<usize>,
 ) -> Slab {
     let dims = cells.dims;
     let mut out = Slab {
         row_particle: Vec::new(),
         row_end: Vec::new(),
         neighbours: Vec::new(),
-        layer_start: Vec::new(),
     };
     let mut around = Vec::new();
     let mut len = 0;
-    for cz in zs {
-        out.layer_start.push(out.row_particle.len() as u32);
-        for cy in 0..dims[1] {
-            for cx in 0..dims[0] {
-                let c = cx + dims[0] * (cy + dims[1] * cz);
-                let (start, end) = (cells.cell_start[c] as usize, cells.cell_start[c + 1] as usize);
-                if start == end {
-                    // Sparse systems (DEM primaries) leave most cells empty.
-                    continue;
+    for yz in rows {
+        let (cy, cz) = (yz % dims[1], yz / dims[1]);
+        for cx in 0..dims[0] {
+            let c = cx + dims[0] * (cy + dims[1] * cz);
+            let (start, end) = (cells.cell_start[c] as usize, cells.cell_start[c + 1] as usize);
+            if start == end {
+                // Sparse systems (DEM primaries) leave most cells empty.
+                continue;
+            }
+            cells.stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
+            // Each pair once: a pair of distinct cells is scanned from the lower one (the
+            // stencil is symmetric), a cell with itself from the particle sorted first.
+            let candidates: usize = around
+                .iter()
+                .filter(|&&(c2, _)| c2 >= c)
+                .map(|&(c2, _)| (cells.cell_start[c2 + 1] - cells.cell_start[c2]) as usize)
+                .sum();
+            for k in start..end {
+                let i = cells.sorted[k] as usize;
+                let xi = sorted_positions[k];
+                // Every candidate is written and the end advances only for accepted ones:
+                // about one candidate in five is kept, at random, and a mispredicted
+                // branch per candidate would cost more than the write.
+                // `out.neighbours` only grows (no zero-fill per row); cut at the end.
+                if out.neighbours.len() < len + candidates {
+                    out.neighbours.resize(len + candidates, 0);
                 }
-                cells.stencil_with_shifts([cx, cy, cz], sim_box, STENCIL, &mut around);
-                // Each pair once: a pair of distinct cells is scanned from the lower one (the
-                // stencil is symmetric), a cell with itself from the particle sorted first.
-                let candidates: usize = around
-                    .iter()
-                    .filter(|&&(c2, _)| c2 >= c)
-                    .map(|&(c2, _)| (cells.cell_start[c2 + 1] - cells.cell_start[c2]) as usize)
-                    .sum();
-                for k in start..end {
-                    let i = cells.sorted[k] as usize;
-                    let xi = sorted_positions[k];
-                    // Every candidate is written and the end advances only for accepted ones:
-                    // about one candidate in five is kept, at random, and a mispredicted
-                    // branch per candidate would cost more than the write.
-                    // `out.neighbours` only grows (no zero-fill per row); cut at the end.
-                    if out.neighbours.len() < len + candidates {
-                        out.neighbours.resize(len + candidates, 0);
+                for &(c2, shift) in &around {
+                    if c2 < c {
+                        continue;
                     }
-                    for &(c2, shift) in &around {
-                        if c2 < c {
-                            continue;
+                    let s2 = if c2 == c {
+                        k + 1
+                    } else {
+                        cells.cell_start[c2] as usize
+                    };
+                    let e2 = cells.cell_start[c2 + 1] as usize;
+                    for k2 in s2..e2 {
+                        let j = cells.sorted[k2] as usize;
+                        let mut d = sorted_positions[k2] + shift - xi;
+                        if narrow {
+                            d = sim_box.min_image_wrapped(d);
                         }
-                        let s2 = if c2 == c {
-                            k + 1
-                        } else {
-                            cells.cell_start[c2] as usize
-                        };
-                        let e2 = cells.cell_start[c2 + 1] as usize;
-                        for k2 in s2..e2 {
-                            let j = cells.sorted[k2] as usize;
-                            let mut d = sorted_positions[k2] + shift - xi;
-                            if narrow {
-                                d = sim_box.min_image_wrapped(d);
-                            }
-                            let rc = cutoff(i, j) + skin;
-                            out.neighbours[len] = j as u32;
-                            len += (d.length_squared() < rc * rc) as usize;
-                        }
+                        let rc = cutoff(i, j) + skin;
+                        out.neighbours[len] = j as u32;
+                        len += (d.length_squared() < rc * rc) as usize;
                     }
-                    out.row_particle.push(i as u32);
-                    out.row_end.push(len as u32);
                 }
+                out.row_particle.push(i as u32);
+                out.row_end.push(len as u32);
             }
         }
     }
@@ -154,8 +150,6 @@ pub struct PairList {
     row_particle: Vec<u32>,
     row_of: Vec<u32>,
     neighbours: Vec<u32>,
-    /// Rows of z layer l of cells: `layer_start[l]..layer_start[l + 1]`.
-    layer_start: Vec<u32>,
     reference: Vec<DVec3>,
     cells: CellList,
     sorted_positions: Vec<DVec3>,
@@ -229,13 +223,10 @@ impl PairList {
         self.offsets[r] as usize
     }
 
-    /// The rows by z layer of cells: layer l holds rows `layer_start[l]..layer_start[l + 1]`
-    /// (one entry more than [`CellList::dims`]`[2]`). A pair joins particles of the same or
-    /// of neighbouring layers (periodically along a periodic z): the cells are at least the
-    /// reach wide, and pairs are only scanned between neighbouring cells. Loops that write
-    /// both particles of a pair can therefore run layers two or more apart at the same time.
-    pub fn layer_start(&self) -> &[u32] {
-        &self.layer_start
+    /// The reach of the last build, m: its largest cutoff plus the skin. Every listed pair was
+    /// closer than this (minimum image) at the [`reference_positions`](Self::reference_positions).
+    pub fn reach(&self) -> f64 {
+        self.max_cutoff + self.skin
     }
 
     /// All pairs `(i, j)`, each once (i the row's particle), row by row.
@@ -299,11 +290,13 @@ impl PairList {
 
         let n = positions.len();
         let dims = self.cells.dims;
-        // Rows are scanned in slabs of cells along z; each slab's rows and neighbours are
-        // appended in slab order, so the list is the same for any number of slabs or threads.
-        let slabs = if n >= PARALLEL_MIN { dims[2].min(SLABS) } else { 1 };
+        // Cells are scanned in pieces of x-rows of cells; each piece's rows and neighbours
+        // are appended in piece order, so the list is the same for any number of pieces or
+        // threads.
+        let x_rows = dims[1] * dims[2];
+        let slabs = if n >= PARALLEL_MIN { x_rows.min(PIECES) } else { 1 };
         let scan = |k: usize| {
-            let zs = (k * dims[2] / slabs)..((k + 1) * dims[2] / slabs);
+            let rows = (k * x_rows / slabs)..((k + 1) * x_rows / slabs);
             scan_slab(
                 &self.cells,
                 &self.sorted_positions,
@@ -311,7 +304,7 @@ impl PairList {
                 narrow,
                 skin,
                 &cutoff,
-                zs,
+                rows,
             )
         };
         let parts: Vec<Slab> = if slabs == 1 {
@@ -328,11 +321,7 @@ impl PairList {
         self.row_of.clear();
         self.row_of.resize(n, 0);
         self.neighbours.clear();
-        self.layer_start.clear();
         for part in &parts {
-            let rows = self.row_particle.len() as u32;
-            self.layer_start
-                .extend(part.layer_start.iter().map(|&r| rows + r));
             let base = self.neighbours.len() as u32;
             for (&i, &end) in part.row_particle.iter().zip(&part.row_end) {
                 self.row_of[i as usize] = self.row_particle.len() as u32;
@@ -341,7 +330,6 @@ impl PairList {
             }
             self.neighbours.extend_from_slice(&part.neighbours);
         }
-        self.layer_start.push(self.row_particle.len() as u32);
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.max_cutoff = max_cutoff;

@@ -138,34 +138,6 @@ proptest! {
         }
     }
 
-    /// The z layers of rows: one per cell layer, in order, covering every row; a pair joins
-    /// the same or neighbouring layers (cyclically along a periodic z), which is what lets the
-    /// SPH sums write layers two apart at the same time.
-    #[test]
-    fn pairs_join_neighbouring_z_layers(c in case()) {
-        let cut = cutoff_of(&c);
-        let maxc = c.cut.iter().cloned().fold(0.0, f64::max);
-        let mut list = PairList::new(c.skin);
-        list.build(&c.b, &c.x, maxc, &cut).unwrap();
-        let starts = list.layer_start();
-        let layers = list.cells().dims[2];
-        prop_assert_eq!(starts.len(), layers + 1);
-        prop_assert_eq!(starts[0], 0);
-        prop_assert_eq!(starts[layers] as usize, list.rows());
-        prop_assert!(starts.windows(2).all(|w| w[0] <= w[1]));
-        let mut layer_of = vec![0usize; c.x.len()];
-        for l in 0..layers {
-            for r in starts[l]..starts[l + 1] {
-                layer_of[list.row(r as usize).0] = l;
-            }
-        }
-        for (i, j) in list.pairs() {
-            let gap = layer_of[i].abs_diff(layer_of[j]);
-            let gap = if c.b.periodic[2] { gap.min(layers - gap) } else { gap };
-            prop_assert!(gap <= 1, "pair ({}, {}) joins layers {} and {} of {}", i, j, layer_of[i], layer_of[j], layers);
-        }
-    }
-
     #[test]
     fn stays_complete_below_half_skin_and_rebuilds_above(c in case(), frac in 0.0f64..1.0, big in any::<bool>()) {
         let cut = cutoff_of(&c);
@@ -209,4 +181,29 @@ fn refuses_nan_position() {
         .build(&b, &[DVec3::splat(0.5), DVec3::NAN], 0.2, |_, _| 0.2)
         .unwrap_err();
     assert!(err.to_string().contains("particle 1"), "{err}");
+}
+
+/// From 4 096 particles the build scans pieces of cells on the rayon pool: the list must
+/// still hold every pair within reach exactly once.
+#[test]
+fn a_parallel_build_equals_brute_force() {
+    let b = SimBox::new(DVec3::ZERO, DVec3::new(10.0, 4.0, 10.0), [true, false, true]);
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = |scale: f64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * scale
+    };
+    let x: Vec<DVec3> = (0..5000)
+        .map(|_| DVec3::new(uniform(10.0), uniform(4.0), uniform(10.0)))
+        .collect();
+    let mut list = PairList::new(0.1);
+    list.build(&b, &x, 0.6, |_, _| 0.6).unwrap();
+    assert!(x.len() >= floc_neighbour::PARALLEL_MIN);
+    let got = listed(&list, &b, &x);
+    let want = brute_pairs(&b, &x, &|_, _| 0.6, 0.1);
+    assert_eq!(got.len(), list.len());
+    assert!(want.len() > 5 * x.len(), "{} pairs", want.len());
+    assert_eq!(got.keys().collect::<Vec<_>>(), want.keys().collect::<Vec<_>>());
 }

@@ -149,16 +149,13 @@ impl PerParticle {
 /// Particle count from which [`compute_rates`] runs its rows in chunks on the rayon pool.
 pub const PARALLEL_MIN: usize = 4096;
 
-/// Most row chunks of a parallel [`compute_rates`].
-const MAX_CHUNKS: usize = 16;
-
 /// Where the pair loops add their sums: the output arrays, written through raw pointers so
 /// that chunks of rows can add into them from several threads at once.
 ///
-/// Safety rests on how the rows are chunked (see [`row_chunks`]): the chunks running at the
-/// same time hold rows of z layers of cells two or more apart, and a pair only joins
-/// particles of the same or neighbouring layers ([`SphPairs::layer_start`]), so no particle
-/// is written by two of them. Every index is bounds-checked.
+/// Safety rests on how the rows are chunked ([`SphPairs::chunk_start`]): the chunks running
+/// at the same time lie more than twice the pair list's reach apart along z, and a pair
+/// joins particles closer than the reach, so no particle is written by two of them. Every
+/// index is bounds-checked.
 struct Sums {
     n: usize,
     force: *mut DVec3,
@@ -195,25 +192,18 @@ impl Sums {
     }
 }
 
-/// The row chunks of [`compute_rates`] as (first row, end) and whether they may run in
-/// parallel. From [`PARALLEL_MIN`] particles and 4 z layers of cells on: an even number of
-/// chunks, each of at least two whole layers, so that chunks of the same parity are two or
-/// more layers apart even around a periodic z (the chunks of one parity run at the same time,
-/// then those of the other). The chunks depend on the configuration only, never on the
-/// thread count; otherwise one chunk of all rows.
-fn row_chunks(n: usize, pairs: &SphPairs) -> (Vec<(usize, usize)>, bool) {
-    let starts = &pairs.layer_start;
-    let layers = starts.len().saturating_sub(1);
-    if n < PARALLEL_MIN || layers < 4 {
+/// The row chunks of [`compute_rates`] as (first row, end), and whether they run in
+/// parallel: those of [`SphPairs::chunk_start`], the even ones at the same time, then the
+/// odd ones. The chunks depend on the configuration only, never on the thread count.
+fn row_chunks(pairs: &SphPairs) -> (Vec<(usize, usize)>, bool) {
+    let bounds: Vec<(usize, usize)> = pairs
+        .chunk_start
+        .windows(2)
+        .map(|w| (w[0] as usize, w[1] as usize))
+        .collect();
+    if bounds.len() < 2 {
         return (vec![(0, pairs.rows())], false);
     }
-    let chunks = (layers / 2).min(MAX_CHUNKS) & !1;
-    let bounds = (0..chunks)
-        .map(|k| {
-            let (l0, l1) = (k * layers / chunks, (k + 1) * layers / chunks);
-            (starts[l0] as usize, starts[l1] as usize)
-        })
-        .collect();
     (bounds, true)
 }
 
@@ -288,7 +278,7 @@ pub fn compute_rates<K: Kernel>(
         },
         spin_stiffness: stiffness.as_mut_ptr(),
     };
-    let (chunks, in_parallel) = row_chunks(n, pairs);
+    let (chunks, in_parallel) = row_chunks(pairs);
     scratch.near.resize_with(chunks.len(), Vec::new);
     let lp = PairLoop {
         kernel,
@@ -595,11 +585,14 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
             .filter_map(|r| row(&mut near, r))
             .collect()
     } else {
+        // An indexed collect: each thread writes its rows in place (a flattened collect
+        // measured no faster on two threads than on one).
+        let mut rows = Vec::new();
         (0..pairs.boundary_rows())
             .into_par_iter()
             .map_init(Vec::new, row)
-            .flatten_iter()
-            .collect()
+            .collect_into_vec(&mut rows);
+        rows.into_iter().flatten().collect()
     }
 }
 
@@ -700,8 +693,8 @@ mod tests {
     use floc_neighbour::PairList;
 
     /// A jittered lattice of 20 × 10 × 25 fluid particles (spacing 1) between two wall layers,
-    /// periodic in x and z: 9 z layers of cells for the reach 1.2 × 2.3, so 4 chunks, the last
-    /// one of three layers, and the first and the last neighbours across the periodic face.
+    /// periodic in x and z: the z length is 9.06 reach (1.2 × 2.3), so 4 chunks of 2.26 reach,
+    /// the first and the last neighbours across the periodic face.
     fn lattice() -> (SimBox, Vec<ParticleKind>, Vec<DVec3>, Vec<DVec3>, Vec<f64>) {
         let b = SimBox::new(
             DVec3::new(0.0, -1.5, 0.0),
@@ -743,8 +736,8 @@ mod tests {
         let h = 2.3;
         let mut list = PairList::new(0.2 * h);
         list.build(&b, &x, h, |_, _| h).unwrap();
-        let pairs = SphPairs::from_list(&list, &kind);
-        let (chunks, parallel) = row_chunks(x.len(), &pairs);
+        let pairs = SphPairs::from_list(&list, &kind, &b);
+        let (chunks, parallel) = row_chunks(&pairs);
         assert!(parallel && chunks.len() == 4, "{} chunks", chunks.len());
         for parity in 0..2 {
             let mut writer = vec![usize::MAX; x.len()];
@@ -771,7 +764,7 @@ mod tests {
         let h = 2.3;
         let mut list = PairList::new(0.2 * h);
         list.build(&b, &x, h, |_, _| h).unwrap();
-        let pairs = SphPairs::from_list(&list, &kind);
+        let pairs = SphPairs::from_list(&list, &kind, &b);
         let m = vec![1000.0; x.len()];
         let params = SphParams {
             rest_density: 1000.0,

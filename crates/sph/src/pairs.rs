@@ -6,16 +6,18 @@
 //! into one row per fluid particle f with three neighbour runs,
 //!
 //! ```text
-//! fluid:  fluid j > f (each fluid–fluid pair once)
+//! fluid:  the fluid neighbours listed in f's row (each fluid–fluid pair once)
 //! walls:  every wall particle listed with f
 //! solids: every solid listed with f
 //! ```
 //!
-//! so that every loop runs over one kind of pair, with the fluid particle first. The rows keep
-//! the pair list's row order (cell order) and each run keeps the list order, so the sums are
-//! deterministic. A pair list is sorted again only after it was rebuilt.
+//! so that every loop runs over one kind of pair, with the fluid particle first. The rows
+//! come in chunks along z (see [`SphPairs::chunk_start`]: what lets the sums run in
+//! parallel), each chunk in the pair list's row order (cell order), and each run keeps the
+//! list order, so the sums are deterministic. A pair list is sorted again only after it was
+//! rebuilt.
 
-use floc_core::ParticleKind;
+use floc_core::{ParticleKind, SimBox};
 use floc_neighbour::PairList;
 
 /// Neighbour runs of one kind, row by row (compressed rows).
@@ -67,9 +69,14 @@ pub struct SphPairs {
     /// The fluid neighbours of each boundary row: the wall and solid runs seen from the
     /// boundary side, for the sums that gather onto boundary particles.
     pub boundary_fluid: Runs,
-    /// Rows by z layer of cells: layer l holds rows `layer_start[l]..layer_start[l + 1]`
-    /// (see [`PairList::layer_start`]: a pair joins the same or neighbouring layers).
-    pub layer_start: Vec<u32>,
+    /// Rows by chunk of z: chunk c holds rows `chunk_start[c]..chunk_start[c + 1]`, the fluid
+    /// particles whose z at the list's build lies in the c-th of equal parts of the box
+    /// length. Large systems (from [`crate::forces::PARALLEL_MIN`] particles) have an even
+    /// number of chunks, each at least twice the list's reach long, so that chunks of the same
+    /// parity lie more than 2 reach apart: no particle is within reach of two of them, and
+    /// loops that write both particles of a pair can run those chunks at the same time (also
+    /// across a periodic z). Others have one chunk.
+    pub chunk_start: Vec<u32>,
     /// [`PairList::builds`] of the list these were sorted from (0 = never sorted).
     sorted_from: u64,
     row_of: Vec<u32>,
@@ -79,13 +86,23 @@ pub struct SphPairs {
 /// Chunks of list rows a large [`SphPairs::sort`] scans in parallel.
 const SORT_CHUNKS: usize = 16;
 
-/// What one chunk of list rows gives [`SphPairs::sort`]: the fluid neighbours of its fluid
-/// rows and their counts, and its fluid–boundary pairs as (class, fluid row, other).
-#[derive(Default)]
-struct SortPart {
-    fluid_counts: Vec<u32>,
-    fluid: Vec<u32>,
-    boundary: Vec<(u8, u32, u32)>,
+/// Most row chunks (see [`SphPairs::chunk_start`]).
+pub const MAX_CHUNKS: usize = 16;
+
+/// The number of row chunks along a z length `lz` for pairs shorter than `reach` (m): even,
+/// each chunk at least 2 reach long, at most [`MAX_CHUNKS`]; 1 if that allows fewer than two.
+fn row_chunk_count(lz: f64, reach: f64) -> usize {
+    let pairs_of_chunks = if reach > 0.0 {
+        (lz / (4.0 * reach)).floor()
+    } else {
+        0.0
+    };
+    let chunks = (2 * (pairs_of_chunks.min(MAX_CHUNKS as f64) as usize)).min(MAX_CHUNKS);
+    if chunks < 2 {
+        1
+    } else {
+        chunks
+    }
 }
 
 /// Which run a pair (fluid f, other j) belongs to, or `None` for pairs without fluid.
@@ -110,52 +127,89 @@ impl SphPairs {
 
     /// Sorts `list` (a half list over particles of kinds `kind`) unless it is the list these
     /// pairs were last sorted from, unchanged since.
-    pub fn sort(&mut self, list: &PairList, kind: &[ParticleKind]) {
+    pub fn sort(&mut self, list: &PairList, kind: &[ParticleKind], sim_box: &SimBox) {
         if self.sorted_from == list.builds() && self.sorted_from != 0 && self.row_of.len() == kind.len() {
             return;
         }
         let n = kind.len();
+        let parallel = n >= crate::forces::PARALLEL_MIN;
+        // Rows by chunk of z (see `chunk_start`), each chunk in list order.
+        let chunks = if parallel {
+            row_chunk_count(sim_box.lengths().z, list.reach())
+        } else {
+            1
+        };
+        let (z0, lz) = (sim_box.lo.z, sim_box.lengths().z);
+        let x = list.reference_positions();
+        let chunk_of = |i: usize| (((x[i].z - z0) / lz * chunks as f64) as usize).min(chunks - 1);
+        let mut fluid_rows: Vec<(u32, u32)> = (0..list.rows())
+            .map(|r| list.row(r).0)
+            .filter(|&i| kind[i] == ParticleKind::Fluid)
+            .map(|i| (chunk_of(i) as u32, i as u32))
+            .collect();
+        // Stable: the list order stays within a chunk.
+        fluid_rows.sort_by_key(|&(c, _)| c);
         self.row_particle.clear();
+        self.row_particle.extend(fluid_rows.iter().map(|&(_, i)| i));
         self.row_of.clear();
         self.row_of.resize(n, u32::MAX);
-        self.layer_start.clear();
-        for layer in list.layer_start().windows(2) {
-            self.layer_start.push(self.row_particle.len() as u32);
-            for r in layer[0] as usize..layer[1] as usize {
-                let (i, _) = list.row(r);
-                if kind[i] == ParticleKind::Fluid {
-                    self.row_of[i] = self.row_particle.len() as u32;
-                    self.row_particle.push(i as u32);
-                }
-            }
+        for (r, &i) in self.row_particle.iter().enumerate() {
+            self.row_of[i as usize] = r as u32;
         }
-        self.layer_start.push(self.row_particle.len() as u32);
-        // One pass over the list in chunks of rows (in parallel for large lists): each chunk
-        // keeps its fluid rows' fluid neighbours as they are, and lists its fluid–boundary
-        // pairs as (class, fluid row, other). The chunks are joined in list order, so the
-        // runs are the same for any chunking.
+        self.chunk_start.clear();
+        self.chunk_start
+            .extend((0..chunks).map(|c| fluid_rows.partition_point(|&(k, _)| (k as usize) < c) as u32));
+        self.chunk_start.push(fluid_rows.len() as u32);
+        // The fluid runs: each fluid row's fluid neighbours in its list row, in list order,
+        // built by chunk (in parallel for large lists) and joined in chunk order.
+        let (rows_of_chunk, row_particle) = (&self.chunk_start, &self.row_particle);
+        let fluid_runs = |c: usize| {
+            let (mut counts, mut js) = (Vec::new(), Vec::new());
+            for &i in &row_particle[rows_of_chunk[c] as usize..rows_of_chunk[c + 1] as usize] {
+                let before = js.len();
+                js.extend(
+                    list.neighbours(i as usize)
+                        .iter()
+                        .filter(|&&j| kind[j as usize] == ParticleKind::Fluid),
+                );
+                counts.push((js.len() - before) as u32);
+            }
+            (counts, js)
+        };
+        let pieces: Vec<(Vec<u32>, Vec<u32>)> = if parallel {
+            use rayon::prelude::*;
+            (0..chunks).into_par_iter().map(fluid_runs).collect()
+        } else {
+            vec![fluid_runs(0)]
+        };
+        let fluid = &mut self.fluid;
+        fluid.offsets.clear();
+        fluid.offsets.push(0);
+        fluid.neighbours.clear();
+        for (counts, js) in &pieces {
+            for &c in counts {
+                let end = fluid.offsets.last().copied().unwrap_or(0) + c;
+                fluid.offsets.push(end);
+            }
+            fluid.neighbours.extend_from_slice(js);
+        }
+        // The fluid–boundary pairs as (class, fluid row, other), in list order, from chunks of
+        // list rows (in parallel for large lists) joined in list order.
         let row_of = &self.row_of;
         let scan = |r0: usize, r1: usize| {
-            let mut part = SortPart::default();
+            let mut boundary = Vec::new();
             for r in r0..r1 {
                 let (i, js) = list.row(r);
-                let fluid_row = kind[i] == ParticleKind::Fluid;
-                let before = part.fluid.len();
                 for &j in js {
-                    match class(kind, i, j as usize) {
-                        Some((0, _, _)) => part.fluid.push(j),
-                        Some((c, f, other)) => part.boundary.push((c as u8, row_of[f], other as u32)),
-                        None => {}
+                    if let Some((c @ 1..=2, f, other)) = class(kind, i, j as usize) {
+                        boundary.push((c as u8, row_of[f], other as u32));
                     }
                 }
-                if fluid_row {
-                    part.fluid_counts.push((part.fluid.len() - before) as u32);
-                }
             }
-            part
+            boundary
         };
         let rows_listed = list.rows();
-        let parts: Vec<SortPart> = if kind.len() >= crate::forces::PARALLEL_MIN {
+        let parts: Vec<Vec<(u8, u32, u32)>> = if parallel {
             use rayon::prelude::*;
             (0..SORT_CHUNKS)
                 .into_par_iter()
@@ -164,31 +218,20 @@ impl SphPairs {
         } else {
             vec![scan(0, rows_listed)]
         };
-        let fluid = &mut self.fluid;
-        fluid.offsets.clear();
-        fluid.offsets.push(0);
-        fluid.neighbours.clear();
-        for part in &parts {
-            for &c in &part.fluid_counts {
-                let end = fluid.offsets.last().copied().unwrap_or(0) + c;
-                fluid.offsets.push(end);
-            }
-            fluid.neighbours.extend_from_slice(&part.fluid);
-        }
         let rows = self.row_particle.len();
         for c in &mut self.counts[1..] {
             c.clear();
             c.resize(rows, 0);
         }
         for part in &parts {
-            for &(c, row, _) in &part.boundary {
+            for &(c, row, _) in part {
                 self.counts[c as usize][row as usize] += 1;
             }
         }
         for (c, runs) in [(1u8, &mut self.walls), (2, &mut self.solids)] {
             runs.fill(&self.counts[c as usize], |push| {
                 for part in &parts {
-                    for &(k, row, other) in &part.boundary {
+                    for &(k, row, other) in part {
                         if k == c {
                             push(row as usize, other);
                         }
@@ -232,9 +275,9 @@ impl SphPairs {
     }
 
     /// Sorts a list every time (for one-off sums on a freshly built list).
-    pub fn from_list(list: &PairList, kind: &[ParticleKind]) -> Self {
+    pub fn from_list(list: &PairList, kind: &[ParticleKind], sim_box: &SimBox) -> Self {
         let mut s = SphPairs::default();
-        s.sort(list, kind);
+        s.sort(list, kind, sim_box);
         s
     }
 }
@@ -254,7 +297,7 @@ mod tests {
             .collect();
         let mut list = PairList::new(0.0);
         list.build(&b, &x, 0.45, |_, _| 0.45).unwrap();
-        let s = SphPairs::from_list(&list, &kinds);
+        let s = SphPairs::from_list(&list, &kinds, &b);
         let mut seen = Vec::new();
         for r in 0..s.rows() {
             let f = s.row_particle[r] as usize;
