@@ -22,10 +22,13 @@ use floc_dem_contact::{
 };
 use floc_neighbour::{NeighbourError, PairList};
 
-/// Primary count from which the contact loop splits its rows among the rayon pool.
+/// Listed pairs from which the contact loop splits its rows among the rayon pool, and
+/// sub-stepped primaries from which their kicks and drifts run on it. Below, a parallel
+/// loop costs more than it saves (measured: a dispersed 2 512-primary cell with a few hundred
+/// listed pairs took 20 % longer in its DEM on two threads than on one).
 pub const PARALLEL_MIN: usize = 1024;
 
-/// Number of row chunks of the contact loop from [`PARALLEL_MIN`] primaries on.
+/// Number of row chunks of the contact loop from [`PARALLEL_MIN`] pairs on.
 const CHUNKS: usize = 8;
 
 /// One contact's share for one primary: (index into `solids`, force N, torque N·m).
@@ -69,8 +72,14 @@ pub struct DemModule {
     /// rebuilt: within their wall reach plus the skin of a wall when the list was last
     /// built. Every other primary's wall slots are empty.
     near_wall: Vec<u32>,
-    /// [`PairList::builds`] when `near_wall` was found (0 = never).
+    /// Whether each primary has a neighbour in the pair list.
+    listed: Vec<bool>,
+    /// [`PairList::builds`] when `near_wall` and `listed` were found (0 = never).
     near_wall_build: u64,
+    /// The primaries that coast through the current outer step (see
+    /// [`DemModule::substeps_of_step`]), and the others, which are sub-stepped.
+    coasting: Vec<u32>,
+    stepped: Vec<u32>,
     /// The store range of the primaries when they are contiguous in it (as the builder lays
     /// them out): the sub-step loops then run on slices, in parallel for many primaries.
     contiguous: Option<std::ops::Range<usize>>,
@@ -191,7 +200,10 @@ impl DemModule {
             wall_reach,
             contributions: Vec::new(),
             near_wall: Vec::new(),
+            listed: Vec::new(),
             near_wall_build: 0,
+            coasting: Vec::new(),
+            stepped: Vec::new(),
             contiguous: None,
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,
@@ -210,13 +222,47 @@ impl DemModule {
     /// Contact forces and torques at the current positions and velocities, advancing each
     /// contact's tangential history by `dt` (0 for an initial evaluation).
     pub fn compute_forces(&mut self, b: &SimBox, p: &ParticleStore, dt: f64) -> Result<(), NeighbourError> {
+        self.evaluate(b, p, dt, None)
+    }
+
+    /// [`compute_forces`](Self::compute_forces); with `only` = Some(primaries), for those
+    /// alone: the caller guarantees that the pair list needs no rebuild and that every other
+    /// primary has no neighbour in it and is far from the walls (its force stays zero).
+    fn evaluate(
+        &mut self,
+        b: &SimBox,
+        p: &ParticleStore,
+        dt: f64,
+        only: Option<&[u32]>,
+    ) -> Result<(), NeighbourError> {
+        let cutoff = self.cutoff;
+        match only {
+            Some(only) => {
+                for &k in only {
+                    let k = k as usize;
+                    self.positions[k] = p.position[self.solids[k]];
+                    self.force[k] = DVec3::ZERO;
+                    self.torque[k] = DVec3::ZERO;
+                }
+            }
+            None => {
+                self.positions.clear();
+                match &self.contiguous {
+                    Some(range) => self.positions.extend_from_slice(&p.position[range.clone()]),
+                    None => self.positions.extend(self.solids.iter().map(|&i| p.position[i])),
+                }
+                self.pairs.update(b, &self.positions, cutoff, |_, _| cutoff)?;
+                self.force.iter_mut().for_each(|f| *f = DVec3::ZERO);
+                self.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
+            }
+        }
+        self.sync_to_list(p);
         let DemModule {
             solids,
             law,
             walls,
             history,
             pairs,
-            cutoff,
             force,
             torque,
             positions,
@@ -224,21 +270,10 @@ impl DemModule {
             wall_reach,
             contributions,
             near_wall,
-            near_wall_build,
-            contiguous,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
         let solids: &[usize] = solids;
-        positions.clear();
-        match contiguous {
-            Some(range) => positions.extend_from_slice(&p.position[range.clone()]),
-            None => positions.extend(solids.iter().map(|&i| p.position[i])),
-        }
-        let cutoff = *cutoff;
-        pairs.update(b, positions, cutoff, |_, _| cutoff)?;
-        force.iter_mut().for_each(|f| *f = DVec3::ZERO);
-        torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
         let body = |k: usize| {
             let i = solids[k];
             Body {
@@ -248,22 +283,7 @@ impl DemModule {
                 mass: p.mass[i],
             }
         };
-        // History slots follow the pair list: re-keyed only when the list was rebuilt.
-        if !history.is_aligned_to(pairs.builds()) {
-            let id = |k: usize| p.id[solids[k]];
-            let pair_keys = (0..pairs.rows()).flat_map(|r| {
-                let (a, js) = pairs.row(r);
-                js.iter()
-                    .map(move |&j| ContactHistory::key(id(a), id(j as usize)))
-            });
-            let n_walls = walls.len() as u64;
-            let wall_keys = solids
-                .iter()
-                .flat_map(|&i| (0..n_walls).map(move |w| (p.id[i], WALL_BASE + w)));
-            history.align(pairs.builds(), pair_keys.chain(wall_keys));
-        }
-        // Pair contacts, in row chunks on the rayon pool from PARALLEL_MIN primaries.
-        let n = solids.len();
+        // Pair contacts, in row chunks on the rayon pool from PARALLEL_MIN pairs.
         let rows = pairs.rows();
         let slot = pairs.len();
         let ctx = ContactRows {
@@ -275,7 +295,7 @@ impl DemModule {
             dt,
         };
         let pair_slots = &mut history.slots_mut()[..slot];
-        if n < PARALLEL_MIN {
+        if slot < PARALLEL_MIN {
             ctx.run(&body, 0..rows, pair_slots, |k, f, t| {
                 force[k] += f;
                 torque[k] += t;
@@ -308,25 +328,6 @@ impl DemModule {
                 }
             }
         }
-        // Most primaries are far from both walls: only those that may reach one before the
-        // next rebuild are tested (and the slots of the others emptied when they are found).
-        if *near_wall_build != pairs.builds() && !walls.is_empty() {
-            let margin = pairs.skin();
-            near_wall.clear();
-            for (k, &i) in solids.iter().enumerate() {
-                let near = walls
-                    .iter()
-                    .any(|w| w.gap(p.position[i], p.radius[i]) <= wall_reach[k] + margin);
-                if near {
-                    near_wall.push(k as u32);
-                } else {
-                    for w in 0..walls.len() {
-                        history.clear_slot(slot + k * walls.len() + w);
-                    }
-                }
-            }
-            *near_wall_build = pairs.builds();
-        }
         for &k in near_wall.iter() {
             let (k, i) = (k as usize, solids[k as usize]);
             for (w, wall) in walls.iter().enumerate() {
@@ -348,15 +349,151 @@ impl DemModule {
         Ok(())
     }
 
+    /// Brings what follows the pair list up to its last build: the contact histories (slots
+    /// re-keyed to the new pairs), the primaries near a wall and those with a listed
+    /// neighbour. Does nothing if they already follow it.
+    fn sync_to_list(&mut self, p: &ParticleStore) {
+        let DemModule {
+            solids,
+            walls,
+            history,
+            pairs,
+            wall_reach,
+            near_wall,
+            listed,
+            near_wall_build,
+            ..
+        } = self;
+        if !history.is_aligned_to(pairs.builds()) {
+            let id = |k: usize| p.id[solids[k]];
+            let pair_keys = (0..pairs.rows()).flat_map(|r| {
+                let (a, js) = pairs.row(r);
+                js.iter()
+                    .map(move |&j| ContactHistory::key(id(a), id(j as usize)))
+            });
+            let n_walls = walls.len() as u64;
+            let wall_keys = solids
+                .iter()
+                .flat_map(|&i| (0..n_walls).map(move |w| (p.id[i], WALL_BASE + w)));
+            history.align(pairs.builds(), pair_keys.chain(wall_keys));
+        }
+        if *near_wall_build == pairs.builds() {
+            return;
+        }
+        // Most primaries are far from both walls: only those that may reach one before the
+        // next rebuild are tested, and the slots of the others emptied. Found from the
+        // positions of the list's build (a resumed run finds the same), where every primary
+        // stays within half the skin until the next rebuild.
+        let slot = pairs.len();
+        let margin = pairs.skin();
+        let x0 = pairs.reference_positions();
+        near_wall.clear();
+        for (k, &i) in solids.iter().enumerate() {
+            let near = walls
+                .iter()
+                .any(|w| w.gap(x0[k], p.radius[i]) <= wall_reach[k] + margin);
+            if near {
+                near_wall.push(k as u32);
+            } else {
+                for w in 0..walls.len() {
+                    history.clear_slot(slot + k * walls.len() + w);
+                }
+            }
+        }
+        listed.clear();
+        listed.resize(solids.len(), false);
+        for (a, j) in pairs.pairs() {
+            listed[a] = true;
+            listed[j] = true;
+        }
+        *near_wall_build = pairs.builds();
+    }
+
     /// Advances the primaries by one sub-step of length `h` (velocity Verlet, see module doc),
     /// adding their displacement to `step_displacement`.
-    fn substep_once(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) -> Result<(), NeighbourError> {
+    ///
+    /// Only the `stepped` primaries move; should one of them move so far that the pair list
+    /// needs a rebuild (`done` sub-steps before this one), the coasting ones are first brought
+    /// to this sub-step and every primary is sub-stepped from then on.
+    fn substep_once(
+        &mut self,
+        b: &SimBox,
+        p: &mut ParticleStore,
+        h: f64,
+        done: u32,
+    ) -> Result<(), NeighbourError> {
         self.wall_impulse += self.wall_force * (0.5 * h);
         self.move_primaries(b, p, 0.5 * h, Some(h));
-        self.compute_forces(b, p, h)?;
+        if !self.coasting.is_empty() && self.stepped_need_rebuild(b, p) {
+            self.coast(b, p, (done + 1) as f64 * h);
+            self.coasting.clear();
+            self.stepped.clear();
+            self.stepped.extend(0..self.solids.len() as u32);
+        }
+        if self.coasting.is_empty() {
+            self.evaluate(b, p, h, None)?;
+        } else {
+            let stepped = std::mem::take(&mut self.stepped);
+            let r = self.evaluate(b, p, h, Some(&stepped));
+            self.stepped = stepped;
+            r?;
+        }
         self.wall_impulse += self.wall_force * (0.5 * h);
         self.move_primaries(b, p, 0.5 * h, None);
         Ok(())
+    }
+
+    /// Whether a stepped primary has moved more than half the skin since the pair list was
+    /// built (the test of [`PairList::needs_rebuild`]).
+    fn stepped_need_rebuild(&self, b: &SimBox, p: &ParticleStore) -> bool {
+        let x0 = self.pairs.reference_positions();
+        let limit = 0.25 * self.pairs.skin().powi(2);
+        self.stepped.iter().any(|&k| {
+            let k = k as usize;
+            let moved = b.min_image(p.position[self.solids[k]] - x0[k]).length_squared();
+            moved > limit || moved.is_nan()
+        })
+    }
+
+    /// Moves every coasting primary by v t, its whole displacement over this step.
+    fn coast(&mut self, b: &SimBox, p: &mut ParticleStore, t: f64) {
+        for &k in &self.coasting {
+            let (k, i) = (k as usize, self.solids[k as usize]);
+            let dx = p.velocity[i] * t;
+            self.step_displacement[k] = dx;
+            p.position[i] = b.wrap(p.position[i] + dx);
+        }
+    }
+
+    /// Splits the primaries into those that coast through this step and those that are
+    /// sub-stepped. A primary coasts when the pair list lists it with no other, it is far from
+    /// the walls (see `near_wall`), and moving at its velocity to the end of the step keeps it
+    /// within 0.45 skin of where the list was built: then no contact force can act on it before
+    /// the list is rebuilt, so its velocity and spin stay as they are and its sub-steps would
+    /// only add up v h. In a dispersed suspension that is most primaries.
+    fn choose_coasting(&mut self, b: &SimBox, p: &ParticleStore) {
+        let n = self.solids.len();
+        self.sync_to_list(p);
+        self.coasting.clear();
+        self.stepped.clear();
+        let mut near = vec![false; n];
+        for &k in &self.near_wall {
+            near[k as usize] = true;
+        }
+        let x0 = self.pairs.reference_positions();
+        let limit = 0.45f64.powi(2) * self.pairs.skin().powi(2);
+        let t = self.substeps as f64 * self.substep;
+        for k in 0..n {
+            let i = self.solids[k];
+            let end = b
+                .min_image(p.position[i] + p.velocity[i] * t - x0[k])
+                .length_squared();
+            if !self.listed[k] && !near[k] && end <= limit {
+                self.coasting.push(k as u32);
+            } else {
+                self.stepped.push(k as u32);
+            }
+        }
     }
 
     /// Kicks every primary with its contact force and torque over `kick` (s), then, with
@@ -377,6 +514,19 @@ impl DemModule {
             }
         };
         match self.contiguous.clone() {
+            _ if self.stepped.len() < self.solids.len() => {
+                for &k in &self.stepped {
+                    let (k, i) = (k as usize, self.solids[k as usize]);
+                    one(
+                        k,
+                        p.mass[i],
+                        &mut p.velocity[i],
+                        &mut p.angular_velocity[i],
+                        &mut p.position[i],
+                        &mut self.step_displacement[k],
+                    );
+                }
+            }
             Some(range) if self.solids.len() >= PARALLEL_MIN => {
                 let m = &p.mass[range.clone()];
                 p.velocity[range.clone()]
@@ -405,12 +555,19 @@ impl DemModule {
 
     /// The `substeps` sub-steps of one outer step; afterwards `step_displacement` holds each
     /// primary's displacement over the step.
+    ///
+    /// Primaries that no contact can reach during the step coast through it in one move (see
+    /// `choose_coasting`); the others take the sub-steps.
     pub fn substeps_of_step(&mut self, b: &SimBox, p: &mut ParticleStore) -> Result<(), NeighbourError> {
         self.step_displacement.iter_mut().for_each(|d| *d = DVec3::ZERO);
         let h = self.substep;
-        for _ in 0..self.substeps {
-            self.substep_once(b, p, h)?;
+        self.choose_coasting(b, p);
+        for s in 0..self.substeps {
+            self.substep_once(b, p, h, s)?;
         }
+        let t = self.substeps as f64 * h;
+        self.coast(b, p, t);
+        self.coasting.clear();
         Ok(())
     }
 
@@ -503,6 +660,9 @@ impl ContactRows<'_> {
         let mut k = 0;
         for r in range {
             let (a, js) = pairs.row(r);
+            if js.is_empty() {
+                continue;
+            }
             let ba = body(a);
             for &j in js {
                 let state = &mut slots[k];
