@@ -80,6 +80,14 @@ pub struct DemModule {
     /// [`DemModule::substeps_of_step`]), and the others, which are sub-stepped.
     coasting: Vec<u32>,
     stepped: Vec<u32>,
+    /// Whether primaries may coast (see `choose_coasting`; on by default). Off, every primary
+    /// takes every sub-step: the plain scheme, kept to check the other against.
+    pub coast: bool,
+    /// Diagnostics since the module was made: primary-steps coasted, and steps in which a
+    /// rebuild brought the coasting primaries back to the sub-steps.
+    pub coasted: u64,
+    /// See `coasted`.
+    pub catch_ups: u64,
     /// The store range of the primaries when they are contiguous in it (as the builder lays
     /// them out): the sub-step loops then run on slices, in parallel for many primaries.
     contiguous: Option<std::ops::Range<usize>>,
@@ -204,6 +212,9 @@ impl DemModule {
             near_wall_build: 0,
             coasting: Vec::new(),
             stepped: Vec::new(),
+            coast: true,
+            coasted: 0,
+            catch_ups: 0,
             contiguous: None,
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,
@@ -425,6 +436,8 @@ impl DemModule {
         self.wall_impulse += self.wall_force * (0.5 * h);
         self.move_primaries(b, p, 0.5 * h, Some(h));
         if !self.coasting.is_empty() && self.stepped_need_rebuild(b, p) {
+            self.catch_ups += 1;
+            self.coasted -= self.coasting.len() as u64;
             self.coast(b, p, (done + 1) as f64 * h);
             self.coasting.clear();
             self.stepped.clear();
@@ -488,7 +501,7 @@ impl DemModule {
             let end = b
                 .min_image(p.position[i] + p.velocity[i] * t - x0[k])
                 .length_squared();
-            if !self.listed[k] && !near[k] && end <= limit {
+            if self.coast && !self.listed[k] && !near[k] && end <= limit {
                 self.coasting.push(k as u32);
             } else {
                 self.stepped.push(k as u32);
@@ -562,6 +575,7 @@ impl DemModule {
         self.step_displacement.iter_mut().for_each(|d| *d = DVec3::ZERO);
         let h = self.substep;
         self.choose_coasting(b, p);
+        self.coasted += self.coasting.len() as u64;
         for s in 0..self.substeps {
             self.substep_once(b, p, h, s)?;
         }

@@ -145,3 +145,65 @@ fn a_stretched_jkr_contact_survives_rebuilds_and_periodic_wraps() {
     dem.compute_forces(&b, &w.particles, 0.0).unwrap();
     assert!(dem.history.is_empty());
 }
+
+/// Coasting (primaries that no contact can reach take the outer step in one move) changes
+/// nothing but round-off: the reference cell over 1 500 steps, with and without it, including
+/// steps where a rebuild brings the coasting primaries back to the sub-steps.
+#[test]
+fn coasting_primaries_follow_the_sub_stepped_ones_to_round_off() {
+    const STEPS: u64 = 1500;
+    // The reference cell, sticky and fast-sheared so that contacts form within the run.
+    let mut scene = Scene::embedded_default();
+    let so = scene.solids.as_mut().unwrap();
+    so.surface_energy = SurfaceEnergy::AdhesionNumber(6e-2);
+    scene.walls.as_mut().unwrap().top = TopWall::Reynolds(50.0);
+    scene.sph.sound_speed = SoundSpeed::MachFactor(10.0);
+    let run = |coast: bool| {
+        let mut w = World::new(&scene).unwrap();
+        w.dem.as_mut().unwrap().coast = coast;
+        let mut contacts = 0;
+        for _ in 0..STEPS {
+            w.step().unwrap();
+            contacts = contacts.max(w.dem.as_ref().unwrap().history.len());
+        }
+        (w, contacts)
+    };
+    let ((a, contacts), (b, _)) = (run(true), run(false));
+    assert!(
+        contacts >= 3,
+        "{contacts} contacts: the run must exercise contacts"
+    );
+    let (da, db) = (a.dem.as_ref().unwrap(), b.dem.as_ref().unwrap());
+    let n = da.solids.len() as u64;
+    assert!(
+        da.coasted > STEPS / 3 * n,
+        "coasted {} primary-steps of {}",
+        da.coasted,
+        STEPS * n
+    );
+    assert!(da.catch_ups > 0 && db.coasted == 0);
+    let d = 2.0 * a.particles.radius[da.solids[0]];
+    let (mut dx, mut dv) = (0.0f64, 0.0f64);
+    let vmax = da
+        .solids
+        .iter()
+        .map(|&i| b.particles.velocity[i].length())
+        .fold(0.0, f64::max);
+    for &i in &da.solids {
+        dx = dx.max(
+            a.derived
+                .sim_box
+                .separation(a.particles.position[i], b.particles.position[i])
+                .length(),
+        );
+        dv = dv.max((a.particles.velocity[i] - b.particles.velocity[i]).length());
+    }
+    eprintln!("coasted {} of {} primary-steps, {} catch-ups, up to {contacts} contacts; |Δx| ≤ {dx:e} m, |Δv| ≤ {dv:e} m/s", da.coasted, STEPS * n, da.catch_ups);
+    // One move against 34 differs by round-off each step, and the contacts amplify it: a
+    // single primary displaced by one ulp at the start ends 2.4e-14 m (4e-9 d) and 1.7e-9 m/s
+    // away from the unperturbed run; coasting ends 4.4e-13 m and 3e-8 m/s away. A coasting
+    // rule that missed contacts (coasting listed primaries too) ends 2.3e-5 m (4 d) and
+    // 0.16 m/s away. The bounds sit between.
+    assert!(dx < 1e-6 * d, "positions differ by {dx:e} m");
+    assert!(dv < 1e-5 * vmax, "velocities differ by {dv:e} m/s");
+}
