@@ -73,6 +73,24 @@ impl StepBounds {
     }
 }
 
+/// The fluid–solid repulsion of `sph.solid_repulsion` (the force law is `floc_sph`'s
+/// `SolidRepulsion`, a linear spring of range r0 = R, the primary's radius). Its stiffness
+/// k = m_f U_max² / R² makes the barrier ½ k R² equal to the kinetic energy ½ m_f U_max² of a
+/// fluid particle at the largest flow speed: one approaching at up to U_max is turned back
+/// before the primary's centre. ω Δt is √(k (1/m_f + 1/m_s)) times the outer step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Repulsion {
+    /// k, N/m.
+    pub stiffness: f64,
+    /// r0, m.
+    pub range: f64,
+    /// ω Δt of the spring between a fluid particle and a primary.
+    pub omega_dt: f64,
+}
+
+/// Largest ω Δt of the repulsion: leapfrog is unstable on a linear spring from ω Δt = 2.
+pub const REPULSION_OMEGA_DT_MAX: f64 = 1.0;
+
 /// Everything derived from a valid scene.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Derived {
@@ -112,6 +130,8 @@ pub struct Derived {
     pub binding: String,
     /// DEM sub-steps per outer step.
     pub dem_substeps: u32,
+    /// The fluid–solid repulsion, when it is on and there are fluid and solids.
+    pub repulsion: Option<Repulsion>,
     /// The modules a run of this scene composes.
     pub modules: Vec<String>,
     /// Warnings (Mach above 0.1, a step above a bound that was allowed, ...).
@@ -626,6 +646,13 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
     if dem_substeps > 1 {
         modules.push(format!("dem sub-cycling: {dem_substeps} sub-steps per SPH step"));
     }
+    let repulsion = solid_repulsion(s, lattice.as_ref(), solid_count, max_speed, dt, &mut warnings)?;
+    if let Some(r) = &repulsion {
+        modules.push(format!(
+            "fluid–solid repulsion: k = {:.3e} N/m, r0 = {:.3e} m, ω Δt = {:.3}",
+            r.stiffness, r.range, r.omega_dt
+        ));
+    }
 
     // End and output.
     match s.time.end {
@@ -710,9 +737,55 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
         dt,
         binding,
         dem_substeps,
+        repulsion,
         modules,
         warnings,
     })
+}
+
+/// The repulsion of `sph.solid_repulsion` (see [`Repulsion`]), refused when the outer step
+/// cannot integrate it stably; `None` when it is off or has nothing to act on (warned).
+fn solid_repulsion(
+    s: &Scene,
+    lattice: Option<&Lattice>,
+    solid_count: usize,
+    max_speed: f64,
+    dt: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Repulsion>, SceneError> {
+    if !s.sph.solid_repulsion {
+        return Ok(None);
+    }
+    let (Some(f), Some(lat), Some(so)) = (&s.fluid, lattice, &s.solids) else {
+        warnings.push(
+            "sph.solid_repulsion is on, but the scene has no fluid or no solids: it has no effect".into(),
+        );
+        return Ok(None);
+    };
+    if solid_count == 0 || max_speed <= 0.0 {
+        warnings.push("sph.solid_repulsion is on, but the scene has no primaries or no flow (k ∝ U_max² = 0): it has no effect".into());
+        return Ok(None);
+    }
+    let radius = 0.5 * so.diameter;
+    let m_fluid = f.density * lat.cell_volume();
+    let m_solid = so.density * 4.0 / 3.0 * PI * radius.powi(3);
+    let stiffness = m_fluid * max_speed * max_speed / (radius * radius);
+    let range = radius;
+    let omega_dt = (stiffness * (1.0 / m_fluid + 1.0 / m_solid)).sqrt() * dt;
+    if omega_dt > REPULSION_OMEGA_DT_MAX {
+        return Err(SceneError::invalid(
+            "sph.solid_repulsion",
+            format!("true (ω Δt = {omega_dt:.3})"),
+            format!(
+                "the repulsion (k = m_f U_max²/R² = {stiffness:.3e} N/m over r0 = R = {range:.3e} m) needs ω Δt ≤ {REPULSION_OMEGA_DT_MAX} at the outer step Δt = {dt:.3e} s; raise sph.sound_speed (a shorter step) or set it to false"
+            ),
+        ));
+    }
+    Ok(Some(Repulsion {
+        stiffness,
+        range,
+        omega_dt,
+    }))
 }
 
 /// Picks the outer step and the DEM sub-steps from the bounds (spec §6): the SPH bounds set

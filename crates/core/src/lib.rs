@@ -30,7 +30,7 @@ pub mod scene;
 pub mod sim_box;
 
 pub use builder::build_particles;
-pub use derived::{Counts, Derived, Lattice, StepBounds};
+pub use derived::{Counts, Derived, Lattice, Repulsion, StepBounds, REPULSION_OMEGA_DT_MAX};
 pub use error::SceneError;
 pub use particles::{Particle, ParticleId, ParticleKind, ParticleStore};
 pub use rng::PortableRng;

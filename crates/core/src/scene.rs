@@ -358,7 +358,8 @@ pub struct Sph {
     /// Normalise the Morris viscous term by its discrete second moment, so that the effective
     /// viscosity equals μ/ρ on the lattice (the plain form gives 0.93 μ/ρ at h/Δx = 2.34).
     pub viscosity_correction: bool,
-    /// Optional short-range fluid–solid repulsion for fast flows (spec §5).
+    /// Optional short-range fluid–solid repulsion for fast flows (spec §5): a linear spring
+    /// that keeps fluid particle centres out of the primaries (see `Derived::repulsion`).
     pub solid_repulsion: bool,
     /// δ of the Molteni–Colagrossi density diffusion in the continuity equation (0 = off, the
     /// plain continuity of spec §3, the default):

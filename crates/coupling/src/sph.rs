@@ -20,7 +20,8 @@ use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{NeighbourError, PairList};
 use floc_sph::{
     compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
-    viscous_moment, Kernel, Lucy, SphInput, SphPairs, SphParams, SphScratch, WendlandC2, PARALLEL_MIN,
+    viscous_moment, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams, SphScratch, WendlandC2,
+    PARALLEL_MIN,
 };
 use rayon::prelude::*;
 
@@ -93,6 +94,10 @@ impl SphModule {
                 viscosity,
                 beta,
                 density_diffusion: scene.sph.density_diffusion,
+                repulsion: derived.repulsion.map(|r| SolidRepulsion {
+                    stiffness: r.stiffness,
+                    range: r.range,
+                }),
             },
             pairs: PairList::new(0.2 * h),
             sph_pairs: SphPairs::default(),

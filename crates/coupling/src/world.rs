@@ -19,9 +19,6 @@ pub enum WorldError {
     /// A checkpoint that cannot be resumed.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
-    /// The scene needs a module this build does not have yet.
-    #[error("{0}")]
-    Unsupported(String),
 }
 
 /// Why a step failed. Each names the step, the particle (stable id) and the quantity.
@@ -158,12 +155,6 @@ impl World {
     /// Validates the scene, builds its particles and the modules it needs.
     pub fn new(scene: &Scene) -> Result<World, WorldError> {
         let derived = scene.validate()?;
-        if scene.sph.solid_repulsion {
-            return Err(WorldError::Unsupported(
-                "sph.solid_repulsion: the fluid–solid repulsion is not implemented yet; set it to false"
-                    .into(),
-            ));
-        }
         let mut particles = build_particles(scene, &derived)?;
         let sph = match scene.fluid {
             Some(_) => Some(SphModule::new(scene, &derived, &mut particles)?),

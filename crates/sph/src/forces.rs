@@ -46,6 +46,40 @@ pub struct SphParams {
     pub beta: f64,
     /// Density diffusion δ (Molteni & Colagrossi 2009; 0 = off), fluid–fluid pairs only.
     pub density_diffusion: f64,
+    /// Short-range fluid–solid repulsion (off = `None`).
+    pub repulsion: Option<SolidRepulsion>,
+}
+
+/// A short-range repulsion between a fluid particle f and a solid s: a linear spring that
+/// keeps fluid particle centres out of the solid's sphere,
+///
+/// ```text
+/// F_f = k (r0 − r) r_fs / r   for 0 < r < r0, else 0;   F_s = −F_f
+/// ```
+///
+/// with r_fs = x_f − x_s, r0 (m) the solid's radius and k (N/m) its stiffness. Central, so it
+/// exerts no torque; the pair forces are equal and opposite, so momentum stays conserved.
+/// Linear on purpose: a Lennard-Jones-like law (Monaghan 1994) stiffens without bound as a
+/// fluid particle closes in, and the primaries, lighter than a fluid particle, cannot
+/// integrate that at the SPH step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolidRepulsion {
+    /// Stiffness k, N/m.
+    pub stiffness: f64,
+    /// Range r0, m.
+    pub range: f64,
+}
+
+impl SolidRepulsion {
+    /// The force on a fluid particle at `d` = x_f − x_s (m) from a solid, `r2` = |d|² (m²), N.
+    #[inline(always)]
+    pub fn force(&self, d: DVec3, r2: f64) -> DVec3 {
+        if r2 >= self.range * self.range || r2 <= 0.0 {
+            return DVec3::ZERO;
+        }
+        let r = r2.sqrt();
+        d * (self.stiffness * (self.range - r) / r)
+    }
 }
 
 /// Read-only particle data the sums need (slices of the particle store).
@@ -494,6 +528,10 @@ fn accumulate_rows<K: Kernel>(
                             c.abs() * radius[j] * r * (2.0 / 3.0),
                         );
                     }
+                    // Central: added after the torque, which it does not change.
+                    if let Some(rep) = &params.repulsion {
+                        f += rep.force(t.d, t.r2);
+                    }
                 }
                 fi += f;
                 sums.add(j, -f, mi * v_dot_grad, 0.0);
@@ -731,6 +769,22 @@ mod tests {
     }
 
     #[test]
+    fn the_repulsion_is_a_linear_spring_inside_its_range() {
+        let rep = SolidRepulsion {
+            stiffness: 2.0,
+            range: 3.0,
+        };
+        let d = DVec3::new(1.0, 2.0, 2.0); // r = 3: at the range
+        assert_eq!(rep.force(d, d.length_squared()), DVec3::ZERO);
+        let d = DVec3::new(0.0, 0.0, 4.0);
+        assert_eq!(rep.force(d, 16.0), DVec3::ZERO);
+        assert_eq!(rep.force(DVec3::ZERO, 0.0), DVec3::ZERO);
+        let d = DVec3::new(0.6, 0.0, 0.8); // r = 1: k (r0 − r) = 4 N away from the solid
+        let f = rep.force(d, 1.0);
+        assert!((f - d * 4.0).length() < 1e-15, "{f}");
+    }
+
+    #[test]
     fn chunks_of_one_parity_write_disjoint_particles() {
         let (b, kind, x, _, _) = lattice();
         let h = 2.3;
@@ -767,6 +821,7 @@ mod tests {
         let pairs = SphPairs::from_list(&list, &kind, &b);
         let m = vec![1000.0; x.len()];
         let params = SphParams {
+            repulsion: None,
             rest_density: 1000.0,
             sound_speed: 10.0,
             viscosity: 1e-3,

@@ -86,7 +86,7 @@ proptest! {
         let mut pairs = floc_neighbour::PairList::new(0.05);
         pairs.build(&b, &x, h, |_, _| h).unwrap();
         let pairs = SphPairs::from_list(&pairs, &kind, &b);
-        let params = SphParams { rest_density: 1000.0, sound_speed: 10.0, viscosity: 1e-3, beta: 0.5, density_diffusion: 0.1 };
+        let params = SphParams { rest_density: 1000.0, sound_speed: 10.0, viscosity: 1e-3, beta: 0.5, density_diffusion: 0.1, repulsion: None };
         let run = |v: &[DVec3]| {
             let input = SphInput { sim_box: &b, kind: &kind, position: &x, velocity: v, viscous_velocity: v, viscous_moment: None, solid_spin: None, mass: &m, density: &rho };
             let mut f = vec![DVec3::ZERO; x.len()];
