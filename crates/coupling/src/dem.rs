@@ -674,9 +674,6 @@ impl ContactRows<'_> {
         let mut k = 0;
         for r in range {
             let (a, js) = pairs.row(r);
-            if js.is_empty() {
-                continue;
-            }
             let ba = body(a);
             for &j in js {
                 let state = &mut slots[k];
