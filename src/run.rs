@@ -401,6 +401,7 @@ fn drive(
         "dt_s": dt,
         "dt_binding": d.binding,
         "dem_substeps": d.dem_substeps,
+        "dem_coasted_fraction": world.dem.as_ref().map(|dem| dem.coasted_fraction()),
         "solid_volume_fraction": d.solid_volume_fraction,
         "n_mean": n_mean,
         "n_star": n_star,

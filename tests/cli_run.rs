@@ -58,6 +58,7 @@ fn dem_pair_run_writes_the_contract_outputs() {
         "mach",
         "dt_s",
         "dem_substeps",
+        "dem_coasted_fraction",
         "n_mean",
         "n_star",
         "rg_star",

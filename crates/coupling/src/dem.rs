@@ -88,6 +88,8 @@ pub struct DemModule {
     pub coasted: u64,
     /// See `coasted`.
     pub catch_ups: u64,
+    /// Outer steps taken since the module was made.
+    pub outer_steps: u64,
     /// The store range of the primaries when they are contiguous in it (as the builder lays
     /// them out): the sub-step loops then run on slices, in parallel for many primaries.
     contiguous: Option<std::ops::Range<usize>>,
@@ -215,6 +217,7 @@ impl DemModule {
             coast: true,
             coasted: 0,
             catch_ups: 0,
+            outer_steps: 0,
             contiguous: None,
             rotation: scene.dem.rotation,
             substep: derived.dt / substeps as f64,
@@ -576,6 +579,7 @@ impl DemModule {
         let h = self.substep;
         self.choose_coasting(b, p);
         self.coasted += self.coasting.len() as u64;
+        self.outer_steps += 1;
         for s in 0..self.substeps {
             self.substep_once(b, p, h, s)?;
         }
@@ -583,6 +587,16 @@ impl DemModule {
         self.coast(b, p, t);
         self.coasting.clear();
         Ok(())
+    }
+
+    /// The share of primary-steps that coasted since the module was made (0 before a step).
+    pub fn coasted_fraction(&self) -> f64 {
+        let all = self.outer_steps * self.solids.len() as u64;
+        if all == 0 {
+            0.0
+        } else {
+            self.coasted as f64 / all as f64
+        }
     }
 
     /// Solid–solid contacts as pairs of indices into `solids` (JKR contacts in tension included).
