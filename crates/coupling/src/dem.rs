@@ -512,9 +512,10 @@ impl DemModule {
         }
     }
 
-    /// Kicks every primary with its contact force and torque over `kick` (s), then, with
-    /// `drift` = Some(h), moves it by v h (adding that to `step_displacement`). On slices of
-    /// the store, in parallel, for many contiguous primaries; the same arithmetic either way.
+    /// Kicks every stepped primary with its contact force and torque over `kick` (s), then,
+    /// with `drift` = Some(h), moves it by v h (adding that to `step_displacement`). On slices
+    /// of the store, in parallel, when many contiguous primaries are all stepped; the same
+    /// arithmetic either way.
     fn move_primaries(&mut self, b: &SimBox, p: &mut ParticleStore, kick: f64, drift: Option<f64>) {
         use rayon::prelude::*;
         let (force, torque, inertia, rotation) = (&self.force, &self.torque, &self.inertia, self.rotation);
@@ -530,20 +531,7 @@ impl DemModule {
             }
         };
         match self.contiguous.clone() {
-            _ if self.stepped.len() < self.solids.len() => {
-                for &k in &self.stepped {
-                    let (k, i) = (k as usize, self.solids[k as usize]);
-                    one(
-                        k,
-                        p.mass[i],
-                        &mut p.velocity[i],
-                        &mut p.angular_velocity[i],
-                        &mut p.position[i],
-                        &mut self.step_displacement[k],
-                    );
-                }
-            }
-            Some(range) if self.solids.len() >= PARALLEL_MIN => {
+            Some(range) if self.stepped.len() == self.solids.len() && self.solids.len() >= PARALLEL_MIN => {
                 let m = &p.mass[range.clone()];
                 p.velocity[range.clone()]
                     .par_iter_mut()
@@ -555,7 +543,8 @@ impl DemModule {
                     .for_each(|(k, (((v, w), x), d))| one(k, m[k], v, w, x, d));
             }
             _ => {
-                for (k, &i) in self.solids.iter().enumerate() {
+                for &k in &self.stepped {
+                    let (k, i) = (k as usize, self.solids[k as usize]);
                     one(
                         k,
                         p.mass[i],

@@ -784,13 +784,18 @@ mod tests {
         assert!((f - d * 4.0).length() < 1e-15, "{f}");
     }
 
+    /// The lattice's SPH pairs for the support 2.3 (skin 0.2 of it).
+    fn lattice_pairs(b: &SimBox, kind: &[ParticleKind], x: &[DVec3]) -> SphPairs {
+        let h = 2.3;
+        let mut list = PairList::new(0.2 * h);
+        list.build(b, x, h, |_, _| h).unwrap();
+        SphPairs::from_list(&list, kind, b)
+    }
+
     #[test]
     fn chunks_of_one_parity_write_disjoint_particles() {
         let (b, kind, x, _, _) = lattice();
-        let h = 2.3;
-        let mut list = PairList::new(0.2 * h);
-        list.build(&b, &x, h, |_, _| h).unwrap();
-        let pairs = SphPairs::from_list(&list, &kind, &b);
+        let pairs = lattice_pairs(&b, &kind, &x);
         let (chunks, parallel) = row_chunks(&pairs);
         assert!(parallel && chunks.len() == 4, "{} chunks", chunks.len());
         for parity in 0..2 {
@@ -816,9 +821,7 @@ mod tests {
     fn chunked_sums_equal_one_chunk_to_round_off() {
         let (b, kind, x, v, rho) = lattice();
         let h = 2.3;
-        let mut list = PairList::new(0.2 * h);
-        list.build(&b, &x, h, |_, _| h).unwrap();
-        let pairs = SphPairs::from_list(&list, &kind, &b);
+        let pairs = lattice_pairs(&b, &kind, &x);
         let m = vec![1000.0; x.len()];
         let params = SphParams {
             repulsion: None,
