@@ -177,13 +177,24 @@ fn floc_binary() -> Result<PathBuf> {
 
 /// `cargo xtask bench`: wall time per 1 000 steps and particle-steps per second (every
 /// particle, walls included, as LAMMPS counts) of the reference cell and larger cells, on one
-/// and two threads. Prints a Markdown table and writes it to docs/bench.md.
+/// and two threads. Each case runs `--repeat` times (3 by default), one and two threads in
+/// turn, and the fastest run is reported with the slowest beside it: on a shared machine
+/// the fastest is the one least disturbed. Prints a Markdown table and writes it to
+/// docs/bench.md.
 fn bench(args: &[String]) -> Result<()> {
-    let steps: u64 = match args {
-        [flag, n] if flag == "--steps" => n.parse().context("--steps takes a number")?,
-        [] => 1000,
-        _ => bail!("usage: cargo xtask bench [--steps N]"),
-    };
+    let (mut steps, mut repeat) = (1000u64, 3usize);
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        let value = it.next();
+        match (flag.as_str(), value) {
+            ("--steps", Some(n)) => steps = n.parse().context("--steps takes a number")?,
+            ("--repeat", Some(n)) => repeat = n.parse().context("--repeat takes a number")?,
+            _ => bail!("usage: cargo xtask bench [--steps N] [--repeat N]"),
+        }
+    }
+    if steps == 0 || repeat == 0 {
+        bail!("--steps and --repeat must be at least 1");
+    }
     let floc = floc_binary()?;
     let out = std::env::temp_dir().join(format!("floc-bench-{}", std::process::id()));
     let cases: Vec<(&str, Vec<String>)> = vec![
@@ -203,35 +214,50 @@ fn bench(args: &[String]) -> Result<()> {
         ),
     ];
     let mut table = String::from(
-        "| case | particles | threads | DEM sub-steps | wall s / 1000 steps | particle-steps/s |\n|---|---|---|---|---|---|\n",
+        "| case | particles | threads | DEM sub-steps | wall s / 1000 steps (fastest of the runs) | slowest run | particle-steps/s (fastest) |\n|---|---|---|---|---|---|---|\n",
     );
+    let run_once = |name: &str, extra: &[String], threads: usize| -> Result<(f64, serde_json::Value)> {
+        let dir = out.join(format!("{}-{threads}", name.len()));
+        let t0 = Instant::now();
+        let status = Command::new(&floc)
+            .arg("run")
+            .arg("--out")
+            .arg(&dir)
+            .args([
+                "--threads",
+                &threads.to_string(),
+                "--set",
+                &format!("time.end=Steps({steps})"),
+            ])
+            .args(extra)
+            .status()?;
+        if !status.success() {
+            bail!("benchmark case `{name}` failed");
+        }
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+        let wall = s["wall_time_s"].as_f64().unwrap_or(t0.elapsed().as_secs_f64());
+        Ok((wall, s))
+    };
     for (name, extra) in &cases {
-        for threads in [1, 2] {
-            let dir = out.join(format!("{}-{threads}", name.len()));
-            let t0 = Instant::now();
-            let status = Command::new(&floc)
-                .arg("run")
-                .arg("--out")
-                .arg(&dir)
-                .args([
-                    "--threads",
-                    &threads.to_string(),
-                    "--set",
-                    &format!("time.end=Steps({steps})"),
-                ])
-                .args(extra)
-                .status()?;
-            if !status.success() {
-                bail!("benchmark case `{name}` failed");
+        let mut runs: [Vec<(f64, serde_json::Value)>; 2] = [Vec::new(), Vec::new()];
+        for _ in 0..repeat {
+            for (k, threads) in [1, 2].into_iter().enumerate() {
+                runs[k].push(run_once(name, extra, threads)?);
             }
-            let s: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
-            let wall = s["wall_time_s"].as_f64().unwrap_or(t0.elapsed().as_secs_f64());
+        }
+        for (k, threads) in [1, 2].into_iter().enumerate() {
+            let fastest = runs[k]
+                .iter()
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .expect("at least one run");
+            let slowest = runs[k].iter().map(|r| r.0).fold(0.0, f64::max);
+            let s = &fastest.1;
             let row = format!(
-                "| {name} | {} | {threads} | {} | {:.3} | {:.3e} |\n",
+                "| {name} | {} | {threads} | {} | {:.3} | {:.3} | {:.3e} |\n",
                 s["particles"]["total"],
                 s["dem_substeps"],
-                wall * 1000.0 / steps as f64,
+                fastest.0 * 1000.0 / steps as f64,
+                slowest * 1000.0 / steps as f64,
                 s["particle_steps_per_s"].as_f64().unwrap_or(0.0)
             );
             eprint!("{row}");
@@ -239,7 +265,7 @@ fn bench(args: &[String]) -> Result<()> {
         }
     }
     let doc = format!(
-        "# floc benchmark\n\nWritten by `cargo xtask bench` ({steps} steps per case) on {}.\n\
+        "# floc benchmark\n\nWritten by `cargo xtask bench` ({steps} steps per case, {repeat} runs each, one and two threads in turn) on {}.\n\
          LAMMPS 2025 (SPH + GRANULAR, serial) runs the reference cell at about 1.7e6 particle-steps/s on this kind of machine.\n\n{table}",
         verify::machine()
     );
