@@ -646,7 +646,15 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
     if dem_substeps > 1 {
         modules.push(format!("dem sub-cycling: {dem_substeps} sub-steps per SPH step"));
     }
-    let repulsion = solid_repulsion(s, lattice.as_ref(), solid_count, max_speed, dt, &mut warnings)?;
+    let repulsion = solid_repulsion(
+        s,
+        lattice.as_ref(),
+        support,
+        solid_count,
+        max_speed,
+        dt,
+        &mut warnings,
+    )?;
     if let Some(r) = &repulsion {
         modules.push(format!(
             "fluid–solid repulsion: k = {:.3e} N/m, r0 = {:.3e} m, ω Δt = {:.3}",
@@ -748,6 +756,7 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
 fn solid_repulsion(
     s: &Scene,
     lattice: Option<&Lattice>,
+    support: Option<f64>,
     solid_count: usize,
     max_speed: f64,
     dt: f64,
@@ -767,6 +776,16 @@ fn solid_repulsion(
         return Ok(None);
     }
     let radius = 0.5 * so.diameter;
+    // The pair sums see fluid–solid pairs within the kernel support only.
+    if let Some(h) = support {
+        if radius >= h {
+            return Err(SceneError::invalid(
+                "sph.solid_repulsion",
+                format!("true (primary radius {radius:e} m)"),
+                format!("acts within the primary radius, which must be below the kernel support h = {h:e} m"),
+            ));
+        }
+    }
     let m_fluid = f.density * lat.cell_volume();
     let m_solid = so.density * 4.0 / 3.0 * PI * radius.powi(3);
     let stiffness = m_fluid * max_speed * max_speed / (radius * radius);

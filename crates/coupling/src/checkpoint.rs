@@ -30,6 +30,13 @@ pub struct DemState {
     pub history: Vec<(PairKey, ContactState)>,
     /// Primary positions at the last pair-list build.
     pub pair_reference: Vec<DVec3>,
+    /// Primary-steps coasted and outer steps taken so far (see `DemModule::coasted`); 0 in
+    /// checkpoints written before they were kept.
+    #[serde(default)]
+    pub coasted: u64,
+    /// See `coasted`.
+    #[serde(default)]
+    pub outer_steps: u64,
 }
 
 /// SPH state beyond the particles.
@@ -89,6 +96,8 @@ impl World {
                 spin_at_evaluation: d.spin_at_evaluation.clone(),
                 history: d.history.sorted(),
                 pair_reference: d.pairs.reference_positions().to_vec(),
+                coasted: d.coasted,
+                outer_steps: d.outer_steps,
             }),
             sph: self.sph.as_ref().map(|s| SphState {
                 force: s.force.clone(),
@@ -147,6 +156,8 @@ impl World {
                 dem.wall_force = s.wall_force;
                 dem.spin_at_evaluation = s.spin_at_evaluation;
                 dem.history = ContactHistory::from_sorted(&s.history);
+                dem.coasted = s.coasted;
+                dem.outer_steps = s.outer_steps;
                 let cutoff = dem.cutoff;
                 dem.pairs.build(&b, &s.pair_reference, cutoff, |_, _| cutoff)?;
             }

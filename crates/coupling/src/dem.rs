@@ -83,12 +83,12 @@ pub struct DemModule {
     /// Whether primaries may coast (see `choose_coasting`; on by default). Off, every primary
     /// takes every sub-step: the plain scheme, kept to check the other against.
     pub coast: bool,
-    /// Diagnostics since the module was made: primary-steps coasted, and steps in which a
-    /// rebuild brought the coasting primaries back to the sub-steps.
+    /// Primary-steps coasted since the run began (kept in checkpoints), and steps in which a
+    /// rebuild brought the coasting primaries back to the sub-steps (since the module was made).
     pub coasted: u64,
     /// See `coasted`.
     pub catch_ups: u64,
-    /// Outer steps taken since the module was made.
+    /// Outer steps taken by the DEM since the run began (kept in checkpoints).
     pub outer_steps: u64,
     /// The store range of the primaries when they are contiguous in it (as the builder lays
     /// them out): the sub-step loops then run on slices, in parallel for many primaries.
@@ -578,7 +578,7 @@ impl DemModule {
         Ok(())
     }
 
-    /// The share of primary-steps that coasted since the module was made (0 before a step).
+    /// The share of primary-steps that coasted since the run began (0 before a step).
     pub fn coasted_fraction(&self) -> f64 {
         let all = self.outer_steps * self.solids.len() as u64;
         if all == 0 {

@@ -92,6 +92,21 @@ fn an_unstable_repulsion_is_refused_naming_the_key_and_the_bound() {
         e.contains("sph.solid_repulsion") && e.contains("ω Δt") && e.contains("≤ 1"),
         "{e}"
     );
+    // The pair sums see fluid–solid pairs within the support only: a primary wider than it
+    // would get a truncated spring.
+    let wide = Scene::embedded_default()
+        .with_override("sph.solid_repulsion=true")
+        .unwrap()
+        .with_override("domain.size=(2.0e-4, 2.0e-4, 2.0e-4)")
+        .unwrap()
+        .with_override("solids.diameter=6.0e-5")
+        .unwrap()
+        .with_override("solids.amount=Count(3)")
+        .unwrap();
+    match World::new(&wide) {
+        Err(e) => assert!(e.to_string().contains("below the kernel support"), "{e}"),
+        Ok(_) => panic!("a primary wider than the support was accepted"),
+    }
     // c0 = 10 U = 7.5 m/s shortens the step enough.
     let ok = scene.with_override("sph.sound_speed=MachFactor(10.0)").unwrap();
     assert!(World::new(&ok).is_ok());
