@@ -28,6 +28,6 @@ mod sph;
 mod world;
 
 pub use checkpoint::{DemState, SphState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
-pub use dem::{DemModule, DemSample};
+pub use dem::{DemModule, DemSample, PARALLEL_MIN as DEM_PARALLEL_MIN};
 pub use sph::SphModule;
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

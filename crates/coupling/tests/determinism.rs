@@ -1,6 +1,6 @@
 //! Same scene → the same run, bit for bit, on one thread and on two: a cell large enough that
 //! every parallel path is taken (SPH sums and boundary gathers from 4 096 particles, the
-//! slab-parallel pair-list build, the chunked DEM contact loop from 1 024 primaries).
+//! pair-list build in pieces, the chunked DEM contact loop from 1 024 listed pairs).
 
 use floc_core::Scene;
 use floc_coupling::World;
@@ -24,11 +24,16 @@ fn a_large_coupled_cell_is_the_same_on_one_and_two_threads() {
     let scene = Scene::embedded_default()
         .with_override("domain.size=(3.0e-4, 2.0e-4, 3.0e-4)")
         .unwrap()
-        .with_override("solids.amount=Count(2512)")
+        .with_override("solids.amount=Count(7000)")
         .unwrap();
     let (one, two) = (run(1, &scene, 80), run(2, &scene, 80));
     let p = &one.particles;
-    assert!(p.len() > 20_000 && one.dem.as_ref().unwrap().solids.len() >= 1024);
+    let dem = one.dem.as_ref().unwrap();
+    assert!(
+        p.len() > 20_000 && dem.pairs.len() >= floc_coupling::DEM_PARALLEL_MIN,
+        "{} listed DEM pairs",
+        dem.pairs.len()
+    );
     assert!(
         one.sph.as_ref().unwrap().pairs.builds() >= 2,
         "the run must rebuild its pair list"
