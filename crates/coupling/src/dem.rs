@@ -72,9 +72,10 @@ pub struct DemModule {
     /// rebuilt: within their wall reach plus the skin of a wall when the list was last
     /// built. Every other primary's wall slots are empty.
     near_wall: Vec<u32>,
-    /// Whether each primary has a neighbour in the pair list.
-    listed: Vec<bool>,
-    /// [`PairList::builds`] when `near_wall` and `listed` were found (0 = never).
+    /// Whether each primary may touch something before the next rebuild: it has a neighbour
+    /// in the pair list or is in `near_wall`.
+    may_touch: Vec<bool>,
+    /// [`PairList::builds`] when `near_wall` and `may_touch` were found (0 = never).
     near_wall_build: u64,
     /// The primaries that coast through the current outer step (see
     /// [`DemModule::substeps_of_step`]), and the others, which are sub-stepped.
@@ -210,7 +211,7 @@ impl DemModule {
             wall_reach,
             contributions: Vec::new(),
             near_wall: Vec::new(),
-            listed: Vec::new(),
+            may_touch: Vec::new(),
             near_wall_build: 0,
             coasting: Vec::new(),
             stepped: Vec::new(),
@@ -364,8 +365,8 @@ impl DemModule {
     }
 
     /// Brings what follows the pair list up to its last build: the contact histories (slots
-    /// re-keyed to the new pairs), the primaries near a wall and those with a listed
-    /// neighbour. Does nothing if they already follow it.
+    /// re-keyed to the new pairs), the primaries near a wall and those that may touch
+    /// something. Does nothing if they already follow it.
     fn sync_to_list(&mut self, p: &ParticleStore) {
         let DemModule {
             solids,
@@ -374,7 +375,7 @@ impl DemModule {
             pairs,
             wall_reach,
             near_wall,
-            listed,
+            may_touch,
             near_wall_build,
             ..
         } = self;
@@ -414,11 +415,14 @@ impl DemModule {
                 }
             }
         }
-        listed.clear();
-        listed.resize(solids.len(), false);
+        may_touch.clear();
+        may_touch.resize(solids.len(), false);
+        for &k in near_wall.iter() {
+            may_touch[k as usize] = true;
+        }
         for (a, j) in pairs.pairs() {
-            listed[a] = true;
-            listed[j] = true;
+            may_touch[a] = true;
+            may_touch[j] = true;
         }
         *near_wall_build = pairs.builds();
     }
@@ -462,12 +466,10 @@ impl DemModule {
     /// Whether a stepped primary has moved more than half the skin since the pair list was
     /// built (the test of [`PairList::needs_rebuild`]).
     fn stepped_need_rebuild(&self, b: &SimBox, p: &ParticleStore) -> bool {
-        let x0 = self.pairs.reference_positions();
-        let limit = 0.25 * self.pairs.skin().powi(2);
         self.stepped.iter().any(|&k| {
             let k = k as usize;
-            let moved = b.min_image(p.position[self.solids[k]] - x0[k]).length_squared();
-            moved > limit || moved.is_nan()
+            self.pairs
+                .moved_beyond_half_skin(b, k, p.position[self.solids[k]])
         })
     }
 
@@ -492,10 +494,6 @@ impl DemModule {
         self.sync_to_list(p);
         self.coasting.clear();
         self.stepped.clear();
-        let mut near = vec![false; n];
-        for &k in &self.near_wall {
-            near[k as usize] = true;
-        }
         let x0 = self.pairs.reference_positions();
         let limit = 0.45f64.powi(2) * self.pairs.skin().powi(2);
         let t = self.substeps as f64 * self.substep;
@@ -504,7 +502,7 @@ impl DemModule {
             let end = b
                 .min_image(p.position[i] + p.velocity[i] * t - x0[k])
                 .length_squared();
-            if self.coast && !self.listed[k] && !near[k] && end <= limit {
+            if self.coast && !self.may_touch[k] && end <= limit {
                 self.coasting.push(k as u32);
             } else {
                 self.stepped.push(k as u32);

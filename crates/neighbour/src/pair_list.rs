@@ -343,24 +343,32 @@ impl PairList {
         if positions.len() != self.reference.len() || self.builds == 0 {
             return true;
         }
-        let limit = 0.25 * self.skin * self.skin;
-        let moved_far = |(&x, &x0): (&DVec3, &DVec3)| {
-            let raw = (x - x0).length_squared();
-            // The minimum image is never longer than the raw difference: only a particle that
-            // seems to have moved far (or crossed a periodic face) needs the folding.
-            if raw <= limit {
-                return false;
-            }
-            let moved = sim_box.min_image(x - x0).length_squared();
-            // A NaN displacement also forces a rebuild, whose checks then report it.
-            moved > limit || moved.is_nan()
-        };
+        let moved_far = |(i, &x): (usize, &DVec3)| self.moved_beyond_half_skin(sim_box, i, x);
         if positions.len() >= PARALLEL_MIN {
             use rayon::prelude::*;
-            positions.par_iter().zip(&self.reference).any(moved_far)
+            positions.par_iter().enumerate().any(moved_far)
         } else {
-            positions.iter().zip(&self.reference).any(moved_far)
+            positions.iter().enumerate().any(moved_far)
         }
+    }
+
+    /// Whether particle `i`, now at `x`, has moved more than half the skin (minimum image)
+    /// from where the list was last built: the test [`needs_rebuild`](Self::needs_rebuild)
+    /// applies to every particle, for callers that track only some of them. NaN counts as
+    /// moved.
+    #[inline]
+    pub fn moved_beyond_half_skin(&self, sim_box: &SimBox, i: usize, x: DVec3) -> bool {
+        let limit = 0.25 * self.skin * self.skin;
+        let x0 = self.reference[i];
+        let raw = (x - x0).length_squared();
+        // The minimum image is never longer than the raw difference: only a particle that
+        // seems to have moved far (or crossed a periodic face) needs the folding.
+        if raw <= limit {
+            return false;
+        }
+        let moved = sim_box.min_image(x - x0).length_squared();
+        // A NaN displacement also forces a rebuild, whose checks then report it.
+        moved > limit || moved.is_nan()
     }
 
     /// Rebuilds if [`needs_rebuild`](Self::needs_rebuild); returns whether it did.
