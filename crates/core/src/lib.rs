@@ -35,7 +35,7 @@ pub use error::SceneError;
 pub use particles::{Particle, ParticleId, ParticleKind, ParticleStore};
 pub use rng::PortableRng;
 pub use scene::Scene;
-pub use sim_box::SimBox;
+pub use sim_box::{SimBox, WrappedFold};
 
 /// Re-export of the vector type used at every interface.
 pub use glam::DVec3;

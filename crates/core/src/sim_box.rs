@@ -77,36 +77,26 @@ impl SimBox {
     /// [`min_image`](Self::min_image) of the separation of two wrapped positions (each in
     /// `[lo, hi)` along the periodic axes, so |d| < L), without a branch on the data: pair
     /// loops over small periodic boxes meet both signs of fold at random, and a mispredicted
-    /// branch per pair costs more than the arithmetic.
+    /// branch per pair costs more than the arithmetic. Loops should take
+    /// [`wrapped_fold`](Self::wrapped_fold) once and apply it per pair.
     #[inline(always)]
     pub fn min_image_wrapped(&self, d: DVec3) -> DVec3 {
-        #[inline(always)]
-        fn fold_once(x: f64, l: f64) -> f64 {
-            let half = 0.5 * l;
-            x - l * f64::from((x > half) as i32 - (x < -half) as i32)
-        }
         debug_assert!(
             (0..3).all(|a| !self.periodic[a] || d[a].abs() < (self.hi - self.lo)[a]),
             "min_image_wrapped of {d:?}: positions not wrapped"
         );
-        let l = self.hi - self.lo;
-        DVec3::new(
-            if self.periodic[0] {
-                fold_once(d.x, l.x)
-            } else {
-                d.x
-            },
-            if self.periodic[1] {
-                fold_once(d.y, l.y)
-            } else {
-                d.y
-            },
-            if self.periodic[2] {
-                fold_once(d.z, l.z)
-            } else {
-                d.z
-            },
-        )
+        self.wrapped_fold().apply(d)
+    }
+
+    /// The fold of [`min_image_wrapped`](Self::min_image_wrapped) as plain numbers, for a pair
+    /// loop to hold in registers (a loop that also writes through a pointer would otherwise
+    /// reload the box every pair).
+    #[inline(always)]
+    pub fn wrapped_fold(&self) -> WrappedFold {
+        WrappedFold {
+            length: self.hi - self.lo,
+            periodic: self.periodic,
+        }
     }
 
     /// Minimum-image vector from particle position `xi` to `xj`.
@@ -198,5 +188,32 @@ mod tests {
         let b = SimBox::new(DVec3::ZERO, DVec3::splat(2.0), [true; 3]);
         assert_eq!(b.wrap(DVec3::splat(2.0)), DVec3::ZERO);
         assert_eq!(b.wrap(DVec3::splat(-1e-300)).x, 0.0);
+    }
+}
+
+/// The minimum image of separations of wrapped positions (see [`SimBox::wrapped_fold`]):
+/// each periodic component shifted by one period L when beyond ±L/2, the others unchanged.
+#[derive(Clone, Copy, Debug)]
+pub struct WrappedFold {
+    /// The box lengths, m.
+    length: DVec3,
+    periodic: [bool; 3],
+}
+
+impl WrappedFold {
+    /// The folded separation, m.
+    #[inline(always)]
+    pub fn apply(&self, d: DVec3) -> DVec3 {
+        #[inline(always)]
+        fn fold_once(x: f64, l: f64) -> f64 {
+            let half = 0.5 * l;
+            x - l * f64::from((x > half) as i32 - (x < -half) as i32)
+        }
+        let (l, p) = (self.length, self.periodic);
+        DVec3::new(
+            if p[0] { fold_once(d.x, l.x) } else { d.x },
+            if p[1] { fold_once(d.y, l.y) } else { d.y },
+            if p[2] { fold_once(d.z, l.z) } else { d.z },
+        )
     }
 }

@@ -76,6 +76,7 @@ fn scan_slab(
     };
     let mut around = Vec::new();
     let mut len = 0;
+    let fold = sim_box.wrapped_fold();
     for yz in rows {
         let (cy, cz) = (yz % dims[1], yz / dims[1]);
         for cx in 0..dims[0] {
@@ -117,7 +118,7 @@ fn scan_slab(
                         let j = cells.sorted[k2] as usize;
                         let mut d = sorted_positions[k2] + shift - xi;
                         if narrow {
-                            d = sim_box.min_image_wrapped(d);
+                            d = fold.apply(d);
                         }
                         let rc = cutoff(i, j) + skin;
                         out.neighbours[len] = j as u32;

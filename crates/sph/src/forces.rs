@@ -369,10 +369,11 @@ fn gather_near(b: &SimBox, h2: f64, x: &[DVec3], xi: DVec3, js: &[u32], near: &m
     if near.len() < js.len() + 1 {
         near.resize(js.len() + 1, Near::default());
     }
+    let fold = b.wrapped_fold();
     let mut k = 0;
     for &j in js {
         let j = j as usize;
-        let d = b.min_image_wrapped(xi - x[j]);
+        let d = fold.apply(xi - x[j]);
         let r2 = d.length_squared();
         near[k] = Near { j, d, r2 };
         k += (r2 < h2) as usize;
