@@ -135,49 +135,75 @@ impl<'a> SphInput<'a> {
     }
 }
 
-/// Per-particle factors of the pair terms, computed once per evaluation: p/ρ², volume m/ρ,
-/// 1/ρ, and the local sound speed (only with artificial viscosity).
+/// What the pair loops read of a particle, computed once per evaluation and packed in one
+/// cache line: a pair then touches two lines of its neighbour (this and its position)
+/// instead of one per array.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+struct Hot {
+    /// Velocity entering the sums, m/s.
+    velocity: DVec3,
+    /// Mass m, kg.
+    mass: f64,
+    /// p/ρ², Pa·m⁶/kg².
+    p_over_rho2: f64,
+    /// Volume m/ρ, m³.
+    volume: f64,
+    /// 1/ρ, m³/kg.
+    inv_rho: f64,
+    /// Morris normalisation M (see [`viscous_moment`]); 1 without it.
+    viscous_moment: f64,
+}
+
+/// Per-particle factors of the pair terms, computed once per evaluation: [`Hot`], and the
+/// local sound speed (only with artificial viscosity).
 #[derive(Clone, Debug, Default)]
 struct PerParticle {
-    p_over_rho2: Vec<f64>,
-    volume: Vec<f64>,
-    inv_rho: Vec<f64>,
+    hot: Vec<Hot>,
     sound: Vec<f64>,
 }
 
 impl PerParticle {
-    fn compute(&mut self, params: &SphParams, mass: &[f64], density: &[f64], parallel: bool) {
+    fn compute(&mut self, params: &SphParams, input: &SphInput, parallel: bool) {
         use rayon::prelude::*;
+        let (mass, density, velocity) = (input.mass, input.density, input.velocity);
         let n = mass.len();
-        self.p_over_rho2.resize(n, 0.0);
-        self.volume.resize(n, 0.0);
-        self.inv_rho.resize(n, 0.0);
+        self.hot.resize(n, Hot::default());
         self.sound.resize(if params.beta > 0.0 { n } else { 0 }, 0.0);
-        let one = |(i, ((pr, vol), inv)): (usize, ((&mut f64, &mut f64), &mut f64))| {
+        let one = |(i, h): (usize, &mut Hot)| {
             let rho = density[i];
             let p = tait_pressure(rho, params.rest_density, params.sound_speed);
-            *inv = 1.0 / rho;
-            *pr = p * *inv * *inv;
-            *vol = mass[i] * *inv;
+            let inv = 1.0 / rho;
+            *h = Hot {
+                velocity: velocity[i],
+                mass: mass[i],
+                p_over_rho2: p * inv * inv,
+                volume: mass[i] * inv,
+                inv_rho: inv,
+                viscous_moment: input.viscous_moment.map_or(1.0, |m| m[i]),
+            };
         };
-        let (pr, vol, inv) = (&mut self.p_over_rho2, &mut self.volume, &mut self.inv_rho);
         if parallel {
-            pr.par_iter_mut()
-                .zip(vol.par_iter_mut())
-                .zip(inv.par_iter_mut())
-                .enumerate()
-                .for_each(one);
+            self.hot.par_iter_mut().enumerate().for_each(one);
         } else {
-            pr.iter_mut()
-                .zip(vol.iter_mut())
-                .zip(inv.iter_mut())
-                .enumerate()
-                .for_each(one);
+            self.hot.iter_mut().enumerate().for_each(one);
         }
         for (c, &rho) in self.sound.iter_mut().zip(density) {
             *c = tait_sound_speed(rho, params.rest_density, params.sound_speed);
         }
     }
+}
+
+/// What the pair loops add into a particle, in one cache line.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+struct Acc {
+    /// Force, N.
+    force: DVec3,
+    /// Density rate, kg/(m³·s).
+    density_rate: f64,
+    /// Viscous moment M.
+    moment: f64,
 }
 
 /// Particle count from which [`compute_rates`] runs its rows in chunks on the rayon pool.
@@ -192,9 +218,7 @@ pub const PARALLEL_MIN: usize = 4096;
 /// index is bounds-checked.
 struct Sums {
     n: usize,
-    force: *mut DVec3,
-    density_rate: *mut f64,
-    moment: *mut f64,
+    acc: *mut Acc,
     /// Null without solid spin.
     torque: *mut DVec3,
     spin_stiffness: *mut f64,
@@ -208,11 +232,10 @@ impl Sums {
     fn add(&self, i: usize, f: DVec3, density_rate: f64, moment: f64) {
         assert!(i < self.n);
         // SAFETY: in bounds, and no other thread writes particle i (see `Sums`).
-        unsafe {
-            *self.force.add(i) += f;
-            *self.density_rate.add(i) += density_rate;
-            *self.moment.add(i) += moment;
-        }
+        let a = unsafe { &mut *self.acc.add(i) };
+        a.force += f;
+        a.density_rate += density_rate;
+        a.moment += moment;
     }
 
     #[inline(always)]
@@ -246,6 +269,7 @@ fn row_chunks(pairs: &SphPairs) -> (Vec<(usize, usize)>, bool) {
 #[derive(Clone, Debug, Default)]
 pub struct SphScratch {
     per: PerParticle,
+    acc: Vec<Acc>,
     near: Vec<Vec<Near>>,
     /// M of every particle at the positions of the last [`compute_rates`] call.
     pub moment: Vec<f64>,
@@ -284,27 +308,25 @@ pub fn compute_rates<K: Kernel>(
     use rayon::prelude::*;
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
-    scratch.per.compute(params, input.mass, input.density, parallel);
+    scratch.per.compute(params, input, parallel);
     let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
     let spin = input.solid_spin.is_some();
-    let (moment, torque, stiffness) = (
+    let (acc, moment, torque, stiffness) = (
+        &mut scratch.acc,
         &mut scratch.moment,
         &mut scratch.torque,
         &mut scratch.spin_stiffness,
     );
+    acc.resize(n, Acc::default());
     moment.resize(n, 0.0);
     torque.resize(n, DVec3::ZERO);
     stiffness.resize(n, 0.0);
-    fill(force, DVec3::ZERO, parallel);
-    fill(density_rate, 0.0, parallel);
-    fill(moment, 0.0, parallel);
+    fill(acc, Acc::default(), parallel);
     fill(torque, DVec3::ZERO, parallel);
     fill(stiffness, 0.0, parallel);
     let sums = Sums {
         n,
-        force: force.as_mut_ptr(),
-        density_rate: density_rate.as_mut_ptr(),
-        moment: moment.as_mut_ptr(),
+        acc: acc.as_mut_ptr(),
         torque: if spin {
             torque.as_mut_ptr()
         } else {
@@ -337,17 +359,30 @@ pub fn compute_rates<K: Kernel>(
     } else {
         chunks.iter().zip(scratch.near.iter_mut()).for_each(run);
     }
-    // Particles without a moment of their own (boundary particles, isolated fluid) get 1.
+    // Out of the packed sums. Particles without a moment of their own (boundary particles,
+    // isolated fluid) get 1.
     let kind = input.kind;
-    let unit = |(m, k): (&mut f64, &ParticleKind)| {
-        if *k != ParticleKind::Fluid || *m <= 0.0 {
-            *m = 1.0;
-        }
+    let unpack = |(((a, k), (f, d)), m): (((&Acc, &ParticleKind), (&mut DVec3, &mut f64)), &mut f64)| {
+        *f = a.force;
+        *d = a.density_rate;
+        *m = if *k != ParticleKind::Fluid || a.moment <= 0.0 {
+            1.0
+        } else {
+            a.moment
+        };
     };
     if parallel {
-        moment.par_iter_mut().zip(kind.par_iter()).for_each(unit);
+        acc.par_iter()
+            .zip(kind.par_iter())
+            .zip(force.par_iter_mut().zip(density_rate.par_iter_mut()))
+            .zip(moment.par_iter_mut())
+            .for_each(unpack);
     } else {
-        moment.iter_mut().zip(kind).for_each(unit);
+        acc.iter()
+            .zip(kind)
+            .zip(force.iter_mut().zip(density_rate.iter_mut()))
+            .zip(moment.iter_mut())
+            .for_each(unpack);
     }
 }
 
@@ -440,17 +475,11 @@ fn accumulate_rows<K: Kernel>(
     // δ h_s c0 with the smoothing length h_s = h/2 of the Molteni–Colagrossi paper.
     let diffusion = 2.0 * params.density_diffusion * 0.5 * h * params.sound_speed;
     let beta_h = params.beta * h;
-    let (x, v, vv, m, rho) = (
-        input.position,
-        input.velocity,
-        input.viscous_velocity,
-        input.mass,
-        input.density,
-    );
-    let (pr, vol, inv_rho, cs) = (&per.p_over_rho2, &per.volume, &per.inv_rho, &per.sound);
+    let (x, vv, rho) = (input.position, input.viscous_velocity, input.density);
+    let (hot, cs) = (&per.hot[..x.len()], &per.sound);
     let b = input.sim_box;
     // Morris term normalisation of the fluid particle(s) (see `viscous_moment`).
-    let mom = input.viscous_moment;
+    let normalised = input.viscous_moment.is_some();
     // Artificial viscosity of one pair, added to p_i/ρ_i² + p_j/ρ_j².
     let artificial = |i: usize, j: usize, t: &PairTerms, vij: DVec3| -> f64 {
         let vr = vij.dot(t.d);
@@ -462,8 +491,9 @@ fn accumulate_rows<K: Kernel>(
     };
     for row in range {
         let i = pairs.row_particle[row] as usize;
-        let (xi, vi, mi, rhoi, pri, voli, inv_rhoi) = (x[i], v[i], m[i], rho[i], pr[i], vol[i], inv_rho[i]);
-        let mu_i = two_mu * mi * inv_rhoi;
+        let (xi, hi) = (x[i], hot[i]);
+        let (vi, mi, rhoi, pri, voli) = (hi.velocity, hi.mass, rho[i], hi.p_over_rho2, hi.volume);
+        let mu_i = two_mu * mi * hi.inv_rho;
         let mut fi = DVec3::ZERO;
         let mut drho_i = 0.0;
         let mut moment_i = 0.0;
@@ -471,28 +501,35 @@ fn accumulate_rows<K: Kernel>(
         let k = gather_near(b, h2, x, xi, pairs.fluid.of(row), near);
         for n in &near[..k] {
             let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
-            let vij = vi - v[j];
+            let hj = &hot[j];
+            let vij = vi - hj.velocity;
             let v_dot_grad = vij.dot(t.grad);
-            let psi = diffusion * (rho[j] - rhoi) * -t.r_dw * t.inv_reg;
-            drho_i += m[j] * v_dot_grad + psi * vol[j];
-            let pij = pri + pr[j] + artificial(i, j, &t, vij);
+            let psi = if diffusion > 0.0 {
+                diffusion * (rho[j] - rhoi) * -t.r_dw * t.inv_reg
+            } else {
+                0.0
+            };
+            drho_i += hj.mass * v_dot_grad + psi * hj.volume;
+            let pij = pri + hj.p_over_rho2 + artificial(i, j, &t, vij);
             let mt = -t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0);
-            moment_i += vol[j] * mt;
-            let mut f = t.grad * (-mi * m[j] * pij);
+            moment_i += hj.volume * mt;
+            let mut f = t.grad * (-mi * hj.mass * pij);
             if two_mu > 0.0 {
-                let scale = match mom {
-                    None => 1.0,
-                    Some(mom) => 2.0 / (mom[i] + mom[j]),
+                let scale = if normalised {
+                    2.0 / (hi.viscous_moment + hj.viscous_moment)
+                } else {
+                    1.0
                 };
-                f += vij * (scale * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg);
+                f += vij * (scale * mu_i * hj.mass * hj.inv_rho * t.r_dw * t.inv_reg);
             }
             fi += f;
             sums.add(j, -f, mi * v_dot_grad - psi * voli, voli * mt);
         }
         // The fluid particle's boundary neighbours: its own normalisation only.
-        let scale_i = match mom {
-            Some(mom) if two_mu > 0.0 => 1.0 / mom[i],
-            _ => 1.0,
+        let scale_i = if normalised && two_mu > 0.0 {
+            1.0 / hi.viscous_moment
+        } else {
+            1.0
         };
         // Fluid–wall, then fluid–solid. Walls: the wall's (possibly extrapolated no-slip)
         // velocity in the viscous term. Solids: a rotating solid's rigid-body velocity at the
@@ -501,13 +538,14 @@ fn accumulate_rows<K: Kernel>(
             let k = gather_near(b, h2, x, xi, runs.of(row), near);
             for n in &near[..k] {
                 let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
-                let vij = vi - v[j];
+                let hj = &hot[j];
+                let vij = vi - hj.velocity;
                 let v_dot_grad = vij.dot(t.grad);
-                drho_i += m[j] * v_dot_grad;
-                moment_i += vol[j] * (-t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0));
-                let pij = pri + pr[j] + artificial(i, j, &t, vij);
-                let mut f = t.grad * (-mi * m[j] * pij);
-                let c = scale_i * mu_i * m[j] * inv_rho[j] * t.r_dw * t.inv_reg;
+                drho_i += hj.mass * v_dot_grad;
+                moment_i += hj.volume * (-t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0));
+                let pij = pri + hj.p_over_rho2 + artificial(i, j, &t, vij);
+                let mut f = t.grad * (-mi * hj.mass * pij);
+                let c = scale_i * mu_i * hj.mass * hj.inv_rho * t.r_dw * t.inv_reg;
                 if !solid {
                     if two_mu > 0.0 {
                         f += (vi - vv[j]) * c;
@@ -838,19 +876,11 @@ mod tests {
         compute_rates(&Lucy::new(h), &params, &input, &pairs, &mut s, &mut f, &mut d);
         // The same sums as one chunk of all rows.
         let mut per = PerParticle::default();
-        per.compute(&params, &m, &rho, false);
-        let (mut f1, mut d1, mut m1, mut t1, mut k1) = (
-            vec![DVec3::ZERO; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![DVec3::ZERO; n],
-            vec![0.0; n],
-        );
+        per.compute(&params, &input, false);
+        let (mut acc, mut t1, mut k1) = (vec![Acc::default(); n], vec![DVec3::ZERO; n], vec![0.0; n]);
         let sums = Sums {
             n,
-            force: f1.as_mut_ptr(),
-            density_rate: d1.as_mut_ptr(),
-            moment: m1.as_mut_ptr(),
+            acc: acc.as_mut_ptr(),
             torque: t1.as_mut_ptr(),
             spin_stiffness: k1.as_mut_ptr(),
         };
@@ -862,6 +892,8 @@ mod tests {
             per: &per,
         };
         accumulate_rows(&lp, 0..pairs.rows(), &sums, &mut Vec::new());
+        let f1: Vec<DVec3> = acc.iter().map(|a| a.force).collect();
+        let d1: Vec<f64> = acc.iter().map(|a| a.density_rate).collect();
         let fmax = f1.iter().map(|f| f.length()).fold(0.0, f64::max);
         let dmax = d1.iter().map(|d| d.abs()).fold(0.0, f64::max);
         assert!(fmax > 0.0 && dmax > 0.0);
