@@ -194,7 +194,10 @@ impl PerParticle {
     }
 }
 
-/// What the pair loops add into a particle, in one cache line.
+/// What the pair loops add into a particle, in one cache line of its own: two threads then
+/// never write one line (measured: the solids' torques in arrays of their own, which
+/// neighbouring solids share lines of, made the pair sums of the 16× coupled cell 21 %
+/// slower on two threads than their sum on one; 5 % without rotation).
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 struct Acc {
@@ -202,8 +205,11 @@ struct Acc {
     force: DVec3,
     /// Density rate, kg/(m³·s).
     density_rate: f64,
-    /// Viscous moment M.
+    /// A fluid particle's viscous moment M; a solid's spin stiffness d|T|/d|ω| (N·m·s),
+    /// since a solid has no M of its own.
     moment: f64,
+    /// Torque of the fluid on a solid, N·m.
+    torque: DVec3,
 }
 
 /// Particle count from which [`compute_rates`] runs its rows in chunks on the rayon pool.
@@ -219,9 +225,6 @@ pub const PARALLEL_MIN: usize = 4096;
 struct Sums {
     n: usize,
     acc: *mut Acc,
-    /// Null without solid spin.
-    torque: *mut DVec3,
-    spin_stiffness: *mut f64,
 }
 
 // The pointers are only written through at indices no other thread writes (see `Sums`).
@@ -240,12 +243,11 @@ impl Sums {
 
     #[inline(always)]
     fn add_spin(&self, i: usize, torque: DVec3, stiffness: f64) {
-        assert!(i < self.n && !self.torque.is_null());
+        assert!(i < self.n);
         // SAFETY: as in `add`.
-        unsafe {
-            *self.torque.add(i) += torque;
-            *self.spin_stiffness.add(i) += stiffness;
-        }
+        let a = unsafe { &mut *self.acc.add(i) };
+        a.torque += torque;
+        a.moment += stiffness;
     }
 }
 
@@ -310,7 +312,6 @@ pub fn compute_rates<K: Kernel>(
     let parallel = n >= PARALLEL_MIN;
     scratch.per.compute(params, input, parallel);
     let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
-    let spin = input.solid_spin.is_some();
     let (acc, moment, torque, stiffness) = (
         &mut scratch.acc,
         &mut scratch.moment,
@@ -322,17 +323,9 @@ pub fn compute_rates<K: Kernel>(
     torque.resize(n, DVec3::ZERO);
     stiffness.resize(n, 0.0);
     fill(acc, Acc::default(), parallel);
-    fill(torque, DVec3::ZERO, parallel);
-    fill(stiffness, 0.0, parallel);
     let sums = Sums {
         n,
         acc: acc.as_mut_ptr(),
-        torque: if spin {
-            torque.as_mut_ptr()
-        } else {
-            std::ptr::null_mut()
-        },
-        spin_stiffness: stiffness.as_mut_ptr(),
     };
     let (chunks, in_parallel) = row_chunks(pairs);
     scratch.near.resize_with(chunks.len(), Vec::new);
@@ -360,9 +353,17 @@ pub fn compute_rates<K: Kernel>(
         chunks.iter().zip(scratch.near.iter_mut()).for_each(run);
     }
     // Out of the packed sums. Particles without a moment of their own (boundary particles,
-    // isolated fluid) get 1.
+    // isolated fluid) get 1; solids have their spin stiffness in its place.
     let kind = input.kind;
-    let unpack = |(((a, k), (f, d)), m): (((&Acc, &ParticleKind), (&mut DVec3, &mut f64)), &mut f64)| {
+    let unpack = |(a, k, f, d, m, t, st): (
+        &Acc,
+        &ParticleKind,
+        &mut DVec3,
+        &mut f64,
+        &mut f64,
+        &mut DVec3,
+        &mut f64,
+    )| {
         *f = a.force;
         *d = a.density_rate;
         *m = if *k != ParticleKind::Fluid || a.moment <= 0.0 {
@@ -370,19 +371,33 @@ pub fn compute_rates<K: Kernel>(
         } else {
             a.moment
         };
+        *t = a.torque;
+        *st = if *k == ParticleKind::Solid { a.moment } else { 0.0 };
     };
     if parallel {
-        acc.par_iter()
-            .zip(kind.par_iter())
-            .zip(force.par_iter_mut().zip(density_rate.par_iter_mut()))
-            .zip(moment.par_iter_mut())
+        (
+            acc.par_iter(),
+            kind.par_iter(),
+            force.par_iter_mut(),
+            density_rate.par_iter_mut(),
+            moment.par_iter_mut(),
+            torque.par_iter_mut(),
+            stiffness.par_iter_mut(),
+        )
+            .into_par_iter()
             .for_each(unpack);
     } else {
-        acc.iter()
-            .zip(kind)
-            .zip(force.iter_mut().zip(density_rate.iter_mut()))
-            .zip(moment.iter_mut())
-            .for_each(unpack);
+        for i in 0..n {
+            unpack((
+                &acc[i],
+                &kind[i],
+                &mut force[i],
+                &mut density_rate[i],
+                &mut moment[i],
+                &mut torque[i],
+                &mut stiffness[i],
+            ));
+        }
     }
 }
 
@@ -877,12 +892,10 @@ mod tests {
         // The same sums as one chunk of all rows.
         let mut per = PerParticle::default();
         per.compute(&params, &input, false);
-        let (mut acc, mut t1, mut k1) = (vec![Acc::default(); n], vec![DVec3::ZERO; n], vec![0.0; n]);
+        let mut acc = vec![Acc::default(); n];
         let sums = Sums {
             n,
             acc: acc.as_mut_ptr(),
-            torque: t1.as_mut_ptr(),
-            spin_stiffness: k1.as_mut_ptr(),
         };
         let lp = PairLoop {
             kernel: &Lucy::new(h),
