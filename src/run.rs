@@ -299,7 +299,7 @@ fn drive(
             break;
         }
         let step = world.step_count();
-        if step % sample_every == 0 || step == total_steps {
+        if step.is_multiple_of(sample_every) || step == total_steps {
             last = world.sample();
             state.series.record(&last, &mut ts)?;
             if let Some(f) = &last.fluid {
@@ -319,12 +319,12 @@ fn drive(
             }
         }
         if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
-            if step % k == 0 || step == total_steps {
+            if step.is_multiple_of(k) || step == total_steps {
                 s.write(&world)?;
             }
         }
         if let Some(k) = checkpoint_every {
-            if step % k == 0 {
+            if step.is_multiple_of(k) {
                 ts.flush()?;
                 state.frames = snapshots.as_ref().map_or(Vec::new(), |s| s.frames().to_vec());
                 let wall = state.wall_before + start.elapsed().as_secs_f64();

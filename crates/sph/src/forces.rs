@@ -30,6 +30,9 @@ use crate::eos::{tait_pressure, tait_sound_speed};
 use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+
 /// Regularisation ε of the 1/r² terms (spec §3).
 pub const EPSILON: f64 = 0.01;
 
@@ -149,8 +152,8 @@ struct Hot {
     p_over_rho2: f64,
     /// Volume m/ρ, m³.
     volume: f64,
-    /// 1/ρ, m³/kg.
-    inv_rho: f64,
+    /// Density ρ, kg/m³.
+    density: f64,
     /// Morris normalisation M (see [`viscous_moment`]); 1 without it.
     viscous_moment: f64,
 }
@@ -179,7 +182,7 @@ impl PerParticle {
                 mass: mass[i],
                 p_over_rho2: p * inv * inv,
                 volume: mass[i] * inv,
-                inv_rho: inv,
+                density: rho,
                 viscous_moment: input.viscous_moment.map_or(1.0, |m| m[i]),
             };
         };
@@ -272,7 +275,7 @@ fn row_chunks(pairs: &SphPairs) -> (Vec<(usize, usize)>, bool) {
 pub struct SphScratch {
     per: PerParticle,
     acc: Vec<Acc>,
-    near: Vec<Vec<Near>>,
+    near: Vec<(Vec<Near>, Lanes)>,
     /// M of every particle at the positions of the last [`compute_rates`] call.
     pub moment: Vec<f64>,
     /// Torque of the fluid on every solid of the last call (zero elsewhere, and without
@@ -328,7 +331,7 @@ pub fn compute_rates<K: Kernel>(
         acc: acc.as_mut_ptr(),
     };
     let (chunks, in_parallel) = row_chunks(pairs);
-    scratch.near.resize_with(chunks.len(), Vec::new);
+    scratch.near.resize_with(chunks.len(), Default::default);
     let lp = PairLoop {
         kernel,
         params,
@@ -336,8 +339,16 @@ pub fn compute_rates<K: Kernel>(
         pairs,
         per: &scratch.per,
     };
-    let run = |(&(r0, r1), near): (&(usize, usize), &mut Vec<Near>)| {
-        accumulate_rows(&lp, r0..r1, &sums, near);
+    let vector = vector_unit(kernel, params);
+    let run = |(&(r0, r1), (near, lanes)): (&(usize, usize), &mut (Vec<Near>, Lanes))| {
+        #[cfg(target_arch = "x86_64")]
+        if vector {
+            // SAFETY: `vector_unit` found AVX-512F on this CPU.
+            unsafe { accumulate_rows_avx512(&lp, r0..r1, &sums, near, lanes) };
+            return;
+        }
+        let _ = vector;
+        accumulate_rows::<K, false>(&lp, r0..r1, &sums, near, lanes);
     };
     if in_parallel {
         // Even chunks at the same time, then odd ones (see `row_chunks`).
@@ -468,13 +479,57 @@ struct PairLoop<'a, K> {
     per: &'a PerParticle,
 }
 
-/// The pair sums of rows `range` into `sums` (see the module documentation): fluid–fluid
-/// pairs, then the fluid particle's walls, then its solids.
-fn accumulate_rows<K: Kernel>(
+/// The lanes of the vector fluid–fluid loop (none on other architectures).
+#[cfg(target_arch = "x86_64")]
+type Lanes = avx512::NearLanes;
+#[cfg(not(target_arch = "x86_64"))]
+type Lanes = ();
+
+/// Whether [`compute_rates`] runs its fluid–fluid terms in AVX-512 lanes (see [`avx512`]):
+/// on x86-64 CPUs with AVX-512F, for kernels of polynomial form and without artificial
+/// viscosity, unless the environment sets `FLOC_SIMD=scalar` (for comparisons). The two
+/// loops agree to the last bits of each particle's sums.
+fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        params.beta == 0.0
+            && kernel.derivative_over_r_polynomial().is_some()
+            && std::env::var("FLOC_SIMD").as_deref() != Ok("scalar")
+            && std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (kernel, params);
+        false
+    }
+}
+
+/// [`accumulate_rows`] with its fluid–fluid terms in AVX-512 lanes.
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn accumulate_rows_avx512<K: Kernel>(
     lp: &PairLoop<K>,
     range: std::ops::Range<usize>,
     sums: &Sums,
     near: &mut Vec<Near>,
+    lanes: &mut Lanes,
+) {
+    accumulate_rows::<K, true>(lp, range, sums, near, lanes)
+}
+
+/// The pair sums of rows `range` into `sums` (see the module documentation): fluid–fluid
+/// pairs (in AVX-512 lanes if `VECTOR`, which only [`accumulate_rows_avx512`] sets), then the
+/// fluid particle's walls, then its solids.
+#[inline(always)]
+fn accumulate_rows<K: Kernel, const VECTOR: bool>(
+    lp: &PairLoop<K>,
+    range: std::ops::Range<usize>,
+    sums: &Sums,
+    near: &mut Vec<Near>,
+    lanes: &mut Lanes,
 ) {
     let PairLoop {
         kernel,
@@ -508,12 +563,35 @@ fn accumulate_rows<K: Kernel>(
         let i = pairs.row_particle[row] as usize;
         let (xi, hi) = (x[i], hot[i]);
         let (vi, mi, rhoi, pri, voli) = (hi.velocity, hi.mass, rho[i], hi.p_over_rho2, hi.volume);
-        let mu_i = two_mu * mi * hi.inv_rho;
+        let mu_i = two_mu * voli;
         let mut fi = DVec3::ZERO;
         let mut drho_i = 0.0;
         let mut moment_i = 0.0;
         // Fluid–fluid: continuity with density diffusion, pressure, Morris viscosity.
-        let k = gather_near(b, h2, x, xi, pairs.fluid.of(row), near);
+        #[cfg(target_arch = "x86_64")]
+        if VECTOR {
+            // SAFETY: as below.
+            let padded = unsafe { lanes.gather(b, h2, x, i, pairs.fluid.of(row)) };
+            let c = avx512::FluidConstants {
+                h,
+                kernel: kernel
+                    .derivative_over_r_polynomial()
+                    .expect("vector_unit checked the kernel"),
+                eps_h2,
+                two_mu,
+                diffusion,
+            };
+            // SAFETY: VECTOR is only set by `accumulate_rows_avx512`, whose caller found
+            // AVX-512F; `sums` covers every particle (see `Sums`).
+            (fi, drho_i, moment_i) = unsafe { avx512::fluid_fluid(&c, hot, i, lanes, padded, sums) };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = &lanes;
+        let k = if VECTOR {
+            0
+        } else {
+            gather_near(b, h2, x, xi, pairs.fluid.of(row), near)
+        };
         for n in &near[..k] {
             let (j, t) = (n.j, pair_terms(kernel, eps_h2, n));
             let hj = &hot[j];
@@ -535,7 +613,7 @@ fn accumulate_rows<K: Kernel>(
                 } else {
                     1.0
                 };
-                f += vij * (scale * mu_i * hj.mass * hj.inv_rho * t.r_dw * t.inv_reg);
+                f += vij * (scale * mu_i * hj.volume * t.r_dw * t.inv_reg);
             }
             fi += f;
             sums.add(j, -f, mi * v_dot_grad - psi * voli, voli * mt);
@@ -560,7 +638,7 @@ fn accumulate_rows<K: Kernel>(
                 moment_i += hj.volume * (-t.r_dw * t.r2 * t.inv_reg * (1.0 / 3.0));
                 let pij = pri + hj.p_over_rho2 + artificial(i, j, &t, vij);
                 let mut f = t.grad * (-mi * hj.mass * pij);
-                let c = scale_i * mu_i * hj.mass * hj.inv_rho * t.r_dw * t.inv_reg;
+                let c = scale_i * mu_i * hj.volume * t.r_dw * t.inv_reg;
                 if !solid {
                     if two_mu > 0.0 {
                         f += (vi - vv[j]) * c;
@@ -904,7 +982,13 @@ mod tests {
             pairs: &pairs,
             per: &per,
         };
-        accumulate_rows(&lp, 0..pairs.rows(), &sums, &mut Vec::new());
+        accumulate_rows::<_, false>(
+            &lp,
+            0..pairs.rows(),
+            &sums,
+            &mut Vec::new(),
+            &mut Lanes::default(),
+        );
         let f1: Vec<DVec3> = acc.iter().map(|a| a.force).collect();
         let d1: Vec<f64> = acc.iter().map(|a| a.density_rate).collect();
         let fmax = f1.iter().map(|f| f.length()).fold(0.0, f64::max);
@@ -924,5 +1008,101 @@ mod tests {
         }
         // The chunks really ran in another order (otherwise this test shows nothing).
         assert!(differ > 0);
+    }
+
+    /// The AVX-512 fluid–fluid lanes against the scalar loop, for both kernels, with density
+    /// diffusion and an uneven Morris normalisation: each pair's share is computed with the
+    /// same operations, so the sums agree to a few ulps of the largest term (only the order of
+    /// the row particle's own sums differs).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_lanes_equal_the_scalar_loop_to_round_off() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("no AVX-512F on this CPU: the vector loop is not used here, nothing to compare");
+            return;
+        }
+        let (b, kind, x, v, rho) = lattice();
+        let h = 2.3;
+        let pairs = lattice_pairs(&b, &kind, &x);
+        let n = x.len();
+        let m: Vec<f64> = (0..n).map(|i| 1000.0 * (1.0 + 0.01 * (i % 7) as f64)).collect();
+        let moment: Vec<f64> = (0..n).map(|i| 0.9 + 0.02 * (i % 5) as f64).collect();
+        let params = SphParams {
+            repulsion: None,
+            rest_density: 1000.0,
+            sound_speed: 10.0,
+            viscosity: 1e-3,
+            beta: 0.0,
+            density_diffusion: 0.1,
+        };
+        let mut input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
+        input.viscous_moment = Some(&moment);
+        fn sums_of<K: Kernel>(
+            kernel: &K,
+            params: &SphParams,
+            input: &SphInput,
+            pairs: &SphPairs,
+            vector: bool,
+        ) -> Vec<Acc> {
+            let n = input.position.len();
+            let mut per = PerParticle::default();
+            per.compute(params, input, false);
+            let mut acc = vec![Acc::default(); n];
+            let sums = Sums {
+                n,
+                acc: acc.as_mut_ptr(),
+            };
+            let lp = PairLoop {
+                kernel,
+                params,
+                input,
+                pairs,
+                per: &per,
+            };
+            let (mut near, mut lanes) = (Vec::new(), Lanes::default());
+            if vector {
+                // SAFETY: AVX-512F was detected above.
+                unsafe { accumulate_rows_avx512(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes) };
+            } else {
+                accumulate_rows::<K, false>(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
+            }
+            acc
+        }
+        let check = |scalar: Vec<Acc>, vector: Vec<Acc>| {
+            let largest = |f: &dyn Fn(&Acc) -> f64| scalar.iter().map(f).fold(0.0, f64::max);
+            let (fmax, dmax, mmax) = (
+                largest(&|a| a.force.length()),
+                largest(&|a| a.density_rate.abs()),
+                largest(&|a| a.moment.abs()),
+            );
+            assert!(fmax > 0.0 && dmax > 0.0 && mmax > 0.0);
+            let mut differ = 0;
+            for (i, (s, v)) in scalar.iter().zip(&vector).enumerate() {
+                assert!(
+                    (s.force - v.force).length() <= 1e-12 * fmax,
+                    "force {i}: {} vs {}",
+                    s.force,
+                    v.force
+                );
+                assert!(
+                    (s.density_rate - v.density_rate).abs() <= 1e-12 * dmax,
+                    "density rate {i}"
+                );
+                assert!((s.moment - v.moment).abs() <= 1e-12 * mmax, "moment {i}");
+                differ += (s.force != v.force) as usize;
+            }
+            // The row sums really came from the lanes (otherwise this test shows nothing).
+            assert!(differ > 0);
+        };
+        let lucy = Lucy::new(h);
+        check(
+            sums_of(&lucy, &params, &input, &pairs, false),
+            sums_of(&lucy, &params, &input, &pairs, true),
+        );
+        let wendland = crate::kernel::WendlandC2::new(h);
+        check(
+            sums_of(&wendland, &params, &input, &pairs, false),
+            sums_of(&wendland, &params, &input, &pairs, true),
+        );
     }
 }

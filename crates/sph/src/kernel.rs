@@ -27,6 +27,13 @@ pub trait Kernel: Copy + Send + Sync {
             self.derivative_over_r(f64::MIN_POSITIVE)
         }
     }
+
+    /// dW/dr / r as c (1 − r/h)^k for r < h (0 beyond): Some((c, 1/h, k)), computed so that
+    /// (c s) s … equals [`derivative_over_r`](Self::derivative_over_r) bit for bit; `None`
+    /// for a kernel without that form. The vector pair loops evaluate it.
+    fn derivative_over_r_polynomial(&self) -> Option<(f64, f64, u32)> {
+        None
+    }
 }
 
 /// Lucy's quartic kernel (the reference).
@@ -53,6 +60,9 @@ impl Lucy {
 impl Kernel for Lucy {
     fn support(&self) -> f64 {
         self.h
+    }
+    fn derivative_over_r_polynomial(&self) -> Option<(f64, f64, u32)> {
+        Some((self.dw0 * self.inv_h, self.inv_h, 2))
     }
     #[inline]
     fn value(&self, r: f64) -> f64 {
@@ -109,6 +119,9 @@ impl WendlandC2 {
 impl Kernel for WendlandC2 {
     fn support(&self) -> f64 {
         self.h
+    }
+    fn derivative_over_r_polynomial(&self) -> Option<(f64, f64, u32)> {
+        Some((self.dw0 * self.inv_h, self.inv_h, 3))
     }
     #[inline]
     fn value(&self, r: f64) -> f64 {

@@ -1,0 +1,315 @@
+//! The fluid–fluid pair terms of [`super::accumulate_rows`] eight neighbours at a time, in
+//! AVX-512 registers (x86-64 with AVX-512F, found at run time; other CPUs take the scalar loop).
+//!
+//! The terms are those of the scalar loop, pair by pair in the same order of operations, so
+//! each pair's share is the same bit for bit; only the sums onto the row's particle i are kept
+//! per lane and added at the end of the row, so the totals differ from the scalar loop's in
+//! the last bits. Per block of eight neighbours:
+//!
+//! ```text
+//! load    their packed lines (super::Hot: v, m, p/ρ², m/ρ, ρ, M), transposed to one register
+//!         per quantity (24 shuffles; gathers are slower on the machines measured)
+//! compute the pair terms of the module documentation, in lanes
+//! store   the neighbours' shares transposed back to one line each (super::Acc), added in place
+//! ```
+//!
+//! The neighbours within the support come in a structure of arrays ([`NearLanes`]), padded to
+//! whole blocks with the row's own particle at zero separation, whose terms are all exactly
+//! zero (its velocity difference, gradient and r dW/dr vanish). Artificial viscosity is not
+//! in the lanes: [`super::compute_rates`] runs the scalar loop for it.
+
+use std::arch::x86_64::*;
+
+use floc_core::{DVec3, SimBox};
+
+use super::{Acc, Hot, Sums};
+
+/// Neighbours per block.
+const LANES: usize = 8;
+
+/// The fluid neighbours of one row within the support, as a structure of arrays padded to
+/// whole blocks (see the module documentation).
+#[derive(Clone, Debug, Default)]
+pub(super) struct NearLanes {
+    j: Vec<u32>,
+    dx: Vec<f64>,
+    dy: Vec<f64>,
+    dz: Vec<f64>,
+    r2: Vec<f64>,
+}
+
+impl NearLanes {
+    /// Fills the lanes with the neighbours `js` of particle `i` closer than √`h2` (minimum
+    /// image in `b`, positions wrapped) and returns the padded count: eight neighbours at a
+    /// time, their positions gathered, the separations folded and the ones within the
+    /// support compressed to the front, in list order.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn gather(&mut self, b: &SimBox, h2: f64, x: &[DVec3], i: usize, js: &[u32]) -> usize {
+        assert!(i < x.len() && x.len() < i32::MAX as usize / 3);
+        // Whole vectors are stored past the count (16 indices, 8 doubles).
+        let need = js.len() + 2 * LANES;
+        if self.j.len() < need {
+            for v in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2] {
+                v.resize(need, 0.0);
+            }
+            self.j.resize(need, 0);
+        }
+        let splat = _mm512_set1_pd;
+        let xi = x[i];
+        let l = b.lengths();
+        // The fold of SimBox::min_image_wrapped: ±L beyond ±L/2 along periodic axes.
+        let axis = |a: usize, l: f64| {
+            if b.periodic[a] {
+                (splat(l), splat(0.5 * l), splat(-0.5 * l))
+            } else {
+                (splat(0.0), splat(f64::INFINITY), splat(f64::NEG_INFINITY))
+            }
+        };
+        let folds = [axis(0, l.x), axis(1, l.y), axis(2, l.z)];
+        let fold = |d: __m512d, (l, up, down): (__m512d, __m512d, __m512d)| {
+            let d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, up), d, l);
+            _mm512_mask_add_pd(d, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, down), d, l)
+        };
+        let base = x.as_ptr() as *const f64;
+        let (count, three) = (_mm512_set1_epi32(x.len() as i32), _mm512_set1_epi32(3));
+        let (xix, xiy, xiz, h2) = (splat(xi.x), splat(xi.y), splat(xi.z), splat(h2));
+        let zero = _mm512_setzero_pd();
+        let mut k = 0;
+        for c in (0..js.len()).step_by(LANES) {
+            let rest = js.len() - c;
+            let m: __mmask8 = if rest >= LANES { 0xFF } else { (1u8 << rest) - 1 };
+            // SAFETY: the masked lanes lie within js.
+            let idx = unsafe { _mm512_maskz_loadu_epi32(m as __mmask16, js.as_ptr().add(c) as *const i32) };
+            assert!(_mm512_mask_cmplt_epu32_mask(m as __mmask16, idx, count) == m as __mmask16);
+            let at = _mm512_castsi512_si256(_mm512_mullo_epi32(idx, three));
+            // SAFETY: every masked index is below x.len() (asserted), 3 j + 2 < 3 x.len().
+            let (gx, gy, gz) = unsafe {
+                (
+                    _mm512_mask_i32gather_pd::<8>(zero, m, at, base),
+                    _mm512_mask_i32gather_pd::<8>(zero, m, at, base.add(1)),
+                    _mm512_mask_i32gather_pd::<8>(zero, m, at, base.add(2)),
+                )
+            };
+            let dx = fold(_mm512_sub_pd(xix, gx), folds[0]);
+            let dy = fold(_mm512_sub_pd(xiy, gy), folds[1]);
+            let dz = fold(_mm512_sub_pd(xiz, gz), folds[2]);
+            let r2 = _mm512_add_pd(
+                _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                _mm512_mul_pd(dz, dz),
+            );
+            let inside = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, r2, h2);
+            // SAFETY: k + 16 ≤ need for the indices and k + 8 ≤ need for the doubles.
+            unsafe {
+                _mm512_storeu_pd(self.dx.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dx));
+                _mm512_storeu_pd(self.dy.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dy));
+                _mm512_storeu_pd(self.dz.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dz));
+                _mm512_storeu_pd(self.r2.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, r2));
+                _mm512_storeu_si512(
+                    self.j.as_mut_ptr().add(k) as *mut __m512i,
+                    _mm512_maskz_compress_epi32(inside as __mmask16, idx),
+                );
+            }
+            k += inside.count_ones() as usize;
+        }
+        let padded = k.div_ceil(LANES) * LANES;
+        for p in k..padded {
+            self.j[p] = i as u32;
+            self.dx[p] = 0.0;
+            self.dy[p] = 0.0;
+            self.dz[p] = 0.0;
+            self.r2[p] = 0.0;
+        }
+        padded
+    }
+}
+
+/// The constants of the fluid–fluid terms.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct FluidConstants {
+    /// Support h, m.
+    pub h: f64,
+    /// dW/dr / r = c (1 − r/h)^k: (c in 1/m⁵, 1/h in 1/m, k), see
+    /// `Kernel::derivative_over_r_polynomial`.
+    pub kernel: (f64, f64, u32),
+    /// ε h², m².
+    pub eps_h2: f64,
+    /// 2 μ, Pa·s.
+    pub two_mu: f64,
+    /// 2 δ (h/2) c0 of the density diffusion (0 = off), m²/s.
+    pub diffusion: f64,
+}
+
+/// Transposes eight rows of eight doubles: out[c] lane r = rows[r] lane c.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn transpose(r: &[__m512d; 8]) -> [__m512d; 8] {
+    // unpacklo(a, b) per 128-bit lane: (a0, b0); unpackhi: (a1, b1).
+    let lo = [
+        _mm512_unpacklo_pd(r[0], r[1]),
+        _mm512_unpacklo_pd(r[2], r[3]),
+        _mm512_unpacklo_pd(r[4], r[5]),
+        _mm512_unpacklo_pd(r[6], r[7]),
+    ];
+    let hi = [
+        _mm512_unpackhi_pd(r[0], r[1]),
+        _mm512_unpackhi_pd(r[2], r[3]),
+        _mm512_unpackhi_pd(r[4], r[5]),
+        _mm512_unpackhi_pd(r[6], r[7]),
+    ];
+    // 0x88 takes 128-bit lanes (a0, a2, b0, b2), 0xDD takes (a1, a3, b1, b3).
+    let half = |p: &[__m512d; 4]| {
+        let s0 = _mm512_shuffle_f64x2::<0x88>(p[0], p[1]);
+        let s1 = _mm512_shuffle_f64x2::<0xDD>(p[0], p[1]);
+        let s2 = _mm512_shuffle_f64x2::<0x88>(p[2], p[3]);
+        let s3 = _mm512_shuffle_f64x2::<0xDD>(p[2], p[3]);
+        [
+            _mm512_shuffle_f64x2::<0x88>(s0, s2),
+            _mm512_shuffle_f64x2::<0x88>(s1, s3),
+            _mm512_shuffle_f64x2::<0xDD>(s0, s2),
+            _mm512_shuffle_f64x2::<0xDD>(s1, s3),
+        ]
+    };
+    // From the low unpacks: columns 0, 2, 4, 6; from the high ones: 1, 3, 5, 7.
+    let (e, o) = (half(&lo), half(&hi));
+    [e[0], o[0], e[1], o[1], e[2], o[2], e[3], o[3]]
+}
+
+/// The fluid–fluid sums of the row of particle `i` over the `padded` lanes of `near`: adds
+/// each pair's share to the neighbour through `sums` and returns particle i's own (force N,
+/// density rate kg/(m³·s), viscous moment).
+///
+/// # Safety
+/// The CPU must have AVX-512F; `sums` must point at `hot.len()` accumulators that no other
+/// thread writes at the indices of this row (see `Sums`).
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn fluid_fluid(
+    c: &FluidConstants,
+    hot: &[Hot],
+    i: usize,
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+) -> (DVec3, f64, f64) {
+    assert!(i < hot.len() && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == hot.len());
+    let splat = _mm512_set1_pd;
+    let neg = |x: __m512d| _mm512_mul_pd(x, splat(-1.0));
+    let hi = &hot[i];
+    let (vix, viy, viz) = (splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z));
+    let (mi, pri, voli, rhoi, momi) = (
+        splat(hi.mass),
+        splat(hi.p_over_rho2),
+        splat(hi.volume),
+        splat(hi.density),
+        splat(hi.viscous_moment),
+    );
+    let neg_mi = splat(-hi.mass);
+    let mu_i = splat(c.two_mu * hi.volume);
+    let (coef, inv_h, power) = c.kernel;
+    let (coef, inv_h, h) = (splat(coef), splat(inv_h), splat(c.h));
+    let (one, two, third) = (splat(1.0), splat(2.0), splat(1.0 / 3.0));
+    let (eps_h2, diffusion) = (splat(c.eps_h2), splat(c.diffusion));
+    let zero = _mm512_setzero_pd();
+    let mut own = [zero; 5];
+    let base = hot.as_ptr() as *const f64;
+    let acc = sums.acc as *mut f64;
+    for b in (0..padded).step_by(LANES) {
+        let js = &near.j[b..b + LANES];
+        assert!(js.iter().all(|&j| (j as usize) < hot.len()));
+        let mut rows = [zero; 8];
+        for (row, &j) in rows.iter_mut().zip(js) {
+            // SAFETY: j < hot.len() (asserted), and a Hot is one aligned line of 8 doubles.
+            *row = unsafe { _mm512_load_pd(base.add(LANES * j as usize)) };
+        }
+        let [vx, vy, vz, m, pr, vol, rho, mom] = transpose(&rows);
+        // SAFETY: b + LANES ≤ padded ≤ the length of each array.
+        let (dx, dy, dz, r2) = unsafe {
+            (
+                _mm512_loadu_pd(near.dx.as_ptr().add(b)),
+                _mm512_loadu_pd(near.dy.as_ptr().add(b)),
+                _mm512_loadu_pd(near.dz.as_ptr().add(b)),
+                _mm512_loadu_pd(near.r2.as_ptr().add(b)),
+            )
+        };
+        let r = _mm512_sqrt_pd(r2);
+        let s = _mm512_sub_pd(one, _mm512_mul_pd(r, inv_h));
+        let mut f = _mm512_mul_pd(_mm512_mul_pd(coef, s), s);
+        for _ in 2..power {
+            f = _mm512_mul_pd(f, s);
+        }
+        let f = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, h), f);
+        let (gx, gy, gz) = (_mm512_mul_pd(dx, f), _mm512_mul_pd(dy, f), _mm512_mul_pd(dz, f));
+        let r_dw = _mm512_mul_pd(f, r2);
+        let inv_reg = _mm512_div_pd(one, _mm512_add_pd(r2, eps_h2));
+        let (vxij, vyij, vzij) = (
+            _mm512_sub_pd(vix, vx),
+            _mm512_sub_pd(viy, vy),
+            _mm512_sub_pd(viz, vz),
+        );
+        let v_dot_grad = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(vxij, gx), _mm512_mul_pd(vyij, gy)),
+            _mm512_mul_pd(vzij, gz),
+        );
+        let psi = _mm512_mul_pd(
+            _mm512_mul_pd(_mm512_mul_pd(diffusion, _mm512_sub_pd(rho, rhoi)), neg(r_dw)),
+            inv_reg,
+        );
+        let pij = _mm512_add_pd(pri, pr);
+        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(r_dw), r2), inv_reg), third);
+        let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), pij);
+        // M = 1 without the normalisation, so the scale is then exactly 1.
+        let scale = _mm512_div_pd(two, _mm512_add_pd(momi, mom));
+        let visc = _mm512_mul_pd(
+            _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale, mu_i), vol), r_dw),
+            inv_reg,
+        );
+        let fx = _mm512_add_pd(_mm512_mul_pd(gx, p), _mm512_mul_pd(vxij, visc));
+        let fy = _mm512_add_pd(_mm512_mul_pd(gy, p), _mm512_mul_pd(vyij, visc));
+        let fz = _mm512_add_pd(_mm512_mul_pd(gz, p), _mm512_mul_pd(vzij, visc));
+        own[0] = _mm512_add_pd(own[0], fx);
+        own[1] = _mm512_add_pd(own[1], fy);
+        own[2] = _mm512_add_pd(own[2], fz);
+        own[3] = _mm512_add_pd(
+            own[3],
+            _mm512_add_pd(_mm512_mul_pd(m, v_dot_grad), _mm512_mul_pd(psi, vol)),
+        );
+        own[4] = _mm512_add_pd(own[4], _mm512_mul_pd(vol, mt));
+        let density_rate_j = _mm512_sub_pd(_mm512_mul_pd(mi, v_dot_grad), _mm512_mul_pd(psi, voli));
+        let moment_j = _mm512_mul_pd(voli, mt);
+        // The neighbours' shares, one line each in the layout of Acc (force, density rate,
+        // moment, torque): the torque lanes add zero.
+        let shares = transpose(&[
+            neg(fx),
+            neg(fy),
+            neg(fz),
+            density_rate_j,
+            moment_j,
+            zero,
+            zero,
+            zero,
+        ]);
+        for (share, &j) in shares.iter().zip(js) {
+            // SAFETY: j < hot.len() = sums.n (asserted), an Acc is one aligned line of 8
+            // doubles, and no other thread writes particle j (see `Sums`). Lanes with the same
+            // j (the padding) are added one after the other.
+            unsafe {
+                let line = acc.add(LANES * j as usize);
+                _mm512_store_pd(line, _mm512_add_pd(_mm512_load_pd(line), *share));
+            }
+        }
+    }
+    (
+        DVec3::new(
+            _mm512_reduce_add_pd(own[0]),
+            _mm512_reduce_add_pd(own[1]),
+            _mm512_reduce_add_pd(own[2]),
+        ),
+        _mm512_reduce_add_pd(own[3]),
+        _mm512_reduce_add_pd(own[4]),
+    )
+}
+
+const _: () = assert!(std::mem::size_of::<Hot>() == 64 && std::mem::align_of::<Hot>() == 64);
+const _: () = assert!(std::mem::size_of::<Acc>() == 64 && std::mem::align_of::<Acc>() == 64);
