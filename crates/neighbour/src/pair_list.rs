@@ -5,6 +5,14 @@ use thiserror::Error;
 
 use crate::cell_list::CellList;
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+#[cfg(target_arch = "x86_64")]
+use avx512::SortedLanes;
+/// The sorted positions in lanes (none on other architectures).
+#[cfg(not(target_arch = "x86_64"))]
+type SortedLanes = ();
+
 /// Why a pair list cannot be built.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum NeighbourError {
@@ -57,17 +65,66 @@ struct Slab {
     neighbours: Vec<u32>,
 }
 
-/// Scans the x-rows of cells `rows` (x-row `cy + dims[1] cz` holds the cells with those y
-/// and z indices; see [`PairList::build`]).
-fn scan_slab(
-    cells: &CellList,
-    sorted_positions: &[DVec3],
-    sim_box: &SimBox,
+/// Whether builds test their candidates in AVX-512 lanes (see [`avx512`]): on x86-64 CPUs
+/// with AVX-512F, unless the environment sets `FLOC_SIMD=scalar` (for comparisons). The list
+/// is the same either way.
+fn vector_scan() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::env::var("FLOC_SIMD").as_deref() != Ok("scalar")
+            && std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// What a scan reads: the cells, the sorted positions (also in lanes), the box and the reach.
+struct ScanInput<'a, C> {
+    cells: &'a CellList,
+    sorted_positions: &'a [DVec3],
+    lanes: &'a SortedLanes,
+    sim_box: &'a SimBox,
     narrow: bool,
     skin: f64,
-    cutoff: &(impl Fn(usize, usize) -> f64 + Sync),
+    reach: f64,
+    cutoff: &'a C,
+}
+
+/// [`scan_slab`] with its candidate test in AVX-512 lanes.
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn scan_slab_avx512<C: Fn(usize, usize) -> f64 + Sync>(
+    input: &ScanInput<C>,
     rows: std::ops::Range<usize>,
 ) -> Slab {
+    scan_slab::<C, true>(input, rows)
+}
+
+/// Scans the x-rows of cells `rows` (x-row `cy + dims[1] cz` holds the cells with those y
+/// and z indices; see [`PairList::build`]); with `VECTOR` (set only by
+/// [`scan_slab_avx512`]) the candidates are first tested against the reach in lanes.
+#[inline(always)]
+fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const VECTOR: bool>(
+    input: &ScanInput<C>,
+    rows: std::ops::Range<usize>,
+) -> Slab {
+    let &ScanInput {
+        cells,
+        sorted_positions,
+        lanes,
+        sim_box,
+        narrow,
+        skin,
+        reach,
+        cutoff,
+    } = input;
+    let _ = (lanes, reach);
+    let mut within = Vec::new();
     let dims = cells.dims;
     let mut out = Slab {
         row_particle: Vec::new(),
@@ -114,6 +171,40 @@ fn scan_slab(
                         cells.cell_start[c2] as usize
                     };
                     let e2 = cells.cell_start[c2 + 1] as usize;
+                    #[cfg(target_arch = "x86_64")]
+                    if VECTOR {
+                        if within.len() < e2 - s2 + 16 {
+                            within.resize(e2 - s2 + 16, 0);
+                        }
+                        // SAFETY: VECTOR is only set by `scan_slab_avx512`, whose caller
+                        // found AVX-512F.
+                        let found = unsafe {
+                            avx512::within_reach(
+                                lanes,
+                                s2..e2,
+                                shift,
+                                xi,
+                                sim_box,
+                                narrow,
+                                reach * reach,
+                                &mut within,
+                                0,
+                            )
+                        };
+                        // Each pair's own cutoff, on the candidates within the reach only.
+                        for &k2 in &within[..found] {
+                            let k2 = k2 as usize;
+                            let j = cells.sorted[k2] as usize;
+                            let mut d = sorted_positions[k2] + shift - xi;
+                            if narrow {
+                                d = fold.apply(d);
+                            }
+                            let rc = cutoff(i, j) + skin;
+                            out.neighbours[len] = j as u32;
+                            len += (d.length_squared() < rc * rc) as usize;
+                        }
+                        continue;
+                    }
                     for k2 in s2..e2 {
                         let j = cells.sorted[k2] as usize;
                         let mut d = sorted_positions[k2] + shift - xi;
@@ -154,6 +245,7 @@ pub struct PairList {
     reference: Vec<DVec3>,
     cells: CellList,
     sorted_positions: Vec<DVec3>,
+    sorted_lanes: SortedLanes,
     builds: u64,
 }
 
@@ -247,6 +339,19 @@ impl PairList {
         max_cutoff: f64,
         cutoff: impl Fn(usize, usize) -> f64 + Sync,
     ) -> Result<(), NeighbourError> {
+        self.build_scanning(sim_box, positions, max_cutoff, cutoff, vector_scan())
+    }
+
+    /// [`build`](Self::build), the candidates tested in AVX-512 lanes if `vector` (which the
+    /// CPU must then have).
+    fn build_scanning(
+        &mut self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        max_cutoff: f64,
+        cutoff: impl Fn(usize, usize) -> f64 + Sync,
+        vector: bool,
+    ) -> Result<(), NeighbourError> {
         let skin = self.skin;
         if !(max_cutoff.is_finite() && max_cutoff >= 0.0 && skin.is_finite() && skin >= 0.0) {
             return Err(NeighbourError::BadCutoff {
@@ -282,6 +387,10 @@ impl PairList {
         self.sorted_positions.clear();
         self.sorted_positions
             .extend(self.cells.sorted.iter().map(|&i| positions[i as usize]));
+        #[cfg(target_arch = "x86_64")]
+        if vector {
+            self.sorted_lanes.fill(&self.sorted_positions);
+        }
         let cutoff = &cutoff;
         // Along an axis at least 3 cells wide, the image of a neighbour cell is fixed by the
         // wrap of its index, so the pair vector is x_j + shift − x_i with no minimum-image
@@ -296,17 +405,25 @@ impl PairList {
         // threads.
         let x_rows = dims[1] * dims[2];
         let slabs = if n >= PARALLEL_MIN { x_rows.min(PIECES) } else { 1 };
+        let input = ScanInput {
+            cells: &self.cells,
+            sorted_positions: &self.sorted_positions,
+            lanes: &self.sorted_lanes,
+            sim_box,
+            narrow,
+            skin,
+            reach,
+            cutoff,
+        };
         let scan = |k: usize| {
             let rows = (k * x_rows / slabs)..((k + 1) * x_rows / slabs);
-            scan_slab(
-                &self.cells,
-                &self.sorted_positions,
-                sim_box,
-                narrow,
-                skin,
-                &cutoff,
-                rows,
-            )
+            #[cfg(target_arch = "x86_64")]
+            if vector {
+                // SAFETY: `vector_scan` found AVX-512F.
+                return unsafe { scan_slab_avx512(&input, rows) };
+            }
+            let _ = vector;
+            scan_slab::<_, false>(&input, rows)
         };
         let parts: Vec<Slab> = if slabs == 1 {
             vec![scan(0)]
@@ -385,6 +502,44 @@ impl PairList {
             Ok(true)
         } else {
             Ok(false)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX-512 candidate test lists the very same pairs in the same order as the scalar
+    /// scan: random points with per-pair cutoffs (some zero), in a box periodic along x and z,
+    /// once with ≥ 3 cells per axis and once narrow (2 cells along z: minimum image per pair).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_vector_scan_lists_what_the_scalar_scan_lists() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("no AVX-512F on this CPU: the vector scan is not used here, nothing to compare");
+            return;
+        }
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = |scale: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * scale
+        };
+        for lz in [10.0, 1.8] {
+            let b = SimBox::new(DVec3::ZERO, DVec3::new(10.0, 4.0, lz), [true, false, true]);
+            let x: Vec<DVec3> = (0..3000)
+                .map(|_| DVec3::new(uniform(10.0), uniform(4.0), uniform(lz)))
+                .collect();
+            let cutoff = |i: usize, j: usize| if (i + j).is_multiple_of(3) { 0.0 } else { 0.6 };
+            let (mut scalar, mut vector) = (PairList::new(0.1), PairList::new(0.1));
+            scalar.build_scanning(&b, &x, 0.6, cutoff, false).unwrap();
+            vector.build_scanning(&b, &x, 0.6, cutoff, true).unwrap();
+            assert!(scalar.len() > 3 * x.len(), "{} pairs", scalar.len());
+            assert_eq!(scalar.offsets, vector.offsets);
+            assert_eq!(scalar.row_particle, vector.row_particle);
+            assert_eq!(scalar.neighbours, vector.neighbours);
         }
     }
 }
