@@ -559,6 +559,16 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
             0.0
         }
     };
+    #[cfg(target_arch = "x86_64")]
+    let c = avx512::FluidConstants {
+        h,
+        kernel: kernel.derivative_over_r_polynomial().unwrap_or_default(),
+        eps_h2,
+        two_mu,
+        diffusion,
+    };
+    #[cfg(target_arch = "x86_64")]
+    assert!(!VECTOR || kernel.derivative_over_r_polynomial().is_some());
     for row in range {
         let i = pairs.row_particle[row] as usize;
         let (xi, hi) = (x[i], hot[i]);
@@ -572,15 +582,6 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         if VECTOR {
             // SAFETY: as below.
             let padded = unsafe { lanes.gather(b, h2, x, i, pairs.fluid.of(row)) };
-            let c = avx512::FluidConstants {
-                h,
-                kernel: kernel
-                    .derivative_over_r_polynomial()
-                    .expect("vector_unit checked the kernel"),
-                eps_h2,
-                two_mu,
-                diffusion,
-            };
             // SAFETY: VECTOR is only set by `accumulate_rows_avx512`, whose caller found
             // AVX-512F; `sums` covers every particle (see `Sums`).
             (fi, drho_i, moment_i) = unsafe { avx512::fluid_fluid(&c, hot, i, lanes, padded, sums) };
@@ -627,6 +628,27 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         // Fluid–wall, then fluid–solid. Walls: the wall's (possibly extrapolated no-slip)
         // velocity in the viscous term. Solids: a rotating solid's rigid-body velocity at the
         // fluid particle, v_s + ω_s × (x_f − x_s), and the pair force acting on its surface.
+        #[cfg(target_arch = "x86_64")]
+        if VECTOR {
+            for (solid, runs) in [(false, &pairs.walls), (true, &pairs.solids)] {
+                let input = avx512::BoundaryInput {
+                    viscous_velocity: (!solid).then_some(vv),
+                    spin: if solid { input.solid_spin } else { None },
+                    repulsion: if solid { params.repulsion } else { None },
+                    scale_i,
+                };
+                // SAFETY: as for the fluid–fluid lanes.
+                let (f, d, m) = unsafe {
+                    let padded = lanes.gather(b, h2, x, i, runs.of(row));
+                    avx512::fluid_boundary(&c, &input, hot, i, lanes, padded, sums)
+                };
+                fi += f;
+                drho_i += d;
+                moment_i += m;
+            }
+            sums.add(i, fi, drho_i, moment_i);
+            continue;
+        }
         for (solid, runs) in [(false, &pairs.walls), (true, &pairs.solids)] {
             let k = gather_near(b, h2, x, xi, runs.of(row), near);
             for n in &near[..k] {
@@ -1010,10 +1032,11 @@ mod tests {
         assert!(differ > 0);
     }
 
-    /// The AVX-512 fluid–fluid lanes against the scalar loop, for both kernels, with density
-    /// diffusion and an uneven Morris normalisation: each pair's share is computed with the
-    /// same operations, so the sums agree to a few ulps of the largest term (only the order of
-    /// the row particle's own sums differs).
+    /// The AVX-512 lanes against the scalar loop, for both kernels, with density diffusion,
+    /// an uneven Morris normalisation, walls with a viscous velocity of their own and rotating
+    /// solids with the repulsion: each pair's share is computed with the same operations, so
+    /// the sums agree to a few ulps of the largest term (only the order of the row particle's
+    /// own sums differs).
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_lanes_equal_the_scalar_loop_to_round_off() {
@@ -1021,14 +1044,29 @@ mod tests {
             eprintln!("no AVX-512F on this CPU: the vector loop is not used here, nothing to compare");
             return;
         }
-        let (b, kind, x, v, rho) = lattice();
+        let (b, mut kind, x, v, rho) = lattice();
+        // Every 13th fluid particle a rotating solid of radius 0.3 with the repulsion; the
+        // walls with a viscous velocity of their own.
+        for k in kind.iter_mut().step_by(13) {
+            if *k == ParticleKind::Fluid {
+                *k = ParticleKind::Solid;
+            }
+        }
         let h = 2.3;
         let pairs = lattice_pairs(&b, &kind, &x);
         let n = x.len();
         let m: Vec<f64> = (0..n).map(|i| 1000.0 * (1.0 + 0.01 * (i % 7) as f64)).collect();
         let moment: Vec<f64> = (0..n).map(|i| 0.9 + 0.02 * (i % 5) as f64).collect();
+        let radius: Vec<f64> = (0..n)
+            .map(|i| if kind[i] == ParticleKind::Solid { 0.3 } else { 0.0 })
+            .collect();
+        let omega: Vec<DVec3> = v.iter().map(|w| DVec3::new(w.z, -w.x, 2.0 * w.y)).collect();
+        let wall_v: Vec<DVec3> = v.iter().map(|w| 0.5 * *w + DVec3::X).collect();
         let params = SphParams {
-            repulsion: None,
+            repulsion: Some(SolidRepulsion {
+                stiffness: 3.0,
+                range: 1.1,
+            }),
             rest_density: 1000.0,
             sound_speed: 10.0,
             viscosity: 1e-3,
@@ -1037,6 +1075,8 @@ mod tests {
         };
         let mut input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
         input.viscous_moment = Some(&moment);
+        input.solid_spin = Some((&radius, &omega));
+        input.viscous_velocity = &wall_v;
         fn sums_of<K: Kernel>(
             kernel: &K,
             params: &SphParams,
@@ -1070,12 +1110,13 @@ mod tests {
         }
         let check = |scalar: Vec<Acc>, vector: Vec<Acc>| {
             let largest = |f: &dyn Fn(&Acc) -> f64| scalar.iter().map(f).fold(0.0, f64::max);
-            let (fmax, dmax, mmax) = (
+            let (fmax, dmax, mmax, tmax) = (
                 largest(&|a| a.force.length()),
                 largest(&|a| a.density_rate.abs()),
                 largest(&|a| a.moment.abs()),
+                largest(&|a| a.torque.length()),
             );
-            assert!(fmax > 0.0 && dmax > 0.0 && mmax > 0.0);
+            assert!(fmax > 0.0 && dmax > 0.0 && mmax > 0.0 && tmax > 0.0);
             let mut differ = 0;
             for (i, (s, v)) in scalar.iter().zip(&vector).enumerate() {
                 assert!(
@@ -1089,6 +1130,7 @@ mod tests {
                     "density rate {i}"
                 );
                 assert!((s.moment - v.moment).abs() <= 1e-12 * mmax, "moment {i}");
+                assert!((s.torque - v.torque).length() <= 1e-12 * tmax, "torque {i}");
                 differ += (s.force != v.force) as usize;
             }
             // The row sums really came from the lanes (otherwise this test shows nothing).

@@ -22,7 +22,7 @@ use std::arch::x86_64::*;
 
 use floc_core::{DVec3, SimBox};
 
-use super::{Acc, Hot, Sums};
+use super::{Acc, Hot, SolidRepulsion, Sums};
 
 /// Neighbours per block.
 const LANES: usize = 8;
@@ -31,6 +31,8 @@ const LANES: usize = 8;
 /// whole blocks (see the module documentation).
 #[derive(Clone, Debug, Default)]
 pub(super) struct NearLanes {
+    /// Neighbours within the support (before the padding).
+    count: usize,
     j: Vec<u32>,
     dx: Vec<f64>,
     dy: Vec<f64>,
@@ -122,6 +124,7 @@ impl NearLanes {
             self.dz[p] = 0.0;
             self.r2[p] = 0.0;
         }
+        self.count = k;
         padded
     }
 }
@@ -294,6 +297,221 @@ pub(super) unsafe fn fluid_fluid(
             // SAFETY: j < hot.len() = sums.n (asserted), an Acc is one aligned line of 8
             // doubles, and no other thread writes particle j (see `Sums`). Lanes with the same
             // j (the padding) are added one after the other.
+            unsafe {
+                let line = acc.add(LANES * j as usize);
+                _mm512_store_pd(line, _mm512_add_pd(_mm512_load_pd(line), *share));
+            }
+        }
+    }
+    (
+        DVec3::new(
+            _mm512_reduce_add_pd(own[0]),
+            _mm512_reduce_add_pd(own[1]),
+            _mm512_reduce_add_pd(own[2]),
+        ),
+        _mm512_reduce_add_pd(own[3]),
+        _mm512_reduce_add_pd(own[4]),
+    )
+}
+
+/// What the fluid–boundary lanes read besides the packed lines.
+#[derive(Clone, Copy)]
+pub(super) struct BoundaryInput<'a> {
+    /// Walls: the velocity of every particle in the viscous term (the walls' possibly
+    /// extrapolated no-slip velocity). `None` for solids.
+    pub viscous_velocity: Option<&'a [DVec3]>,
+    /// Solids with rotation: the radius and angular velocity of every particle.
+    pub spin: Option<(&'a [f64], &'a [DVec3])>,
+    /// The fluid–solid repulsion, if on (solids only).
+    pub repulsion: Option<SolidRepulsion>,
+    /// The fluid particle's own Morris normalisation 1/M_i (1 without it).
+    pub scale_i: f64,
+}
+
+/// Gathers one component of a slice of vectors at the eight particles `at` (3 j).
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn gather_component(v: &[DVec3], at: __m256i, component: usize) -> __m512d {
+    // SAFETY: the caller checked every index against v.len().
+    unsafe { _mm512_i32gather_pd::<8>(at, (v.as_ptr() as *const f64).add(component)) }
+}
+
+/// The fluid–wall or fluid–solid sums of the row of particle `i` over the `padded` lanes of
+/// `near` (the scalar loop's boundary terms of [`super::accumulate_rows`], pair by pair in the
+/// same order of operations): adds each pair's share to the boundary particle through `sums`
+/// (force, density rate, and for a rotating solid its torque and spin stiffness) and returns
+/// particle i's own (force N, density rate kg/(m³·s), viscous moment).
+///
+/// # Safety
+/// As [`fluid_fluid`]; the slices of `b` must have `hot.len()` entries.
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn fluid_boundary(
+    c: &FluidConstants,
+    b: &BoundaryInput,
+    hot: &[Hot],
+    i: usize,
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+) -> (DVec3, f64, f64) {
+    let n = hot.len();
+    assert!(i < n && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == n);
+    assert!(b.viscous_velocity.is_none_or(|v| v.len() == n));
+    assert!(b.spin.is_none_or(|(r, w)| r.len() == n && w.len() == n));
+    let splat = _mm512_set1_pd;
+    let neg = |x: __m512d| _mm512_mul_pd(x, splat(-1.0));
+    let hi = &hot[i];
+    let (vix, viy, viz) = (splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z));
+    let (mi, pri) = (splat(hi.mass), splat(hi.p_over_rho2));
+    let neg_mi = splat(-hi.mass);
+    let scale_mu_i = splat(b.scale_i * (c.two_mu * hi.volume));
+    let (coef, inv_h, power) = c.kernel;
+    let (coef, inv_h, h) = (splat(coef), splat(inv_h), splat(c.h));
+    let (one, third, two_thirds) = (splat(1.0), splat(1.0 / 3.0), splat(2.0 / 3.0));
+    let eps_h2 = splat(c.eps_h2);
+    let zero = _mm512_setzero_pd();
+    let three = _mm512_set1_epi32(3);
+    let mut own = [zero; 5];
+    let base = hot.as_ptr() as *const f64;
+    let acc = sums.acc as *mut f64;
+    for blk in (0..padded).step_by(LANES) {
+        let js = &near.j[blk..blk + LANES];
+        assert!(js.iter().all(|&j| (j as usize) < n));
+        // Lanes of real pairs (the others are padding).
+        let real: __mmask8 = if near.count >= blk + LANES {
+            0xFF
+        } else {
+            (1u8 << (near.count - blk)) - 1
+        };
+        let mut rows = [zero; 8];
+        for (row, &j) in rows.iter_mut().zip(js) {
+            // SAFETY: j < hot.len() (asserted), and a Hot is one aligned line of 8 doubles.
+            *row = unsafe { _mm512_load_pd(base.add(LANES * j as usize)) };
+        }
+        let [vx, vy, vz, m, pr, vol, _, _] = transpose(&rows);
+        // SAFETY: blk + LANES ≤ padded ≤ the length of each array.
+        let (dx, dy, dz, r2, idx) = unsafe {
+            (
+                _mm512_loadu_pd(near.dx.as_ptr().add(blk)),
+                _mm512_loadu_pd(near.dy.as_ptr().add(blk)),
+                _mm512_loadu_pd(near.dz.as_ptr().add(blk)),
+                _mm512_loadu_pd(near.r2.as_ptr().add(blk)),
+                _mm256_loadu_si256(js.as_ptr() as *const __m256i),
+            )
+        };
+        let at = _mm512_castsi512_si256(_mm512_mullo_epi32(_mm512_castsi256_si512(idx), three));
+        let r = _mm512_sqrt_pd(r2);
+        let s = _mm512_sub_pd(one, _mm512_mul_pd(r, inv_h));
+        let mut f = _mm512_mul_pd(_mm512_mul_pd(coef, s), s);
+        for _ in 2..power {
+            f = _mm512_mul_pd(f, s);
+        }
+        let f = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, h), f);
+        let (gx, gy, gz) = (_mm512_mul_pd(dx, f), _mm512_mul_pd(dy, f), _mm512_mul_pd(dz, f));
+        let r_dw = _mm512_mul_pd(f, r2);
+        let inv_reg = _mm512_div_pd(one, _mm512_add_pd(r2, eps_h2));
+        let (vxij, vyij, vzij) = (
+            _mm512_sub_pd(vix, vx),
+            _mm512_sub_pd(viy, vy),
+            _mm512_sub_pd(viz, vz),
+        );
+        let v_dot_grad = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(vxij, gx), _mm512_mul_pd(vyij, gy)),
+            _mm512_mul_pd(vzij, gz),
+        );
+        own[3] = _mm512_add_pd(own[3], _mm512_mul_pd(m, v_dot_grad));
+        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(r_dw), r2), inv_reg), third);
+        own[4] = _mm512_add_pd(own[4], _mm512_mul_pd(vol, mt));
+        let pij = _mm512_add_pd(pri, pr);
+        let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), pij);
+        let (mut fx, mut fy, mut fz) = (_mm512_mul_pd(gx, p), _mm512_mul_pd(gy, p), _mm512_mul_pd(gz, p));
+        let cv = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale_mu_i, vol), r_dw), inv_reg);
+        let (mut tx, mut ty, mut tz, mut stiffness) = (zero, zero, zero, zero);
+        if let Some(vv) = b.viscous_velocity {
+            // SAFETY: every index is below n = vv.len() (asserted).
+            let (wx, wy, wz) = unsafe {
+                (
+                    gather_component(vv, at, 0),
+                    gather_component(vv, at, 1),
+                    gather_component(vv, at, 2),
+                )
+            };
+            fx = _mm512_add_pd(fx, _mm512_mul_pd(_mm512_sub_pd(vix, wx), cv));
+            fy = _mm512_add_pd(fy, _mm512_mul_pd(_mm512_sub_pd(viy, wy), cv));
+            fz = _mm512_add_pd(fz, _mm512_mul_pd(_mm512_sub_pd(viz, wz), cv));
+        } else {
+            let (mut ux, mut uy, mut uz) = (vxij, vyij, vzij);
+            if let Some((radius, omega)) = b.spin {
+                // SAFETY: every index is below n = omega.len() = radius.len() (asserted).
+                let (ox, oy, oz, rad) = unsafe {
+                    (
+                        gather_component(omega, at, 0),
+                        gather_component(omega, at, 1),
+                        gather_component(omega, at, 2),
+                        _mm512_i32gather_pd::<8>(idx, radius.as_ptr()),
+                    )
+                };
+                // ω × d, as glam's cross.
+                let (sx, sy, sz) = (
+                    _mm512_sub_pd(_mm512_mul_pd(oy, dz), _mm512_mul_pd(dy, oz)),
+                    _mm512_sub_pd(_mm512_mul_pd(oz, dx), _mm512_mul_pd(dz, ox)),
+                    _mm512_sub_pd(_mm512_mul_pd(ox, dy), _mm512_mul_pd(dx, oy)),
+                );
+                (ux, uy, uz) = (
+                    _mm512_sub_pd(ux, sx),
+                    _mm512_sub_pd(uy, sy),
+                    _mm512_sub_pd(uz, sz),
+                );
+                fx = _mm512_add_pd(fx, _mm512_mul_pd(ux, cv));
+                fy = _mm512_add_pd(fy, _mm512_mul_pd(uy, cv));
+                fz = _mm512_add_pd(fz, _mm512_mul_pd(uz, cv));
+                // The torque of the pair force on the surface, (d R/r) × (−f), and the
+                // isotropic part of −∂T/∂ω, (2/3)|c| R r; nothing for the padding lanes.
+                let ratio = _mm512_div_pd(rad, r);
+                let (ax, ay, az) = (
+                    _mm512_mul_pd(dx, ratio),
+                    _mm512_mul_pd(dy, ratio),
+                    _mm512_mul_pd(dz, ratio),
+                );
+                let (bx, by, bz) = (neg(fx), neg(fy), neg(fz));
+                tx = _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ay, bz), _mm512_mul_pd(by, az)));
+                ty = _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(az, bx), _mm512_mul_pd(bz, ax)));
+                tz = _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ax, by), _mm512_mul_pd(bx, ay)));
+                let abs_c = _mm512_abs_pd(cv);
+                stiffness = _mm512_maskz_mov_pd(
+                    real,
+                    _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(abs_c, rad), r), two_thirds),
+                );
+            } else {
+                fx = _mm512_add_pd(fx, _mm512_mul_pd(ux, cv));
+                fy = _mm512_add_pd(fy, _mm512_mul_pd(uy, cv));
+                fz = _mm512_add_pd(fz, _mm512_mul_pd(uz, cv));
+            }
+            if let Some(rep) = b.repulsion {
+                // Central, added after the torque: k (r0 − r)/r d for 0 < r < r0.
+                let on = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, splat(rep.range * rep.range))
+                    & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(r2, zero);
+                let k = _mm512_maskz_mov_pd(
+                    on,
+                    _mm512_div_pd(
+                        _mm512_mul_pd(splat(rep.stiffness), _mm512_sub_pd(splat(rep.range), r)),
+                        r,
+                    ),
+                );
+                fx = _mm512_add_pd(fx, _mm512_maskz_mov_pd(on, _mm512_mul_pd(dx, k)));
+                fy = _mm512_add_pd(fy, _mm512_maskz_mov_pd(on, _mm512_mul_pd(dy, k)));
+                fz = _mm512_add_pd(fz, _mm512_maskz_mov_pd(on, _mm512_mul_pd(dz, k)));
+            }
+        }
+        own[0] = _mm512_add_pd(own[0], fx);
+        own[1] = _mm512_add_pd(own[1], fy);
+        own[2] = _mm512_add_pd(own[2], fz);
+        let density_rate_j = _mm512_mul_pd(mi, v_dot_grad);
+        // The shares in the layout of Acc: force, density rate, moment (a solid's spin
+        // stiffness), torque.
+        let shares = transpose(&[neg(fx), neg(fy), neg(fz), density_rate_j, stiffness, tx, ty, tz]);
+        for (share, &j) in shares.iter().zip(js) {
+            // SAFETY: as in `fluid_fluid`.
             unsafe {
                 let line = acc.add(LANES * j as usize);
                 _mm512_store_pd(line, _mm512_add_pd(_mm512_load_pd(line), *share));
