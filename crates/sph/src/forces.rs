@@ -504,6 +504,21 @@ fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
     }
 }
 
+/// Whether neighbour gathers run in AVX-512 lanes (see [`avx512::NearLanes::gather`]): on
+/// x86-64 CPUs with AVX-512F, unless `FLOC_SIMD=scalar`. They find the same neighbours in the
+/// same order either way.
+fn vector_gather() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::env::var("FLOC_SIMD").as_deref() != Ok("scalar")
+            && std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// [`accumulate_rows`] with its fluid–fluid terms in AVX-512 lanes.
 ///
 /// # Safety
@@ -753,28 +768,34 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
 ) -> Vec<(usize, T)> {
     use rayon::prelude::*;
     let h2 = kernel.support().powi(2);
-    let row = |near: &mut Vec<Near>, r: usize| -> Option<(usize, T)> {
+    let vector = vector_gather();
+    let row = |(near, lanes): &mut (Vec<Near>, Lanes), r: usize| -> Option<(usize, T)> {
         let b = pairs.boundary_particle[r] as usize;
         if !keep(input.kind[b]) {
             return None;
         }
-        let k = gather_near(
-            input.sim_box,
-            h2,
-            input.position,
-            input.position[b],
-            pairs.boundary_fluid.of(r),
-            near,
-        );
+        let (x, js) = (input.position, pairs.boundary_fluid.of(r));
+        #[cfg(target_arch = "x86_64")]
+        if vector {
+            // The same neighbours in the same order as `gather_near`, found in lanes.
+            // SAFETY: `vector_gather` found AVX-512F.
+            unsafe { lanes.gather(input.sim_box, h2, x, b, js) };
+            let sum = lanes
+                .within()
+                .fold(zero, |acc, (j, r2)| acc + term(j, kernel.value(r2.sqrt())));
+            return Some((b, sum));
+        }
+        let _ = (vector, &lanes);
+        let k = gather_near(input.sim_box, h2, x, x[b], js, near);
         let sum = near[..k]
             .iter()
             .fold(zero, |acc, n| acc + term(n.j, kernel.value(n.r2.sqrt())));
         Some((b, sum))
     };
     if input.position.len() < PARALLEL_MIN {
-        let mut near = Vec::new();
+        let mut scratch = Default::default();
         (0..pairs.boundary_rows())
-            .filter_map(|r| row(&mut near, r))
+            .filter_map(|r| row(&mut scratch, r))
             .collect()
     } else {
         // An indexed collect: each thread writes its rows in place (a flattened collect
@@ -782,7 +803,7 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
         let mut rows = Vec::new();
         (0..pairs.boundary_rows())
             .into_par_iter()
-            .map_init(Vec::new, row)
+            .map_init(Default::default, row)
             .collect_into_vec(&mut rows);
         rows.into_iter().flatten().collect()
     }

@@ -129,6 +129,17 @@ impl NearLanes {
     }
 }
 
+impl NearLanes {
+    /// The (neighbour, r²) of the last [`gather`](Self::gather) within the support, in list
+    /// order (the padding left out).
+    pub(super) fn within(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.j[..self.count]
+            .iter()
+            .zip(&self.r2[..self.count])
+            .map(|(&j, &r2)| (j as usize, r2))
+    }
+}
+
 /// The constants of the fluid–fluid terms.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct FluidConstants {
