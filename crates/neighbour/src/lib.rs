@@ -9,7 +9,9 @@
 //!
 //! Pair vectors are minimum images ([`SimBox::separation`]); that is exact while every cutoff
 //! plus the skin stays at most half of each periodic length, which [`PairList::build`] checks.
-//! Boxes only one or two cells wide are handled (no cell is visited twice).
+//! Boxes only one or two cells wide are handled (no cell is visited twice). On CPUs with
+//! AVX-512F (found at run time) a build tests its candidates eight at a time; the list is the
+//! same, pair for pair and in order.
 //!
 //! It owns no physics and must not touch particle data other than positions.
 //!

@@ -5,7 +5,9 @@
 //! - [`eos`]: the Tait equation of state;
 //! - [`pairs`]: the SPH pairs of a neighbour list, split by kind once per build;
 //! - [`forces`]: the continuity density rate, pressure forces with Monaghan artificial
-//!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density.
+//!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density;
+//!   on CPUs with AVX-512F (found at run time) its pair terms run eight neighbours at a time
+//!   (`forces/avx512.rs`), agreeing with the scalar loop to the last bits.
 //!
 //! Walls and solids enter the sums as boundary particles: frozen (walls) or moving with their
 //! DEM velocity (solids), carrying a density and a Tait pressure.
