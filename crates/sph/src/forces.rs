@@ -300,7 +300,7 @@ fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
 /// Forces (N) and density rates (kg/(m³·s)) of every particle from the SPH pairs `pairs`
 /// (sorted from a half list over the same particles, cutoff ≥ the kernel support).
 /// Overwrites `force` and `density_rate`. Large systems run chunks of rows on the rayon
-/// thread pool (see [`row_chunks`]); the sums then depend on the configuration only.
+/// thread pool (see `row_chunks`); the sums then depend on the configuration only.
 pub fn compute_rates<K: Kernel>(
     kernel: &K,
     params: &SphParams,
