@@ -61,23 +61,16 @@ impl WallPlane {
         dt: f64,
         reach: f64,
     ) -> PairForces {
-        // Cheap rejection with the plane equation before the shape query.
-        if self.gap(centre, body.radius) > reach {
+        // The ball–half-space contact in closed form: parry's query (`contact_by_query`, the
+        // reference of the test below) measures the ball's support point along −n against
+        // the plane, which is the gap of the plane equation, with the plane's normal. The
+        // shape query cost 4.5 % of a run of the reference cell.
+        let gap = self.gap(centre, body.radius);
+        if gap > reach || gap.is_nan() {
             *state = ContactState::default();
             return PairForces::default();
         }
-        let ball = Ball::new(body.radius);
-        let Ok(Some(c)) = query::contact(
-            &self.pose,
-            &self.shape,
-            &Pose::from_translation(centre),
-            &ball,
-            reach,
-        ) else {
-            *state = ContactState::default();
-            return PairForces::default();
-        };
-        let delta = -c.dist;
+        let delta = -gap;
         let Some(normal) = self.law.normal_contact_from(body.radius, delta, state) else {
             *state = ContactState::default();
             return PairForces::default();
@@ -85,7 +78,7 @@ impl WallPlane {
         state.touching = true;
         state.contact_radius = normal.contact_radius;
         // From the sphere (i) toward the wall (j).
-        let n = -c.normal1;
+        let n = -self.shape.normal;
         let wall = Body {
             velocity: self.velocity,
             angular_velocity: DVec3::ZERO,
@@ -105,5 +98,78 @@ impl WallPlane {
             &wall,
             dt,
         )
+    }
+}
+
+impl WallPlane {
+    /// The gap (m) and the normal from the sphere toward the wall of parry's ball–half-space
+    /// contact query within `reach`, `None` beyond: the reference for the closed form of
+    /// [`contact_within`](Self::contact_within).
+    pub fn contact_by_query(&self, centre: DVec3, radius: f64, reach: f64) -> Option<(f64, DVec3)> {
+        let ball = Ball::new(radius);
+        match query::contact(
+            &self.pose,
+            &self.shape,
+            &Pose::from_translation(centre),
+            &ball,
+            reach,
+        ) {
+            Ok(Some(c)) => Some((c.dist, -c.normal1)),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed-form gap and normal equal parry's shape query to round-off, on both walls of
+    /// a channel, for spheres from far inside to overlapping by half a radius.
+    #[test]
+    fn the_closed_form_contact_is_parrys_query() {
+        let law = ContactLaw {
+            model: crate::law::NormalModel::Hertz,
+            e_eff: 1e5,
+            gamma: 0.0,
+            damping: 0.0,
+            friction: 0.5,
+            tangential_stiffness: 3e5,
+            rolling_friction: 0.0,
+            jkr_reference: None,
+        };
+        let walls = [
+            WallPlane::new(DVec3::ZERO, DVec3::Y, DVec3::ZERO, law),
+            WallPlane::new(
+                DVec3::new(0.0, 2e-4, 0.0),
+                -DVec3::Y,
+                DVec3::new(0.075, 0.0, 0.0),
+                law,
+            ),
+        ];
+        let (radius, reach) = (3e-6, 1e-6);
+        let mut seen = 0;
+        for w in &walls {
+            for k in 0..400 {
+                let t = k as f64 / 400.0;
+                let y = if w.shape.normal.y > 0.0 {
+                    -1.5e-6 + 8e-6 * t
+                } else {
+                    2e-4 + 1.5e-6 - 8e-6 * t
+                };
+                let centre = DVec3::new(1e-5 * t, y, -3e-5 * t);
+                let gap = w.gap(centre, radius);
+                match w.contact_by_query(centre, radius, reach) {
+                    Some((dist, normal)) => {
+                        seen += 1;
+                        assert!(gap <= reach);
+                        assert!((dist - gap).abs() <= 1e-15 * radius, "{dist} vs {gap}");
+                        assert!((normal - -w.shape.normal).length() <= 1e-15);
+                    }
+                    None => assert!(gap > reach, "query found nothing at gap {gap}"),
+                }
+            }
+        }
+        assert!(seen > 100 && seen < 800, "{seen} contacts");
     }
 }
