@@ -191,6 +191,142 @@ fn transpose(r: &[__m512d; 8]) -> [__m512d; 8] {
     [e[0], o[0], e[1], o[1], e[2], o[2], e[3], o[3]]
 }
 
+/// What one block of eight pairs shares between the fluid and the boundary terms: the
+/// separations, the kernel gradient and the velocity differences, with the scalar loop's
+/// operations (`super::pair_terms`).
+struct BlockTerms {
+    dx: __m512d,
+    dy: __m512d,
+    dz: __m512d,
+    r2: __m512d,
+    /// |r_ij|, m.
+    r: __m512d,
+    /// ∇_i W_ij, 1/m⁴.
+    grad: [__m512d; 3],
+    /// r dW/dr, 1/m³.
+    r_dw: __m512d,
+    /// 1/(r² + ε h²), 1/m².
+    inv_reg: __m512d,
+    /// v_i − v_j, m/s.
+    vij: [__m512d; 3],
+    /// v_ij · ∇_i W_ij, 1/(m³·s).
+    v_dot_grad: __m512d,
+}
+
+/// The neighbours' packed lines of the block of `near` at `b`, transposed to one register per
+/// quantity of [`Hot`] (v_x, v_y, v_z, m, p/ρ², m/ρ, ρ, M).
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn neighbour_lines(hot: &[Hot], near: &NearLanes, b: usize) -> [__m512d; 8] {
+    let js = &near.j[b..b + LANES];
+    assert!(js.iter().all(|&j| (j as usize) < hot.len()));
+    let base = hot.as_ptr() as *const f64;
+    let mut rows = [_mm512_setzero_pd(); 8];
+    for (row, &j) in rows.iter_mut().zip(js) {
+        // SAFETY: j < hot.len() (asserted), and a Hot is one aligned line of 8 doubles.
+        *row = unsafe { _mm512_load_pd(base.add(LANES * j as usize)) };
+    }
+    transpose(&rows)
+}
+
+/// The [`BlockTerms`] of the block of `near` at `b` for the row particle moving at `vi`, with
+/// its neighbours' velocities `v`.
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn block_terms(
+    c: &FluidConstants,
+    near: &NearLanes,
+    b: usize,
+    vi: [__m512d; 3],
+    v: [__m512d; 3],
+) -> BlockTerms {
+    assert!(b + LANES <= near.r2.len());
+    let splat = _mm512_set1_pd;
+    // SAFETY: b + LANES ≤ the length of each array (they have one length).
+    let (dx, dy, dz, r2) = unsafe {
+        (
+            _mm512_loadu_pd(near.dx.as_ptr().add(b)),
+            _mm512_loadu_pd(near.dy.as_ptr().add(b)),
+            _mm512_loadu_pd(near.dz.as_ptr().add(b)),
+            _mm512_loadu_pd(near.r2.as_ptr().add(b)),
+        )
+    };
+    let (coef, inv_h, power) = c.kernel;
+    let one = splat(1.0);
+    let r = _mm512_sqrt_pd(r2);
+    let s = _mm512_sub_pd(one, _mm512_mul_pd(r, splat(inv_h)));
+    let mut f = _mm512_mul_pd(_mm512_mul_pd(splat(coef), s), s);
+    for _ in 2..power {
+        f = _mm512_mul_pd(f, s);
+    }
+    let f = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, splat(c.h)), f);
+    let grad = [_mm512_mul_pd(dx, f), _mm512_mul_pd(dy, f), _mm512_mul_pd(dz, f)];
+    let vij = [
+        _mm512_sub_pd(vi[0], v[0]),
+        _mm512_sub_pd(vi[1], v[1]),
+        _mm512_sub_pd(vi[2], v[2]),
+    ];
+    let v_dot_grad = _mm512_add_pd(
+        _mm512_add_pd(_mm512_mul_pd(vij[0], grad[0]), _mm512_mul_pd(vij[1], grad[1])),
+        _mm512_mul_pd(vij[2], grad[2]),
+    );
+    BlockTerms {
+        dx,
+        dy,
+        dz,
+        r2,
+        r,
+        grad,
+        r_dw: _mm512_mul_pd(f, r2),
+        inv_reg: _mm512_div_pd(one, _mm512_add_pd(r2, splat(c.eps_h2))),
+        vij,
+        v_dot_grad,
+    }
+}
+
+/// Adds the neighbours' shares (one register per quantity in the layout of [`Acc`]: force,
+/// density rate, moment, torque) to their lines, one neighbour after the other.
+///
+/// # Safety
+/// The CPU must have AVX-512F; as `Sums::add` for the neighbours of the block.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn add_shares(sums: &Sums, near: &NearLanes, b: usize, shares: &[__m512d; 8]) {
+    let js = &near.j[b..b + LANES];
+    assert!(js.iter().all(|&j| (j as usize) < sums.n));
+    let acc = sums.acc as *mut f64;
+    for (share, &j) in transpose(shares).iter().zip(js) {
+        // SAFETY: j < sums.n (asserted), an Acc is one aligned line of 8 doubles, and no
+        // other thread writes particle j (see `Sums`). Lanes with the same j (the padding)
+        // are added one after the other.
+        unsafe {
+            let line = acc.add(LANES * j as usize);
+            _mm512_store_pd(line, _mm512_add_pd(_mm512_load_pd(line), *share));
+        }
+    }
+}
+
+/// The sums of the lanes of the row particle's own terms: (force, density rate, moment).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn own_sums(own: &[__m512d; 5]) -> (DVec3, f64, f64) {
+    (
+        DVec3::new(
+            _mm512_reduce_add_pd(own[0]),
+            _mm512_reduce_add_pd(own[1]),
+            _mm512_reduce_add_pd(own[2]),
+        ),
+        _mm512_reduce_add_pd(own[3]),
+        _mm512_reduce_add_pd(own[4]),
+    )
+}
+
 /// The fluid–fluid sums of the row of particle `i` over the `padded` lanes of `near`: adds
 /// each pair's share to the neighbour through `sums` and returns particle i's own (force N,
 /// density rate kg/(m³·s), viscous moment).
@@ -211,7 +347,7 @@ pub(super) unsafe fn fluid_fluid(
     let splat = _mm512_set1_pd;
     let neg = |x: __m512d| _mm512_mul_pd(x, splat(-1.0));
     let hi = &hot[i];
-    let (vix, viy, viz) = (splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z));
+    let vi = [splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z)];
     let (mi, pri, voli, rhoi, momi) = (
         splat(hi.mass),
         splat(hi.p_over_rho2),
@@ -221,108 +357,53 @@ pub(super) unsafe fn fluid_fluid(
     );
     let neg_mi = splat(-hi.mass);
     let mu_i = splat(c.two_mu * hi.volume);
-    let (coef, inv_h, power) = c.kernel;
-    let (coef, inv_h, h) = (splat(coef), splat(inv_h), splat(c.h));
-    let (one, two, third) = (splat(1.0), splat(2.0), splat(1.0 / 3.0));
-    let (eps_h2, diffusion) = (splat(c.eps_h2), splat(c.diffusion));
+    let (two, third, diffusion) = (splat(2.0), splat(1.0 / 3.0), splat(c.diffusion));
     let zero = _mm512_setzero_pd();
     let mut own = [zero; 5];
-    let base = hot.as_ptr() as *const f64;
-    let acc = sums.acc as *mut f64;
     for b in (0..padded).step_by(LANES) {
-        let js = &near.j[b..b + LANES];
-        assert!(js.iter().all(|&j| (j as usize) < hot.len()));
-        let mut rows = [zero; 8];
-        for (row, &j) in rows.iter_mut().zip(js) {
-            // SAFETY: j < hot.len() (asserted), and a Hot is one aligned line of 8 doubles.
-            *row = unsafe { _mm512_load_pd(base.add(LANES * j as usize)) };
-        }
-        let [vx, vy, vz, m, pr, vol, rho, mom] = transpose(&rows);
-        // SAFETY: b + LANES ≤ padded ≤ the length of each array.
-        let (dx, dy, dz, r2) = unsafe {
-            (
-                _mm512_loadu_pd(near.dx.as_ptr().add(b)),
-                _mm512_loadu_pd(near.dy.as_ptr().add(b)),
-                _mm512_loadu_pd(near.dz.as_ptr().add(b)),
-                _mm512_loadu_pd(near.r2.as_ptr().add(b)),
-            )
-        };
-        let r = _mm512_sqrt_pd(r2);
-        let s = _mm512_sub_pd(one, _mm512_mul_pd(r, inv_h));
-        let mut f = _mm512_mul_pd(_mm512_mul_pd(coef, s), s);
-        for _ in 2..power {
-            f = _mm512_mul_pd(f, s);
-        }
-        let f = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, h), f);
-        let (gx, gy, gz) = (_mm512_mul_pd(dx, f), _mm512_mul_pd(dy, f), _mm512_mul_pd(dz, f));
-        let r_dw = _mm512_mul_pd(f, r2);
-        let inv_reg = _mm512_div_pd(one, _mm512_add_pd(r2, eps_h2));
-        let (vxij, vyij, vzij) = (
-            _mm512_sub_pd(vix, vx),
-            _mm512_sub_pd(viy, vy),
-            _mm512_sub_pd(viz, vz),
-        );
-        let v_dot_grad = _mm512_add_pd(
-            _mm512_add_pd(_mm512_mul_pd(vxij, gx), _mm512_mul_pd(vyij, gy)),
-            _mm512_mul_pd(vzij, gz),
-        );
+        // SAFETY (these three calls): the CPU has AVX-512F, as this function requires.
+        let [vx, vy, vz, m, pr, vol, rho, mom] = unsafe { neighbour_lines(hot, near, b) };
+        let t = unsafe { block_terms(c, near, b, vi, [vx, vy, vz]) };
         let psi = _mm512_mul_pd(
-            _mm512_mul_pd(_mm512_mul_pd(diffusion, _mm512_sub_pd(rho, rhoi)), neg(r_dw)),
-            inv_reg,
+            _mm512_mul_pd(_mm512_mul_pd(diffusion, _mm512_sub_pd(rho, rhoi)), neg(t.r_dw)),
+            t.inv_reg,
         );
         let pij = _mm512_add_pd(pri, pr);
-        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(r_dw), r2), inv_reg), third);
+        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(t.r_dw), t.r2), t.inv_reg), third);
         let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), pij);
         // M = 1 without the normalisation, so the scale is then exactly 1.
         let scale = _mm512_div_pd(two, _mm512_add_pd(momi, mom));
         let visc = _mm512_mul_pd(
-            _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale, mu_i), vol), r_dw),
-            inv_reg,
+            _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale, mu_i), vol), t.r_dw),
+            t.inv_reg,
         );
-        let fx = _mm512_add_pd(_mm512_mul_pd(gx, p), _mm512_mul_pd(vxij, visc));
-        let fy = _mm512_add_pd(_mm512_mul_pd(gy, p), _mm512_mul_pd(vyij, visc));
-        let fz = _mm512_add_pd(_mm512_mul_pd(gz, p), _mm512_mul_pd(vzij, visc));
-        own[0] = _mm512_add_pd(own[0], fx);
-        own[1] = _mm512_add_pd(own[1], fy);
-        own[2] = _mm512_add_pd(own[2], fz);
+        let f: [__m512d; 3] = std::array::from_fn(|a| {
+            _mm512_add_pd(_mm512_mul_pd(t.grad[a], p), _mm512_mul_pd(t.vij[a], visc))
+        });
+        for a in 0..3 {
+            own[a] = _mm512_add_pd(own[a], f[a]);
+        }
         own[3] = _mm512_add_pd(
             own[3],
-            _mm512_add_pd(_mm512_mul_pd(m, v_dot_grad), _mm512_mul_pd(psi, vol)),
+            _mm512_add_pd(_mm512_mul_pd(m, t.v_dot_grad), _mm512_mul_pd(psi, vol)),
         );
         own[4] = _mm512_add_pd(own[4], _mm512_mul_pd(vol, mt));
-        let density_rate_j = _mm512_sub_pd(_mm512_mul_pd(mi, v_dot_grad), _mm512_mul_pd(psi, voli));
+        let density_rate_j = _mm512_sub_pd(_mm512_mul_pd(mi, t.v_dot_grad), _mm512_mul_pd(psi, voli));
         let moment_j = _mm512_mul_pd(voli, mt);
-        // The neighbours' shares, one line each in the layout of Acc (force, density rate,
-        // moment, torque): the torque lanes add zero.
-        let shares = transpose(&[
-            neg(fx),
-            neg(fy),
-            neg(fz),
+        // The torque lanes add zero.
+        let shares = [
+            neg(f[0]),
+            neg(f[1]),
+            neg(f[2]),
             density_rate_j,
             moment_j,
             zero,
             zero,
             zero,
-        ]);
-        for (share, &j) in shares.iter().zip(js) {
-            // SAFETY: j < hot.len() = sums.n (asserted), an Acc is one aligned line of 8
-            // doubles, and no other thread writes particle j (see `Sums`). Lanes with the same
-            // j (the padding) are added one after the other.
-            unsafe {
-                let line = acc.add(LANES * j as usize);
-                _mm512_store_pd(line, _mm512_add_pd(_mm512_load_pd(line), *share));
-            }
-        }
+        ];
+        unsafe { add_shares(sums, near, b, &shares) };
     }
-    (
-        DVec3::new(
-            _mm512_reduce_add_pd(own[0]),
-            _mm512_reduce_add_pd(own[1]),
-            _mm512_reduce_add_pd(own[2]),
-        ),
-        _mm512_reduce_add_pd(own[3]),
-        _mm512_reduce_add_pd(own[4]),
-    )
+    own_sums(&own)
 }
 
 /// What the fluid–boundary lanes read besides the packed lines.
@@ -372,172 +453,125 @@ pub(super) unsafe fn fluid_boundary(
     let splat = _mm512_set1_pd;
     let neg = |x: __m512d| _mm512_mul_pd(x, splat(-1.0));
     let hi = &hot[i];
-    let (vix, viy, viz) = (splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z));
+    let vi = [splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z)];
     let (mi, pri) = (splat(hi.mass), splat(hi.p_over_rho2));
     let neg_mi = splat(-hi.mass);
     let scale_mu_i = splat(b.scale_i * (c.two_mu * hi.volume));
-    let (coef, inv_h, power) = c.kernel;
-    let (coef, inv_h, h) = (splat(coef), splat(inv_h), splat(c.h));
-    let (one, third, two_thirds) = (splat(1.0), splat(1.0 / 3.0), splat(2.0 / 3.0));
-    let eps_h2 = splat(c.eps_h2);
+    let (third, two_thirds) = (splat(1.0 / 3.0), splat(2.0 / 3.0));
     let zero = _mm512_setzero_pd();
     let three = _mm512_set1_epi32(3);
     let mut own = [zero; 5];
-    let base = hot.as_ptr() as *const f64;
-    let acc = sums.acc as *mut f64;
     for blk in (0..padded).step_by(LANES) {
-        let js = &near.j[blk..blk + LANES];
-        assert!(js.iter().all(|&j| (j as usize) < n));
         // Lanes of real pairs (the others are padding).
         let real: __mmask8 = if near.count >= blk + LANES {
             0xFF
         } else {
             (1u8 << (near.count - blk)) - 1
         };
-        let mut rows = [zero; 8];
-        for (row, &j) in rows.iter_mut().zip(js) {
-            // SAFETY: j < hot.len() (asserted), and a Hot is one aligned line of 8 doubles.
-            *row = unsafe { _mm512_load_pd(base.add(LANES * j as usize)) };
-        }
-        let [vx, vy, vz, m, pr, vol, _, _] = transpose(&rows);
-        // SAFETY: blk + LANES ≤ padded ≤ the length of each array.
-        let (dx, dy, dz, r2, idx) = unsafe {
-            (
-                _mm512_loadu_pd(near.dx.as_ptr().add(blk)),
-                _mm512_loadu_pd(near.dy.as_ptr().add(blk)),
-                _mm512_loadu_pd(near.dz.as_ptr().add(blk)),
-                _mm512_loadu_pd(near.r2.as_ptr().add(blk)),
-                _mm256_loadu_si256(js.as_ptr() as *const __m256i),
-            )
-        };
+        // SAFETY (these calls): the CPU has AVX-512F, as this function requires; the
+        // neighbours were checked against n by `neighbour_lines`.
+        let [vx, vy, vz, m, pr, vol, _, _] = unsafe { neighbour_lines(hot, near, blk) };
+        let t = unsafe { block_terms(c, near, blk, vi, [vx, vy, vz]) };
+        let idx = unsafe { _mm256_loadu_si256(near.j.as_ptr().add(blk) as *const __m256i) };
         let at = _mm512_castsi512_si256(_mm512_mullo_epi32(_mm512_castsi256_si512(idx), three));
-        let r = _mm512_sqrt_pd(r2);
-        let s = _mm512_sub_pd(one, _mm512_mul_pd(r, inv_h));
-        let mut f = _mm512_mul_pd(_mm512_mul_pd(coef, s), s);
-        for _ in 2..power {
-            f = _mm512_mul_pd(f, s);
-        }
-        let f = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, h), f);
-        let (gx, gy, gz) = (_mm512_mul_pd(dx, f), _mm512_mul_pd(dy, f), _mm512_mul_pd(dz, f));
-        let r_dw = _mm512_mul_pd(f, r2);
-        let inv_reg = _mm512_div_pd(one, _mm512_add_pd(r2, eps_h2));
-        let (vxij, vyij, vzij) = (
-            _mm512_sub_pd(vix, vx),
-            _mm512_sub_pd(viy, vy),
-            _mm512_sub_pd(viz, vz),
-        );
-        let v_dot_grad = _mm512_add_pd(
-            _mm512_add_pd(_mm512_mul_pd(vxij, gx), _mm512_mul_pd(vyij, gy)),
-            _mm512_mul_pd(vzij, gz),
-        );
-        own[3] = _mm512_add_pd(own[3], _mm512_mul_pd(m, v_dot_grad));
-        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(r_dw), r2), inv_reg), third);
+        let (dx, dy, dz, r) = (t.dx, t.dy, t.dz, t.r);
+        own[3] = _mm512_add_pd(own[3], _mm512_mul_pd(m, t.v_dot_grad));
+        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(t.r_dw), t.r2), t.inv_reg), third);
         own[4] = _mm512_add_pd(own[4], _mm512_mul_pd(vol, mt));
         let pij = _mm512_add_pd(pri, pr);
         let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), pij);
-        let (mut fx, mut fy, mut fz) = (_mm512_mul_pd(gx, p), _mm512_mul_pd(gy, p), _mm512_mul_pd(gz, p));
-        let cv = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale_mu_i, vol), r_dw), inv_reg);
-        let (mut tx, mut ty, mut tz, mut stiffness) = (zero, zero, zero, zero);
+        let mut f = [
+            _mm512_mul_pd(t.grad[0], p),
+            _mm512_mul_pd(t.grad[1], p),
+            _mm512_mul_pd(t.grad[2], p),
+        ];
+        let cv = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale_mu_i, vol), t.r_dw), t.inv_reg);
+        let (mut torque, mut stiffness) = ([zero; 3], zero);
+        // The velocity the viscous term sees, relative to the fluid particle.
+        let mut u = t.vij;
         if let Some(vv) = b.viscous_velocity {
-            // SAFETY: every index is below n = vv.len() (asserted).
-            let (wx, wy, wz) = unsafe {
+            // Walls: their own viscous velocity.
+            for (a, u) in u.iter_mut().enumerate() {
+                // SAFETY: every index is below n = vv.len() (asserted).
+                *u = _mm512_sub_pd(vi[a], unsafe { gather_component(vv, at, a) });
+            }
+        } else if let Some((radius, omega)) = b.spin {
+            // SAFETY: every index is below n = omega.len() = radius.len() (asserted).
+            let (ox, oy, oz, rad) = unsafe {
                 (
-                    gather_component(vv, at, 0),
-                    gather_component(vv, at, 1),
-                    gather_component(vv, at, 2),
+                    gather_component(omega, at, 0),
+                    gather_component(omega, at, 1),
+                    gather_component(omega, at, 2),
+                    _mm512_i32gather_pd::<8>(idx, radius.as_ptr()),
                 )
             };
-            fx = _mm512_add_pd(fx, _mm512_mul_pd(_mm512_sub_pd(vix, wx), cv));
-            fy = _mm512_add_pd(fy, _mm512_mul_pd(_mm512_sub_pd(viy, wy), cv));
-            fz = _mm512_add_pd(fz, _mm512_mul_pd(_mm512_sub_pd(viz, wz), cv));
-        } else {
-            let (mut ux, mut uy, mut uz) = (vxij, vyij, vzij);
-            if let Some((radius, omega)) = b.spin {
-                // SAFETY: every index is below n = omega.len() = radius.len() (asserted).
-                let (ox, oy, oz, rad) = unsafe {
-                    (
-                        gather_component(omega, at, 0),
-                        gather_component(omega, at, 1),
-                        gather_component(omega, at, 2),
-                        _mm512_i32gather_pd::<8>(idx, radius.as_ptr()),
-                    )
-                };
-                // ω × d, as glam's cross.
-                let (sx, sy, sz) = (
-                    _mm512_sub_pd(_mm512_mul_pd(oy, dz), _mm512_mul_pd(dy, oz)),
-                    _mm512_sub_pd(_mm512_mul_pd(oz, dx), _mm512_mul_pd(dz, ox)),
-                    _mm512_sub_pd(_mm512_mul_pd(ox, dy), _mm512_mul_pd(dx, oy)),
-                );
-                (ux, uy, uz) = (
-                    _mm512_sub_pd(ux, sx),
-                    _mm512_sub_pd(uy, sy),
-                    _mm512_sub_pd(uz, sz),
-                );
-                fx = _mm512_add_pd(fx, _mm512_mul_pd(ux, cv));
-                fy = _mm512_add_pd(fy, _mm512_mul_pd(uy, cv));
-                fz = _mm512_add_pd(fz, _mm512_mul_pd(uz, cv));
-                // The torque of the pair force on the surface, (d R/r) × (−f), and the
-                // isotropic part of −∂T/∂ω, (2/3)|c| R r; nothing for the padding lanes.
-                let ratio = _mm512_div_pd(rad, r);
-                let (ax, ay, az) = (
-                    _mm512_mul_pd(dx, ratio),
-                    _mm512_mul_pd(dy, ratio),
-                    _mm512_mul_pd(dz, ratio),
-                );
-                let (bx, by, bz) = (neg(fx), neg(fy), neg(fz));
-                tx = _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ay, bz), _mm512_mul_pd(by, az)));
-                ty = _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(az, bx), _mm512_mul_pd(bz, ax)));
-                tz = _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ax, by), _mm512_mul_pd(bx, ay)));
-                let abs_c = _mm512_abs_pd(cv);
-                stiffness = _mm512_maskz_mov_pd(
-                    real,
-                    _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(abs_c, rad), r), two_thirds),
-                );
-            } else {
-                fx = _mm512_add_pd(fx, _mm512_mul_pd(ux, cv));
-                fy = _mm512_add_pd(fy, _mm512_mul_pd(uy, cv));
-                fz = _mm512_add_pd(fz, _mm512_mul_pd(uz, cv));
+            // Minus ω × d (glam's cross): the solid's rigid-body velocity at the fluid particle.
+            u[0] = _mm512_sub_pd(u[0], _mm512_sub_pd(_mm512_mul_pd(oy, dz), _mm512_mul_pd(dy, oz)));
+            u[1] = _mm512_sub_pd(u[1], _mm512_sub_pd(_mm512_mul_pd(oz, dx), _mm512_mul_pd(dz, ox)));
+            u[2] = _mm512_sub_pd(u[2], _mm512_sub_pd(_mm512_mul_pd(ox, dy), _mm512_mul_pd(dx, oy)));
+            for a in 0..3 {
+                f[a] = _mm512_add_pd(f[a], _mm512_mul_pd(u[a], cv));
             }
-            if let Some(rep) = b.repulsion {
-                // Central, added after the torque: k (r0 − r)/r d for 0 < r < r0.
-                let on = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, splat(rep.range * rep.range))
-                    & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(r2, zero);
-                let k = _mm512_maskz_mov_pd(
-                    on,
-                    _mm512_div_pd(
-                        _mm512_mul_pd(splat(rep.stiffness), _mm512_sub_pd(splat(rep.range), r)),
-                        r,
-                    ),
-                );
-                fx = _mm512_add_pd(fx, _mm512_maskz_mov_pd(on, _mm512_mul_pd(dx, k)));
-                fy = _mm512_add_pd(fy, _mm512_maskz_mov_pd(on, _mm512_mul_pd(dy, k)));
-                fz = _mm512_add_pd(fz, _mm512_maskz_mov_pd(on, _mm512_mul_pd(dz, k)));
+            // The torque of the pair force on the surface, (d R/r) × (−f), and the isotropic
+            // part of −∂T/∂ω, (2/3)|c| R r; nothing for the padding lanes.
+            let ratio = _mm512_div_pd(rad, r);
+            let (ax, ay, az) = (
+                _mm512_mul_pd(dx, ratio),
+                _mm512_mul_pd(dy, ratio),
+                _mm512_mul_pd(dz, ratio),
+            );
+            let (bx, by, bz) = (neg(f[0]), neg(f[1]), neg(f[2]));
+            torque = [
+                _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ay, bz), _mm512_mul_pd(by, az))),
+                _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(az, bx), _mm512_mul_pd(bz, ax))),
+                _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ax, by), _mm512_mul_pd(bx, ay))),
+            ];
+            stiffness = _mm512_maskz_mov_pd(
+                real,
+                _mm512_mul_pd(
+                    _mm512_mul_pd(_mm512_mul_pd(_mm512_abs_pd(cv), rad), r),
+                    two_thirds,
+                ),
+            );
+        }
+        if b.spin.is_none() {
+            for a in 0..3 {
+                f[a] = _mm512_add_pd(f[a], _mm512_mul_pd(u[a], cv));
             }
         }
-        own[0] = _mm512_add_pd(own[0], fx);
-        own[1] = _mm512_add_pd(own[1], fy);
-        own[2] = _mm512_add_pd(own[2], fz);
-        let density_rate_j = _mm512_mul_pd(mi, v_dot_grad);
-        // The shares in the layout of Acc: force, density rate, moment (a solid's spin
-        // stiffness), torque.
-        let shares = transpose(&[neg(fx), neg(fy), neg(fz), density_rate_j, stiffness, tx, ty, tz]);
-        for (share, &j) in shares.iter().zip(js) {
-            // SAFETY: as in `fluid_fluid`.
-            unsafe {
-                let line = acc.add(LANES * j as usize);
-                _mm512_store_pd(line, _mm512_add_pd(_mm512_load_pd(line), *share));
+        if let (None, Some(rep)) = (b.viscous_velocity, b.repulsion) {
+            // Central, added after the torque: k (r0 − r)/r d for 0 < r < r0.
+            let on = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(t.r2, splat(rep.range * rep.range))
+                & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(t.r2, zero);
+            let k = _mm512_maskz_mov_pd(
+                on,
+                _mm512_div_pd(
+                    _mm512_mul_pd(splat(rep.stiffness), _mm512_sub_pd(splat(rep.range), r)),
+                    r,
+                ),
+            );
+            for (a, d) in [dx, dy, dz].into_iter().enumerate() {
+                f[a] = _mm512_add_pd(f[a], _mm512_maskz_mov_pd(on, _mm512_mul_pd(d, k)));
             }
         }
+        for a in 0..3 {
+            own[a] = _mm512_add_pd(own[a], f[a]);
+        }
+        let density_rate_j = _mm512_mul_pd(mi, t.v_dot_grad);
+        // The moment slot carries a solid's spin stiffness.
+        let shares = [
+            neg(f[0]),
+            neg(f[1]),
+            neg(f[2]),
+            density_rate_j,
+            stiffness,
+            torque[0],
+            torque[1],
+            torque[2],
+        ];
+        unsafe { add_shares(sums, near, blk, &shares) };
     }
-    (
-        DVec3::new(
-            _mm512_reduce_add_pd(own[0]),
-            _mm512_reduce_add_pd(own[1]),
-            _mm512_reduce_add_pd(own[2]),
-        ),
-        _mm512_reduce_add_pd(own[3]),
-        _mm512_reduce_add_pd(own[4]),
-    )
+    own_sums(&own)
 }
 
 const _: () = assert!(std::mem::size_of::<Hot>() == 64 && std::mem::align_of::<Hot>() == 64);
