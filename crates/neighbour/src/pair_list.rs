@@ -154,6 +154,18 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const VECTOR: bool>(
             for k in start..end {
                 let i = cells.sorted[k] as usize;
                 let xi = sorted_positions[k];
+                // Lists the candidate in sorted slot k2 (its cell's image at `shift`) and
+                // keeps it when within its pair's cutoff plus the skin, without a branch.
+                let accept = |neighbours: &mut Vec<u32>, len: &mut usize, k2: usize, shift: DVec3| {
+                    let j = cells.sorted[k2] as usize;
+                    let mut d = sorted_positions[k2] + shift - xi;
+                    if narrow {
+                        d = fold.apply(d);
+                    }
+                    let rc = cutoff(i, j) + skin;
+                    neighbours[*len] = j as u32;
+                    *len += (d.length_squared() < rc * rc) as usize;
+                };
                 // Every candidate is written and the end advances only for accepted ones:
                 // about one candidate in five is kept, at random, and a mispredicted
                 // branch per candidate would cost more than the write.
@@ -193,27 +205,12 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const VECTOR: bool>(
                         };
                         // Each pair's own cutoff, on the candidates within the reach only.
                         for &k2 in &within[..found] {
-                            let k2 = k2 as usize;
-                            let j = cells.sorted[k2] as usize;
-                            let mut d = sorted_positions[k2] + shift - xi;
-                            if narrow {
-                                d = fold.apply(d);
-                            }
-                            let rc = cutoff(i, j) + skin;
-                            out.neighbours[len] = j as u32;
-                            len += (d.length_squared() < rc * rc) as usize;
+                            accept(&mut out.neighbours, &mut len, k2 as usize, shift);
                         }
                         continue;
                     }
                     for k2 in s2..e2 {
-                        let j = cells.sorted[k2] as usize;
-                        let mut d = sorted_positions[k2] + shift - xi;
-                        if narrow {
-                            d = fold.apply(d);
-                        }
-                        let rc = cutoff(i, j) + skin;
-                        out.neighbours[len] = j as u32;
-                        len += (d.length_squared() < rc * rc) as usize;
+                        accept(&mut out.neighbours, &mut len, k2, shift);
                     }
                 }
                 out.row_particle.push(i as u32);
