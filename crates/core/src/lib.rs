@@ -28,6 +28,7 @@ pub mod particles;
 pub mod rng;
 pub mod scene;
 pub mod sim_box;
+pub mod simd;
 
 pub use builder::build_particles;
 pub use derived::{Counts, Derived, Lattice, Repulsion, StepBounds, REPULSION_OMEGA_DT_MAX};

@@ -65,21 +65,6 @@ struct Slab {
     neighbours: Vec<u32>,
 }
 
-/// Whether builds test their candidates in AVX-512 lanes (see [`avx512`]): on x86-64 CPUs
-/// with AVX-512F, unless the environment sets `FLOC_SIMD=scalar` (for comparisons). The list
-/// is the same either way.
-fn vector_scan() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::env::var("FLOC_SIMD").as_deref() != Ok("scalar")
-            && std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// What a scan reads: the cells, the sorted positions (also in lanes), the box and the reach.
 struct ScanInput<'a, C> {
     cells: &'a CellList,
@@ -336,7 +321,13 @@ impl PairList {
         max_cutoff: f64,
         cutoff: impl Fn(usize, usize) -> f64 + Sync,
     ) -> Result<(), NeighbourError> {
-        self.build_scanning(sim_box, positions, max_cutoff, cutoff, vector_scan())
+        self.build_scanning(
+            sim_box,
+            positions,
+            max_cutoff,
+            cutoff,
+            floc_core::simd::avx512_enabled(),
+        )
     }
 
     /// [`build`](Self::build), the candidates tested in AVX-512 lanes if `vector` (which the

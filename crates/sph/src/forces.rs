@@ -485,38 +485,11 @@ type Lanes = avx512::NearLanes;
 #[cfg(not(target_arch = "x86_64"))]
 type Lanes = ();
 
-/// Whether [`compute_rates`] runs its fluid–fluid terms in AVX-512 lanes (see [`avx512`]):
-/// on x86-64 CPUs with AVX-512F, for kernels of polynomial form and without artificial
-/// viscosity, unless the environment sets `FLOC_SIMD=scalar` (for comparisons). The two
-/// loops agree to the last bits of each particle's sums.
+/// Whether [`compute_rates`] runs its pair terms in AVX-512 lanes (see [`avx512`]): where
+/// [`floc_core::simd::avx512_enabled`], for kernels of polynomial form and without
+/// artificial viscosity. The two loops agree to the last bits of each particle's sums.
 fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        params.beta == 0.0
-            && kernel.derivative_over_r_polynomial().is_some()
-            && std::env::var("FLOC_SIMD").as_deref() != Ok("scalar")
-            && std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = (kernel, params);
-        false
-    }
-}
-
-/// Whether neighbour gathers run in AVX-512 lanes (see [`avx512::NearLanes::gather`]): on
-/// x86-64 CPUs with AVX-512F, unless `FLOC_SIMD=scalar`. They find the same neighbours in the
-/// same order either way.
-fn vector_gather() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::env::var("FLOC_SIMD").as_deref() != Ok("scalar")
-            && std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    params.beta == 0.0 && kernel.derivative_over_r_polynomial().is_some() && floc_core::simd::avx512_enabled()
 }
 
 /// [`accumulate_rows`] with its fluid–fluid terms in AVX-512 lanes.
@@ -768,7 +741,7 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
 ) -> Vec<(usize, T)> {
     use rayon::prelude::*;
     let h2 = kernel.support().powi(2);
-    let vector = vector_gather();
+    let vector = floc_core::simd::avx512_enabled();
     let row = |(near, lanes): &mut (Vec<Near>, Lanes), r: usize| -> Option<(usize, T)> {
         let b = pairs.boundary_particle[r] as usize;
         if !keep(input.kind[b]) {
