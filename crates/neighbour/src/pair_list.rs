@@ -109,6 +109,7 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const VECTOR: bool>(
         cutoff,
     } = input;
     let _ = (lanes, reach);
+    #[cfg(target_arch = "x86_64")]
     let mut within = Vec::new();
     let dims = cells.dims;
     let mut out = Slab {
