@@ -2,9 +2,9 @@
 //!
 //! - Fluid: a lattice of `cells` with particles at cell centres, (i + ½)·spacing, so it tiles
 //!   the periodic axes exactly and the outermost fluid layers sit half a spacing from y = 0, H.
-//! - Walls: `layers` frozen layers continuing the lattice below y = 0 and above y = H, so the
+//! - Walls: `layers` rigid layers continuing the lattice below y = 0 and above y = H, so the
 //!   wall planes y = 0 and y = H lie midway between wall and fluid layers. The top wall moves
-//!   with (U, 0, 0). Fluid and walls start at rest density ρ0, fluid at rest.
+//!   with (U, 0, 0), its particles with it. Fluid and walls start at rest density ρ0, fluid at rest.
 //! - Solids: random sequential addition from the portable seeded generator; no two overlap
 //!   (centre distance ≥ d), and with walls every centre keeps one diameter from each wall plane.
 //!   They are laid over the fluid lattice (no fluid particle is removed), as in the reference

@@ -351,7 +351,7 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
             };
             re = Some(f.density * top_velocity * h_gap / f.viscosity);
             modules.push(format!(
-                "walls: {wall_layers} frozen layers each, top at U = {top_velocity:.4e} m/s"
+                "walls: {wall_layers} rigid layers each, top at U = {top_velocity:.4e} m/s"
             ));
         } else {
             modules.push("walls: planes y = 0 and y = H (no fluid, so no wall particles)".into());

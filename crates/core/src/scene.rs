@@ -111,7 +111,8 @@ impl Default for Fluid {
     }
 }
 
-/// Walls: layers of frozen SPH particles below y = 0 and above y = H.
+/// Walls: layers of rigid SPH particles below y = 0 and above y = H (no force moves them; the
+/// top wall's particles translate with it at U along the periodic x).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Walls {
@@ -329,7 +330,7 @@ pub enum WallDensity {
 /// Velocity that wall particles carry into the viscous term.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WallVelocity {
-    /// The wall velocity itself (as LAMMPS frozen walls): the effective no-slip plane then
+    /// The wall velocity itself (as LAMMPS walls): the effective no-slip plane then
     /// lies about one spacing beyond the wall (measured: partial slip, spec §6).
     Prescribed,
     /// Adami et al. (2012): 2 v_wall − ṽ, ṽ the Shepard average of the neighbouring fluid

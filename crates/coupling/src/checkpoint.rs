@@ -56,6 +56,10 @@ pub struct SphState {
     pub spin_stiffness: Vec<f64>,
     /// Positions at the last pair-list build.
     pub pair_reference: Vec<DVec3>,
+    /// Time since that build, s (the list's shear-aware rebuild test reads it). Checkpoints
+    /// written before it was kept have none: the resumed run then rebuilds at its first step.
+    #[serde(default)]
+    pub pair_age: Option<f64>,
 }
 
 /// A whole world, serialisable.
@@ -107,6 +111,7 @@ impl World {
                 torque: s.torque().to_vec(),
                 spin_stiffness: s.spin_stiffness().to_vec(),
                 pair_reference: s.pairs.reference_positions().to_vec(),
+                pair_age: Some(s.pair_age),
             }),
         }
     }
@@ -182,6 +187,12 @@ impl World {
                 {
                     return Err(bad("SPH arrays do not match the particles".into()));
                 }
+                if let Some(age) = s.pair_age.filter(|a| !(a.is_finite() && *a >= 0.0)) {
+                    return Err(bad(format!(
+                        "SPH pair_age {age} s is not a time since a build (finite, ≥ 0)"
+                    )));
+                }
+                sph.pair_age = s.pair_age.unwrap_or(f64::INFINITY);
                 sph.force = s.force;
                 sph.density_rate = s.density_rate;
                 sph.v_est = s.v_est;

@@ -12,12 +12,20 @@
 //!
 //! v_est, the velocity extrapolated to the end of the step, is the common WCSPH choice for the
 //! velocity-dependent terms (viscosity, continuity), since v(t + Δt) is not known yet when the
-//! forces are evaluated. Fluid positions move; walls never do. Wall and solid densities follow
-//! the continuity equation, or are Shepard-extrapolated from the fluid (`sph.wall_density`).
+//! forces are evaluated. Fluid positions move, and so do the particles of a moving wall, which
+//! translate with it along the periodic x (x += U Δt): the wall at rest and the moving one are
+//! then the same boundary, each in its own frame, and plane Couette flow keeps its symmetry
+//! (see the README "Choices"). Wall and solid densities follow the continuity equation, or are
+//! Shepard-extrapolated from the fluid (`sph.wall_density`).
+//!
+//! The pair list is rebuilt by the shear-aware test of
+//! [`PairList::needs_rebuild_in_shear`]: neighbours carried by the Couette flow move apart
+//! only by γ̇ t · reach, so a list lasts about U/(γ̇ reach) times longer than with the plain
+//! half-skin test, which the fluid next to the moving wall trips after U t = skin/2.
 
 use floc_core::scene::{DensityMethod, Kernel as KernelChoice, Scene, Viscosity, WallDensity, WallVelocity};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_neighbour::{NeighbourError, PairList};
+use floc_neighbour::{NeighbourError, PairList, PlaneShear};
 use floc_sph::{
     compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
     viscous_moment, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams, SphScratch, WendlandC2,
@@ -64,6 +72,13 @@ pub struct SphModule {
     integrates: Vec<bool>,
     /// The wall particles.
     walls: Vec<usize>,
+    /// Whether each particle drifts with its velocity in the first half: fluid, and the
+    /// particles of a moving wall (which translate with it along the periodic x).
+    drifts: Vec<bool>,
+    /// The Couette flow of a moving top wall, which the pair list's rebuild test allows for.
+    shear: Option<PlaneShear>,
+    /// Time since the pair list was last built, s.
+    pub(crate) pair_age: f64,
     has_solids: bool,
     solid_spin: bool,
     pub(crate) v_est: Vec<DVec3>,
@@ -117,6 +132,19 @@ impl SphModule {
                 .map(|&k| integrates_density(scene.sph.density, scene.sph.wall_density, k))
                 .collect(),
             walls: (0..n).filter(|&i| p.kind[i] == ParticleKind::Wall).collect(),
+            drifts: (0..n)
+                .map(|i| match p.kind[i] {
+                    ParticleKind::Fluid => true,
+                    ParticleKind::Wall => p.velocity[i] != DVec3::ZERO,
+                    ParticleKind::Solid => false,
+                })
+                .collect(),
+            shear: (scene.walls.is_some() && derived.top_velocity != 0.0).then(|| PlaneShear {
+                velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
+                y0: 0.0,
+                y1: scene.domain.size[1],
+            }),
+            pair_age: 0.0,
             has_solids: p.kind.contains(&ParticleKind::Solid),
             solid_spin: scene.dem.rotation && p.kind.contains(&ParticleKind::Solid),
             v_est: p.velocity.clone(),
@@ -167,13 +195,16 @@ impl SphModule {
     ) -> Result<(), NeighbourError> {
         let h = self.support();
         let is_fluid = &self.is_fluid;
-        self.pairs.update(b, &p.position, h, |i, j| {
-            if is_fluid[i] || is_fluid[j] {
-                h
-            } else {
-                0.0
-            }
-        })?;
+        let cutoff = |i: usize, j: usize| if is_fluid[i] || is_fluid[j] { h } else { 0.0 };
+        let rebuilt = match &self.shear {
+            Some(shear) => self
+                .pairs
+                .update_in_shear(b, &p.position, h, cutoff, shear, self.pair_age)?,
+            None => self.pairs.update(b, &p.position, h, cutoff)?,
+        };
+        if rebuilt {
+            self.pair_age = 0.0;
+        }
         self.sph_pairs.sort(&self.pairs, &p.kind, b);
         let (is_fluid, v_est) = (&self.is_fluid, &self.v_est);
         let pick = |(i, &v): (usize, &DVec3)| if is_fluid[i] { v_est[i] } else { v };
@@ -259,11 +290,15 @@ impl SphModule {
     pub fn first_half(&mut self, b: &SimBox, p: &mut ParticleStore, dt: f64) {
         let (force, rate, body) = (&self.force, &self.density_rate, self.body_force);
         let (is_fluid, integrates, mass) = (&self.is_fluid, &self.integrates, &p.mass);
+        let drifts = &self.drifts;
+        self.pair_age += dt;
         let one = |(i, (((v_est, v), x), rho)): DriftItem| {
             if is_fluid[i] {
                 let a = force[i] / mass[i] + body;
                 *v_est = *v + a * dt;
                 *v += a * (0.5 * dt);
+            }
+            if drifts[i] {
                 *x = b.wrap(*x + *v * dt);
             }
             if integrates[i] {

@@ -70,6 +70,20 @@ fn foreign_or_mismatched_checkpoints_are_refused() {
     state.dem.as_mut().unwrap().spin_at_evaluation.pop();
     let e = World::from_state(state).unwrap_err().to_string();
     assert!(e.contains("DEM arrays do not match"), "{e}");
+    // The time since the SPH list's build: negative or NaN is refused; absent (a checkpoint
+    // written before it was kept) resumes, rebuilding the list at the first step.
+    for age in [-1.0, f64::NAN] {
+        let mut state = w.state();
+        state.sph.as_mut().unwrap().pair_age = Some(age);
+        let e = World::from_state(state).unwrap_err().to_string();
+        assert!(e.contains("pair_age"), "{e}");
+    }
+    let mut state = w.state();
+    state.sph.as_mut().unwrap().pair_age = None;
+    let mut old = World::from_state(state).unwrap();
+    let builds = old.sph.as_ref().unwrap().pairs.builds();
+    old.step().unwrap();
+    assert_eq!(old.sph.as_ref().unwrap().pairs.builds(), builds + 1);
     let mut state = w.state();
     state.version = 99;
     assert!(World::from_state(state)

@@ -107,3 +107,47 @@ fn the_viscous_bound_is_stable_when_it_binds() {
         .fold(0.0, f64::max);
     assert!(vmax <= 1.05 * u, "fluid faster than the wall: {vmax:e} vs {u:e}");
 }
+
+#[test]
+fn moving_wall_particles_keep_plane_couette_antisymmetric() {
+    // Plane Couette flow is antisymmetric: turned through 180° about the mid-line (x → −x,
+    // y → H − y) and seen from the moving wall, it is the same flow. The discrete cell has
+    // that symmetry too when the top wall's particles translate with it; the fluid next to
+    // each wall must then move alike in that wall's frame, to round-off. (Frozen particles
+    // carrying U break it: measured in the reference cell, the fluid in the top 2 spacings
+    // slipped by −0.93e-3 U and in the bottom 2 by +1.83e-3 U.)
+    let sc = 1.25e-5;
+    let mut scene = channel(sc, TopWall::Reynolds(1.5), 0.0, WallVelocity::Extrapolated);
+    scene.fluid.as_mut().unwrap().initial = InitialFlow::Couette;
+    let mut w = World::new(&scene).unwrap();
+    let u = w.derived.top_velocity;
+    for _ in 0..3000 {
+        w.step().unwrap();
+    }
+    let p = &w.particles;
+    let band = |inside: &dyn Fn(f64) -> bool| {
+        let v: Vec<(f64, f64)> = p
+            .indices_of(ParticleKind::Fluid)
+            .into_iter()
+            .filter(|&i| inside(p.position[i].y))
+            .map(|i| (p.velocity[i].x - u * p.position[i].y / H, p.velocity[i].y))
+            .collect();
+        let n = v.len() as f64;
+        let slip = v.iter().map(|a| a.0).sum::<f64>() / n;
+        let vy = (v.iter().map(|a| a.1 * a.1).sum::<f64>() / n).sqrt();
+        (slip / u, vy / u)
+    };
+    let (bottom, top) = (band(&|y| y < 2.0 * sc), band(&|y| y > H - 2.0 * sc));
+    eprintln!("slip / U, rms v_y / U: bottom {bottom:?}, top {top:?}");
+    // The flow departs from the line near the walls (otherwise this shows nothing) ...
+    assert!(bottom.0.abs() > 1e-5 && bottom.1 > 1e-6, "bottom band {bottom:?}");
+    // ... and alike at both walls in their own frames.
+    assert!(
+        (bottom.0 + top.0).abs() < 1e-6 * bottom.0.abs(),
+        "slip {bottom:?} vs {top:?}"
+    );
+    assert!(
+        (bottom.1 - top.1).abs() < 1e-6 * bottom.1,
+        "rms v_y {bottom:?} vs {top:?}"
+    );
+}

@@ -5,7 +5,9 @@
 //!   contiguous arrays (`cell_start`, `sorted`), on a [`SimBox`] periodic along any subset of axes;
 //! - [`PairList`]: a half Verlet list (each pair once, in the row of the particle whose cell comes first) with a skin, where the cutoff may
 //!   differ per pair (SPH support, or a contact range that extends past touching for JKR),
-//!   rebuilt only when some particle has moved more than half the skin since the last build.
+//!   rebuilt only when some particle has moved more than half the skin since the last build,
+//!   or, for particles carried by a plane shear flow ([`PlaneShear`]), only when their
+//!   departures from the flow and the flow's own stretch of the reach can have used the skin.
 //!
 //! Pair vectors are minimum images ([`SimBox::separation`]); that is exact while every cutoff
 //! plus the skin stays at most half of each periodic length, which [`PairList::build`] checks.
@@ -30,6 +32,6 @@ mod cell_list;
 mod pair_list;
 
 pub use cell_list::CellList;
-pub use pair_list::{NeighbourError, PairList, PARALLEL_MIN};
+pub use pair_list::{NeighbourError, PairList, PlaneShear, PARALLEL_MIN};
 
 pub use floc_core::SimBox;

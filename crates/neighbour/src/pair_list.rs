@@ -208,6 +208,33 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const VECTOR: bool>(
     out
 }
 
+/// A plane shear flow that particles follow on average (plane Couette flow between a wall at
+/// rest at y = `y0` and one moving at `velocity` at y = `y1`): u(y) = U s(y) with s(y) =
+/// clamp((y − y0)/(y1 − y0), 0, 1), constant beyond the walls, so that wall particles
+/// translating with their wall follow it exactly. See [`PairList::needs_rebuild_in_shear`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaneShear {
+    /// Velocity of the moving wall, m/s (in the x–z plane).
+    pub velocity: DVec3,
+    /// y of the wall at rest, m.
+    pub y0: f64,
+    /// y of the moving wall, m (> `y0`).
+    pub y1: f64,
+}
+
+impl PlaneShear {
+    /// The shear rate |U|/(y1 − y0), 1/s: the Lipschitz constant of u(y).
+    pub fn rate(&self) -> f64 {
+        self.velocity.length() / (self.y1 - self.y0)
+    }
+
+    /// u(y), m/s.
+    #[inline]
+    pub fn velocity_at(&self, y: f64) -> DVec3 {
+        self.velocity * ((y - self.y0) / (self.y1 - self.y0)).clamp(0.0, 1.0)
+    }
+}
+
 /// Half pair list: each pair (i, j) once, in the row of i, with
 /// |x_j − x_i|_min-image < cutoff(i, j) + skin at the last build.
 ///
@@ -459,6 +486,56 @@ impl PairList {
         }
     }
 
+    /// True when the list may have become incomplete for particles that move, on average,
+    /// with the plane shear flow `shear`, `elapsed` seconds after the last build (or when the
+    /// particle count changed). A tighter test than [`needs_rebuild`](Self::needs_rebuild)
+    /// when the relative motion of neighbours is smaller than their motion.
+    ///
+    /// With u(y) the shear velocity at a particle's build position and e_i = x_i − x_i⁰ −
+    /// u(y_i⁰) t its departure from the flow, a pair (i, j) unlisted at the build (distance
+    /// r⁰ ≥ cutoff(i, j) + skin) is now at least r⁰ − γ̇ t |y_i⁰ − y_j⁰| − |e_i| − |e_j| ≥
+    /// r⁰ (1 − γ̇ t) − 2 max |e| apart, γ̇ = [`PlaneShear::rate`]: u is γ̇-Lipschitz in y, and y
+    /// is not periodic, so |y_i⁰ − y_j⁰| ≤ r⁰. The list therefore stays complete while
+    /// 2 max |e| + γ̇ t · reach ≤ skin, which this tests (minimum image, NaN counts as moved).
+    /// With U = 0, or a box periodic along y, it is [`needs_rebuild`](Self::needs_rebuild).
+    pub fn needs_rebuild_in_shear(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        shear: &PlaneShear,
+        elapsed: f64,
+    ) -> bool {
+        if positions.len() != self.reference.len() || self.builds == 0 {
+            return true;
+        }
+        if sim_box.periodic[1] {
+            // u(y) is not Lipschitz across a periodic y: only the plain test holds.
+            return self.needs_rebuild(sim_box, positions);
+        }
+        let budget = 0.5 * (self.skin - shear.rate() * elapsed * self.reach());
+        // Also true for a NaN elapsed time or rate.
+        if budget.is_nan() || budget <= 0.0 {
+            return true;
+        }
+        let limit = budget * budget;
+        let reference = &self.reference;
+        let departed = |(i, &x): (usize, &DVec3)| {
+            let x0 = reference[i];
+            let e = x - x0 - shear.velocity_at(x0.y) * elapsed;
+            if e.length_squared() <= limit {
+                return false;
+            }
+            let e = sim_box.min_image(e).length_squared();
+            e > limit || e.is_nan()
+        };
+        if positions.len() >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            positions.par_iter().enumerate().any(departed)
+        } else {
+            positions.iter().enumerate().any(departed)
+        }
+    }
+
     /// Whether particle `i`, now at `x`, has moved more than half the skin (minimum image)
     /// from where the list was last built: the test [`needs_rebuild`](Self::needs_rebuild)
     /// applies to every particle, for callers that track only some of them. NaN counts as
@@ -476,6 +553,25 @@ impl PairList {
         let moved = sim_box.min_image(x - x0).length_squared();
         // A NaN displacement also forces a rebuild, whose checks then report it.
         moved > limit || moved.is_nan()
+    }
+
+    /// Rebuilds if [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear) (or if
+    /// `max_cutoff` grew); returns whether it did.
+    pub fn update_in_shear(
+        &mut self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        max_cutoff: f64,
+        cutoff: impl Fn(usize, usize) -> f64 + Sync,
+        shear: &PlaneShear,
+        elapsed: f64,
+    ) -> Result<bool, NeighbourError> {
+        if max_cutoff > self.max_cutoff || self.needs_rebuild_in_shear(sim_box, positions, shear, elapsed) {
+            self.build(sim_box, positions, max_cutoff, cutoff)?;
+            Ok(true)
+        } else {
+            Ok(false)
+        }
     }
 
     /// Rebuilds if [`needs_rebuild`](Self::needs_rebuild); returns whether it did.

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use floc_core::{DVec3, SimBox};
-use floc_neighbour::PairList;
+use floc_neighbour::{PairList, PlaneShear};
 use proptest::prelude::*;
 
 /// Shortest vector from xi to any image of xj (27 images, independent of `min_image`).
@@ -163,6 +163,91 @@ proptest! {
             }
         }
     }
+
+    /// The shear-aware test never lets a pair within its cutoff go unlisted: particles carried
+    /// by a plane shear flow (walls across y, y not periodic) for a time `t` plus a random
+    /// departure from it, with the flow's velocity, rate and time drawn so that both answers
+    /// occur.
+    #[test]
+    fn stays_complete_in_shear_until_the_test_says_rebuild(
+        c in case(),
+        dir in prop::array::uniform3(-1.0f64..1.0),
+        walls in (0.0f64..0.5, 0.5f64..1.0),
+        shear_t in 0.0f64..1.2,
+        depart in 0.0f64..0.6,
+    ) {
+        let mut c = c;
+        c.b.periodic[1] = false;
+        let cut = cutoff_of(&c);
+        let maxc = c.cut.iter().cloned().fold(0.0, f64::max);
+        let mut list = PairList::new(c.skin);
+        list.build(&c.b, &c.x, maxc, &cut).unwrap();
+        let ly = c.b.lengths().y;
+        let (y0, y1) = (c.b.lo.y + walls.0 * ly, c.b.lo.y + walls.1 * ly);
+        // γ̇ t = shear_t · skin / reach: the flow alone spends up to 1.2 skins.
+        let dir = DVec3::from_array(dir);
+        let dir = if dir.length() > 1e-3 { dir.normalize() } else { DVec3::X };
+        let elapsed = 1.0;
+        let rate = shear_t * c.skin / list.reach().max(1e-12);
+        let shear = PlaneShear { velocity: dir * rate * (y1 - y0), y0, y1 };
+        let moved: Vec<DVec3> = c.x.iter().zip(&c.moves)
+            .map(|(&x, &m)| c.b.wrap(x + shear.velocity_at(x.y) * elapsed + m.clamp_length_max(1.0) * depart * c.skin))
+            .collect();
+        let stale = list.needs_rebuild_in_shear(&c.b, &moved, &shear, elapsed);
+        let rebuilt = list.update_in_shear(&c.b, &moved, maxc, &cut, &shear, elapsed).unwrap();
+        prop_assert_eq!(rebuilt, stale);
+        let got = listed(&list, &c.b, &moved);
+        for (k, d) in brute_pairs(&c.b, &moved, &cut, 0.0) {
+            prop_assert!(got.contains_key(&k), "pair {:?} at {} lost without rebuild", k, d.length());
+        }
+    }
+}
+
+/// In a pure shear flow the shear-aware test keeps the list where the plain one rebuilds: the
+/// wall-side particles have moved by U t = 2 skins, but neighbours only by γ̇ t · reach =
+/// 0.4 skin relative to each other. Once γ̇ t · reach passes the skin it asks for a rebuild.
+#[test]
+fn shear_aware_test_allows_for_the_flow() {
+    let b = SimBox::new(DVec3::ZERO, DVec3::new(2.0, 2.0, 2.0), [true, false, true]);
+    let n = 12;
+    let x: Vec<DVec3> = (0..n * n * n)
+        .map(|k| {
+            DVec3::new((k % n) as f64, ((k / n) % n) as f64, (k / (n * n)) as f64) * (2.0 / n as f64) + 0.01
+        })
+        .collect();
+    let (skin, cutoff) = (0.1, 0.3);
+    let mut list = PairList::new(skin);
+    list.build(&b, &x, cutoff, |_, _| cutoff).unwrap();
+    let reach = list.reach();
+    let u = 2.0 * skin; // U t after t = 1
+    let shear = PlaneShear {
+        velocity: DVec3::new(u, 0.0, 0.0),
+        y0: 0.0,
+        y1: 2.0,
+    };
+    let flow = |t: f64| -> Vec<DVec3> {
+        x.iter()
+            .map(|&p| b.wrap(p + shear.velocity_at(p.y) * t))
+            .collect()
+    };
+    let moved = flow(1.0);
+    assert!(
+        shear.rate() * reach < 0.5 * skin,
+        "γ̇ reach = {}",
+        shear.rate() * reach
+    );
+    assert!(list.needs_rebuild(&b, &moved));
+    assert!(!list.needs_rebuild_in_shear(&b, &moved, &shear, 1.0));
+    let t_limit = skin / (shear.rate() * reach);
+    assert!(list.needs_rebuild_in_shear(&b, &flow(1.01 * t_limit), &shear, 1.01 * t_limit));
+    // At rest it is the plain test.
+    let rest = PlaneShear {
+        velocity: DVec3::ZERO,
+        ..shear
+    };
+    let nudged: Vec<DVec3> = x.iter().map(|&p| p + DVec3::new(0.51 * skin, 0.0, 0.0)).collect();
+    assert!(list.needs_rebuild_in_shear(&b, &nudged, &rest, 1.0));
+    assert!(!list.needs_rebuild_in_shear(&b, &x, &rest, 1.0));
 }
 
 #[test]

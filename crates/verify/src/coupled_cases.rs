@@ -309,8 +309,11 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
                 dy: 2e-6,
                 head_start: 1e-5,
                 // Half the relative speed of the 4 µm approach: meeting after ≈ 40 ms, rolling
-                // over each other for as long again before they part.
-                time: 0.16,
+                // over each other for as long again before they part. A closer encounter can
+                // swap the pair across the centre line (the upper primary ends below and
+                // behind), which takes longer: measured at 0.506 d offset, in contact at 0.16 s
+                // and 4.8 d apart at 0.24 s.
+                time: 0.24,
                 ..base
             },
             "c0 = 1 m/s (reference), Δy = 2 µm",
