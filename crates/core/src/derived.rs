@@ -350,8 +350,12 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
                 }
             };
             re = Some(f.density * top_velocity * h_gap / f.viscosity);
+            let top_particles = match s.sph.top_wall_particles {
+                crate::scene::TopWallParticles::Translating => "its particles translating with it",
+                crate::scene::TopWallParticles::Frozen => "its particles frozen",
+            };
             modules.push(format!(
-                "walls: {wall_layers} rigid layers each, top at U = {top_velocity:.4e} m/s"
+                "walls: {wall_layers} rigid layers each, top at U = {top_velocity:.4e} m/s, {top_particles}"
             ));
         } else {
             modules.push("walls: planes y = 0 and y = H (no fluid, so no wall particles)".into());

@@ -338,6 +338,19 @@ pub enum WallVelocity {
     Extrapolated,
 }
 
+/// What the particles of the moving top wall do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TopWallParticles {
+    /// They translate with the wall (x += U Δt, along the periodic x): each particle's
+    /// velocity is the rate of change of its position, as the continuity equation assumes,
+    /// and the two walls are the same boundary, each in its own frame.
+    Translating,
+    /// They stay where they were built while carrying U (spec §3 and the LAMMPS cell): the
+    /// fluid next to the top wall slides over a static lattice, and plane Couette flow loses
+    /// its top–bottom symmetry (README "Choices").
+    Frozen,
+}
+
 /// SPH settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -356,6 +369,8 @@ pub struct Sph {
     pub wall_density: WallDensity,
     /// Wall velocity in the viscous term.
     pub wall_velocity: WallVelocity,
+    /// Whether the top wall's particles move with it.
+    pub top_wall_particles: TopWallParticles,
     /// Normalise the Morris viscous term by its discrete second moment, so that the effective
     /// viscosity equals μ/ρ on the lattice (the plain form gives 0.93 μ/ρ at h/Δx = 2.34).
     pub viscosity_correction: bool,
@@ -378,6 +393,7 @@ impl Default for Sph {
             density: DensityMethod::Continuity,
             wall_density: WallDensity::Continuity,
             wall_velocity: WallVelocity::Extrapolated,
+            top_wall_particles: TopWallParticles::Translating,
             viscosity_correction: true,
             solid_repulsion: false,
             density_diffusion: 0.0,

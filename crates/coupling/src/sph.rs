@@ -13,17 +13,20 @@
 //! v_est, the velocity extrapolated to the end of the step, is the common WCSPH choice for the
 //! velocity-dependent terms (viscosity, continuity), since v(t + Δt) is not known yet when the
 //! forces are evaluated. Fluid positions move, and so do the particles of a moving wall, which
-//! translate with it along the periodic x (x += U Δt): the wall at rest and the moving one are
-//! then the same boundary, each in its own frame, and plane Couette flow keeps its symmetry
-//! (see the README "Choices"). Wall and solid densities follow the continuity equation, or are
-//! Shepard-extrapolated from the fluid (`sph.wall_density`).
+//! translate with it along the periodic x (x += U Δt; `sph.top_wall_particles: Translating`,
+//! the default): the wall at rest and the moving one are then the same boundary, each in its
+//! own frame, and plane Couette flow keeps its symmetry (see the README "Choices"). `Frozen`
+//! keeps them where they were built (spec §3). Wall and solid densities follow the continuity
+//! equation, or are Shepard-extrapolated from the fluid (`sph.wall_density`).
 //!
-//! The pair list is rebuilt by the shear-aware test of
+//! With translating walls the pair list is rebuilt by the shear-aware test of
 //! [`PairList::needs_rebuild_in_shear`]: neighbours carried by the Couette flow move apart
 //! only by γ̇ t · reach, so a list lasts about U/(γ̇ reach) times longer than with the plain
 //! half-skin test, which the fluid next to the moving wall trips after U t = skin/2.
 
-use floc_core::scene::{DensityMethod, Kernel as KernelChoice, Scene, Viscosity, WallDensity, WallVelocity};
+use floc_core::scene::{
+    DensityMethod, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity, WallVelocity,
+};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{NeighbourError, PairList, PlaneShear};
 use floc_sph::{
@@ -101,6 +104,7 @@ impl SphModule {
             KernelChoice::WendlandC2 => AnyKernel::Wendland(WendlandC2::new(h)),
         };
         let n = p.len();
+        let translating = scene.sph.top_wall_particles == TopWallParticles::Translating;
         let mut sph = SphModule {
             kernel,
             params: SphParams {
@@ -135,14 +139,18 @@ impl SphModule {
             drifts: (0..n)
                 .map(|i| match p.kind[i] {
                     ParticleKind::Fluid => true,
-                    ParticleKind::Wall => p.velocity[i] != DVec3::ZERO,
+                    ParticleKind::Wall => translating && p.velocity[i] != DVec3::ZERO,
                     ParticleKind::Solid => false,
                 })
                 .collect(),
-            shear: (scene.walls.is_some() && derived.top_velocity != 0.0).then(|| PlaneShear {
-                velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
-                y0: 0.0,
-                y1: scene.domain.size[1],
+            // Frozen top-wall particles stay U t behind the flow next to them: only the plain
+            // half-skin test holds then.
+            shear: (translating && scene.walls.is_some() && derived.top_velocity != 0.0).then(|| {
+                PlaneShear {
+                    velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
+                    y0: 0.0,
+                    y1: scene.domain.size[1],
+                }
             }),
             pair_age: 0.0,
             has_solids: p.kind.contains(&ParticleKind::Solid),

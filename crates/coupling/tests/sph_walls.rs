@@ -108,17 +108,13 @@ fn the_viscous_bound_is_stable_when_it_binds() {
     assert!(vmax <= 1.05 * u, "fluid faster than the wall: {vmax:e} vs {u:e}");
 }
 
-#[test]
-fn moving_wall_particles_keep_plane_couette_antisymmetric() {
-    // Plane Couette flow is antisymmetric: turned through 180° about the mid-line (x → −x,
-    // y → H − y) and seen from the moving wall, it is the same flow. The discrete cell has
-    // that symmetry too when the top wall's particles translate with it; the fluid next to
-    // each wall must then move alike in that wall's frame, to round-off. (Frozen particles
-    // carrying U break it: measured in the reference cell, the fluid in the top 2 spacings
-    // slipped by −0.93e-3 U and in the bottom 2 by +1.83e-3 U.)
+/// Slip / U and rms v_y / U of the fluid within two spacings of the bottom and of the top wall
+/// (each in its own wall's frame) after 3 000 steps of steady Couette flow.
+fn wall_bands(top_wall_particles: TopWallParticles) -> ((f64, f64), (f64, f64)) {
     let sc = 1.25e-5;
     let mut scene = channel(sc, TopWall::Reynolds(1.5), 0.0, WallVelocity::Extrapolated);
     scene.fluid.as_mut().unwrap().initial = InitialFlow::Couette;
+    scene.sph.top_wall_particles = top_wall_particles;
     let mut w = World::new(&scene).unwrap();
     let u = w.derived.top_velocity;
     for _ in 0..3000 {
@@ -137,8 +133,18 @@ fn moving_wall_particles_keep_plane_couette_antisymmetric() {
         let vy = (v.iter().map(|a| a.1 * a.1).sum::<f64>() / n).sqrt();
         (slip / u, vy / u)
     };
-    let (bottom, top) = (band(&|y| y < 2.0 * sc), band(&|y| y > H - 2.0 * sc));
-    eprintln!("slip / U, rms v_y / U: bottom {bottom:?}, top {top:?}");
+    (band(&|y| y < 2.0 * sc), band(&|y| y > H - 2.0 * sc))
+}
+
+#[test]
+fn translating_wall_particles_keep_plane_couette_antisymmetric() {
+    // Plane Couette flow is antisymmetric: turned through 180° about the mid-line (x → −x,
+    // y → H − y) and seen from the moving wall, it is the same flow. The discrete cell has
+    // that symmetry too when the top wall's particles translate with it; the fluid next to
+    // each wall must then move alike in that wall's frame, to round-off. Frozen particles
+    // carrying U break it (the fluid slides over a static lattice at the top only).
+    let (bottom, top) = wall_bands(TopWallParticles::Translating);
+    eprintln!("translating: slip / U, rms v_y / U: bottom {bottom:?}, top {top:?}");
     // The flow departs from the line near the walls (otherwise this shows nothing) ...
     assert!(bottom.0.abs() > 1e-5 && bottom.1 > 1e-6, "bottom band {bottom:?}");
     // ... and alike at both walls in their own frames.
@@ -149,5 +155,12 @@ fn moving_wall_particles_keep_plane_couette_antisymmetric() {
     assert!(
         (bottom.1 - top.1).abs() < 1e-6 * bottom.1,
         "rms v_y {bottom:?} vs {top:?}"
+    );
+    // Frozen: measured 0.548e-3 U at the bottom against −0.690e-3 U at the top (26 %).
+    let (bottom, top) = wall_bands(TopWallParticles::Frozen);
+    eprintln!("frozen: slip / U, rms v_y / U: bottom {bottom:?}, top {top:?}");
+    assert!(
+        (bottom.0 + top.0).abs() > 0.05 * bottom.0.abs(),
+        "slip {bottom:?} vs {top:?}"
     );
 }
