@@ -619,6 +619,10 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         #[cfg(target_arch = "x86_64")]
         if VECTOR {
             for (solid, runs) in [(false, &pairs.walls), (true, &pairs.solids)] {
+                // Most fluid rows have no wall neighbour: skip the lanes' set-up.
+                if runs.of(row).is_empty() {
+                    continue;
+                }
                 let input = avx512::BoundaryInput {
                     viscous_velocity: (!solid).then_some(vv),
                     spin: if solid { input.solid_spin } else { None },

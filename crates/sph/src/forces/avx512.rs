@@ -71,12 +71,13 @@ impl NearLanes {
             }
         };
         let folds = [axis(0, l.x), axis(1, l.y), axis(2, l.z)];
+        let periodic_y = b.periodic[1];
         let fold = |d: __m512d, (l, up, down): (__m512d, __m512d, __m512d)| {
             let d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, up), d, l);
             _mm512_mask_add_pd(d, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, down), d, l)
         };
         let base = x.as_ptr() as *const f64;
-        let (count, three) = (_mm512_set1_epi32(x.len() as i32), _mm512_set1_epi32(3));
+        let count = _mm512_set1_epi32(x.len() as i32);
         let (xix, xiy, xiz, h2) = (splat(xi.x), splat(xi.y), splat(xi.z), splat(h2));
         let zero = _mm512_setzero_pd();
         let mut k = 0;
@@ -86,7 +87,8 @@ impl NearLanes {
             // SAFETY: the masked lanes lie within js.
             let idx = unsafe { _mm512_maskz_loadu_epi32(m as __mmask16, js.as_ptr().add(c) as *const i32) };
             assert!(_mm512_mask_cmplt_epu32_mask(m as __mmask16, idx, count) == m as __mmask16);
-            let at = _mm512_castsi512_si256(_mm512_mullo_epi32(idx, three));
+            // 3 j as j + 2 j (a multiply takes two µops and 10 cycles).
+            let at = _mm512_castsi512_si256(_mm512_add_epi32(idx, _mm512_slli_epi32::<1>(idx)));
             // SAFETY: every masked index is below x.len() (asserted), 3 j + 2 < 3 x.len().
             let (gx, gy, gz) = unsafe {
                 (
@@ -96,7 +98,9 @@ impl NearLanes {
                 )
             };
             let dx = fold(_mm512_sub_pd(xix, gx), folds[0]);
-            let dy = fold(_mm512_sub_pd(xiy, gy), folds[1]);
+            // Walls make y non-periodic in every wall scene: skip its no-op fold.
+            let dy = _mm512_sub_pd(xiy, gy);
+            let dy = if periodic_y { fold(dy, folds[1]) } else { dy };
             let dz = fold(_mm512_sub_pd(xiz, gz), folds[2]);
             let r2 = _mm512_add_pd(
                 _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
@@ -459,7 +463,6 @@ pub(super) unsafe fn fluid_boundary(
     let scale_mu_i = splat(b.scale_i * (c.two_mu * hi.volume));
     let (third, two_thirds) = (splat(1.0 / 3.0), splat(2.0 / 3.0));
     let zero = _mm512_setzero_pd();
-    let three = _mm512_set1_epi32(3);
     let mut own = [zero; 5];
     for blk in (0..padded).step_by(LANES) {
         // Lanes of real pairs (the others are padding).
@@ -473,7 +476,8 @@ pub(super) unsafe fn fluid_boundary(
         let [vx, vy, vz, m, pr, vol, _, _] = unsafe { neighbour_lines(hot, near, blk) };
         let t = unsafe { block_terms(c, near, blk, vi, [vx, vy, vz]) };
         let idx = unsafe { _mm256_loadu_si256(near.j.as_ptr().add(blk) as *const __m256i) };
-        let at = _mm512_castsi512_si256(_mm512_mullo_epi32(_mm512_castsi256_si512(idx), three));
+        let wide = _mm512_castsi256_si512(idx);
+        let at = _mm512_castsi512_si256(_mm512_add_epi32(wide, _mm512_slli_epi32::<1>(wide)));
         let (dx, dy, dz, r) = (t.dx, t.dy, t.dz, t.r);
         own[3] = _mm512_add_pd(own[3], _mm512_mul_pd(m, t.v_dot_grad));
         let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(t.r_dw), t.r2), t.inv_reg), third);
