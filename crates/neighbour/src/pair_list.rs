@@ -497,7 +497,10 @@ impl PairList {
     /// r⁰ (1 − γ̇ t) − 2 max |e| apart, γ̇ = [`PlaneShear::rate`]: u is γ̇-Lipschitz in y, and y
     /// is not periodic, so |y_i⁰ − y_j⁰| ≤ r⁰. The list therefore stays complete while
     /// 2 max |e| + γ̇ t · reach ≤ skin, which this tests (minimum image, NaN counts as moved).
-    /// With U = 0, or a box periodic along y, it is [`needs_rebuild`](Self::needs_rebuild).
+    /// Either this or the plain test of [`needs_rebuild`](Self::needs_rebuild) suffices, so
+    /// only when both fail is it true: the plain one is the tighter while the particles are
+    /// still far from the flow (the start-up of Couette flow from rest). With U = 0, or a box
+    /// periodic along y, it is the plain test.
     pub fn needs_rebuild_in_shear(
         &self,
         sim_box: &SimBox,
@@ -512,6 +515,18 @@ impl PairList {
             // u(y) is not Lipschitz across a periodic y: only the plain test holds.
             return self.needs_rebuild(sim_box, positions);
         }
+        self.departed_from_shear(sim_box, positions, shear, elapsed) && self.needs_rebuild(sim_box, positions)
+    }
+
+    /// The flow's half of [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear): whether
+    /// 2 max |e| + γ̇ t · reach may exceed the skin.
+    fn departed_from_shear(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        shear: &PlaneShear,
+        elapsed: f64,
+    ) -> bool {
         let budget = 0.5 * (self.skin - shear.rate() * elapsed * self.reach());
         // Also true for a NaN elapsed time or rate.
         if budget.is_nan() || budget <= 0.0 {

@@ -163,6 +163,12 @@ proptest! {
             }
         }
     }
+}
+
+proptest! {
+    // More cases than above: a pair the flow alone brings within its cutoff needs a narrow
+    // window of positions, time and departure (256 cases missed a deliberately wrong budget).
+    #![proptest_config(ProptestConfig::with_cases(4096))]
 
     /// The shear-aware test never lets a pair within its cutoff go unlisted: particles carried
     /// by a plane shear flow (walls across y, y not periodic) for a time `t` plus a random
