@@ -57,7 +57,8 @@ pub struct SphState {
     /// Positions at the last pair-list build.
     pub pair_reference: Vec<DVec3>,
     /// Time since that build, s (the list's shear-aware rebuild test reads it). Checkpoints
-    /// written before it was kept have none: the resumed run then rebuilds at its first step.
+    /// written before it was kept have none: the resumed run then uses the plain half-skin
+    /// test until its next build.
     #[serde(default)]
     pub pair_age: Option<f64>,
 }

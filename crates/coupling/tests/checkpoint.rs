@@ -71,7 +71,8 @@ fn foreign_or_mismatched_checkpoints_are_refused() {
     let e = World::from_state(state).unwrap_err().to_string();
     assert!(e.contains("DEM arrays do not match"), "{e}");
     // The time since the SPH list's build: negative or NaN is refused; absent (a checkpoint
-    // written before it was kept) resumes, rebuilding the list at the first step.
+    // written before it was kept) resumes with the plain half-skin test until the next
+    // build: at U t = skin/2 here, within a few tens of steps.
     for age in [-1.0, f64::NAN] {
         let mut state = w.state();
         state.sph.as_mut().unwrap().pair_age = Some(age);
@@ -82,8 +83,10 @@ fn foreign_or_mismatched_checkpoints_are_refused() {
     state.sph.as_mut().unwrap().pair_age = None;
     let mut old = World::from_state(state).unwrap();
     let builds = old.sph.as_ref().unwrap().pairs.builds();
-    old.step().unwrap();
-    assert_eq!(old.sph.as_ref().unwrap().pairs.builds(), builds + 1);
+    for _ in 0..50 {
+        old.step().unwrap();
+    }
+    assert!(old.sph.as_ref().unwrap().pairs.builds() > builds);
     let mut state = w.state();
     state.version = 99;
     assert!(World::from_state(state)
