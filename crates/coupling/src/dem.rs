@@ -64,6 +64,9 @@ pub struct DemModule {
     pub step_displacement: Vec<DVec3>,
     /// Moment of inertia of each primary, kg·m².
     pub inertia: Vec<f64>,
+    /// Half a sub-step over each primary's mass and moment of inertia, s/kg and s/(kg·m²):
+    /// the kicks' factors, divided once rather than twice a sub-step.
+    half_kick: Vec<(f64, f64)>,
     /// Contact reach of each primary against the walls (the walls share one law), m.
     wall_reach: Vec<f64>,
     /// Scratch: the contact contributions of each chunk of the pair loop.
@@ -207,6 +210,7 @@ impl DemModule {
             wall_force: DVec3::ZERO,
             spin_at_evaluation: solids_spin(particles, n),
             step_displacement: vec![DVec3::ZERO; n],
+            half_kick: Vec::new(),
             inertia,
             wall_reach,
             contributions: Vec::new(),
@@ -225,6 +229,10 @@ impl DemModule {
             substeps,
             positions: Vec::with_capacity(n),
         };
+        let kick = 0.5 * dem.substep;
+        dem.half_kick = (dem.solids.iter().zip(&dem.inertia))
+            .map(|(&i, &inertia)| (kick / particles.mass[i], kick / inertia))
+            .collect();
         if let (Some(&first), Some(&last)) = (dem.solids.first(), dem.solids.last()) {
             if last + 1 - first == n {
                 dem.contiguous = Some(first..last + 1);
@@ -441,7 +449,8 @@ impl DemModule {
         done: u32,
     ) -> Result<(), NeighbourError> {
         self.wall_impulse += self.wall_force * (0.5 * h);
-        self.move_primaries(b, p, 0.5 * h, Some(h));
+        debug_assert!(h == self.substep);
+        self.move_primaries(b, p, Some(h));
         if !self.coasting.is_empty() && self.stepped_need_rebuild(b, p) {
             self.catch_ups += 1;
             self.coasted -= self.coasting.len() as u64;
@@ -459,7 +468,7 @@ impl DemModule {
             r?;
         }
         self.wall_impulse += self.wall_force * (0.5 * h);
-        self.move_primaries(b, p, 0.5 * h, None);
+        self.move_primaries(b, p, None);
         Ok(())
     }
 
@@ -510,17 +519,19 @@ impl DemModule {
         }
     }
 
-    /// Kicks every stepped primary with its contact force and torque over `kick` (s), then,
-    /// with `drift` = Some(h), moves it by v h (adding that to `step_displacement`). On slices
-    /// of the store, in parallel, when many contiguous primaries are all stepped; the same
-    /// arithmetic either way.
-    fn move_primaries(&mut self, b: &SimBox, p: &mut ParticleStore, kick: f64, drift: Option<f64>) {
+    /// Kicks every stepped primary with its contact force and torque over half a sub-step,
+    /// then, with `drift` = Some(h), moves it by v h (adding that to `step_displacement`). On
+    /// slices of the store, in parallel, when many contiguous primaries are all stepped; the
+    /// same arithmetic either way.
+    fn move_primaries(&mut self, b: &SimBox, p: &mut ParticleStore, drift: Option<f64>) {
         use rayon::prelude::*;
-        let (force, torque, inertia, rotation) = (&self.force, &self.torque, &self.inertia, self.rotation);
-        let one = |k: usize, m: f64, v: &mut DVec3, w: &mut DVec3, x: &mut DVec3, d: &mut DVec3| {
-            *v += force[k] * (kick / m);
+        let (force, torque, half_kick, rotation) =
+            (&self.force, &self.torque, &self.half_kick, self.rotation);
+        let one = |k: usize, v: &mut DVec3, w: &mut DVec3, x: &mut DVec3, d: &mut DVec3| {
+            let (per_mass, per_inertia) = half_kick[k];
+            *v += force[k] * per_mass;
             if rotation {
-                *w += torque[k] * (kick / inertia[k]);
+                *w += torque[k] * per_inertia;
             }
             if let Some(h) = drift {
                 let dx = *v * h;
@@ -530,7 +541,6 @@ impl DemModule {
         };
         match self.contiguous.clone() {
             Some(range) if self.stepped.len() == self.solids.len() && self.solids.len() >= PARALLEL_MIN => {
-                let m = &p.mass[range.clone()];
                 p.velocity[range.clone()]
                     .par_iter_mut()
                     .zip(p.angular_velocity[range.clone()].par_iter_mut())
@@ -538,14 +548,13 @@ impl DemModule {
                     .zip(self.step_displacement.par_iter_mut())
                     .enumerate()
                     .with_min_len(256)
-                    .for_each(|(k, (((v, w), x), d))| one(k, m[k], v, w, x, d));
+                    .for_each(|(k, (((v, w), x), d))| one(k, v, w, x, d));
             }
             _ => {
                 for &k in &self.stepped {
                     let (k, i) = (k as usize, self.solids[k as usize]);
                     one(
                         k,
-                        p.mass[i],
                         &mut p.velocity[i],
                         &mut p.angular_velocity[i],
                         &mut p.position[i],
