@@ -477,12 +477,36 @@ impl PairList {
         if positions.len() != self.reference.len() || self.builds == 0 {
             return true;
         }
-        let moved_far = |(i, &x): (usize, &DVec3)| self.moved_beyond_half_skin(sim_box, i, x);
+        self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO)
+    }
+
+    /// Whether some particle lies farther than `budget` (m, minimum image) from its build
+    /// position carried by `drift(y at the build)` (m). NaN counts as departed.
+    fn any_departed(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        budget: f64,
+        drift: impl Fn(f64) -> DVec3 + Sync,
+    ) -> bool {
+        let limit = budget * budget;
+        let reference = &self.reference;
+        let departed = |(i, &x): (usize, &DVec3)| {
+            let x0 = reference[i];
+            let e = x - x0 - drift(x0.y);
+            // The minimum image is never longer than the raw difference: only a particle
+            // that seems to have gone far (or crossed a periodic face) needs the folding.
+            if e.length_squared() <= limit {
+                return false;
+            }
+            let e = sim_box.min_image(e).length_squared();
+            e > limit || e.is_nan()
+        };
         if positions.len() >= PARALLEL_MIN {
             use rayon::prelude::*;
-            positions.par_iter().enumerate().any(moved_far)
+            positions.par_iter().enumerate().any(departed)
         } else {
-            positions.iter().enumerate().any(moved_far)
+            positions.iter().enumerate().any(departed)
         }
     }
 
@@ -532,23 +556,7 @@ impl PairList {
         if budget.is_nan() || budget <= 0.0 {
             return true;
         }
-        let limit = budget * budget;
-        let reference = &self.reference;
-        let departed = |(i, &x): (usize, &DVec3)| {
-            let x0 = reference[i];
-            let e = x - x0 - shear.velocity_at(x0.y) * elapsed;
-            if e.length_squared() <= limit {
-                return false;
-            }
-            let e = sim_box.min_image(e).length_squared();
-            e > limit || e.is_nan()
-        };
-        if positions.len() >= PARALLEL_MIN {
-            use rayon::prelude::*;
-            positions.par_iter().enumerate().any(departed)
-        } else {
-            positions.iter().enumerate().any(departed)
-        }
+        self.any_departed(sim_box, positions, budget, |y| shear.velocity_at(y) * elapsed)
     }
 
     /// Whether particle `i`, now at `x`, has moved more than half the skin (minimum image)
