@@ -539,24 +539,12 @@ impl PairList {
             // u(y) is not Lipschitz across a periodic y: only the plain test holds.
             return self.needs_rebuild(sim_box, positions);
         }
-        self.departed_from_shear(sim_box, positions, shear, elapsed) && self.needs_rebuild(sim_box, positions)
-    }
-
-    /// The flow's half of [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear): whether
-    /// 2 max |e| + γ̇ t · reach may exceed the skin.
-    fn departed_from_shear(
-        &self,
-        sim_box: &SimBox,
-        positions: &[DVec3],
-        shear: &PlaneShear,
-        elapsed: f64,
-    ) -> bool {
         let budget = 0.5 * (self.skin - shear.rate() * elapsed * self.reach());
-        // Also true for a NaN elapsed time or rate.
-        if budget.is_nan() || budget <= 0.0 {
-            return true;
-        }
-        self.any_departed(sim_box, positions, budget, |y| shear.velocity_at(y) * elapsed)
+        // A NaN elapsed time or rate fails the flow's test too.
+        let flow_fails = budget.is_nan()
+            || budget <= 0.0
+            || self.any_departed(sim_box, positions, budget, |y| shear.velocity_at(y) * elapsed);
+        flow_fails && self.needs_rebuild(sim_box, positions)
     }
 
     /// Whether particle `i`, now at `x`, has moved more than half the skin (minimum image)
