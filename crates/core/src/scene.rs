@@ -112,7 +112,8 @@ impl Default for Fluid {
 }
 
 /// Walls: layers of rigid SPH particles below y = 0 and above y = H (no force moves them; the
-/// top wall's particles translate with it at U along the periodic x).
+/// top wall's particles translate with it at U along the periodic x unless
+/// `sph.top_wall_particles` is `Frozen`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Walls {

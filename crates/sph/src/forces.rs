@@ -619,7 +619,7 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         #[cfg(target_arch = "x86_64")]
         if VECTOR {
             for (solid, runs) in [(false, &pairs.walls), (true, &pairs.solids)] {
-                // Most fluid rows have no wall neighbour: skip the lanes' set-up.
+                // Most fluid rows have no wall neighbour, some no solid: skip the lanes' set-up.
                 if runs.of(row).is_empty() {
                     continue;
                 }

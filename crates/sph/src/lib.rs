@@ -9,9 +9,9 @@
 //!   on CPUs with AVX-512F (found at run time) its pair terms run eight neighbours at a time
 //!   (`forces/avx512.rs`), agreeing with the scalar loop to the last bits.
 //!
-//! Walls and solids enter the sums as boundary particles: rigid (walls: no force moves them; a
-//! moving wall's particles translate with it) or moving with their DEM velocity (solids),
-//! carrying a density and a Tait pressure.
+//! Walls and solids enter the sums as boundary particles: rigid (walls: no force moves them;
+//! the caller may translate a moving wall's particles with it) or moving with their DEM
+//! velocity (solids), carrying a density and a Tait pressure.
 //!
 //! It owns SPH pair physics only. It must not integrate in time, own particle storage, build
 //! neighbour lists or know about DEM contacts: it reads `floc-core` particle data and a
