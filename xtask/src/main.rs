@@ -199,6 +199,12 @@ fn bench(args: &[String]) -> Result<()> {
     let out = std::env::temp_dir().join(format!("floc-bench-{}", std::process::id()));
     let cases: Vec<(&str, Vec<String>)> = vec![
         ("reference cell (157 JKR primaries)", vec![]),
+        // The regime that takes most of a run's time: the fluid already in Couette flow, where
+        // the SPH pair list lives ~7× longer than in the start-up from rest.
+        (
+            "reference cell, fluid started in Couette flow",
+            vec!["--set".into(), "fluid.initial=Couette".into()],
+        ),
         (
             "reference cell, fluid only",
             vec!["--set".into(), "solids=None".into()],
