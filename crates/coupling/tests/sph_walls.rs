@@ -133,6 +133,21 @@ fn wall_bands(top_wall_particles: TopWallParticles) -> ((f64, f64), (f64, f64)) 
         let vy = (v.iter().map(|a| a.1 * a.1).sum::<f64>() / n).sqrt();
         (slip / u, vy / u)
     };
+    if top_wall_particles == TopWallParticles::Translating {
+        // The top wall's particles went U t along the periodic x, the bottom wall's nowhere.
+        let built = World::new(&scene).unwrap();
+        let (b, shift) = (w.derived.sim_box, u * w.time());
+        for i in p.indices_of(ParticleKind::Wall) {
+            let x0 = built.particles.position[i];
+            let expected = if x0.y > H { shift } else { 0.0 };
+            // Modulo the periodic length: U t is many box lengths.
+            let off = b.min_image(p.position[i] - x0 - floc_core::DVec3::new(expected, 0.0, 0.0));
+            assert!(
+                off.length() < 1e-9 * sc,
+                "wall particle {i}: {off} m off its {expected:e} m along x"
+            );
+        }
+    }
     (band(&|y| y < 2.0 * sc), band(&|y| y > H - 2.0 * sc))
 }
 
