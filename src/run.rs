@@ -204,7 +204,7 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     if let Some(s) = &mut snapshots {
         s.write(&world)?;
     }
-    drive(world, state, first, out, ts, snapshots, opts.stop_after)
+    floc_coupling::with_pool_awake(|| drive(world, state, first, out, ts, snapshots, opts.stop_after))
 }
 
 /// `floc resume DIR`: continues the run in `dir` from its checkpoint.
@@ -242,7 +242,7 @@ pub fn resume(dir: &Path, stop_after: Option<u64>) -> Result<()> {
         cp.run.total_steps
     );
     let last = world.sample();
-    drive(world, cp.run, last, dir, ts, snapshots, stop_after)
+    floc_coupling::with_pool_awake(|| drive(world, cp.run, last, dir, ts, snapshots, stop_after))
 }
 
 impl Snapshots {

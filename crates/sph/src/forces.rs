@@ -218,12 +218,20 @@ struct Acc {
 /// Particle count from which [`compute_rates`] runs its rows in chunks on the rayon pool.
 pub const PARALLEL_MIN: usize = 4096;
 
+/// Particle count from which [`compute_rates`] splits the rows of a cell with a single z
+/// chunk (one too short, or too small, for [`SphPairs::chunk_start`]'s chunks) into two
+/// halves that run at the same time, each adding into an accumulator of its own; the two are
+/// then added, first half first. The split follows the configuration, never the thread
+/// count, so one thread gives the same sums. Below, the rows run as one.
+pub const SPLIT_MIN: usize = 512;
+
 /// Where the pair loops add their sums: the output arrays, written through raw pointers so
 /// that chunks of rows can add into them from several threads at once.
 ///
 /// Safety rests on how the rows are chunked ([`SphPairs::chunk_start`]): the chunks running
 /// at the same time lie more than twice the pair list's reach apart along z, and a pair
-/// joins particles closer than the reach, so no particle is written by two of them. Every
+/// joins particles closer than the reach, so no particle is written by two of them. The two
+/// halves of a split cell (see [`SPLIT_MIN`]) write accumulators of their own. Every
 /// index is bounds-checked.
 struct Sums {
     n: usize,
@@ -275,7 +283,9 @@ fn row_chunks(pairs: &SphPairs) -> (Vec<(usize, usize)>, bool) {
 pub struct SphScratch {
     per: PerParticle,
     acc: Vec<Acc>,
-    near: Vec<(Vec<Near>, Lanes)>,
+    /// The second half's accumulator of a split cell (see [`SPLIT_MIN`]).
+    second_acc: Vec<Acc>,
+    near: Vec<ChunkScratch>,
     /// M of every particle at the positions of the last [`compute_rates`] call.
     pub moment: Vec<f64>,
     /// Torque of the fluid on every solid of the last call (zero elsewhere, and without
@@ -286,6 +296,13 @@ pub struct SphScratch {
     /// integrator must treat it implicitly.
     pub spin_stiffness: Vec<f64>,
 }
+
+/// One row chunk's scratch of the pair loop, on cache lines of its own: the gather writes
+/// its count every row, and two chunks' scratch side by side on one line made both halves of
+/// a split cell (see [`SPLIT_MIN`]) 50 % slower on two threads than one after the other.
+#[derive(Clone, Debug, Default)]
+#[repr(align(128))]
+struct ChunkScratch((Vec<Near>, Lanes));
 
 /// Sets every element of `v` to `value`, on the rayon pool when `parallel`.
 fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
@@ -326,12 +343,9 @@ pub fn compute_rates<K: Kernel>(
     torque.resize(n, DVec3::ZERO);
     stiffness.resize(n, 0.0);
     fill(acc, Acc::default(), parallel);
-    let sums = Sums {
-        n,
-        acc: acc.as_mut_ptr(),
-    };
     let (chunks, in_parallel) = row_chunks(pairs);
-    scratch.near.resize_with(chunks.len(), Default::default);
+    let split = !in_parallel && n >= SPLIT_MIN && pairs.rows() >= 2;
+    scratch.near.resize_with(chunks.len().max(2), Default::default);
     let lp = PairLoop {
         kernel,
         params,
@@ -340,15 +354,20 @@ pub fn compute_rates<K: Kernel>(
         per: &scratch.per,
     };
     let vector = vector_unit(kernel, params);
-    let run = |(&(r0, r1), (near, lanes)): (&(usize, usize), &mut (Vec<Near>, Lanes))| {
+    let run = |sums: &Sums,
+               (&(r0, r1), ChunkScratch((near, lanes))): (&(usize, usize), &mut ChunkScratch)| {
         #[cfg(target_arch = "x86_64")]
         if vector {
             // SAFETY: `vector_unit` found AVX-512F on this CPU.
-            unsafe { accumulate_rows_avx512(&lp, r0..r1, &sums, near, lanes) };
+            unsafe { accumulate_rows_avx512(&lp, r0..r1, sums, near, lanes) };
             return;
         }
         let _ = vector;
-        accumulate_rows::<K, false>(&lp, r0..r1, &sums, near, lanes);
+        accumulate_rows::<K, false>(&lp, r0..r1, sums, near, lanes);
+    };
+    let sums = Sums {
+        n,
+        acc: acc.as_mut_ptr(),
     };
     if in_parallel {
         // Even chunks at the same time, then odd ones (see `row_chunks`).
@@ -358,10 +377,36 @@ pub fn compute_rates<K: Kernel>(
                 .zip(scratch.near.par_iter_mut())
                 .enumerate()
                 .filter(|(k, _)| k % 2 == parity)
-                .for_each(|(_, c)| run(c));
+                .for_each(|(_, c)| run(&sums, c));
+        }
+    } else if split {
+        let second = &mut scratch.second_acc;
+        second.clear();
+        second.resize(n, Acc::default());
+        let second_sums = Sums {
+            n,
+            acc: second.as_mut_ptr(),
+        };
+        let mid = pairs.balanced_split();
+        let halves = [(0, mid), (mid, pairs.rows())];
+        let [first_near, second_near] = &mut scratch.near[..2] else {
+            unreachable!("two scratch slots were made above")
+        };
+        rayon::join(
+            || run(&sums, (&halves[0], first_near)),
+            || run(&second_sums, (&halves[1], second_near)),
+        );
+        for (a, b) in acc.iter_mut().zip(second.iter()) {
+            a.force += b.force;
+            a.density_rate += b.density_rate;
+            a.moment += b.moment;
+            a.torque += b.torque;
         }
     } else {
-        chunks.iter().zip(scratch.near.iter_mut()).for_each(run);
+        chunks
+            .iter()
+            .zip(scratch.near.iter_mut())
+            .for_each(|c| run(&sums, c));
     }
     // Out of the packed sums. Particles without a moment of their own (boundary particles,
     // isolated fluid) get 1; solids have their spin stiffness in its place.
@@ -886,9 +931,14 @@ mod tests {
     /// periodic in x and z: the z length is 9.06 reach (1.2 × 2.3), so 4 chunks of 2.26 reach,
     /// the first and the last neighbours across the periodic face.
     fn lattice() -> (SimBox, Vec<ParticleKind>, Vec<DVec3>, Vec<DVec3>, Vec<f64>) {
+        lattice_of_depth(25)
+    }
+
+    /// [`lattice`] with `nz` layers along z.
+    fn lattice_of_depth(nz: usize) -> (SimBox, Vec<ParticleKind>, Vec<DVec3>, Vec<DVec3>, Vec<f64>) {
         let b = SimBox::new(
             DVec3::new(0.0, -1.5, 0.0),
-            DVec3::new(20.0, 11.5, 25.0),
+            DVec3::new(20.0, 11.5, nz as f64),
             [true, false, true],
         );
         let (mut kind, mut x, mut v, mut rho) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -898,7 +948,7 @@ mod tests {
             jitter - 0.5
         };
         for iy in -1..11 {
-            for iz in 0..25 {
+            for iz in 0..nz {
                 for ix in 0..20 {
                     let wall = !(0..10).contains(&iy);
                     let j = if wall { 0.0 } else { 0.2 };
@@ -969,27 +1019,80 @@ mod tests {
         }
     }
 
-    #[test]
-    fn chunked_sums_equal_one_chunk_to_round_off() {
-        let (b, kind, x, v, rho) = lattice();
-        let h = 2.3;
-        let pairs = lattice_pairs(&b, &kind, &x);
-        let m = vec![1000.0; x.len()];
-        let params = SphParams {
+    /// The parameters of the chunk and split tests: artificial viscosity on, so that the
+    /// scalar loop runs on any CPU.
+    fn test_params() -> SphParams {
+        SphParams {
             repulsion: None,
             rest_density: 1000.0,
             sound_speed: 10.0,
             viscosity: 1e-3,
             beta: 0.5,
             density_diffusion: 0.1,
-        };
+        }
+    }
+
+    #[test]
+    fn chunked_sums_equal_one_chunk_to_round_off() {
+        let (b, kind, x, v, rho) = lattice();
+        let pairs = lattice_pairs(&b, &kind, &x);
+        assert!(row_chunks(&pairs).1, "the lattice must be chunked");
+        let m = vec![1000.0; x.len()];
         let input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
-        let n = x.len();
+        let (f, d) = rates_on_threads(&input, &pairs, 2);
+        assert_round_off_of_one_run(&input, &pairs, &f, &d);
+    }
+
+    #[test]
+    fn split_sums_equal_one_run_to_round_off_on_any_thread_count() {
+        // 20 × 12 × 8 = 1 920 particles: from SPLIT_MIN, below PARALLEL_MIN, one chunk.
+        let (b, kind, x, v, rho) = lattice_of_depth(8);
+        assert!((SPLIT_MIN..PARALLEL_MIN).contains(&x.len()));
+        let pairs = lattice_pairs(&b, &kind, &x);
+        assert!(!row_chunks(&pairs).1);
+        let mid = pairs.balanced_split();
+        assert!(
+            mid > pairs.rows() / 4 && mid < 3 * pairs.rows() / 4,
+            "split at row {mid}"
+        );
+        let m = vec![1000.0; x.len()];
+        let input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
+        let (f, d) = rates_on_threads(&input, &pairs, 1);
+        assert!(
+            (f.clone(), d.clone()) == rates_on_threads(&input, &pairs, 2),
+            "1 and 2 threads differ"
+        );
+        assert_round_off_of_one_run(&input, &pairs, &f, &d);
+    }
+
+    /// [`compute_rates`] with [`test_params`] on a pool of `threads`.
+    fn rates_on_threads(input: &SphInput, pairs: &SphPairs, threads: usize) -> (Vec<DVec3>, Vec<f64>) {
+        let n = input.position.len();
         let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
-        compute_rates(&Lucy::new(h), &params, &input, &pairs, &mut s, &mut f, &mut d);
-        // The same sums as one chunk of all rows.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            compute_rates(
+                &Lucy::new(2.3),
+                &test_params(),
+                input,
+                pairs,
+                &mut s,
+                &mut f,
+                &mut d,
+            )
+        });
+        (f, d)
+    }
+
+    /// Asserts that forces `f` and density rates `d` are the sums of one run over all rows in
+    /// list order, to round-off, and not bit for bit (so they were summed in another order).
+    fn assert_round_off_of_one_run(input: &SphInput, pairs: &SphPairs, f: &[DVec3], d: &[f64]) {
+        let (h, params, n) = (2.3, test_params(), input.position.len());
         let mut per = PerParticle::default();
-        per.compute(&params, &input, false);
+        per.compute(&params, input, false);
         let mut acc = vec![Acc::default(); n];
         let sums = Sums {
             n,
@@ -998,8 +1101,8 @@ mod tests {
         let lp = PairLoop {
             kernel: &Lucy::new(h),
             params: &params,
-            input: &input,
-            pairs: &pairs,
+            input,
+            pairs,
             per: &per,
         };
         accumulate_rows::<_, false>(

@@ -34,6 +34,12 @@ impl Runs {
         &self.neighbours[self.offsets[r] as usize..self.offsets[r + 1] as usize]
     }
 
+    /// Neighbours in the rows before row `r` (`r` up to the row count).
+    #[inline]
+    fn before(&self, r: usize) -> usize {
+        self.offsets.get(r).map_or(0, |&o| o as usize)
+    }
+
     /// Fills the runs from per-row counts with `emit(push)` calling push(row, j) in list order.
     fn fill(&mut self, counts: &[u32], emit: impl FnOnce(&mut dyn FnMut(usize, u32))) {
         self.offsets.clear();
@@ -123,6 +129,28 @@ impl SphPairs {
     /// Number of rows (fluid particles).
     pub fn rows(&self) -> usize {
         self.row_particle.len()
+    }
+
+    /// The first row of the second of two runs of rows that cost the pair sums about as much
+    /// each. The cost of rows is modelled as 4 per fluid neighbour, 5 per wall or solid
+    /// neighbour and 160 per row: fitted (to 0.3 %) to the time of the two halves of the
+    /// reference cell split at its middle row and at half its listed neighbours. Either
+    /// split left one half 27 % (middle row) or 15 % (neighbours) dearer than the other.
+    pub fn balanced_split(&self) -> usize {
+        let listed = |r: usize| {
+            4 * self.fluid.before(r) + 5 * (self.walls.before(r) + self.solids.before(r)) + 160 * r
+        };
+        let half = listed(self.rows()) / 2;
+        let (mut lo, mut hi) = (0, self.rows());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if listed(mid) < half {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 
     /// Sorts `list` (a half list over particles of kinds `kind`) unless it is the list these
