@@ -298,8 +298,10 @@ pub struct SphScratch {
 }
 
 /// One row chunk's scratch of the pair loop, on cache lines of its own: the gather writes
-/// its count every row, and two chunks' scratch side by side on one line made both halves of
-/// a split cell (see [`SPLIT_MIN`]) 50 % slower on two threads than one after the other.
+/// its count every row. With two chunks' scratch side by side on one line, the two halves of
+/// a split cell (see [`SPLIT_MIN`]) ran 48 % and 50 % slower at the same time than one after
+/// the other; on lines of their own, 17 % and 37 % (the rest is the data each step moves
+/// between the cores' caches).
 #[derive(Clone, Debug, Default)]
 #[repr(align(128))]
 struct ChunkScratch((Vec<Near>, Lanes));
