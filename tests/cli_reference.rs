@@ -23,12 +23,16 @@ fn the_reference_scene_runs_ten_thousand_steps_and_its_dump_reads_back() {
     assert_eq!(s["status"], "ok");
     assert_eq!(s["steps"], 10000);
     assert_eq!(s["particles"]["total"], 1333);
-    // Primaries coast through an SPH step when none other is within the DEM list's reach
-    // r_l = 2R + JKR reach + skin ≈ 7.6 µm: in a uniform random placement of n_p = 1.4e14 /m³
-    // that is the share e^(−n_p 4π r_l³/3) ≈ 0.77, less those near a wall, and clustering
-    // lowers it (measured 0.73 over the first 300 steps, 0.52 over 10 000).
+    // Primaries coast through an SPH step when the DEM list lists them with no other. Right
+    // after a build that is a primary with none other within the list's reach r_l = 2R +
+    // JKR reach + skin ≈ 7.6 µm: in a uniform random placement of n_p = 1.4e14 /m³ the share
+    // e^(−n_p 4π r_l³/3) ≈ 0.77. A list kept by the flow's test may leave a pair that came
+    // closer than r_l since unlisted, but never one closer than the cutoff r_c = r_l − skin
+    // ≈ 6.1 µm: at most e^(−n_p 4π r_c³/3) ≈ 0.875 coast, less those near a wall, and
+    // clustering lowers it (measured 0.83 over 10 000 steps; 0.60 with the half-skin test
+    // alone, which rebuilt the list every 3 steps).
     let coasted = s["dem_coasted_fraction"].as_f64().unwrap();
-    assert!(coasted > 0.3 && coasted < 0.8, "coasted fraction {coasted}");
+    assert!(coasted > 0.3 && coasted < 0.875, "coasted fraction {coasted}");
     let dump = out.join("snapshots").join("dump.000010000.lammpstrj");
     let text = std::fs::read_to_string(&dump).unwrap();
     let lines: Vec<&str> = text.lines().collect();

@@ -30,6 +30,11 @@ pub struct DemState {
     pub history: Vec<(PairKey, ContactState)>,
     /// Primary positions at the last pair-list build.
     pub pair_reference: Vec<DVec3>,
+    /// Time since that build, s (the list's flow-aware rebuild test reads it). Checkpoints
+    /// written before it was kept have none: the resumed run then uses the half-skin test
+    /// until its next build.
+    #[serde(default)]
+    pub pair_age: Option<f64>,
     /// Primary-steps coasted and outer steps taken so far (see `DemModule::coasted`); 0 in
     /// checkpoints written before they were kept.
     #[serde(default)]
@@ -101,6 +106,7 @@ impl World {
                 spin_at_evaluation: d.spin_at_evaluation.clone(),
                 history: d.history.sorted(),
                 pair_reference: d.pairs.reference_positions().to_vec(),
+                pair_age: Some(d.pair_age),
                 coasted: d.coasted,
                 outer_steps: d.outer_steps,
             }),
@@ -157,6 +163,7 @@ impl World {
                 {
                     return Err(bad("DEM arrays do not match the primaries".into()));
                 }
+                dem.pair_age = checked_age("DEM", s.pair_age)?;
                 dem.force = s.force;
                 dem.torque = s.torque;
                 dem.wall_force = s.wall_force;
@@ -188,12 +195,7 @@ impl World {
                 {
                     return Err(bad("SPH arrays do not match the particles".into()));
                 }
-                if let Some(age) = s.pair_age.filter(|a| !(a.is_finite() && *a >= 0.0)) {
-                    return Err(bad(format!(
-                        "SPH pair_age {age} s is not a time since a build (finite, ≥ 0)"
-                    )));
-                }
-                sph.pair_age = s.pair_age.unwrap_or(f64::INFINITY);
+                sph.pair_age = checked_age("SPH", s.pair_age)?;
                 sph.force = s.force;
                 sph.density_rate = s.density_rate;
                 sph.v_est = s.v_est;
@@ -207,5 +209,17 @@ impl World {
         world.set_step(state.step);
         world.set_wall_impulse(state.wall_impulse);
         Ok(world)
+    }
+}
+
+/// A checkpoint's time since the `module`'s pair-list build: refused unless finite and ≥ 0;
+/// none (an older checkpoint) reads as infinitely old, which leaves only the half-skin test.
+fn checked_age(module: &str, age: Option<f64>) -> Result<f64, WorldError> {
+    match age {
+        Some(a) if !(a.is_finite() && a >= 0.0) => Err(WorldError::Checkpoint(format!(
+            "{module} pair_age {a} s is not a time since a build (finite, ≥ 0)"
+        ))),
+        Some(a) => Ok(a),
+        None => Ok(f64::INFINITY),
     }
 }

@@ -20,7 +20,8 @@ use floc_dem_contact::{
     effective_modulus, effective_shear_modulus, harmonic, Body, ContactHistory, ContactLaw, ContactState,
     JkrScale, NormalModel, WallPlane, WALL_BASE,
 };
-use floc_neighbour::{NeighbourError, PairList};
+use floc_neighbour::{NeighbourError, PairList, PlaneShear};
+use std::cmp::Ordering;
 
 /// Listed pairs from which the contact loop splits its rows among the rayon pool, and
 /// sub-stepped primaries from which their kicks and drifts run on it. Below, a parallel
@@ -33,6 +34,17 @@ const CHUNKS: usize = 8;
 
 /// One contact's share for one primary: (index into `solids`, force N, torque N·m).
 type Contribution = (u32, DVec3, DVec3);
+
+/// The rebuild test that vouches for the pair list through the current outer step (see
+/// [`DemModule::keep_or_rebuild_list`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ListTest {
+    /// Every primary within half the skin of where the list was built.
+    HalfSkin,
+    /// Every primary within the flow budget of its build position carried by the Couette
+    /// flow ([`PlaneShear`], the test of [`PairList::needs_rebuild_in_shear`]).
+    Flow,
+}
 
 /// State of the DEM module.
 #[derive(Clone, Debug)]
@@ -47,6 +59,17 @@ pub struct DemModule {
     pub history: ContactHistory,
     /// Pair list over the primaries (indices into `solids`).
     pub pairs: PairList,
+    /// The Couette flow of a moving top wall, which the pair list's rebuild test allows for:
+    /// primaries carried by it stay neighbours for about U/(γ̇ reach) times longer than they
+    /// stay within half the skin of where they were (measured: the reference cell rebuilt its
+    /// list every 3 steps with the half-skin test alone).
+    shear: Option<PlaneShear>,
+    /// Time since the pair list was built, s.
+    pub(crate) pair_age: f64,
+    /// The test that vouches for the list through this outer step, and whether every
+    /// primary's path fits it (else each is tested on its own, see `choose_coasting`).
+    list_test: ListTest,
+    list_fits_all: bool,
     /// Largest centre distance at which two primaries interact, m.
     pub cutoff: f64,
     /// Contact force on each primary, N.
@@ -197,12 +220,23 @@ impl DemModule {
         };
         let n = solids.len();
         let substeps = derived.dem_substeps.max(1);
+        // u(y) is only Lipschitz in y across a channel, not a periodic y.
+        let shear = (scene.walls.is_some() && derived.top_velocity != 0.0 && !derived.sim_box.periodic[1])
+            .then(|| PlaneShear {
+                velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
+                y0: 0.0,
+                y1: scene.domain.size[1],
+            });
         let mut dem = DemModule {
             solids,
             law,
             walls,
             history: ContactHistory::default(),
             pairs: PairList::new(skin),
+            shear,
+            pair_age: 0.0,
+            list_test: ListTest::HalfSkin,
+            list_fits_all: false,
             cutoff,
             force: vec![DVec3::ZERO; n],
             torque: vec![DVec3::ZERO; n],
@@ -274,7 +308,20 @@ impl DemModule {
                     Some(range) => self.positions.extend_from_slice(&p.position[range.clone()]),
                     None => self.positions.extend(self.solids.iter().map(|&i| p.position[i])),
                 }
-                self.pairs.update(b, &self.positions, cutoff, |_, _| cutoff)?;
+                let rebuilt = match &self.shear {
+                    Some(shear) => self.pairs.update_in_shear(
+                        b,
+                        &self.positions,
+                        cutoff,
+                        |_, _| cutoff,
+                        shear,
+                        self.pair_age,
+                    )?,
+                    None => self.pairs.update(b, &self.positions, cutoff, |_, _| cutoff)?,
+                };
+                if rebuilt {
+                    self.pair_age = 0.0;
+                }
                 self.force.iter_mut().for_each(|f| *f = DVec3::ZERO);
                 self.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
             }
@@ -405,8 +452,9 @@ impl DemModule {
         }
         // Most primaries are far from both walls: only those that may reach one before the
         // next rebuild are tested, and the slots of the others emptied. Found from the
-        // positions of the list's build (a resumed run finds the same), where every primary
-        // stays within half the skin until the next rebuild.
+        // positions of the list's build (a resumed run finds the same): every primary stays
+        // within half the skin of them along y until the next rebuild (the flow's test allows
+        // no more, the Couette flow being along x).
         let slot = pairs.len();
         let margin = pairs.skin();
         let x0 = pairs.reference_positions();
@@ -451,6 +499,7 @@ impl DemModule {
         self.wall_impulse += self.wall_force * (0.5 * h);
         debug_assert!(h == self.substep);
         self.move_primaries(b, p, Some(h));
+        self.pair_age += h;
         if !self.coasting.is_empty() && self.stepped_need_rebuild(b, p) {
             self.catch_ups += 1;
             self.coasted -= self.coasting.len() as u64;
@@ -472,14 +521,90 @@ impl DemModule {
         Ok(())
     }
 
-    /// Whether a stepped primary has moved more than half the skin since the pair list was
-    /// built (the test of [`PairList::needs_rebuild`]).
+    /// Whether a stepped primary fails the test that vouches for the list through this step:
+    /// it has moved more than half the skin since the list was built (the test of
+    /// [`PairList::needs_rebuild`]), or departed from the flow by more than its budget.
     fn stepped_need_rebuild(&self, b: &SimBox, p: &ParticleStore) -> bool {
-        self.stepped.iter().any(|&k| {
-            let k = k as usize;
-            self.pairs
-                .moved_beyond_half_skin(b, k, p.position[self.solids[k]])
-        })
+        match (self.list_test, &self.shear) {
+            (ListTest::Flow, Some(shear)) => {
+                let budget = self.pairs.flow_budget(shear, self.pair_age);
+                self.stepped.iter().any(|&k| {
+                    let (k, x) = (k as usize, p.position[self.solids[k as usize]]);
+                    // NaN fails too.
+                    let departure = self.pairs.departure_from_flow(b, k, x, shear, self.pair_age);
+                    !matches!(
+                        departure.partial_cmp(&budget),
+                        Some(Ordering::Less | Ordering::Equal)
+                    )
+                })
+            }
+            _ => self.stepped.iter().any(|&k| {
+                let k = k as usize;
+                self.pairs
+                    .moved_beyond_half_skin(b, k, p.position[self.solids[k]])
+            }),
+        }
+    }
+
+    /// Whether primary `k`, moving at its velocity from now to the end of the step (`t`
+    /// seconds), stays within 0.9 of the allowance of `test` at both ends, and so (its
+    /// departure being convex in time, the allowance linear) throughout. NaN fails.
+    fn path_fits(&self, b: &SimBox, p: &ParticleStore, k: usize, test: ListTest, t: f64) -> bool {
+        let i = self.solids[k];
+        let (now, end) = (p.position[i], p.position[i] + p.velocity[i] * t);
+        match (test, &self.shear) {
+            (ListTest::HalfSkin, _) => {
+                let x0 = self.pairs.reference_positions()[k];
+                let limit = (0.45 * self.pairs.skin()).powi(2);
+                [now, end]
+                    .iter()
+                    .all(|&x| b.min_image(x - x0).length_squared() <= limit)
+            }
+            (ListTest::Flow, Some(shear)) => {
+                [(now, self.pair_age), (end, self.pair_age + t)]
+                    .iter()
+                    .all(|&(x, age)| {
+                        self.pairs.departure_from_flow(b, k, x, shear, age)
+                            <= 0.9 * self.pairs.flow_budget(shear, age)
+                    })
+            }
+            (ListTest::Flow, None) => false,
+        }
+    }
+
+    /// Picks the test that vouches for the pair list through this outer step: the half-skin
+    /// test if every primary's path to the end of the step (at its velocity now) fits it, else
+    /// the flow's. If neither fits, rebuilds the list now, before anything moved, rather than
+    /// during the sub-steps, where a rebuild brings every coasting primary back to them for
+    /// the rest of the step (measured: a quarter of the reference cell's steps did so with
+    /// the half-skin test alone, doubling the primary-sub-steps).
+    fn keep_or_rebuild_list(&mut self, b: &SimBox, p: &ParticleStore) -> Result<(), NeighbourError> {
+        let t = self.substeps as f64 * self.substep;
+        let n = self.solids.len();
+        let all_fit = |dem: &Self, test| (0..n).all(|k| dem.path_fits(b, p, k, test, t));
+        let fits = |dem: &Self| {
+            if all_fit(dem, ListTest::HalfSkin) {
+                Some(ListTest::HalfSkin)
+            } else if dem.shear.is_some() && all_fit(dem, ListTest::Flow) {
+                Some(ListTest::Flow)
+            } else {
+                None
+            }
+        };
+        let (test, all) = match fits(self) {
+            Some(test) => (test, true),
+            None => {
+                self.positions.clear();
+                self.positions.extend(self.solids.iter().map(|&i| p.position[i]));
+                let cutoff = self.cutoff;
+                self.pairs.build(b, &self.positions, cutoff, |_, _| cutoff)?;
+                self.pair_age = 0.0;
+                // A primary too fast for either: the half-skin test, primary by primary.
+                fits(self).map_or((ListTest::HalfSkin, false), |test| (test, true))
+            }
+        };
+        (self.list_test, self.list_fits_all) = (test, all);
+        Ok(())
     }
 
     /// Moves every coasting primary by v t, its whole displacement over this step.
@@ -495,23 +620,19 @@ impl DemModule {
     /// Splits the primaries into those that coast through this step and those that are
     /// sub-stepped. A primary coasts when the pair list lists it with no other, it is far from
     /// the walls (see `near_wall`), and moving at its velocity to the end of the step keeps it
-    /// within 0.45 skin of where the list was built: then no contact force can act on it before
-    /// the list is rebuilt, so its velocity and spin stay as they are and its sub-steps would
-    /// only add up v h. In a dispersed suspension that is most primaries.
+    /// within 0.9 of the allowance of the step's list test (see `keep_or_rebuild_list`; 0.45
+    /// skin of where the list was built for the half-skin test): then no contact force can act
+    /// on it before the list is rebuilt, so its velocity and spin stay as they are and its
+    /// sub-steps would only add up v h. In a dispersed suspension that is most primaries.
     fn choose_coasting(&mut self, b: &SimBox, p: &ParticleStore) {
         let n = self.solids.len();
         self.sync_to_list(p);
         self.coasting.clear();
         self.stepped.clear();
-        let x0 = self.pairs.reference_positions();
-        let limit = 0.45f64.powi(2) * self.pairs.skin().powi(2);
         let t = self.substeps as f64 * self.substep;
         for k in 0..n {
-            let i = self.solids[k];
-            let end = b
-                .min_image(p.position[i] + p.velocity[i] * t - x0[k])
-                .length_squared();
-            if self.coast && !self.may_touch[k] && end <= limit {
+            let fits = self.list_fits_all || self.path_fits(b, p, k, self.list_test, t);
+            if self.coast && !self.may_touch[k] && fits {
                 self.coasting.push(k as u32);
             } else {
                 self.stepped.push(k as u32);
@@ -573,6 +694,7 @@ impl DemModule {
     pub fn substeps_of_step(&mut self, b: &SimBox, p: &mut ParticleStore) -> Result<(), NeighbourError> {
         self.step_displacement.iter_mut().for_each(|d| *d = DVec3::ZERO);
         let h = self.substep;
+        self.keep_or_rebuild_list(b, p)?;
         self.choose_coasting(b, p);
         self.coasted += self.coasting.len() as u64;
         self.outer_steps += 1;
@@ -583,6 +705,11 @@ impl DemModule {
         self.coast(b, p, t);
         self.coasting.clear();
         Ok(())
+    }
+
+    /// Time since the pair list was built, s.
+    pub fn pair_age(&self) -> f64 {
+        self.pair_age
     }
 
     /// The share of primary-steps that coasted since the run began (0 before a step).
@@ -684,6 +811,10 @@ impl ContactRows<'_> {
         let mut k = 0;
         for r in range {
             let (a, js) = pairs.row(r);
+            // Most rows of a dispersed suspension are empty: no body to load for them.
+            if js.is_empty() {
+                continue;
+            }
             let ba = body(a);
             for &j in js {
                 let state = &mut slots[k];

@@ -77,7 +77,11 @@ fn foreign_or_mismatched_checkpoints_are_refused() {
         let mut state = w.state();
         state.sph.as_mut().unwrap().pair_age = Some(age);
         let e = World::from_state(state).unwrap_err().to_string();
-        assert!(e.contains("pair_age"), "{e}");
+        assert!(e.contains("SPH pair_age"), "{e}");
+        let mut state = w.state();
+        state.dem.as_mut().unwrap().pair_age = Some(age);
+        let e = World::from_state(state).unwrap_err().to_string();
+        assert!(e.contains("DEM pair_age"), "{e}");
     }
     let mut state = w.state();
     state.sph.as_mut().unwrap().pair_age = None;

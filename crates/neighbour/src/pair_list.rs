@@ -539,12 +539,39 @@ impl PairList {
             // u(y) is not Lipschitz across a periodic y: only the plain test holds.
             return self.needs_rebuild(sim_box, positions);
         }
-        let budget = 0.5 * (self.skin - shear.rate() * elapsed * self.reach());
+        let budget = self.flow_budget(shear, elapsed);
         // A NaN elapsed time or rate fails the flow's test too.
         let flow_fails = budget.is_nan()
             || budget <= 0.0
             || self.any_departed(sim_box, positions, budget, |y| shear.velocity_at(y) * elapsed);
         flow_fails && self.needs_rebuild(sim_box, positions)
+    }
+
+    /// The departure from the flow `shear` that the flow's half of
+    /// [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear) allows `elapsed` seconds after
+    /// the build: (skin − γ̇ t · reach)/2, m. Not positive (or NaN) once that half cannot hold.
+    /// It only holds in a box not periodic along y.
+    pub fn flow_budget(&self, shear: &PlaneShear, elapsed: f64) -> f64 {
+        0.5 * (self.skin - shear.rate() * elapsed * self.reach())
+    }
+
+    /// |e_i| = |x − x_i⁰ − u(y_i⁰) t| (minimum image, m): how far particle `i`, at `x`
+    /// `elapsed` = t seconds after the build, has departed from its build position carried by
+    /// the flow `shear` (see [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)), for
+    /// callers that track only some of the particles. NaN stays NaN.
+    #[inline]
+    pub fn departure_from_flow(
+        &self,
+        sim_box: &SimBox,
+        i: usize,
+        x: DVec3,
+        shear: &PlaneShear,
+        elapsed: f64,
+    ) -> f64 {
+        let x0 = self.reference[i];
+        sim_box
+            .min_image(x - x0 - shear.velocity_at(x0.y) * elapsed)
+            .length()
     }
 
     /// Whether particle `i`, now at `x`, has moved more than half the skin (minimum image)
