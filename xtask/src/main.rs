@@ -172,7 +172,12 @@ fn floc_binary() -> Result<PathBuf> {
     if !status.success() {
         bail!("cargo build --release --bin floc failed");
     }
-    Ok(root().join("target/release/floc"))
+    // Where cargo put it: CARGO_TARGET_DIR (relative to the workspace) if set, else target/.
+    let target = match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(dir) => root().join(dir),
+        None => root().join("target"),
+    };
+    Ok(target.join("release/floc"))
 }
 
 /// `cargo xtask bench`: wall time per 1 000 steps and particle-steps per second (every

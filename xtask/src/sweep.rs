@@ -235,6 +235,13 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                             .unwrap_or(std::process::Stdio::null()),
                     )
                     .status();
+                if let Err(e) = &status {
+                    // floc did not start: say why where the case's errors go.
+                    let _ = std::fs::write(
+                        dir.join("stderr.txt"),
+                        format!("cannot start {}: {e}\n", floc.display()),
+                    );
+                }
                 let mut d = done.lock().unwrap();
                 *d += 1;
                 let now_running = running.fetch_sub(1, std::sync::atomic::Ordering::SeqCst) - 1;
