@@ -32,7 +32,7 @@ use floc_neighbour::{NeighbourError, PairList, PlaneShear};
 use floc_sph::{
     compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
     viscous_moment, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams, SphScratch, WendlandC2,
-    PARALLEL_MIN,
+    PARALLEL_MIN, SPLIT_MIN,
 };
 use rayon::prelude::*;
 
@@ -250,23 +250,40 @@ impl SphModule {
         // boundary particle that keeps meeting new fluid drifts without bound (measured: a
         // sheared doublet's density passed 2 ρ0 within 5 000 steps). Their density is always
         // Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`.
-        if self.has_solids || self.wall_density == WallDensity::Extrapolated {
-            let mut rho = p.density.clone();
+        //
+        // The walls' extrapolated velocity reads only fluid velocities, so the two
+        // extrapolations are independent: from SPLIT_MIN particles they run at the same time.
+        let extrapolate_density = self.has_solids || self.wall_density == WallDensity::Extrapolated;
+        let extrapolate_velocity = self.wall_velocity == WallVelocity::Extrapolated;
+        let mut rho = Vec::new();
+        {
             let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
+            let (pairs, rest_density) = (&self.sph_pairs, self.params.rest_density);
             let walls = self.wall_density == WallDensity::Extrapolated;
-            extrapolate_boundary_density(
-                k,
-                &input,
-                &self.sph_pairs,
-                self.params.rest_density,
-                walls,
-                &mut rho,
-            );
+            let v_viscous = &mut self.v_viscous;
+            let mut density = || {
+                if extrapolate_density {
+                    rho.clone_from(&p.density);
+                    extrapolate_boundary_density(k, &input, pairs, rest_density, walls, &mut rho);
+                }
+            };
+            let mut velocity = || {
+                if extrapolate_velocity {
+                    extrapolate_wall_velocity(k, &input, pairs, v_viscous);
+                }
+            };
+            if p.len() >= SPLIT_MIN && extrapolate_density && extrapolate_velocity {
+                rayon::join(density, velocity);
+            } else {
+                density();
+                velocity();
+            }
+        }
+        if extrapolate_density {
             p.density = rho;
         }
         let mut input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
-        if self.wall_velocity == WallVelocity::Extrapolated {
-            extrapolate_wall_velocity(k, &input, &self.sph_pairs, &mut self.v_viscous);
+        if extrapolate_velocity {
             input.viscous_velocity = &self.v_viscous;
         }
         if self.solid_spin {
