@@ -130,7 +130,15 @@ fn sweep_cmd(args: &[String]) -> Result<()> {
             .unwrap_or_else(|| grid.cases().len())
             .min(grid.cases().len().max(1));
         let out = std::path::absolute(&out)?;
-        sweep::emit_slurm(&file, &root(), &grid_args, &out, n, jobs_given.unwrap_or(1))?;
+        sweep::emit_slurm(
+            &file,
+            &root(),
+            &target_dir(),
+            &grid_args,
+            &out,
+            n,
+            jobs_given.unwrap_or(1),
+        )?;
         eprintln!(
             "sweep: wrote {} ({n} array tasks + a merge job); submit it with `bash {}`",
             file.display(),
@@ -155,6 +163,15 @@ fn root() -> PathBuf {
         .to_path_buf()
 }
 
+/// Where cargo puts the workspace's builds: `CARGO_TARGET_DIR` (relative to the workspace) if
+/// set, else `target/`.
+fn target_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(dir) => root().join(dir),
+        None => root().join("target"),
+    }
+}
+
 /// Builds the release `floc` binary and returns its path; `FLOC_BIN` names a prebuilt one
 /// instead (cluster tasks, which must not each run cargo).
 fn floc_binary() -> Result<PathBuf> {
@@ -172,12 +189,7 @@ fn floc_binary() -> Result<PathBuf> {
     if !status.success() {
         bail!("cargo build --release --bin floc failed");
     }
-    // Where cargo put it: CARGO_TARGET_DIR (relative to the workspace) if set, else target/.
-    let target = match std::env::var_os("CARGO_TARGET_DIR") {
-        Some(dir) => root().join(dir),
-        None => root().join("target"),
-    };
-    Ok(target.join("release/floc"))
+    Ok(target_dir().join("release/floc"))
 }
 
 /// `cargo xtask bench`: wall time per 1 000 steps and particle-steps per second (every

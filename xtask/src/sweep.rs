@@ -276,6 +276,7 @@ fn shell_quote(s: &str) -> String {
 pub fn emit_slurm(
     file: &Path,
     root: &Path,
+    target: &Path,
     grid_args: &[String],
     out: &Path,
     shards: usize,
@@ -292,12 +293,13 @@ pub fn emit_slurm(
 # and the maps.
 set -euo pipefail
 REPO={repo}
+TARGET={target}
 OUT={out}
 SHARDS={shards}
 CPUS={cpus}
 GRID=({grid})
-XTASK="$REPO/target/release/xtask"
-export FLOC_BIN="$REPO/target/release/floc"
+XTASK="$TARGET/release/xtask"
+export FLOC_BIN="$TARGET/release/floc"
 case "${{1:-submit}}" in
 shard)
     exec "$XTASK" sweep "${{GRID[@]}}" --jobs "$CPUS" --shard "$SLURM_ARRAY_TASK_ID/$SHARDS" --out "$OUT/shard-$SLURM_ARRAY_TASK_ID"
@@ -308,7 +310,7 @@ merge)
     exec "$XTASK" sweep merge "${{GRID[@]}}" --out "$OUT" "${{dirs[@]}}"
     ;;
 submit)
-    (cd "$REPO" && cargo build --release -p xtask -p floc)
+    (cd "$REPO" && CARGO_TARGET_DIR="$TARGET" cargo build --release -p xtask -p floc)
     mkdir -p "$OUT/slurm"
     read -r -a extra <<< "${{FLOC_SBATCH_OPTS:-}}"
     array=$(sbatch --parsable "${{extra[@]}}" --job-name=floc-sweep --array="1-$SHARDS"         --cpus-per-task="$CPUS" --output="$OUT/slurm/shard-%a.out" "$0" shard)
@@ -323,6 +325,7 @@ submit)
 esac
 "#,
         repo = shell_quote(&root.display().to_string()),
+        target = shell_quote(&target.display().to_string()),
         out = shell_quote(&out.display().to_string()),
         grid = grid.join(" "),
     );
@@ -640,7 +643,17 @@ mod tests {
             "--model".into(),
             "it's".into(),
         ];
-        emit_slurm(&file, Path::new("/repo dir"), &grid, Path::new("/out"), 3, 2).unwrap();
+        let target = Path::new("/repo dir/target");
+        emit_slurm(
+            &file,
+            Path::new("/repo dir"),
+            target,
+            &grid,
+            Path::new("/out"),
+            3,
+            2,
+        )
+        .unwrap();
         let text = std::fs::read_to_string(&file).unwrap();
         let syntax = Command::new("bash").arg("-n").arg(&file).status().unwrap();
         assert!(syntax.success(), "bash -n rejects the script:\n{text}");
@@ -648,6 +661,8 @@ mod tests {
             "SHARDS=3",
             "CPUS=2",
             "REPO='/repo dir'",
+            "TARGET='/repo dir/target'",
+            "XTASK=\"$TARGET/release/xtask\"",
             "GRID=('--preset' 'quick' '--re' '1.5,15' '--model' 'it'\\''s')",
             "--array=\"1-$SHARDS\"",
             "--dependency=\"afterok:$array\"",
