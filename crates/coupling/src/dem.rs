@@ -101,7 +101,10 @@ pub struct DemModule {
     /// Whether each primary may touch something before the next rebuild: it has a neighbour
     /// in the pair list or is in `near_wall`.
     may_touch: Vec<bool>,
-    /// [`PairList::builds`] when `near_wall` and `may_touch` were found (0 = never).
+    /// The pair list's rows with a neighbour (most rows of a dispersed suspension have none).
+    listed_rows: Vec<u32>,
+    /// [`PairList::builds`] when `near_wall`, `may_touch` and `listed_rows` were found (0 =
+    /// never).
     near_wall_build: u64,
     /// The primaries that coast through the current outer step (see
     /// [`DemModule::substeps_of_step`]), and the others, which are sub-stepped.
@@ -250,6 +253,7 @@ impl DemModule {
             contributions: Vec::new(),
             near_wall: Vec::new(),
             may_touch: Vec::new(),
+            listed_rows: Vec::new(),
             near_wall_build: 0,
             coasting: Vec::new(),
             stepped: Vec::new(),
@@ -340,6 +344,7 @@ impl DemModule {
             wall_reach,
             contributions,
             near_wall,
+            listed_rows,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
@@ -366,10 +371,15 @@ impl DemModule {
         };
         let pair_slots = &mut history.slots_mut()[..slot];
         if slot < PARALLEL_MIN {
-            ctx.run(&body, 0..rows, pair_slots, |k, f, t| {
-                force[k] += f;
-                torque[k] += t;
-            });
+            // Row by row in list order, the empty ones skipped.
+            for &r in listed_rows.iter() {
+                let r = r as usize;
+                let slots = &mut pair_slots[ctx.pairs.row_start(r)..ctx.pairs.row_start(r + 1)];
+                ctx.run(&body, r..r + 1, slots, |k, f, t| {
+                    force[k] += f;
+                    torque[k] += t;
+                });
+            }
         } else {
             // Each chunk lists its contacts' contributions in pair order; applied chunk after
             // chunk, every primary receives them in the order of the serial loop above, so
@@ -431,6 +441,7 @@ impl DemModule {
             wall_reach,
             near_wall,
             may_touch,
+            listed_rows,
             near_wall_build,
             ..
         } = self;
@@ -480,6 +491,8 @@ impl DemModule {
             may_touch[a] = true;
             may_touch[j] = true;
         }
+        listed_rows.clear();
+        listed_rows.extend((0..pairs.rows() as u32).filter(|&r| !pairs.row(r as usize).1.is_empty()));
         *near_wall_build = pairs.builds();
     }
 
