@@ -22,14 +22,13 @@
 //! assert_eq!(world.step_count(), 10);
 //! ```
 
-mod awake;
 mod checkpoint;
 mod dem;
 mod sph;
 mod world;
 
-pub use awake::with_pool_awake;
 pub use checkpoint::{DemState, SphState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
 pub use dem::{DemModule, DemSample, PARALLEL_MIN as DEM_PARALLEL_MIN};
+pub use floc_sph::with_pool_awake;
 pub use sph::SphModule;
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

@@ -252,7 +252,8 @@ impl SphModule {
         // Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`.
         //
         // The walls' extrapolated velocity reads only fluid velocities, so the two
-        // extrapolations are independent: from SPLIT_MIN particles they run at the same time.
+        // extrapolations are independent: from SPLIT_MIN particles they run at the same time
+        // (with a worker awake).
         let extrapolate_density = self.has_solids || self.wall_density == WallDensity::Extrapolated;
         let extrapolate_velocity = self.wall_velocity == WallVelocity::Extrapolated;
         let mut rho = Vec::new();
@@ -273,7 +274,7 @@ impl SphModule {
                 }
             };
             if p.len() >= SPLIT_MIN && extrapolate_density && extrapolate_velocity {
-                rayon::join(density, velocity);
+                floc_sph::join_if_awake(density, velocity);
             } else {
                 density();
                 velocity();

@@ -220,9 +220,10 @@ pub const PARALLEL_MIN: usize = 4096;
 
 /// Particle count from which [`compute_rates`] splits the rows of a cell with a single z
 /// chunk (one too short, or too small, for [`SphPairs::chunk_start`]'s chunks) into two
-/// halves that run at the same time, each adding into an accumulator of its own; the two are
-/// then added, first half first. The split follows the configuration, never the thread
-/// count, so one thread gives the same sums. Below, the rows run as one.
+/// halves that run at the same time (with a worker awake, see [`crate::awake`]), each adding
+/// into an accumulator of its own; the two are then added, first half first. The split
+/// follows the configuration, never the thread count, so one thread gives the same sums.
+/// Below, the rows run as one.
 pub const SPLIT_MIN: usize = 512;
 
 /// Where the pair loops add their sums: the output arrays, written through raw pointers so
@@ -394,7 +395,7 @@ pub fn compute_rates<K: Kernel>(
         let [first_near, second_near] = &mut scratch.near[..2] else {
             unreachable!("two scratch slots were made above")
         };
-        rayon::join(
+        crate::awake::join_if_awake(
             || run(&sums, (&halves[0], first_near)),
             || run(&second_sums, (&halves[1], second_near)),
         );
@@ -1067,7 +1068,8 @@ mod tests {
         assert_round_off_of_one_run(&input, &pairs, &f, &d);
     }
 
-    /// [`compute_rates`] with [`test_params`] on a pool of `threads`.
+    /// [`compute_rates`] with [`test_params`] on a pool of `threads`, with a worker kept
+    /// awake as `floc run` keeps it (so that a split cell's halves run at the same time).
     fn rates_on_threads(input: &SphInput, pairs: &SphPairs, threads: usize) -> (Vec<DVec3>, Vec<f64>) {
         let n = input.position.len();
         let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
@@ -1076,15 +1078,17 @@ mod tests {
             .build()
             .unwrap();
         pool.install(|| {
-            compute_rates(
-                &Lucy::new(2.3),
-                &test_params(),
-                input,
-                pairs,
-                &mut s,
-                &mut f,
-                &mut d,
-            )
+            crate::with_pool_awake(|| {
+                compute_rates(
+                    &Lucy::new(2.3),
+                    &test_params(),
+                    input,
+                    pairs,
+                    &mut s,
+                    &mut f,
+                    &mut d,
+                )
+            })
         });
         (f, d)
     }

@@ -5,10 +5,36 @@
 //! measured on the reference cell, 63 µs a step spent waiting for the second half of the
 //! pair sums to start, as long as that half took. [`with_pool_awake`] parks one worker in a
 //! loop that runs whatever work the pool has and spins otherwise, so parallel parts start
-//! at once. It burns that core while the run is serial; it changes no result (the sums
-//! never depend on which thread runs what).
+//! at once. It burns that core while the run is serial.
+//!
+//! The small cell's two-way splits (see [`crate::SPLIT_MIN`]) run their parts at the same
+//! time only inside it ([`pool_awake`]), one after the other elsewhere: split the same way,
+//! they give the same sums either way (without a worker awake, running them at the same time
+//! made a 700-particle case 40 % slower on two threads).
+
+use std::cell::Cell;
 
 use std::sync::atomic::{AtomicBool, Ordering};
+
+thread_local! {
+    /// Whether this thread runs inside [`with_pool_awake`] with a worker awake.
+    static AWAKE: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Whether the current thread runs inside [`with_pool_awake`] with another worker awake.
+pub fn pool_awake() -> bool {
+    AWAKE.with(Cell::get)
+}
+
+/// Runs `a` and `b` at the same time when [`pool_awake`], else one after the other.
+pub fn join_if_awake(a: impl FnOnce() + Send, b: impl FnOnce() + Send) {
+    if pool_awake() {
+        rayon::join(a, b);
+    } else {
+        a();
+        b();
+    }
+}
 
 /// Runs `f` with one other worker of the current rayon pool kept awake (see the module
 /// documentation). Runs `f` alone outside a pool or in a pool of one thread.
@@ -17,10 +43,12 @@ pub fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
         return f();
     }
     let (started, done) = (AtomicBool::new(false), AtomicBool::new(false));
-    /// Lets the spinning worker go however `f` ends (a panic included).
+    /// Lets the spinning worker go, and clears [`AWAKE`], however `f` ends (a panic
+    /// included).
     struct Release<'a>(&'a AtomicBool);
     impl Drop for Release<'_> {
         fn drop(&mut self) {
+            AWAKE.with(|a| a.set(false));
             self.0.store(true, Ordering::Release);
         }
     }
@@ -39,6 +67,7 @@ pub fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
         while !started.load(Ordering::Acquire) {
             std::hint::spin_loop();
         }
+        AWAKE.with(|a| a.set(true));
         let r = f();
         drop(release);
         r
@@ -60,7 +89,10 @@ mod tests {
                 .unwrap();
             let sum: u64 = pool.install(|| with_pool_awake(|| (0..10_000u64).into_par_iter().sum()));
             assert_eq!(sum, 49_995_000, "{threads} threads");
+            let awake = pool.install(|| (with_pool_awake(pool_awake), pool_awake()));
+            assert_eq!(awake, (threads > 1, false), "{threads} threads");
         }
+        assert!(!with_pool_awake(pool_awake), "outside a pool");
         // The spinning worker is let go when the closure panics, so the panic reaches the
         // caller rather than the scope waiting for ever.
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
