@@ -30,9 +30,8 @@ use floc_core::scene::{
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{NeighbourError, PairList, PlaneShear};
 use floc_sph::{
-    compute_rates, extrapolate_boundary_density, extrapolate_wall_velocity, summation_density,
-    viscous_moment, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams, SphScratch, WendlandC2,
-    PARALLEL_MIN, SPLIT_MIN,
+    compute_rates, extrapolate_boundary, summation_density, viscous_moment, Kernel, Lucy, SolidRepulsion,
+    SphInput, SphPairs, SphParams, SphScratch, WendlandC2, PARALLEL_MIN,
 };
 use rayon::prelude::*;
 
@@ -250,35 +249,24 @@ impl SphModule {
         // boundary particle that keeps meeting new fluid drifts without bound (measured: a
         // sheared doublet's density passed 2 ρ0 within 5 000 steps). Their density is always
         // Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`.
-        //
-        // The walls' extrapolated velocity reads only fluid velocities, so the two
-        // extrapolations are independent: from SPLIT_MIN particles they run at the same time
-        // (with a worker awake).
+        // Both extrapolations in one call, which runs them side by side in a small cell with
+        // a worker awake (see `floc_sph::extrapolate_boundary`).
         let extrapolate_density = self.has_solids || self.wall_density == WallDensity::Extrapolated;
         let extrapolate_velocity = self.wall_velocity == WallVelocity::Extrapolated;
         let mut rho = Vec::new();
+        if extrapolate_density {
+            rho.clone_from(&p.density);
+        }
         {
             let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
-            let (pairs, rest_density) = (&self.sph_pairs, self.params.rest_density);
             let walls = self.wall_density == WallDensity::Extrapolated;
-            let v_viscous = &mut self.v_viscous;
-            let mut density = || {
-                if extrapolate_density {
-                    rho.clone_from(&p.density);
-                    extrapolate_boundary_density(k, &input, pairs, rest_density, walls, &mut rho);
-                }
-            };
-            let mut velocity = || {
-                if extrapolate_velocity {
-                    extrapolate_wall_velocity(k, &input, pairs, v_viscous);
-                }
-            };
-            if p.len() >= SPLIT_MIN && extrapolate_density && extrapolate_velocity {
-                floc_sph::join_if_awake(density, velocity);
-            } else {
-                density();
-                velocity();
-            }
+            extrapolate_boundary(
+                k,
+                &input,
+                &self.sph_pairs,
+                extrapolate_density.then_some((self.params.rest_density, walls, &mut rho[..])),
+                extrapolate_velocity.then_some(&mut self.v_viscous),
+            );
         }
         if extrapolate_density {
             p.density = rho;

@@ -779,7 +779,7 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPai
     });
 }
 
-/// For every boundary row whose particle passes `keep`, the kernel-weighted sum
+/// For every boundary row in `rows` whose particle passes `keep`, the kernel-weighted sum
 /// `term(f, W_bf)` over its fluid neighbours f within the support, written as (b, sum). A
 /// gather per boundary particle: rows are independent, large systems run them on the rayon
 /// pool, and the result does not depend on the thread count.
@@ -787,6 +787,7 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
     kernel: &K,
     input: &SphInput,
     pairs: &SphPairs,
+    rows: std::ops::Range<usize>,
     keep: impl Fn(ParticleKind) -> bool + Sync,
     zero: T,
     term: impl Fn(usize, f64) -> T + Sync,
@@ -819,18 +820,15 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
     };
     if input.position.len() < PARALLEL_MIN {
         let mut scratch = Default::default();
-        (0..pairs.boundary_rows())
-            .filter_map(|r| row(&mut scratch, r))
-            .collect()
+        rows.filter_map(|r| row(&mut scratch, r)).collect()
     } else {
         // An indexed collect: each thread writes its rows in place (a flattened collect
         // measured no faster on two threads than on one).
-        let mut rows = Vec::new();
-        (0..pairs.boundary_rows())
-            .into_par_iter()
+        let mut out = Vec::new();
+        rows.into_par_iter()
             .map_init(Default::default, row)
-            .collect_into_vec(&mut rows);
-        rows.into_iter().flatten().collect()
+            .collect_into_vec(&mut out);
+        out.into_iter().flatten().collect()
     }
 }
 
@@ -847,23 +845,128 @@ pub fn extrapolate_boundary_density<K: Kernel>(
     walls: bool,
     density: &mut [f64],
 ) {
-    let set = |k: ParticleKind| match k {
+    extrapolate_boundary(kernel, input, pairs, Some((rest_density, walls, density)), None);
+}
+
+/// Whether a boundary particle of kind `k` has its density extrapolated (`walls`: walls too).
+fn density_extrapolated(k: ParticleKind, walls: bool) -> bool {
+    match k {
         ParticleKind::Fluid => false,
         ParticleKind::Wall => walls,
         ParticleKind::Solid => true,
-    };
-    for (i, &k) in input.kind.iter().enumerate() {
-        if set(k) {
-            density[i] = rest_density;
+    }
+}
+
+/// The Shepard sums (Σ m_f W_bf, Σ (m_f/ρ_f) W_bf) of [`extrapolate_boundary_density`] over
+/// boundary rows `rows`.
+fn density_sums<K: Kernel>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &SphPairs,
+    walls: bool,
+    rows: std::ops::Range<usize>,
+) -> Vec<(usize, glam::DVec2)> {
+    let (m, rho) = (input.mass, input.density);
+    let set = |k| density_extrapolated(k, walls);
+    gather_on_boundary(kernel, input, pairs, rows, set, glam::DVec2::ZERO, |f, w| {
+        glam::DVec2::new(m[f] * w, m[f] / rho[f] * w)
+    })
+}
+
+/// The sums (Σ v_f W_wf, Σ W_wf) of [`extrapolate_wall_velocity`] over boundary rows `rows`.
+fn wall_velocity_sums<K: Kernel>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &SphPairs,
+    rows: std::ops::Range<usize>,
+) -> Vec<(usize, glam::DVec4)> {
+    let v = input.velocity;
+    let is_wall = |k| k == ParticleKind::Wall;
+    gather_on_boundary(kernel, input, pairs, rows, is_wall, glam::DVec4::ZERO, |f, w| {
+        (v[f] * w).extend(w)
+    })
+}
+
+/// The boundary extrapolations of one evaluation, either or both: `density` = (ρ0, walls
+/// too, densities) as [`extrapolate_boundary_density`], `wall_velocity` as
+/// [`extrapolate_wall_velocity`]; the same results as those two one after the other.
+///
+/// Both from [`SPLIT_MIN`] particles, with a worker awake (see [`crate::awake`]), they run on
+/// two threads: one takes the density rows up to where its listed fluid neighbours are half
+/// of both extrapolations', the other the rest and the walls' velocity (the solids' density
+/// cost the reference cell 2.8 times the walls' velocity).
+pub fn extrapolate_boundary<K: Kernel>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &SphPairs,
+    density: Option<(f64, bool, &mut [f64])>,
+    wall_velocity: Option<&mut Vec<DVec3>>,
+) {
+    let rows = pairs.boundary_rows();
+    let walls = density.as_ref().is_some_and(|d| d.1);
+    let (mut rho_sums, mut v_sums) = (Vec::new(), Vec::new());
+    let (with_density, with_velocity) = (density.is_some(), wall_velocity.is_some());
+    if with_density && with_velocity && input.position.len() >= SPLIT_MIN && crate::pool_awake() {
+        // Listed fluid neighbours of each row, as the cost of its gather.
+        let cost = |r: usize| pairs.boundary_fluid.of(r).len();
+        let kind = |r: usize| input.kind[pairs.boundary_particle[r] as usize];
+        let rho_cost: Vec<usize> = (0..rows)
+            .map(|r| {
+                if density_extrapolated(kind(r), walls) {
+                    cost(r)
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let v_cost: usize = (0..rows)
+            .filter(|&r| kind(r) == ParticleKind::Wall)
+            .map(cost)
+            .sum();
+        let half = (rho_cost.iter().sum::<usize>() + v_cost) / 2;
+        let mut split = 0;
+        let mut first = 0;
+        while split < rows && first + rho_cost[split] <= half {
+            first += rho_cost[split];
+            split += 1;
+        }
+        let mut rest = Vec::new();
+        rayon::join(
+            || rho_sums = density_sums(kernel, input, pairs, walls, 0..split),
+            || {
+                rest = density_sums(kernel, input, pairs, walls, split..rows);
+                v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows);
+            },
+        );
+        rho_sums.append(&mut rest);
+    } else {
+        if with_density {
+            rho_sums = density_sums(kernel, input, pairs, walls, 0..rows);
+        }
+        if with_velocity {
+            v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows);
         }
     }
-    let (m, rho) = (input.mass, input.density);
-    let sums = gather_on_boundary(kernel, input, pairs, set, glam::DVec2::ZERO, |f, w| {
-        glam::DVec2::new(m[f] * w, m[f] / rho[f] * w)
-    });
-    for (b, s) in sums {
-        if s.y > 0.0 {
-            density[b] = s.x / s.y;
+    if let Some((rest_density, walls, density)) = density {
+        for (i, &k) in input.kind.iter().enumerate() {
+            if density_extrapolated(k, walls) {
+                density[i] = rest_density;
+            }
+        }
+        for (b, s) in rho_sums {
+            if s.y > 0.0 {
+                density[b] = s.x / s.y;
+            }
+        }
+    }
+    if let Some(out) = wall_velocity {
+        let v = input.velocity;
+        out.clear();
+        out.extend_from_slice(v);
+        for (b, s) in v_sums {
+            if s.w > 0.0 {
+                out[b] = 2.0 * v[b] - s.truncate() / s.w;
+            }
         }
     }
 }
@@ -877,18 +980,7 @@ pub fn extrapolate_wall_velocity<K: Kernel>(
     pairs: &SphPairs,
     out: &mut Vec<DVec3>,
 ) {
-    out.clear();
-    out.extend_from_slice(input.velocity);
-    let v = input.velocity;
-    let is_wall = |k| k == ParticleKind::Wall;
-    let sums = gather_on_boundary(kernel, input, pairs, is_wall, glam::DVec4::ZERO, |f, w| {
-        (v[f] * w).extend(w)
-    });
-    for (b, s) in sums {
-        if s.w > 0.0 {
-            out[b] = 2.0 * v[b] - s.truncate() / s.w;
-        }
-    }
+    extrapolate_boundary(kernel, input, pairs, None, Some(out));
 }
 
 /// Normalisation of the Morris viscous term: for every fluid particle,
@@ -1066,6 +1158,50 @@ mod tests {
             "1 and 2 threads differ"
         );
         assert_round_off_of_one_run(&input, &pairs, &f, &d);
+    }
+
+    #[test]
+    fn both_extrapolations_side_by_side_equal_each_alone() {
+        // 1 920 particles (from SPLIT_MIN), every 7th fluid particle a solid, wall densities
+        // extrapolated too: the density rows then cost more than the walls' velocity, and
+        // the side-by-side run splits them.
+        let (b, mut kind, x, v, rho) = lattice_of_depth(8);
+        for (i, k) in kind.iter_mut().enumerate() {
+            if *k == ParticleKind::Fluid && i % 7 == 0 {
+                *k = ParticleKind::Solid;
+            }
+        }
+        let pairs = lattice_pairs(&b, &kind, &x);
+        let m = vec![1000.0; x.len()];
+        let input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
+        let k = Lucy::new(2.3);
+        let (mut rho_alone, mut v_alone) = (rho.clone(), Vec::new());
+        extrapolate_boundary_density(&k, &input, &pairs, 1000.0, true, &mut rho_alone);
+        extrapolate_wall_velocity(&k, &input, &pairs, &mut v_alone);
+        assert!(
+            rho_alone != rho && v_alone != v,
+            "the extrapolations changed nothing"
+        );
+        for threads in [1, 2] {
+            let (mut rho_both, mut v_both) = (rho.clone(), Vec::new());
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                crate::with_pool_awake(|| {
+                    assert_eq!(crate::pool_awake(), threads > 1);
+                    extrapolate_boundary(
+                        &k,
+                        &input,
+                        &pairs,
+                        Some((1000.0, true, &mut rho_both[..])),
+                        Some(&mut v_both),
+                    )
+                })
+            });
+            assert!(rho_both == rho_alone && v_both == v_alone, "{threads} threads");
+        }
     }
 
     /// [`compute_rates`] with [`test_params`] on a pool of `threads`, with a worker kept
