@@ -388,6 +388,9 @@ fn drive(
         "steps": steps,
         "sim_time_s": world.time(),
         "wall_time_s": wall,
+        // The pool size this run (or its last resumed part) had: the wall time depends on it,
+        // the results do not.
+        "threads": rayon::current_num_threads(),
         "particles": {
             "fluid": d.counts.fluid,
             "wall": d.counts.wall,
