@@ -1184,21 +1184,15 @@ mod tests {
         );
         for threads in [1, 2] {
             let (mut rho_both, mut v_both) = (rho.clone(), Vec::new());
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
-                crate::with_pool_awake(|| {
-                    assert_eq!(crate::pool_awake(), threads > 1);
-                    extrapolate_boundary(
-                        &k,
-                        &input,
-                        &pairs,
-                        Some((1000.0, true, &mut rho_both[..])),
-                        Some(&mut v_both),
-                    )
-                })
+            on_awake_pool(threads, || {
+                assert_eq!(crate::pool_awake(), threads > 1);
+                extrapolate_boundary(
+                    &k,
+                    &input,
+                    &pairs,
+                    Some((1000.0, true, &mut rho_both[..])),
+                    Some(&mut v_both),
+                )
             });
             assert!(rho_both == rho_alone && v_both == v_alone, "{threads} threads");
         }
@@ -1209,24 +1203,27 @@ mod tests {
     fn rates_on_threads(input: &SphInput, pairs: &SphPairs, threads: usize) -> (Vec<DVec3>, Vec<f64>) {
         let n = input.position.len();
         let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            crate::with_pool_awake(|| {
-                compute_rates(
-                    &Lucy::new(2.3),
-                    &test_params(),
-                    input,
-                    pairs,
-                    &mut s,
-                    &mut f,
-                    &mut d,
-                )
-            })
+        on_awake_pool(threads, || {
+            compute_rates(
+                &Lucy::new(2.3),
+                &test_params(),
+                input,
+                pairs,
+                &mut s,
+                &mut f,
+                &mut d,
+            )
         });
         (f, d)
+    }
+
+    /// Runs `f` on a pool of `threads` with a worker kept awake, as `floc run` does.
+    fn on_awake_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| crate::with_pool_awake(f))
     }
 
     /// Asserts that forces `f` and density rates `d` are the sums of one run over all rows in
