@@ -47,6 +47,7 @@ impl SimBox {
 
     /// Wraps a position into `[lo, hi)` along the periodic axes; other axes are untouched.
     /// A position exactly on the upper face maps to the lower face.
+    #[inline]
     pub fn wrap(&self, p: DVec3) -> DVec3 {
         let mut out = p.to_array();
         let (lo, hi) = (self.lo.to_array(), self.hi.to_array());

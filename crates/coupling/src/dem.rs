@@ -577,8 +577,11 @@ impl DemModule {
                 [(now, self.pair_age), (end, self.pair_age + t)]
                     .iter()
                     .all(|&(x, age)| {
-                        self.pairs.departure_from_flow(b, k, x, shear, age)
-                            <= 0.9 * self.pairs.flow_budget(shear, age)
+                        let allowed = 0.9 * self.pairs.flow_budget(shear, age);
+                        // Squared, as the half-skin test: no root per primary.
+                        allowed >= 0.0
+                            && self.pairs.departure_from_flow_squared(b, k, x, shear, age)
+                                <= allowed * allowed
                     })
             }
             (ListTest::Flow, None) => false,

@@ -568,10 +568,24 @@ impl PairList {
         shear: &PlaneShear,
         elapsed: f64,
     ) -> f64 {
+        self.departure_from_flow_squared(sim_box, i, x, shear, elapsed)
+            .sqrt()
+    }
+
+    /// [`departure_from_flow`](Self::departure_from_flow) squared, m².
+    #[inline]
+    pub fn departure_from_flow_squared(
+        &self,
+        sim_box: &SimBox,
+        i: usize,
+        x: DVec3,
+        shear: &PlaneShear,
+        elapsed: f64,
+    ) -> f64 {
         let x0 = self.reference[i];
         sim_box
             .min_image(x - x0 - shear.velocity_at(x0.y) * elapsed)
-            .length()
+            .length_squared()
     }
 
     /// Whether particle `i`, now at `x`, has moved more than half the skin (minimum image)
