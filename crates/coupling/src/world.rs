@@ -410,7 +410,8 @@ mod tests {
         let (fluid, solid) = (kind_of(ParticleKind::Fluid), kind_of(ParticleKind::Solid));
         let wall = kind_of(ParticleKind::Wall);
         let h = w.scene.domain.size[1];
-        let cases: Vec<(usize, Box<dyn Fn(&mut ParticleStore, usize)>, &str)> = vec![
+        type Spoil = Box<dyn Fn(&mut ParticleStore, usize)>;
+        let cases: Vec<(usize, Spoil, &str)> = vec![
             (
                 fluid,
                 Box::new(|p, i| p.position[i].z = f64::NAN),
