@@ -37,9 +37,13 @@ pub fn join_if_awake(a: impl FnOnce() + Send, b: impl FnOnce() + Send) {
 }
 
 /// Runs `f` with one other worker of the current rayon pool kept awake (see the module
-/// documentation). Runs `f` alone outside a pool or in a pool of one thread.
+/// documentation). Runs `f` alone outside a pool, in a pool of one thread, and in a pool of
+/// more threads than the machine has cores: there the spinning worker would take the core
+/// the run's serial parts need.
 pub fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    if rayon::current_num_threads() < 2 || rayon::current_thread_index().is_none() {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = rayon::current_num_threads();
+    if threads < 2 || threads > cores || rayon::current_thread_index().is_none() {
         return f();
     }
     let (started, done) = (AtomicBool::new(false), AtomicBool::new(false));
@@ -90,7 +94,12 @@ mod tests {
             let sum: u64 = pool.install(|| with_pool_awake(|| (0..10_000u64).into_par_iter().sum()));
             assert_eq!(sum, 49_995_000, "{threads} threads");
             let awake = pool.install(|| (with_pool_awake(pool_awake), pool_awake()));
-            assert_eq!(awake, (threads > 1, false), "{threads} threads");
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            assert_eq!(
+                awake,
+                (threads > 1 && threads <= cores, false),
+                "{threads} threads"
+            );
         }
         assert!(!with_pool_awake(pool_awake), "outside a pool");
         // The spinning worker is let go when the closure panics, so the panic reaches the

@@ -1185,7 +1185,8 @@ mod tests {
         for threads in [1, 2] {
             let (mut rho_both, mut v_both) = (rho.clone(), Vec::new());
             on_awake_pool(threads, || {
-                assert_eq!(crate::pool_awake(), threads > 1);
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                assert_eq!(crate::pool_awake(), threads > 1 && threads <= cores);
                 extrapolate_boundary(
                     &k,
                     &input,
