@@ -60,8 +60,20 @@ pub fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
         let release = Release(&done);
         s.spawn(|_| {
             started.store(true, Ordering::Release);
+            let mut idle = 0u32;
             while !done.load(Ordering::Acquire) {
-                if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                if rayon::yield_now() == Some(rayon::Yield::Executed) {
+                    idle = 0;
+                    continue;
+                }
+                idle = idle.wrapping_add(1);
+                // Now and then the core goes to whatever else the machine runs (other runs
+                // at once, say), which gets it at once rather than after a time slice
+                // (measured: two reference-cell runs of two threads each at once took 3.65 s
+                // per 3 000 steps without this, 1.80 s with it, as two one-thread runs).
+                if idle.is_multiple_of(256) {
+                    std::thread::yield_now();
+                } else {
                     std::hint::spin_loop();
                 }
             }
