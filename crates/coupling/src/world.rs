@@ -288,27 +288,43 @@ impl World {
     /// scan runs in vector lanes (it took 2.7 % of a fluid-only step particle by particle).
     /// Only when some particle fails does `guard` look for the first one.
     fn all_pass_guards(&self) -> bool {
+        use rayon::prelude::*;
+        let n = self.particles.len();
+        if n >= floc_sph::PARALLEL_MIN {
+            // Pieces of 8 192 on the pool: every piece is scanned, in any order.
+            let pieces = n.div_ceil(8192);
+            (0..pieces)
+                .into_par_iter()
+                .all(|c| self.pass_guards(c * 8192..((c + 1) * 8192).min(n)))
+        } else {
+            self.pass_guards(0..n)
+        }
+    }
+
+    /// [`all_pass_guards`](Self::all_pass_guards) for the particles `range`.
+    fn pass_guards(&self, range: std::ops::Range<usize>) -> bool {
         let p = &self.particles;
         let walls = self.scene.walls.is_some();
         let channel = self.scene.domain.size[1];
         let b = &self.derived.sim_box;
+        let (kind, x) = (&p.kind[range.clone()], &p.position[range.clone()]);
         let finite = |v: &[DVec3]| v.iter().fold(true, |ok, x| ok & x.is_finite());
-        let mut ok = finite(&p.position) & finite(&p.velocity) & finite(&p.angular_velocity);
+        let mut ok =
+            finite(x) & finite(&p.velocity[range.clone()]) & finite(&p.angular_velocity[range.clone()]);
         if let Some(sph) = &self.sph {
             let rho0 = sph.params.rest_density;
             let (lo, hi) = (0.5 * rho0, 2.0 * rho0);
-            ok &= p
-                .density
+            ok &= p.density[range]
                 .iter()
                 .fold(true, |ok, &rho| ok & (rho >= lo) & (rho <= hi));
             if walls {
-                ok &= (p.kind.iter().zip(&p.position)).fold(true, |ok, (&k, x)| {
+                ok &= (kind.iter().zip(x)).fold(true, |ok, (&k, x)| {
                     ok & (k != ParticleKind::Fluid || ((x.y >= b.lo.y) & (x.y <= b.hi.y)))
                 });
             }
         }
         if walls {
-            ok &= (p.kind.iter().zip(&p.position)).fold(true, |ok, (&k, x)| {
+            ok &= (kind.iter().zip(x)).fold(true, |ok, (&k, x)| {
                 ok & (k != ParticleKind::Solid || ((x.y >= 0.0) & (x.y <= channel)))
             });
         }
@@ -452,6 +468,21 @@ mod tests {
                 e.contains(says) && e.contains(&format!("particle {id} ")),
                 "{says}: {e}"
             );
+        }
+        // A cell large enough for the scan in pieces on the pool: a bad particle in the first,
+        // at either side of a piece boundary and in the last.
+        let scene = Scene::embedded_default()
+            .with_override("domain.size=(3.0e-4, 2.0e-4, 3.0e-4)")
+            .unwrap();
+        let big = World::new(&scene).unwrap();
+        let n = big.particles.len();
+        assert!(n > 2 * 8192 && big.all_pass_guards(), "{n} particles");
+        for i in [0, 8191, 8192, n - 1] {
+            let mut bad = big.clone();
+            bad.particles.density[i] = f64::NAN;
+            assert!(!bad.all_pass_guards(), "particle {i}: the scan passed");
+            let e = bad.guard().unwrap_err().to_string();
+            assert!(e.contains(&format!("particle {} ", bad.particles.id[i])), "{e}");
         }
     }
 }
