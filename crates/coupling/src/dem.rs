@@ -541,12 +541,16 @@ impl DemModule {
         match (self.list_test, &self.shear) {
             (ListTest::Flow, Some(shear)) => {
                 let budget = self.pairs.flow_budget(shear, self.pair_age);
+                // A used-up (or NaN) budget fails every primary.
+                let limit = if budget >= 0.0 { budget * budget } else { -1.0 };
                 self.stepped.iter().any(|&k| {
                     let (k, x) = (k as usize, p.position[self.solids[k as usize]]);
                     // NaN fails too.
-                    let departure = self.pairs.departure_from_flow(b, k, x, shear, self.pair_age);
+                    let departure = self
+                        .pairs
+                        .departure_from_flow_squared(b, k, x, shear, self.pair_age);
                     !matches!(
-                        departure.partial_cmp(&budget),
+                        departure.partial_cmp(&limit),
                         Some(Ordering::Less | Ordering::Equal)
                     )
                 })

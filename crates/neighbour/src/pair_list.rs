@@ -555,24 +555,11 @@ impl PairList {
         0.5 * (self.skin - shear.rate() * elapsed * self.reach())
     }
 
-    /// |e_i| = |x − x_i⁰ − u(y_i⁰) t| (minimum image, m): how far particle `i`, at `x`
+    /// |e_i|² = |x − x_i⁰ − u(y_i⁰) t|² (minimum image, m²): how far particle `i`, at `x`
     /// `elapsed` = t seconds after the build, has departed from its build position carried by
     /// the flow `shear` (see [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)), for
-    /// callers that track only some of the particles. NaN stays NaN.
-    #[inline]
-    pub fn departure_from_flow(
-        &self,
-        sim_box: &SimBox,
-        i: usize,
-        x: DVec3,
-        shear: &PlaneShear,
-        elapsed: f64,
-    ) -> f64 {
-        self.departure_from_flow_squared(sim_box, i, x, shear, elapsed)
-            .sqrt()
-    }
-
-    /// [`departure_from_flow`](Self::departure_from_flow) squared, m².
+    /// callers that track only some of the particles; squared, to compare with the square of
+    /// [`flow_budget`](Self::flow_budget) without a root. NaN stays NaN.
     #[inline]
     pub fn departure_from_flow_squared(
         &self,
