@@ -223,13 +223,7 @@ impl DemModule {
         };
         let n = solids.len();
         let substeps = derived.dem_substeps.max(1);
-        // u(y) is only Lipschitz in y across a channel, not a periodic y.
-        let shear = (scene.walls.is_some() && derived.top_velocity != 0.0 && !derived.sim_box.periodic[1])
-            .then(|| PlaneShear {
-                velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
-                y0: 0.0,
-                y1: scene.domain.size[1],
-            });
+        let shear = crate::sph::channel_shear(scene, derived);
         let mut dem = DemModule {
             solids,
             law,

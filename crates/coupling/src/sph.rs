@@ -144,13 +144,7 @@ impl SphModule {
                 .collect(),
             // Frozen top-wall particles stay U t behind the flow next to them: only the plain
             // half-skin test holds then.
-            shear: (translating && scene.walls.is_some() && derived.top_velocity != 0.0).then(|| {
-                PlaneShear {
-                    velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
-                    y0: 0.0,
-                    y1: scene.domain.size[1],
-                }
-            }),
+            shear: channel_shear(scene, derived).filter(|_| translating),
             pair_age: 0.0,
             has_solids: p.kind.contains(&ParticleKind::Solid),
             solid_spin: scene.dem.rotation && p.kind.contains(&ParticleKind::Solid),
@@ -395,6 +389,19 @@ impl SphModule {
             .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
             .sum()
     }
+}
+
+/// The plane Couette flow of a channel whose top wall moves (U y/H along x from the wall at
+/// rest at y = 0), which the pair lists' flow-aware rebuild tests allow for; none without
+/// walls, with the top wall at rest, or across a periodic y (where u(y) is not Lipschitz).
+pub(crate) fn channel_shear(scene: &Scene, derived: &Derived) -> Option<PlaneShear> {
+    (scene.walls.is_some() && derived.top_velocity != 0.0 && !derived.sim_box.periodic[1]).then(|| {
+        PlaneShear {
+            velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
+            y0: 0.0,
+            y1: scene.domain.size[1],
+        }
+    })
 }
 
 /// Whether a particle of kind `kind` has its density integrated (continuity) rather than set
