@@ -1,7 +1,7 @@
 //! Which vector unit the pair loops may use.
 
 /// Whether the AVX-512 pair loops and neighbour builds run: on x86-64 CPUs with AVX-512F
-/// (detected at run time, once per process), unless the environment sets `FLOC_SIMD=scalar`
+/// and POPCNT (every CPU with the first has the second; detected at run time, once per process), unless the environment sets `FLOC_SIMD=scalar`
 /// (for comparisons). Every vector path gives the scalar path's neighbours in the same order
 /// and sums that agree to the last bits.
 pub fn avx512_enabled() -> bool {
@@ -11,6 +11,7 @@ pub fn avx512_enabled() -> bool {
         {
             std::env::var("FLOC_SIMD").as_deref() != Ok("scalar")
                 && std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("popcnt")
         }
         #[cfg(not(target_arch = "x86_64"))]
         {

@@ -164,10 +164,14 @@ struct Hot {
 struct PerParticle {
     hot: Vec<Hot>,
     sound: Vec<f64>,
+    /// Positions padded for the vector gathers (empty without them).
+    #[cfg(target_arch = "x86_64")]
+    position: Vec<avx512::PaddedPosition>,
 }
 
 impl PerParticle {
-    fn compute(&mut self, params: &SphParams, input: &SphInput, parallel: bool) {
+    /// `vector`: whether the AVX-512 lanes will read the positions.
+    fn compute(&mut self, params: &SphParams, input: &SphInput, parallel: bool, vector: bool) {
         use rayon::prelude::*;
         let (mass, density, velocity) = (input.mass, input.density, input.velocity);
         let n = mass.len();
@@ -193,6 +197,22 @@ impl PerParticle {
         }
         for (c, &rho) in self.sound.iter_mut().zip(density) {
             *c = tait_sound_speed(rho, params.rest_density, params.sound_speed);
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.position.clear();
+            if vector {
+                let pad = |x: &DVec3| avx512::PaddedPosition([x.x, x.y, x.z, 0.0]);
+                if parallel {
+                    input
+                        .position
+                        .par_iter()
+                        .map(pad)
+                        .collect_into_vec(&mut self.position);
+                } else {
+                    self.position.extend(input.position.iter().map(pad));
+                }
+            }
         }
     }
 }
@@ -333,7 +353,8 @@ pub fn compute_rates<K: Kernel>(
     use rayon::prelude::*;
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
-    scratch.per.compute(params, input, parallel);
+    let vector = vector_unit(kernel, params);
+    scratch.per.compute(params, input, parallel, vector);
     let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
     let (acc, moment, torque, stiffness) = (
         &mut scratch.acc,
@@ -356,7 +377,6 @@ pub fn compute_rates<K: Kernel>(
         pairs,
         per: &scratch.per,
     };
-    let vector = vector_unit(kernel, params);
     let run = |sums: &Sums,
                (&(r0, r1), ChunkScratch((near, lanes))): (&(usize, usize), &mut ChunkScratch)| {
         #[cfg(target_arch = "x86_64")]
@@ -617,7 +637,7 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         #[cfg(target_arch = "x86_64")]
         if VECTOR {
             // SAFETY: as below.
-            let padded = unsafe { lanes.gather(b, h2, x, i, pairs.fluid.of(row)) };
+            let padded = unsafe { lanes.gather(b, h2, &per.position[..], i, pairs.fluid.of(row)) };
             // SAFETY: VECTOR is only set by `accumulate_rows_avx512`, whose caller found
             // AVX-512F; `sums` covers every particle (see `Sums`).
             (fi, drho_i, moment_i) = unsafe { avx512::fluid_fluid(&c, hot, i, lanes, padded, sums) };
@@ -679,7 +699,7 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
                 };
                 // SAFETY: as for the fluid–fluid lanes.
                 let (f, d, m) = unsafe {
-                    let padded = lanes.gather(b, h2, x, i, runs.of(row));
+                    let padded = lanes.gather(b, h2, &per.position[..], i, runs.of(row));
                     avx512::fluid_boundary(&c, &input, hot, i, lanes, padded, sums)
                 };
                 fi += f;
@@ -1232,7 +1252,7 @@ mod tests {
     fn assert_round_off_of_one_run(input: &SphInput, pairs: &SphPairs, f: &[DVec3], d: &[f64]) {
         let (h, params, n) = (2.3, test_params(), input.position.len());
         let mut per = PerParticle::default();
-        per.compute(&params, input, false);
+        per.compute(&params, input, false, false);
         let mut acc = vec![Acc::default(); n];
         let sums = Sums {
             n,
@@ -1327,7 +1347,7 @@ mod tests {
         ) -> Vec<Acc> {
             let n = input.position.len();
             let mut per = PerParticle::default();
-            per.compute(params, input, false);
+            per.compute(params, input, false, vector);
             let mut acc = vec![Acc::default(); n];
             let sums = Sums {
                 n,

@@ -47,10 +47,17 @@ impl NearLanes {
     /// support compressed to the front, in list order.
     ///
     /// # Safety
-    /// The CPU must have AVX-512F.
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn gather(&mut self, b: &SimBox, h2: f64, x: &[DVec3], i: usize, js: &[u32]) -> usize {
-        assert!(i < x.len() && x.len() < i32::MAX as usize / 3);
+    /// The CPU must have AVX-512F and POPCNT.
+    #[target_feature(enable = "avx512f,popcnt")]
+    pub(super) unsafe fn gather<P: Positions + ?Sized>(
+        &mut self,
+        b: &SimBox,
+        h2: f64,
+        x: &P,
+        i: usize,
+        js: &[u32],
+    ) -> usize {
+        assert!(i < x.count() && x.count() < i32::MAX as usize / 4);
         // Whole vectors are stored past the count (16 indices, 8 doubles).
         let need = js.len() + 2 * LANES;
         if self.j.len() < need {
@@ -60,7 +67,7 @@ impl NearLanes {
             self.j.resize(need, 0);
         }
         let splat = _mm512_set1_pd;
-        let xi = x[i];
+        let xi = x.at(i);
         let l = b.lengths();
         // The fold of SimBox::min_image_wrapped: ±L beyond ±L/2 along periodic axes.
         let axis = |a: usize, l: f64| {
@@ -76,10 +83,9 @@ impl NearLanes {
             let d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, up), d, l);
             _mm512_mask_add_pd(d, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, down), d, l)
         };
-        let base = x.as_ptr() as *const f64;
-        let count = _mm512_set1_epi32(x.len() as i32);
+        let base = x.base();
+        let count = _mm512_set1_epi32(x.count() as i32);
         let (xix, xiy, xiz, h2) = (splat(xi.x), splat(xi.y), splat(xi.z), splat(h2));
-        let zero = _mm512_setzero_pd();
         let mut k = 0;
         for c in (0..js.len()).step_by(LANES) {
             let rest = js.len() - c;
@@ -87,16 +93,9 @@ impl NearLanes {
             // SAFETY: the masked lanes lie within js.
             let idx = unsafe { _mm512_maskz_loadu_epi32(m as __mmask16, js.as_ptr().add(c) as *const i32) };
             assert!(_mm512_mask_cmplt_epu32_mask(m as __mmask16, idx, count) == m as __mmask16);
-            // 3 j as j + 2 j (a multiply takes two µops and 10 cycles).
-            let at = _mm512_castsi512_si256(_mm512_add_epi32(idx, _mm512_slli_epi32::<1>(idx)));
-            // SAFETY: every masked index is below x.len() (asserted), 3 j + 2 < 3 x.len().
-            let (gx, gy, gz) = unsafe {
-                (
-                    _mm512_mask_i32gather_pd::<8>(zero, m, at, base),
-                    _mm512_mask_i32gather_pd::<8>(zero, m, at, base.add(1)),
-                    _mm512_mask_i32gather_pd::<8>(zero, m, at, base.add(2)),
-                )
-            };
+            // SAFETY: every masked index is below x.count() (asserted); the lanes past the
+            // list read particle i.
+            let (gx, gy, gz) = unsafe { load_positions::<P>(base, js, c, rest, i) };
             let dx = fold(_mm512_sub_pd(xix, gx), folds[0]);
             // Walls make y non-periodic in every wall scene: skip its no-op fold.
             let dy = _mm512_sub_pd(xiy, gy);
@@ -158,6 +157,105 @@ pub(super) struct FluidConstants {
     pub two_mu: f64,
     /// 2 δ (h/2) c0 of the density diffusion (0 = off), m²/s.
     pub diffusion: f64,
+}
+
+/// A particle's position padded to 32 bytes, so that one aligned load reads it whole.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub(super) struct PaddedPosition(pub [f64; 4]);
+
+/// The positions [`NearLanes::gather`] reads: packed (x, y, z) or padded to 32 bytes.
+pub(super) trait Positions {
+    /// Whether each position takes 4 doubles (else 3).
+    const PADDED: bool;
+    /// The first double.
+    fn base(&self) -> *const f64;
+    /// How many positions.
+    fn count(&self) -> usize;
+    /// Position `i`, m.
+    fn at(&self, i: usize) -> DVec3;
+}
+
+impl Positions for [DVec3] {
+    const PADDED: bool = false;
+    fn base(&self) -> *const f64 {
+        self.as_ptr() as *const f64
+    }
+    fn count(&self) -> usize {
+        self.len()
+    }
+    fn at(&self, i: usize) -> DVec3 {
+        self[i]
+    }
+}
+
+impl Positions for [PaddedPosition] {
+    const PADDED: bool = true;
+    fn base(&self) -> *const f64 {
+        self.as_ptr() as *const f64
+    }
+    fn count(&self) -> usize {
+        self.len()
+    }
+    fn at(&self, i: usize) -> DVec3 {
+        let [x, y, z, _] = self[i].0;
+        DVec3::new(x, y, z)
+    }
+}
+
+/// The positions of the eight particles js[c..c + 8] (particle `i` for the lanes past
+/// `rest`), one register per axis: two particles' (x, y, z) per register and a 4 × 8
+/// transpose (7 shuffles). Three gathers measured 4 ns each here, 12 ns a block, and took as
+/// long as the loads with this transpose; on the CPUs whose gathers the 2023 microcode
+/// slowed (Gather Data Sampling), they take longer.
+///
+/// Padded positions take an aligned load and a broadcast into the upper half (a load and a
+/// blend, no shuffle); packed ones two masked loads, whose masks cost a move each.
+/// Measured on the fluid-only reference cell's SPH evaluation: 250 → 244 µs.
+///
+/// # Safety
+/// The CPU must have AVX-512F; `base` must be the [`Positions::base`] of more particles than
+/// every index of js[c..c + min(rest, 8)] and than `i`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn load_positions<P: Positions + ?Sized>(
+    base: *const f64,
+    js: &[u32],
+    c: usize,
+    rest: usize,
+    i: usize,
+) -> (__m512d, __m512d, __m512d) {
+    let stride = if P::PADDED { 4 } else { 3 };
+    let at = |l: usize| {
+        let j = if l < rest { js[c + l] as usize } else { i };
+        base.wrapping_add(stride * j)
+    };
+    // (x, y, z) of particle `lo` in lanes 0–2 and of `hi` in lanes 4–6.
+    let pair = |lo: usize, hi: usize| {
+        // SAFETY: each load reads the position of a particle (the caller's contract): padded,
+        // four doubles at a 32-byte boundary; packed, the three unmasked lanes (the upper
+        // load starts four lanes early, and masked-off lanes read nothing).
+        unsafe {
+            if P::PADDED {
+                let low = _mm512_castpd256_pd512(_mm256_load_pd(at(lo)));
+                _mm512_mask_broadcast_f64x4(low, 0xF0, _mm256_load_pd(at(hi)))
+            } else {
+                let low = _mm512_maskz_loadu_pd(0x07, at(lo));
+                _mm512_mask_loadu_pd(low, 0x70, at(hi).wrapping_sub(4))
+            }
+        }
+    };
+    // a0 = (p0 | p2), a1 = (p1 | p3), a2 = (p4 | p6), a3 = (p5 | p7) in 256-bit halves.
+    let (a0, a1, a2, a3) = (pair(0, 2), pair(1, 3), pair(4, 6), pair(5, 7));
+    // Per 128-bit lane: lo01 = (x0 x1 | z0 z1 | x2 x3 | z2 z3), hi01 = (y0 y1 | · | y2 y3 | ·).
+    let (lo01, hi01) = (_mm512_unpacklo_pd(a0, a1), _mm512_unpackhi_pd(a0, a1));
+    let (lo45, hi45) = (_mm512_unpacklo_pd(a2, a3), _mm512_unpackhi_pd(a2, a3));
+    // 0x88 takes 128-bit lanes (a0, a2, b0, b2), 0xDD takes (a1, a3, b1, b3).
+    (
+        _mm512_shuffle_f64x2::<0x88>(lo01, lo45),
+        _mm512_shuffle_f64x2::<0x88>(hi01, hi45),
+        _mm512_shuffle_f64x2::<0xDD>(lo01, lo45),
+    )
 }
 
 /// Transposes eight rows of eight doubles: out[c] lane r = rows[r] lane c.
