@@ -1295,9 +1295,9 @@ mod tests {
 
     /// The AVX-512 lanes against the scalar loop, for both kernels, with density diffusion,
     /// an uneven Morris normalisation, walls with a viscous velocity of their own and rotating
-    /// solids with the repulsion: each pair's share is computed with the same operations, so
-    /// the sums agree to a few ulps of the largest term (only the order of the row particle's
-    /// own sums differs).
+    /// solids with the repulsion: each pair's share agrees to an ulp or two (the lanes fuse
+    /// some multiply-adds), so the sums agree to a few ulps of the largest term; a solid's
+    /// torque to a few ulps of R |f|, the size of the products its cross product cancels.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_lanes_equal_the_scalar_loop_to_round_off() {
@@ -1378,6 +1378,10 @@ mod tests {
                 largest(&|a| a.torque.length()),
             );
             assert!(fmax > 0.0 && dmax > 0.0 && mmax > 0.0 && tmax > 0.0);
+            // The largest R |f| on a solid.
+            let solid_scale = (0..scalar.len())
+                .map(|i| radius[i] * scalar[i].force.length())
+                .fold(0.0, f64::max);
             let mut differ = 0;
             for (i, (s, v)) in scalar.iter().zip(&vector).enumerate() {
                 assert!(
@@ -1391,7 +1395,14 @@ mod tests {
                     "density rate {i}"
                 );
                 assert!((s.moment - v.moment).abs() <= 1e-12 * mmax, "moment {i}");
-                assert!((s.torque - v.torque).length() <= 1e-12 * tmax, "torque {i}");
+                // A torque R r̂ × f of pair forces f much larger than it (their pressure part
+                // is central): its round-off is that of R |f|, not of the torque.
+                assert!(
+                    (s.torque - v.torque).length() <= 1e-12 * tmax.max(solid_scale),
+                    "torque {i}: {} vs {}",
+                    s.torque,
+                    v.torque
+                );
                 differ += (s.force != v.force) as usize;
             }
             // The row sums really came from the lanes (otherwise this test shows nothing).

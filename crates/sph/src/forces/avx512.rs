@@ -1,13 +1,19 @@
 //! The fluid–fluid pair terms of [`super::accumulate_rows`] eight neighbours at a time, in
 //! AVX-512 registers (x86-64 with AVX-512F, found at run time; other CPUs take the scalar loop).
 //!
-//! The terms are those of the scalar loop, pair by pair in the same order of operations, so
-//! each pair's share is the same bit for bit; only the sums onto the row's particle i are kept
-//! per lane and added at the end of the row, so the totals differ from the scalar loop's in
-//! the last bits. Per block of eight neighbours:
+//! The terms are those of the scalar loop, with fused multiply-adds where a product is added
+//! (one rounding fewer) and the fluid pairs' common factor q = −r dW/dr / (r² + ε h²) taken
+//! once: each pair's share agrees with the scalar loop's to an ulp or two, and the sums onto
+//! the row's particle i are kept per lane and added at the end of the row, so the totals
+//! differ from the scalar loop's in the last bits. A rotating solid's force keeps the scalar
+//! loop's roundings (its torque is a difference of nearly parallel products). The fused
+//! form, the sign flips as logic operations and the diffusion terms left out when off took
+//! the fluid-only reference cell's SPH evaluation from 245 to 233 µs. Per block of eight
+//! neighbours:
 //!
 //! ```text
-//! load    their packed lines (super::Hot: v, m, p/ρ², m/ρ, ρ, M), transposed to one register
+//! load    their separations (NearLanes, found by NearLanes::gather from loaded positions),
+//!         their packed lines (super::Hot: v, m, p/ρ², m/ρ, ρ, M), transposed to one register
 //!         per quantity (24 shuffles; gathers are slower on the machines measured)
 //! compute the pair terms of the module documentation, in lanes
 //! store   the neighbours' shares transposed back to one line each (super::Acc), added in place
@@ -362,7 +368,7 @@ unsafe fn block_terms(
     let (coef, inv_h, power) = c.kernel;
     let one = splat(1.0);
     let r = _mm512_sqrt_pd(r2);
-    let s = _mm512_sub_pd(one, _mm512_mul_pd(r, splat(inv_h)));
+    let s = _mm512_fnmadd_pd(r, splat(inv_h), one);
     let mut f = _mm512_mul_pd(_mm512_mul_pd(splat(coef), s), s);
     for _ in 2..power {
         f = _mm512_mul_pd(f, s);
@@ -374,9 +380,10 @@ unsafe fn block_terms(
         _mm512_sub_pd(vi[1], v[1]),
         _mm512_sub_pd(vi[2], v[2]),
     ];
-    let v_dot_grad = _mm512_add_pd(
-        _mm512_add_pd(_mm512_mul_pd(vij[0], grad[0]), _mm512_mul_pd(vij[1], grad[1])),
-        _mm512_mul_pd(vij[2], grad[2]),
+    let v_dot_grad = _mm512_fmadd_pd(
+        vij[0],
+        grad[0],
+        _mm512_fmadd_pd(vij[1], grad[1], _mm512_mul_pd(vij[2], grad[2])),
     );
     BlockTerms {
         dx,
@@ -447,7 +454,6 @@ pub(super) unsafe fn fluid_fluid(
 ) -> (DVec3, f64, f64) {
     assert!(i < hot.len() && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == hot.len());
     let splat = _mm512_set1_pd;
-    let neg = |x: __m512d| _mm512_mul_pd(x, splat(-1.0));
     let hi = &hot[i];
     let vi = [splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z)];
     let (mi, pri, voli, rhoi, momi) = (
@@ -459,6 +465,61 @@ pub(super) unsafe fn fluid_fluid(
     );
     let neg_mi = splat(-hi.mass);
     let mu_i = splat(c.two_mu * hi.volume);
+    if c.diffusion > 0.0 {
+        // SAFETY: as this function's.
+        unsafe {
+            fluid_fluid_blocks::<true>(
+                c,
+                hot,
+                near,
+                padded,
+                sums,
+                vi,
+                [mi, pri, voli, rhoi, momi, neg_mi, mu_i],
+            )
+        }
+    } else {
+        // SAFETY: as this function's.
+        unsafe {
+            fluid_fluid_blocks::<false>(
+                c,
+                hot,
+                near,
+                padded,
+                sums,
+                vi,
+                [mi, pri, voli, rhoi, momi, neg_mi, mu_i],
+            )
+        }
+    }
+}
+
+/// −x, by flipping the sign bit (a logic µop; multiplying by −1 takes the FMA unit 4 cycles).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn negate(x: __m512d) -> __m512d {
+    _mm512_castsi512_pd(_mm512_xor_si512(
+        _mm512_castpd_si512(x),
+        _mm512_set1_epi64(i64::MIN),
+    ))
+}
+
+/// The blocks of [`fluid_fluid`], with the density diffusion's terms if `DIFFUSION`.
+///
+/// # Safety
+/// As [`fluid_fluid`].
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn fluid_fluid_blocks<const DIFFUSION: bool>(
+    c: &FluidConstants,
+    hot: &[Hot],
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+    vi: [__m512d; 3],
+    [mi, pri, voli, rhoi, momi, neg_mi, mu_i]: [__m512d; 7],
+) -> (DVec3, f64, f64) {
+    let splat = _mm512_set1_pd;
     let (two, third, diffusion) = (splat(2.0), splat(1.0 / 3.0), splat(c.diffusion));
     let zero = _mm512_setzero_pd();
     let mut own = [zero; 5];
@@ -466,38 +527,37 @@ pub(super) unsafe fn fluid_fluid(
         // SAFETY (these three calls): the CPU has AVX-512F, as this function requires.
         let [vx, vy, vz, m, pr, vol, rho, mom] = unsafe { neighbour_lines(hot, near, b) };
         let t = unsafe { block_terms(c, near, b, vi, [vx, vy, vz]) };
-        let psi = _mm512_mul_pd(
-            _mm512_mul_pd(_mm512_mul_pd(diffusion, _mm512_sub_pd(rho, rhoi)), neg(t.r_dw)),
-            t.inv_reg,
-        );
+        // q = −r dW/dr / (r² + ε h²) ≥ 0.
+        let q = _mm512_mul_pd(negate(t.r_dw), t.inv_reg);
         let pij = _mm512_add_pd(pri, pr);
-        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(t.r_dw), t.r2), t.inv_reg), third);
+        let mt = _mm512_mul_pd(_mm512_mul_pd(q, t.r2), third);
         let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), pij);
         // M = 1 without the normalisation, so the scale is then exactly 1.
         let scale = _mm512_div_pd(two, _mm512_add_pd(momi, mom));
-        let visc = _mm512_mul_pd(
-            _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale, mu_i), vol), t.r_dw),
-            t.inv_reg,
-        );
-        let f: [__m512d; 3] = std::array::from_fn(|a| {
-            _mm512_add_pd(_mm512_mul_pd(t.grad[a], p), _mm512_mul_pd(t.vij[a], visc))
-        });
+        // −2μ (m_i/ρ_i) (m_j/ρ_j) s r dW/dr / (r² + ε h²) · (−1)
+        let visc = negate(_mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale, mu_i), vol), q));
+        let f: [__m512d; 3] =
+            std::array::from_fn(|a| _mm512_fmadd_pd(t.grad[a], p, _mm512_mul_pd(t.vij[a], visc)));
         for a in 0..3 {
             own[a] = _mm512_add_pd(own[a], f[a]);
         }
-        own[3] = _mm512_add_pd(
-            own[3],
-            _mm512_add_pd(_mm512_mul_pd(m, t.v_dot_grad), _mm512_mul_pd(psi, vol)),
-        );
-        own[4] = _mm512_add_pd(own[4], _mm512_mul_pd(vol, mt));
-        let density_rate_j = _mm512_sub_pd(_mm512_mul_pd(mi, t.v_dot_grad), _mm512_mul_pd(psi, voli));
+        let (mut rate_i, mut rate_j) = (_mm512_mul_pd(m, t.v_dot_grad), _mm512_mul_pd(mi, t.v_dot_grad));
+        if DIFFUSION {
+            let psi = _mm512_mul_pd(_mm512_mul_pd(diffusion, _mm512_sub_pd(rho, rhoi)), q);
+            rate_i = _mm512_fmadd_pd(psi, vol, rate_i);
+            rate_j = _mm512_fnmadd_pd(psi, voli, rate_j);
+        } else {
+            let _ = (rho, rhoi, diffusion);
+        }
+        own[3] = _mm512_add_pd(own[3], rate_i);
+        own[4] = _mm512_fmadd_pd(vol, mt, own[4]);
         let moment_j = _mm512_mul_pd(voli, mt);
         // The torque lanes add zero.
         let shares = [
-            neg(f[0]),
-            neg(f[1]),
-            neg(f[2]),
-            density_rate_j,
+            negate(f[0]),
+            negate(f[1]),
+            negate(f[2]),
+            rate_j,
             moment_j,
             zero,
             zero,
@@ -553,7 +613,6 @@ pub(super) unsafe fn fluid_boundary(
     assert!(b.viscous_velocity.is_none_or(|v| v.len() == n));
     assert!(b.spin.is_none_or(|(r, w)| r.len() == n && w.len() == n));
     let splat = _mm512_set1_pd;
-    let neg = |x: __m512d| _mm512_mul_pd(x, splat(-1.0));
     let hi = &hot[i];
     let vi = [splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z)];
     let (mi, pri) = (splat(hi.mass), splat(hi.p_over_rho2));
@@ -578,7 +637,10 @@ pub(super) unsafe fn fluid_boundary(
         let at = _mm512_castsi512_si256(_mm512_add_epi32(wide, _mm512_slli_epi32::<1>(wide)));
         let (dx, dy, dz, r) = (t.dx, t.dy, t.dz, t.r);
         own[3] = _mm512_add_pd(own[3], _mm512_mul_pd(m, t.v_dot_grad));
-        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(neg(t.r_dw), t.r2), t.inv_reg), third);
+        let mt = _mm512_mul_pd(
+            _mm512_mul_pd(_mm512_mul_pd(negate(t.r_dw), t.r2), t.inv_reg),
+            third,
+        );
         own[4] = _mm512_add_pd(own[4], _mm512_mul_pd(vol, mt));
         let pij = _mm512_add_pd(pri, pr);
         let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), pij);
@@ -611,6 +673,8 @@ pub(super) unsafe fn fluid_boundary(
             u[0] = _mm512_sub_pd(u[0], _mm512_sub_pd(_mm512_mul_pd(oy, dz), _mm512_mul_pd(dy, oz)));
             u[1] = _mm512_sub_pd(u[1], _mm512_sub_pd(_mm512_mul_pd(oz, dx), _mm512_mul_pd(dz, ox)));
             u[2] = _mm512_sub_pd(u[2], _mm512_sub_pd(_mm512_mul_pd(ox, dy), _mm512_mul_pd(dx, oy)));
+            // Not fused: the torque below is a difference of nearly parallel products, and
+            // the scalar loop's rounding of f keeps it to the scalar loop's last bits.
             for a in 0..3 {
                 f[a] = _mm512_add_pd(f[a], _mm512_mul_pd(u[a], cv));
             }
@@ -622,7 +686,7 @@ pub(super) unsafe fn fluid_boundary(
                 _mm512_mul_pd(dy, ratio),
                 _mm512_mul_pd(dz, ratio),
             );
-            let (bx, by, bz) = (neg(f[0]), neg(f[1]), neg(f[2]));
+            let (bx, by, bz) = (negate(f[0]), negate(f[1]), negate(f[2]));
             torque = [
                 _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ay, bz), _mm512_mul_pd(by, az))),
                 _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(az, bx), _mm512_mul_pd(bz, ax))),
@@ -638,7 +702,7 @@ pub(super) unsafe fn fluid_boundary(
         }
         if b.spin.is_none() {
             for a in 0..3 {
-                f[a] = _mm512_add_pd(f[a], _mm512_mul_pd(u[a], cv));
+                f[a] = _mm512_fmadd_pd(u[a], cv, f[a]);
             }
         }
         if let (None, Some(rep)) = (b.viscous_velocity, b.repulsion) {
@@ -662,9 +726,9 @@ pub(super) unsafe fn fluid_boundary(
         let density_rate_j = _mm512_mul_pd(mi, t.v_dot_grad);
         // The moment slot carries a solid's spin stiffness.
         let shares = [
-            neg(f[0]),
-            neg(f[1]),
-            neg(f[2]),
+            negate(f[0]),
+            negate(f[1]),
+            negate(f[2]),
             density_rate_j,
             stiffness,
             torque[0],
