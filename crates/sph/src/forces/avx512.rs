@@ -99,9 +99,13 @@ impl NearLanes {
             // SAFETY: the masked lanes lie within js.
             let idx = unsafe { _mm512_maskz_loadu_epi32(m as __mmask16, js.as_ptr().add(c) as *const i32) };
             assert!(_mm512_mask_cmplt_epu32_mask(m as __mmask16, idx, count) == m as __mmask16);
-            // SAFETY: every masked index is below x.count() (asserted); the lanes past the
-            // list read particle i.
-            let (gx, gy, gz) = unsafe { load_positions::<P>(base, js, c, rest, i) };
+            // SAFETY: every masked index is below x.count() (asserted), and so is i, which
+            // the lanes past the list read.
+            let block: [u32; LANES] = match js.get(c..c + LANES) {
+                Some(full) => full.try_into().expect("a block of LANES indices"),
+                None => std::array::from_fn(|l| js.get(c + l).copied().unwrap_or(i as u32)),
+            };
+            let (gx, gy, gz) = unsafe { load_positions::<P>(base, &block) };
             let dx = fold(_mm512_sub_pd(xix, gx), folds[0]);
             // Walls make y non-periodic in every wall scene: skip its no-op fold.
             let dy = _mm512_sub_pd(xiy, gy);
@@ -209,8 +213,7 @@ impl Positions for [PaddedPosition] {
     }
 }
 
-/// The positions of the eight particles js[c..c + 8] (particle `i` for the lanes past
-/// `rest`), one register per axis: two particles' (x, y, z) per register and a 4 × 8
+/// The positions of the eight particles `js`, one register per axis: two particles' (x, y, z) per register and a 4 × 8
 /// transpose (7 shuffles). Three gathers measured 4 ns each here, 12 ns a block, and took as
 /// long as the loads with this transpose; on the CPUs whose gathers the 2023 microcode
 /// slowed (Gather Data Sampling), they take longer.
@@ -221,21 +224,15 @@ impl Positions for [PaddedPosition] {
 ///
 /// # Safety
 /// The CPU must have AVX-512F; `base` must be the [`Positions::base`] of more particles than
-/// every index of js[c..c + min(rest, 8)] and than `i`.
+/// every index of `js`.
 #[inline]
 #[target_feature(enable = "avx512f")]
 unsafe fn load_positions<P: Positions + ?Sized>(
     base: *const f64,
-    js: &[u32],
-    c: usize,
-    rest: usize,
-    i: usize,
+    js: &[u32; LANES],
 ) -> (__m512d, __m512d, __m512d) {
     let stride = if P::PADDED { 4 } else { 3 };
-    let at = |l: usize| {
-        let j = if l < rest { js[c + l] as usize } else { i };
-        base.wrapping_add(stride * j)
-    };
+    let at = |l: usize| base.wrapping_add(stride * js[l] as usize);
     // (x, y, z) of particle `lo` in lanes 0–2 and of `hi` in lanes 4–6.
     let pair = |lo: usize, hi: usize| {
         // SAFETY: each load reads the position of a particle (the caller's contract): padded,
@@ -404,8 +401,10 @@ unsafe fn block_terms(
 ///
 /// # Safety
 /// The CPU must have AVX-512F; as `Sums::add` for the neighbours of the block.
-#[inline]
-#[target_feature(enable = "avx512f")]
+// Always inlined (a call spilled every live register of the caller's block loop, the SysV
+// convention saving no vector register), so without `target_feature` of its own, which
+// `inline(always)` cannot carry: its intrinsics take the caller's AVX-512F.
+#[inline(always)]
 unsafe fn add_shares(sums: &Sums, near: &NearLanes, b: usize, shares: &[__m512d; 8]) {
     let js = &near.j[b..b + LANES];
     assert!(js.iter().all(|&j| (j as usize) < sums.n));
