@@ -130,12 +130,20 @@ impl NearLanes {
             k += inside.count_ones() as usize;
         }
         let padded = k.div_ceil(LANES) * LANES;
-        for p in k..padded {
-            self.j[p] = i as u32;
-            self.dx[p] = 0.0;
-            self.dy[p] = 0.0;
-            self.dz[p] = 0.0;
-            self.r2[p] = 0.0;
+        // The padding, in one masked store per array (a loop of scalar stores ended at a
+        // count that varies from row to row, and its exit was mispredicted).
+        let pad: __mmask8 = ((1u16 << (padded - k)) - 1) as u8;
+        let zero = _mm512_setzero_pd();
+        // SAFETY: k + 8 ≤ need for each array (k + padding ≤ js.len() + 7).
+        unsafe {
+            _mm512_mask_storeu_epi32(
+                self.j.as_mut_ptr().add(k) as *mut i32,
+                pad as __mmask16,
+                _mm512_set1_epi32(i as i32),
+            );
+            for v in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2] {
+                _mm512_mask_storeu_pd(v.as_mut_ptr().add(k), pad, zero);
+            }
         }
         self.count = k;
         padded
