@@ -803,6 +803,10 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPai
 /// `term(f, W_bf)` over its fluid neighbours f within the support, written as (b, sum). A
 /// gather per boundary particle: rows are independent, large systems run them on the rayon
 /// pool, and the result does not depend on the thread count.
+///
+/// With `vector` (and a kernel of polynomial form) the neighbours are found and summed in
+/// AVX-512 lanes by `lanes_sum(form, lanes, padded)`, the same sums to round-off.
+#[allow(clippy::too_many_arguments)]
 fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = T>>(
     kernel: &K,
     input: &SphInput,
@@ -811,10 +815,12 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
     keep: impl Fn(ParticleKind) -> bool + Sync,
     zero: T,
     term: impl Fn(usize, f64) -> T + Sync,
+    (vector, lanes_sum): (bool, impl Fn((f64, f64, f64, u32), &Lanes, usize) -> T + Sync),
 ) -> Vec<(usize, T)> {
     use rayon::prelude::*;
     let h2 = kernel.support().powi(2);
-    let vector = floc_core::simd::avx512_enabled();
+    let form = kernel.value_polynomial().filter(|_| vector);
+    let _ = &lanes_sum;
     let row = |(near, lanes): &mut (Vec<Near>, Lanes), r: usize| -> Option<(usize, T)> {
         let b = pairs.boundary_particle[r] as usize;
         if !keep(input.kind[b]) {
@@ -822,16 +828,13 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
         }
         let (x, js) = (input.position, pairs.boundary_fluid.of(r));
         #[cfg(target_arch = "x86_64")]
-        if vector {
-            // The same neighbours in the same order as `gather_near`, found in lanes.
-            // SAFETY: `vector_gather` found AVX-512F.
-            unsafe { lanes.gather(input.sim_box, h2, x, b, js) };
-            let sum = lanes
-                .within()
-                .fold(zero, |acc, (j, r2)| acc + term(j, kernel.value(r2.sqrt())));
-            return Some((b, sum));
+        if let Some(form) = form {
+            // The same neighbours as `gather_near`, found and summed in lanes.
+            // SAFETY: the caller's `vector` says the CPU has AVX-512F and POPCNT.
+            let padded = unsafe { lanes.gather(input.sim_box, h2, x, b, js) };
+            return Some((b, lanes_sum(form, lanes, padded)));
         }
-        let _ = (vector, &lanes);
+        let _ = (form, &lanes);
         let k = gather_near(input.sim_box, h2, x, x[b], js, near);
         let sum = near[..k]
             .iter()
@@ -885,12 +888,28 @@ fn density_sums<K: Kernel>(
     pairs: &SphPairs,
     walls: bool,
     rows: std::ops::Range<usize>,
+    vector: bool,
 ) -> Vec<(usize, glam::DVec2)> {
     let (m, rho) = (input.mass, input.density);
     let set = |k| density_extrapolated(k, walls);
-    gather_on_boundary(kernel, input, pairs, rows, set, glam::DVec2::ZERO, |f, w| {
-        glam::DVec2::new(m[f] * w, m[f] / rho[f] * w)
-    })
+    let lanes_sum = |form, lanes: &Lanes, padded| {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: only called with `vector`, which says the CPU has AVX-512F; the gather
+        // checked every neighbour against the particle count.
+        return unsafe { avx512::shepard_density(form, m, rho, lanes, padded) };
+        #[cfg(not(target_arch = "x86_64"))]
+        unreachable!("no lanes on this architecture: {form:?} {lanes:?} {padded}")
+    };
+    gather_on_boundary(
+        kernel,
+        input,
+        pairs,
+        rows,
+        set,
+        glam::DVec2::ZERO,
+        |f, w| glam::DVec2::new(m[f] * w, m[f] / rho[f] * w),
+        (vector, lanes_sum),
+    )
 }
 
 /// The sums (Σ v_f W_wf, Σ W_wf) of [`extrapolate_wall_velocity`] over boundary rows `rows`.
@@ -899,12 +918,27 @@ fn wall_velocity_sums<K: Kernel>(
     input: &SphInput,
     pairs: &SphPairs,
     rows: std::ops::Range<usize>,
+    vector: bool,
 ) -> Vec<(usize, glam::DVec4)> {
     let v = input.velocity;
     let is_wall = |k| k == ParticleKind::Wall;
-    gather_on_boundary(kernel, input, pairs, rows, is_wall, glam::DVec4::ZERO, |f, w| {
-        (v[f] * w).extend(w)
-    })
+    let lanes_sum = |form, lanes: &Lanes, padded| {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `density_sums`.
+        return unsafe { avx512::shepard_velocity(form, v, lanes, padded) };
+        #[cfg(not(target_arch = "x86_64"))]
+        unreachable!("no lanes on this architecture: {form:?} {lanes:?} {padded}")
+    };
+    gather_on_boundary(
+        kernel,
+        input,
+        pairs,
+        rows,
+        is_wall,
+        glam::DVec4::ZERO,
+        |f, w| (v[f] * w).extend(w),
+        (vector, lanes_sum),
+    )
 }
 
 /// The boundary extrapolations of one evaluation, either or both: `density` = (ρ0, walls
@@ -921,6 +955,19 @@ pub fn extrapolate_boundary<K: Kernel>(
     pairs: &SphPairs,
     density: Option<(f64, bool, &mut [f64])>,
     wall_velocity: Option<&mut Vec<DVec3>>,
+) {
+    let vector = floc_core::simd::avx512_enabled();
+    extrapolate_boundary_lanes(kernel, input, pairs, density, wall_velocity, vector);
+}
+
+/// [`extrapolate_boundary`], in AVX-512 lanes if `vector` (the caller found the CPU able).
+fn extrapolate_boundary_lanes<K: Kernel>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &SphPairs,
+    density: Option<(f64, bool, &mut [f64])>,
+    wall_velocity: Option<&mut Vec<DVec3>>,
+    vector: bool,
 ) {
     let rows = pairs.boundary_rows();
     let walls = density.as_ref().is_some_and(|d| d.1);
@@ -952,19 +999,19 @@ pub fn extrapolate_boundary<K: Kernel>(
         }
         let mut rest = Vec::new();
         rayon::join(
-            || rho_sums = density_sums(kernel, input, pairs, walls, 0..split),
+            || rho_sums = density_sums(kernel, input, pairs, walls, 0..split, vector),
             || {
-                rest = density_sums(kernel, input, pairs, walls, split..rows);
-                v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows);
+                rest = density_sums(kernel, input, pairs, walls, split..rows, vector);
+                v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, vector);
             },
         );
         rho_sums.append(&mut rest);
     } else {
         if with_density {
-            rho_sums = density_sums(kernel, input, pairs, walls, 0..rows);
+            rho_sums = density_sums(kernel, input, pairs, walls, 0..rows, vector);
         }
         if with_velocity {
-            v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows);
+            v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, vector);
         }
     }
     if let Some((rest_density, walls, density)) = density {
@@ -1217,6 +1264,78 @@ mod tests {
             });
             assert!(rho_both == rho_alone && v_both == v_alone, "{threads} threads");
         }
+    }
+
+    /// The boundary extrapolations in AVX-512 lanes against the scalar fold, for both
+    /// kernels, with uneven masses and densities and solids among the fluid: the sums of
+    /// ~30 terms in another order agree to a few ulps.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn extrapolations_in_lanes_equal_the_scalar_fold_to_round_off() {
+        if !(std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("popcnt"))
+        {
+            eprintln!("no AVX-512F on this CPU: the lanes are not used here, nothing to compare");
+            return;
+        }
+        let (b, mut kind, x, v, rho) = lattice();
+        for (i, k) in kind.iter_mut().enumerate() {
+            if *k == ParticleKind::Fluid && i % 9 == 0 {
+                *k = ParticleKind::Solid;
+            }
+        }
+        let pairs = lattice_pairs(&b, &kind, &x);
+        let m: Vec<f64> = (0..x.len())
+            .map(|i| 1000.0 * (1.0 + 0.01 * (i % 7) as f64))
+            .collect();
+        let input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
+        fn both<K: Kernel>(
+            k: &K,
+            input: &SphInput,
+            pairs: &SphPairs,
+            vector: bool,
+        ) -> (Vec<f64>, Vec<DVec3>) {
+            let (mut rho, mut vv) = (input.density.to_vec(), Vec::new());
+            extrapolate_boundary_lanes(
+                k,
+                input,
+                pairs,
+                Some((1000.0, true, &mut rho[..])),
+                Some(&mut vv),
+                vector,
+            );
+            (rho, vv)
+        }
+        let check = |(rho_s, v_s): (Vec<f64>, Vec<DVec3>), (rho_v, v_v): (Vec<f64>, Vec<DVec3>)| {
+            let vmax = v_s.iter().map(|w| w.length()).fold(0.0, f64::max);
+            let mut differ = 0;
+            for i in 0..rho_s.len() {
+                assert!(
+                    (rho_s[i] - rho_v[i]).abs() <= 1e-12 * rho_s[i],
+                    "density {i}: {} vs {}",
+                    rho_s[i],
+                    rho_v[i]
+                );
+                assert!(
+                    (v_s[i] - v_v[i]).length() <= 1e-12 * vmax,
+                    "wall velocity {i}: {} vs {}",
+                    v_s[i],
+                    v_v[i]
+                );
+                differ += (rho_s[i] != rho_v[i]) as usize + (v_s[i] != v_v[i]) as usize;
+            }
+            // The lanes really ran (otherwise this test shows nothing).
+            assert!(differ > 0);
+        };
+        let lucy = Lucy::new(2.3);
+        check(
+            both(&lucy, &input, &pairs, false),
+            both(&lucy, &input, &pairs, true),
+        );
+        let wendland = crate::kernel::WendlandC2::new(2.3);
+        check(
+            both(&wendland, &input, &pairs, false),
+            both(&wendland, &input, &pairs, true),
+        );
     }
 
     /// [`compute_rates`] with [`test_params`] on a pool of `threads`, with a worker kept

@@ -34,6 +34,13 @@ pub trait Kernel: Copy + Send + Sync {
     fn derivative_over_r_polynomial(&self) -> Option<(f64, f64, u32)> {
         None
     }
+
+    /// W as w0 (1 + b q)(1 − q)^k for r < h: Some((w0 in 1/m³, 1/h, b, k)); `None` for a
+    /// kernel without that form. The vector boundary sums evaluate it (to round-off of
+    /// [`value`](Self::value), in another order of the products).
+    fn value_polynomial(&self) -> Option<(f64, f64, f64, u32)> {
+        None
+    }
 }
 
 /// Lucy's quartic kernel (the reference).
@@ -63,6 +70,9 @@ impl Kernel for Lucy {
     }
     fn derivative_over_r_polynomial(&self) -> Option<(f64, f64, u32)> {
         Some((self.dw0 * self.inv_h, self.inv_h, 2))
+    }
+    fn value_polynomial(&self) -> Option<(f64, f64, f64, u32)> {
+        Some((self.w0, self.inv_h, 3.0, 3))
     }
     #[inline]
     fn value(&self, r: f64) -> f64 {
@@ -122,6 +132,9 @@ impl Kernel for WendlandC2 {
     }
     fn derivative_over_r_polynomial(&self) -> Option<(f64, f64, u32)> {
         Some((self.dw0 * self.inv_h, self.inv_h, 3))
+    }
+    fn value_polynomial(&self) -> Option<(f64, f64, f64, u32)> {
+        Some((self.w0, self.inv_h, 4.0, 4))
     }
     #[inline]
     fn value(&self, r: f64) -> f64 {

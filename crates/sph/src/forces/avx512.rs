@@ -1,5 +1,7 @@
-//! The fluid–fluid pair terms of [`super::accumulate_rows`] eight neighbours at a time, in
-//! AVX-512 registers (x86-64 with AVX-512F, found at run time; other CPUs take the scalar loop).
+//! The pair terms of [`super::accumulate_rows`] and the boundary extrapolations' Shepard sums
+//! ([`shepard_density`], [`shepard_velocity`]) eight neighbours at a time, in AVX-512
+//! registers (x86-64 with AVX-512F, found at run time; other CPUs take the scalar loop). The
+//! Shepard sums in lanes took the coupled reference cell's SPH evaluation from 378 to 345 µs.
 //!
 //! The terms are those of the scalar loop, with fused multiply-adds where a product is added
 //! (one rounding fewer) and the fluid pairs' common factor q = −r dW/dr / (r² + ε h²) taken
@@ -150,15 +152,100 @@ impl NearLanes {
     }
 }
 
-impl NearLanes {
-    /// The (neighbour, r²) of the last [`gather`](Self::gather) within the support, in list
-    /// order (the padding left out).
-    pub(super) fn within(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.j[..self.count]
-            .iter()
-            .zip(&self.r2[..self.count])
-            .map(|(&j, &r2)| (j as usize, r2))
+/// W(r) of the padded lanes of `near` at block `b` for a kernel w0 (1 + c q)(1 − q)^k
+/// (`form` = (w0, 1/h, c, k), see `Kernel::value_polynomial`), zero in the lanes past the
+/// neighbours within the support.
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn kernel_values(form: (f64, f64, f64, u32), near: &NearLanes, b: usize) -> __m512d {
+    assert!(b + LANES <= near.r2.len());
+    let splat = _mm512_set1_pd;
+    let (w0, inv_h, c, k) = form;
+    // SAFETY: b + LANES ≤ the length of r2 (asserted).
+    let r2 = unsafe { _mm512_loadu_pd(near.r2.as_ptr().add(b)) };
+    let q = _mm512_mul_pd(_mm512_sqrt_pd(r2), splat(inv_h));
+    let s = _mm512_sub_pd(splat(1.0), q);
+    let mut w = _mm512_mul_pd(splat(w0), _mm512_fmadd_pd(splat(c), q, splat(1.0)));
+    for _ in 0..k {
+        w = _mm512_mul_pd(w, s);
     }
+    let real: __mmask8 = if near.count >= b + LANES {
+        0xFF
+    } else {
+        (1u8 << (near.count - b)) - 1
+    };
+    _mm512_maskz_mov_pd(real, w)
+}
+
+/// The Shepard sums (Σ_f m_f W_bf, Σ_f (m_f/ρ_f) W_bf) over the neighbours within the support
+/// in the `padded` lanes of `near`, in lanes (the scalar fold's sums to round-off).
+///
+/// # Safety
+/// The CPU must have AVX-512F; every neighbour of `near` must index `mass` and `density`.
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn shepard_density(
+    form: (f64, f64, f64, u32),
+    mass: &[f64],
+    density: &[f64],
+    near: &NearLanes,
+    padded: usize,
+) -> glam::DVec2 {
+    assert!(mass.len() == density.len() && padded <= near.j.len() && padded.is_multiple_of(LANES));
+    let (mut sm, mut sv) = (_mm512_setzero_pd(), _mm512_setzero_pd());
+    for b in (0..padded).step_by(LANES) {
+        let js = &near.j[b..b + LANES];
+        assert!(js.iter().all(|&j| (j as usize) < mass.len()));
+        // SAFETY: the CPU has AVX-512F; every index is below mass.len() (asserted).
+        let (w, m, rho) = unsafe {
+            let idx = _mm256_loadu_si256(js.as_ptr() as *const __m256i);
+            (
+                kernel_values(form, near, b),
+                _mm512_i32gather_pd::<8>(idx, mass.as_ptr()),
+                _mm512_i32gather_pd::<8>(idx, density.as_ptr()),
+            )
+        };
+        let mw = _mm512_mul_pd(m, w);
+        sm = _mm512_add_pd(sm, mw);
+        sv = _mm512_add_pd(sv, _mm512_div_pd(mw, rho));
+    }
+    glam::DVec2::new(_mm512_reduce_add_pd(sm), _mm512_reduce_add_pd(sv))
+}
+
+/// The sums (Σ_f v_f W_wf, Σ_f W_wf) of the wall-velocity extrapolation over the neighbours
+/// within the support in the `padded` lanes of `near`, in lanes (the scalar fold's sums to
+/// round-off).
+///
+/// # Safety
+/// The CPU must have AVX-512F; every neighbour of `near` must index `velocity`.
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn shepard_velocity(
+    form: (f64, f64, f64, u32),
+    velocity: &[DVec3],
+    near: &NearLanes,
+    padded: usize,
+) -> glam::DVec4 {
+    assert!(padded <= near.j.len() && padded.is_multiple_of(LANES));
+    let zero = _mm512_setzero_pd();
+    let mut sums = [zero; 4];
+    for b in (0..padded).step_by(LANES) {
+        let js: &[u32; LANES] = near.j[b..b + LANES].try_into().expect("a block of indices");
+        assert!(js.iter().all(|&j| (j as usize) < velocity.len()));
+        // SAFETY: the CPU has AVX-512F; every index is below velocity.len() (asserted).
+        let (w, (vx, vy, vz)) = unsafe {
+            (
+                kernel_values(form, near, b),
+                load_positions::<[DVec3]>(velocity.as_ptr() as *const f64, js),
+            )
+        };
+        for (s, v) in sums.iter_mut().zip([vx, vy, vz]) {
+            *s = _mm512_fmadd_pd(v, w, *s);
+        }
+        sums[3] = _mm512_add_pd(sums[3], w);
+    }
+    glam::DVec4::from_array(sums.map(|s| _mm512_reduce_add_pd(s)))
 }
 
 /// The constants of the fluid–fluid terms.
