@@ -286,16 +286,36 @@ impl Sums {
 /// The row chunks of [`compute_rates`] as (first row, end), and whether they run in
 /// parallel: those of [`SphPairs::chunk_start`], the even ones at the same time, then the
 /// odd ones. The chunks depend on the configuration only, never on the thread count.
-fn row_chunks(pairs: &SphPairs) -> (Vec<(usize, usize)>, bool) {
-    let bounds: Vec<(usize, usize)> = pairs
+fn row_chunks(pairs: &SphPairs) -> (Vec<RowChunk>, bool) {
+    let bounds: Vec<RowChunk> = pairs
         .chunk_start
         .windows(2)
-        .map(|w| (w[0] as usize, w[1] as usize))
+        .zip(pairs.solid_chunk_start.windows(2))
+        .map(|(w, s)| RowChunk {
+            fluid: w[0] as usize..w[1] as usize,
+            solids: s[0] as usize..s[1] as usize,
+        })
         .collect();
     if bounds.len() < 2 {
-        return (vec![(0, pairs.rows())], false);
+        let solids = 0..pairs.solid_rows.len();
+        return (
+            vec![RowChunk {
+                fluid: 0..pairs.rows(),
+                solids,
+            }],
+            false,
+        );
     }
     (bounds, true)
+}
+
+/// The rows one run of [`compute_rates`]' pair sums takes: fluid rows, and (in the AVX-512
+/// lanes, which take fluid–solid pairs from the solid side) solid rows of
+/// [`SphPairs::solid_rows`].
+#[derive(Clone, Debug)]
+struct RowChunk {
+    fluid: std::ops::Range<usize>,
+    solids: std::ops::Range<usize>,
 }
 
 /// Scratch space of [`compute_rates`], and the viscous moment M (see [`viscous_moment`]) of
@@ -377,16 +397,18 @@ pub fn compute_rates<K: Kernel>(
         pairs,
         per: &scratch.per,
     };
-    let run = |sums: &Sums,
-               (&(r0, r1), ChunkScratch((near, lanes))): (&(usize, usize), &mut ChunkScratch)| {
+    let run = |sums: &Sums, (rows, ChunkScratch((near, lanes))): (&RowChunk, &mut ChunkScratch)| {
         #[cfg(target_arch = "x86_64")]
         if vector {
             // SAFETY: `vector_unit` found AVX-512F on this CPU.
-            unsafe { accumulate_rows_avx512(&lp, r0..r1, sums, near, lanes) };
+            unsafe {
+                accumulate_rows_avx512(&lp, rows.fluid.clone(), sums, near, lanes);
+                accumulate_solid_rows_avx512(&lp, rows.solids.clone(), sums, lanes);
+            }
             return;
         }
         let _ = vector;
-        accumulate_rows::<K, false>(&lp, r0..r1, sums, near, lanes);
+        accumulate_rows::<K, false>(&lp, rows.fluid.clone(), sums, near, lanes);
     };
     let sums = Sums {
         n,
@@ -410,8 +432,19 @@ pub fn compute_rates<K: Kernel>(
             n,
             acc: second.as_mut_ptr(),
         };
-        let mid = pairs.balanced_split();
-        let halves = [(0, mid), (mid, pairs.rows())];
+        // The lanes take the solids from their side, half the solid rows in each half.
+        let mid = pairs.balanced_split(!vector);
+        let solid_mid = pairs.solid_rows.len() / 2;
+        let halves = [
+            RowChunk {
+                fluid: 0..mid,
+                solids: 0..solid_mid,
+            },
+            RowChunk {
+                fluid: mid..pairs.rows(),
+                solids: solid_mid..pairs.solid_rows.len(),
+            },
+        ];
         let [first_near, second_near] = &mut scratch.near[..2] else {
             unreachable!("two scratch slots were made above")
         };
@@ -577,8 +610,9 @@ unsafe fn accumulate_rows_avx512<K: Kernel>(
 }
 
 /// The pair sums of rows `range` into `sums` (see the module documentation): fluid–fluid
-/// pairs (in AVX-512 lanes if `VECTOR`, which only [`accumulate_rows_avx512`] sets), then the
-/// fluid particle's walls, then its solids.
+/// pairs, then the fluid particle's walls, then its solids. With `VECTOR` (which only
+/// [`accumulate_rows_avx512`] sets) the first two run in AVX-512 lanes and the solids are
+/// left to [`accumulate_solid_rows_avx512`], which takes them from the solid side.
 #[inline(always)]
 fn accumulate_rows<K: Kernel, const VECTOR: bool>(
     lp: &PairLoop<K>,
@@ -684,23 +718,16 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         // Fluid–wall, then fluid–solid. Walls: the wall's (possibly extrapolated no-slip)
         // velocity in the viscous term. Solids: a rotating solid's rigid-body velocity at the
         // fluid particle, v_s + ω_s × (x_f − x_s), and the pair force acting on its surface.
+        // The lanes take the walls here, the solids from their side (see
+        // `accumulate_solid_rows_avx512`).
         #[cfg(target_arch = "x86_64")]
         if VECTOR {
-            for (solid, runs) in [(false, &pairs.walls), (true, &pairs.solids)] {
-                // Most fluid rows have no wall neighbour, some no solid: skip the lanes' set-up.
-                if runs.of(row).is_empty() {
-                    continue;
-                }
-                let input = avx512::BoundaryInput {
-                    viscous_velocity: (!solid).then_some(vv),
-                    spin: if solid { input.solid_spin } else { None },
-                    repulsion: if solid { params.repulsion } else { None },
-                    scale_i,
-                };
+            // Most fluid rows have no wall neighbour: skip the lanes' set-up.
+            if !pairs.walls.of(row).is_empty() {
                 // SAFETY: as for the fluid–fluid lanes.
                 let (f, d, m) = unsafe {
-                    let padded = lanes.gather(b, h2, &per.position[..], i, runs.of(row));
-                    avx512::fluid_boundary(&c, &input, hot, i, lanes, padded, sums)
+                    let padded = lanes.gather(b, h2, &per.position[..], i, pairs.walls.of(row));
+                    avx512::fluid_wall(&c, vv, scale_i, hot, i, lanes, padded, sums)
                 };
                 fi += f;
                 drho_i += d;
@@ -752,6 +779,62 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
             }
         }
         sums.add(i, fi, drho_i, moment_i);
+    }
+}
+
+/// The fluid–solid pair sums of the solid rows `range` of [`SphPairs::solid_rows`] into `sums`,
+/// in AVX-512 lanes from the solid side (see [`avx512::solid_fluid`]).
+///
+/// # Safety
+/// The CPU must have AVX-512F and POPCNT; `sums` as for [`accumulate_rows_avx512`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn accumulate_solid_rows_avx512<K: Kernel>(
+    lp: &PairLoop<K>,
+    range: std::ops::Range<usize>,
+    sums: &Sums,
+    lanes: &mut Lanes,
+) {
+    let PairLoop {
+        kernel,
+        params,
+        input,
+        pairs,
+        per,
+    } = *lp;
+    let h = kernel.support();
+    let h2 = h * h;
+    let c = avx512::FluidConstants {
+        h,
+        kernel: kernel
+            .derivative_over_r_polynomial()
+            .expect("the lanes run polynomial kernels only"),
+        eps_h2: EPSILON * h2,
+        two_mu: 2.0 * params.viscosity,
+        diffusion: 0.0,
+    };
+    for &row in &pairs.solid_rows[range] {
+        let row = row as usize;
+        let s = pairs.boundary_particle[row] as usize;
+        let solid = avx512::SolidRow {
+            spin: input.solid_spin.map(|(radius, omega)| (omega[s], radius[s])),
+            repulsion: params.repulsion,
+        };
+        // SAFETY: the caller's CPU has AVX-512F and POPCNT; `sums` covers every particle.
+        let own = unsafe {
+            let padded = lanes.gather(
+                input.sim_box,
+                h2,
+                &per.position[..],
+                s,
+                pairs.boundary_fluid.of(row),
+            );
+            avx512::solid_fluid(&c, &solid, &per.hot, s, lanes, padded, sums)
+        };
+        sums.add(s, own.force, own.density_rate, 0.0);
+        if input.solid_spin.is_some() {
+            sums.add_spin(s, own.torque, own.stiffness);
+        }
     }
 }
 
@@ -1156,25 +1239,53 @@ mod tests {
         SphPairs::from_list(&list, kind, b)
     }
 
+    /// Every particle a chunk's rows write (fluid rows with their fluid, wall and solid
+    /// neighbours, as the scalar loop writes them; solid rows with their fluid neighbours, as
+    /// the lanes do) is written by no other chunk of the same parity.
     #[test]
     fn chunks_of_one_parity_write_disjoint_particles() {
-        let (b, kind, x, _, _) = lattice();
+        let (b, mut kind, x, _, _) = lattice();
+        for k in kind.iter_mut().step_by(13) {
+            if *k == ParticleKind::Fluid {
+                *k = ParticleKind::Solid;
+            }
+        }
         let pairs = lattice_pairs(&b, &kind, &x);
         let (chunks, parallel) = row_chunks(&pairs);
         assert!(parallel && chunks.len() == 4, "{} chunks", chunks.len());
+        assert!(
+            chunks.iter().all(|c| !c.solids.is_empty()),
+            "a chunk without solid rows"
+        );
         for parity in 0..2 {
             let mut writer = vec![usize::MAX; x.len()];
-            for (k, &(r0, r1)) in chunks.iter().enumerate().filter(|(k, _)| k % 2 == parity) {
-                for r in r0..r1 {
+            let mut write = |p: usize, k: usize| {
+                assert!(
+                    writer[p] == usize::MAX || writer[p] == k,
+                    "particle {p} written by chunks {} and {k}",
+                    writer[p]
+                );
+                writer[p] = k;
+            };
+            for (k, chunk) in chunks.iter().enumerate().filter(|(k, _)| k % 2 == parity) {
+                for r in chunk.fluid.clone() {
                     let i = pairs.row_particle[r] as usize;
-                    let js = pairs.fluid.of(r).iter().chain(pairs.walls.of(r));
+                    let js = pairs
+                        .fluid
+                        .of(r)
+                        .iter()
+                        .chain(pairs.walls.of(r))
+                        .chain(pairs.solids.of(r));
                     for p in std::iter::once(i).chain(js.map(|&j| j as usize)) {
-                        assert!(
-                            writer[p] == usize::MAX || writer[p] == k,
-                            "particle {p} written by chunks {} and {k}",
-                            writer[p]
-                        );
-                        writer[p] = k;
+                        write(p, k);
+                    }
+                }
+                for &row in &pairs.solid_rows[chunk.solids.clone()] {
+                    let s = pairs.boundary_particle[row as usize] as usize;
+                    assert_eq!(kind[s], ParticleKind::Solid);
+                    let fs = pairs.boundary_fluid.of(row as usize);
+                    for p in std::iter::once(s).chain(fs.iter().map(|&f| f as usize)) {
+                        write(p, k);
                     }
                 }
             }
@@ -1212,7 +1323,7 @@ mod tests {
         assert!((SPLIT_MIN..PARALLEL_MIN).contains(&x.len()));
         let pairs = lattice_pairs(&b, &kind, &x);
         assert!(!row_chunks(&pairs).1);
-        let mid = pairs.balanced_split();
+        let mid = pairs.balanced_split(true);
         assert!(
             mid > pairs.rows() / 4 && mid < 3 * pairs.rows() / 4,
             "split at row {mid}"
@@ -1482,7 +1593,10 @@ mod tests {
             let (mut near, mut lanes) = (Vec::new(), Lanes::default());
             if vector {
                 // SAFETY: AVX-512F was detected above.
-                unsafe { accumulate_rows_avx512(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes) };
+                unsafe {
+                    accumulate_rows_avx512(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
+                    accumulate_solid_rows_avx512(&lp, 0..pairs.solid_rows.len(), &sums, &mut lanes);
+                }
             } else {
                 accumulate_rows::<K, false>(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
             }

@@ -83,6 +83,13 @@ pub struct SphPairs {
     /// loops that write both particles of a pair can run those chunks at the same time (also
     /// across a periodic z). Others have one chunk.
     pub chunk_start: Vec<u32>,
+    /// The boundary rows of solids by chunk of z, as the fluid rows (see `chunk_start`):
+    /// chunk c holds `solid_rows[solid_chunk_start[c]..solid_chunk_start[c + 1]]`. A solid's
+    /// fluid neighbours lie within reach of it, so a chunk's solid rows write no particle
+    /// that a chunk of the same parity writes.
+    pub solid_rows: Vec<u32>,
+    /// Where each chunk's solid rows start in `solid_rows` (one more entry than chunks).
+    pub solid_chunk_start: Vec<u32>,
     /// [`PairList::builds`] of the list these were sorted from (0 = never sorted).
     sorted_from: u64,
     row_of: Vec<u32>,
@@ -136,10 +143,12 @@ impl SphPairs {
     /// neighbour and 160 per row: fitted (to 0.3 %) to the time of the two halves of the
     /// reference cell split at its middle row and at half its listed neighbours. Either
     /// split left one half 27 % (middle row) or 15 % (neighbours) dearer than the other.
-    pub fn balanced_split(&self) -> usize {
-        let listed = |r: usize| {
-            4 * self.fluid.before(r) + 5 * (self.walls.before(r) + self.solids.before(r)) + 160 * r
-        };
+    ///
+    /// `with_solids`: whether the rows' solid neighbours count (not when the solid rows run
+    /// from the solid side, halved between the halves).
+    pub fn balanced_split(&self, with_solids: bool) -> usize {
+        let solids = |r: usize| if with_solids { self.solids.before(r) } else { 0 };
+        let listed = |r: usize| 4 * self.fluid.before(r) + 5 * (self.walls.before(r) + solids(r)) + 160 * r;
         let half = listed(self.rows()) / 2;
         let (mut lo, mut hi) = (0, self.rows());
         while lo < hi {
@@ -294,6 +303,18 @@ impl SphPairs {
                 }
             }
         });
+        // The solids' boundary rows by chunk, each chunk in row order.
+        let mut solid_rows: Vec<(u32, u32)> = (0..self.boundary_particle.len())
+            .filter(|&r| kind[self.boundary_particle[r] as usize] == ParticleKind::Solid)
+            .map(|r| (chunk_of(self.boundary_particle[r] as usize) as u32, r as u32))
+            .collect();
+        solid_rows.sort_by_key(|&(c, _)| c);
+        self.solid_rows.clear();
+        self.solid_rows.extend(solid_rows.iter().map(|&(_, r)| r));
+        self.solid_chunk_start.clear();
+        self.solid_chunk_start
+            .extend((0..chunks).map(|c| solid_rows.partition_point(|&(k, _)| (k as usize) < c) as u32));
+        self.solid_chunk_start.push(solid_rows.len() as u32);
         self.sorted_from = list.builds();
     }
 

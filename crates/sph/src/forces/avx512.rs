@@ -662,20 +662,6 @@ unsafe fn fluid_fluid_blocks<const DIFFUSION: bool>(
     own_sums(&own)
 }
 
-/// What the fluid–boundary lanes read besides the packed lines.
-#[derive(Clone, Copy)]
-pub(super) struct BoundaryInput<'a> {
-    /// Walls: the velocity of every particle in the viscous term (the walls' possibly
-    /// extrapolated no-slip velocity). `None` for solids.
-    pub viscous_velocity: Option<&'a [DVec3]>,
-    /// Solids with rotation: the radius and angular velocity of every particle.
-    pub spin: Option<(&'a [f64], &'a [DVec3])>,
-    /// The fluid–solid repulsion, if on (solids only).
-    pub repulsion: Option<SolidRepulsion>,
-    /// The fluid particle's own Morris normalisation 1/M_i (1 without it).
-    pub scale_i: f64,
-}
-
 /// Gathers one component of a slice of vectors at the eight particles `at` (3 j).
 #[inline]
 #[target_feature(enable = "avx512f")]
@@ -684,18 +670,21 @@ unsafe fn gather_component(v: &[DVec3], at: __m256i, component: usize) -> __m512
     unsafe { _mm512_i32gather_pd::<8>(at, (v.as_ptr() as *const f64).add(component)) }
 }
 
-/// The fluid–wall or fluid–solid sums of the row of particle `i` over the `padded` lanes of
-/// `near` (the scalar loop's boundary terms of [`super::accumulate_rows`], pair by pair in the
-/// same order of operations): adds each pair's share to the boundary particle through `sums`
-/// (force, density rate, and for a rotating solid its torque and spin stiffness) and returns
-/// particle i's own (force N, density rate kg/(m³·s), viscous moment).
+/// The fluid–wall sums of the row of particle `i` over the `padded` lanes of `near` (the
+/// scalar loop's fluid–wall terms of [`super::accumulate_rows`]), with the walls' velocities
+/// `viscous_velocity` in the viscous term and the fluid particle's own Morris normalisation
+/// `scale_i` = 1/M_i (1 without it): adds each pair's share to the wall particle through
+/// `sums` (force, density rate) and returns particle i's own (force N, density rate
+/// kg/(m³·s), viscous moment).
 ///
 /// # Safety
-/// As [`fluid_fluid`]; the slices of `b` must have `hot.len()` entries.
+/// As [`fluid_fluid`]; `viscous_velocity` must have `hot.len()` entries.
 #[target_feature(enable = "avx512f")]
-pub(super) unsafe fn fluid_boundary(
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn fluid_wall(
     c: &FluidConstants,
-    b: &BoundaryInput,
+    viscous_velocity: &[DVec3],
+    scale_i: f64,
     hot: &[Hot],
     i: usize,
     near: &NearLanes,
@@ -704,24 +693,17 @@ pub(super) unsafe fn fluid_boundary(
 ) -> (DVec3, f64, f64) {
     let n = hot.len();
     assert!(i < n && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == n);
-    assert!(b.viscous_velocity.is_none_or(|v| v.len() == n));
-    assert!(b.spin.is_none_or(|(r, w)| r.len() == n && w.len() == n));
+    assert!(viscous_velocity.len() == n);
     let splat = _mm512_set1_pd;
     let hi = &hot[i];
     let vi = [splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z)];
     let (mi, pri) = (splat(hi.mass), splat(hi.p_over_rho2));
     let neg_mi = splat(-hi.mass);
-    let scale_mu_i = splat(b.scale_i * (c.two_mu * hi.volume));
-    let (third, two_thirds) = (splat(1.0 / 3.0), splat(2.0 / 3.0));
+    let scale_mu_i = splat(scale_i * (c.two_mu * hi.volume));
+    let third = splat(1.0 / 3.0);
     let zero = _mm512_setzero_pd();
     let mut own = [zero; 5];
     for blk in (0..padded).step_by(LANES) {
-        // Lanes of real pairs (the others are padding).
-        let real: __mmask8 = if near.count >= blk + LANES {
-            0xFF
-        } else {
-            (1u8 << (near.count - blk)) - 1
-        };
         // SAFETY (these calls): the CPU has AVX-512F, as this function requires; the
         // neighbours were checked against n by `neighbour_lines`.
         let [vx, vy, vz, m, pr, vol, _, _] = unsafe { neighbour_lines(hot, near, blk) };
@@ -729,78 +711,163 @@ pub(super) unsafe fn fluid_boundary(
         let idx = unsafe { _mm256_loadu_si256(near.j.as_ptr().add(blk) as *const __m256i) };
         let wide = _mm512_castsi256_si512(idx);
         let at = _mm512_castsi512_si256(_mm512_add_epi32(wide, _mm512_slli_epi32::<1>(wide)));
-        let (dx, dy, dz, r) = (t.dx, t.dy, t.dz, t.r);
         own[3] = _mm512_add_pd(own[3], _mm512_mul_pd(m, t.v_dot_grad));
         let mt = _mm512_mul_pd(
             _mm512_mul_pd(_mm512_mul_pd(negate(t.r_dw), t.r2), t.inv_reg),
             third,
         );
         own[4] = _mm512_add_pd(own[4], _mm512_mul_pd(vol, mt));
-        let pij = _mm512_add_pd(pri, pr);
-        let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), pij);
-        let mut f = [
-            _mm512_mul_pd(t.grad[0], p),
-            _mm512_mul_pd(t.grad[1], p),
-            _mm512_mul_pd(t.grad[2], p),
-        ];
+        let p = _mm512_mul_pd(_mm512_mul_pd(neg_mi, m), _mm512_add_pd(pri, pr));
         let cv = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale_mu_i, vol), t.r_dw), t.inv_reg);
-        let (mut torque, mut stiffness) = ([zero; 3], zero);
-        // The velocity the viscous term sees, relative to the fluid particle.
+        let f: [__m512d; 3] = std::array::from_fn(|a| {
+            // SAFETY: every index is below n = viscous_velocity.len() (asserted).
+            let u = _mm512_sub_pd(vi[a], unsafe { gather_component(viscous_velocity, at, a) });
+            _mm512_fmadd_pd(u, cv, _mm512_mul_pd(t.grad[a], p))
+        });
+        for a in 0..3 {
+            own[a] = _mm512_add_pd(own[a], f[a]);
+        }
+        let shares = [
+            negate(f[0]),
+            negate(f[1]),
+            negate(f[2]),
+            _mm512_mul_pd(mi, t.v_dot_grad),
+            zero,
+            zero,
+            zero,
+            zero,
+        ];
+        unsafe { add_shares(sums, near, blk, &shares) };
+    }
+    own_sums(&own)
+}
+
+/// What a solid's row of fluid–solid lanes ([`solid_fluid`]) reads besides the packed lines.
+#[derive(Clone, Copy)]
+pub(super) struct SolidRow {
+    /// Angular velocity ω_s (rad/s) and radius R_s (m) of a rotating solid; `None` for a
+    /// non-rotating point.
+    pub spin: Option<(DVec3, f64)>,
+    /// The fluid–solid repulsion, if on.
+    pub repulsion: Option<SolidRepulsion>,
+}
+
+/// What [`solid_fluid`] sums onto its solid: force (N), density rate (kg/(m³·s)), torque
+/// (N·m) and spin stiffness (N·m·s).
+pub(super) struct SolidSums {
+    pub force: DVec3,
+    pub density_rate: f64,
+    pub torque: DVec3,
+    pub stiffness: f64,
+}
+
+/// The fluid–solid sums of the boundary row of solid `s` over the `padded` lanes of `near`
+/// (its fluid neighbours within the support, from [`NearLanes::gather`] about s): the scalar
+/// loop's fluid–solid terms of [`super::accumulate_rows`] seen from the solid, each fluid
+/// particle f in a lane. Adds each pair's share to f through `sums` (force, density rate,
+/// viscous moment) and returns the solid's own.
+///
+/// A fluid row meets a few solids, a solid some fifty fluid particles: from the solid side
+/// the lanes are fuller and the rows five times fewer (coupled reference cell's SPH
+/// evaluation: 345 → 312 µs).
+///
+/// The lanes' separations are x_s − x_f, the scalar loop's x_f − x_s reversed: the gradient
+/// and the velocity difference both change sign, so v_fs · ∇W does not, and every term below
+/// is the scalar loop's with the signs worked out (f_fs = −g).
+///
+/// # Safety
+/// As [`fluid_fluid`], with `sums` writing the fluid neighbours and `s`.
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn solid_fluid(
+    c: &FluidConstants,
+    row: &SolidRow,
+    hot: &[Hot],
+    s: usize,
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+) -> SolidSums {
+    let n = hot.len();
+    assert!(s < n && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == n);
+    let splat = _mm512_set1_pd;
+    let hs = &hot[s];
+    let vs = [splat(hs.velocity.x), splat(hs.velocity.y), splat(hs.velocity.z)];
+    let (ms, prs, vols) = (splat(hs.mass), splat(hs.p_over_rho2), splat(hs.volume));
+    let neg_ms = splat(-hs.mass);
+    let (one, third, two_thirds) = (splat(1.0), splat(1.0 / 3.0), splat(2.0 / 3.0));
+    let two_mu = splat(c.two_mu);
+    let zero = _mm512_setzero_pd();
+    let (w, rad) = match row.spin {
+        Some((w, r)) => ([splat(w.x), splat(w.y), splat(w.z)], splat(r)),
+        None => ([zero; 3], zero),
+    };
+    // Force, density rate, torque and stiffness of the solid, per lane.
+    let mut own = [zero; 8];
+    for blk in (0..padded).step_by(LANES) {
+        // Lanes of real pairs (the others are padding: the solid itself at zero distance).
+        let real: __mmask8 = if near.count >= blk + LANES {
+            0xFF
+        } else {
+            (1u8 << (near.count - blk)) - 1
+        };
+        // SAFETY (these calls): the CPU has AVX-512F, as this function requires; the
+        // neighbours were checked against n by `neighbour_lines`.
+        let [vx, vy, vz, mf, prf, volf, _, momf] = unsafe { neighbour_lines(hot, near, blk) };
+        // t: d = x_s − x_f, ∇ = d dW/dr / r and v_sf = v_s − v_f, all of the scalar loop's
+        // reversed; v_sf · ∇ the scalar loop's.
+        let t = unsafe { block_terms(c, near, blk, vs, [vx, vy, vz]) };
+        let (dx, dy, dz, r) = (t.dx, t.dy, t.dz, t.r);
+        let inv_reg = t.inv_reg;
+        let mt = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(negate(t.r_dw), t.r2), inv_reg), third);
+        // The fluid's own normalisation 1/M_f (M = 1 without it).
+        let scale_mu_f = _mm512_mul_pd(_mm512_div_pd(one, momf), _mm512_mul_pd(two_mu, volf));
+        let p = _mm512_mul_pd(_mm512_mul_pd(neg_ms, mf), _mm512_add_pd(prf, prs));
+        let cv = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(scale_mu_f, vols), t.r_dw), inv_reg);
+        // g = −f_fs: ∇_s p + (v_sf − ω_s × (x_s − x_f)) c, not fused (the torque below is a
+        // difference of nearly parallel products).
         let mut u = t.vij;
-        if let Some(vv) = b.viscous_velocity {
-            // Walls: their own viscous velocity.
-            for (a, u) in u.iter_mut().enumerate() {
-                // SAFETY: every index is below n = vv.len() (asserted).
-                *u = _mm512_sub_pd(vi[a], unsafe { gather_component(vv, at, a) });
-            }
-        } else if let Some((radius, omega)) = b.spin {
-            // SAFETY: every index is below n = omega.len() = radius.len() (asserted).
-            let (ox, oy, oz, rad) = unsafe {
-                (
-                    gather_component(omega, at, 0),
-                    gather_component(omega, at, 1),
-                    gather_component(omega, at, 2),
-                    _mm512_i32gather_pd::<8>(idx, radius.as_ptr()),
-                )
-            };
-            // Minus ω × d (glam's cross): the solid's rigid-body velocity at the fluid particle.
-            u[0] = _mm512_sub_pd(u[0], _mm512_sub_pd(_mm512_mul_pd(oy, dz), _mm512_mul_pd(dy, oz)));
-            u[1] = _mm512_sub_pd(u[1], _mm512_sub_pd(_mm512_mul_pd(oz, dx), _mm512_mul_pd(dz, ox)));
-            u[2] = _mm512_sub_pd(u[2], _mm512_sub_pd(_mm512_mul_pd(ox, dy), _mm512_mul_pd(dx, oy)));
-            // Not fused: the torque below is a difference of nearly parallel products, and
-            // the scalar loop's rounding of f keeps it to the scalar loop's last bits.
-            for a in 0..3 {
-                f[a] = _mm512_add_pd(f[a], _mm512_mul_pd(u[a], cv));
-            }
-            // The torque of the pair force on the surface, (d R/r) × (−f), and the isotropic
-            // part of −∂T/∂ω, (2/3)|c| R r; nothing for the padding lanes.
+        if row.spin.is_some() {
+            u[0] = _mm512_sub_pd(
+                u[0],
+                _mm512_sub_pd(_mm512_mul_pd(w[1], dz), _mm512_mul_pd(dy, w[2])),
+            );
+            u[1] = _mm512_sub_pd(
+                u[1],
+                _mm512_sub_pd(_mm512_mul_pd(w[2], dx), _mm512_mul_pd(dz, w[0])),
+            );
+            u[2] = _mm512_sub_pd(
+                u[2],
+                _mm512_sub_pd(_mm512_mul_pd(w[0], dy), _mm512_mul_pd(dx, w[1])),
+            );
+        }
+        let mut g: [__m512d; 3] =
+            std::array::from_fn(|a| _mm512_add_pd(_mm512_mul_pd(t.grad[a], p), _mm512_mul_pd(u[a], cv)));
+        if row.spin.is_some() {
+            // The torque of the pair force on the surface, (x_f − x_s) R/r × (−f_fs)
+            // = −((d R/r) × g), and the isotropic part of −∂T/∂ω, (2/3)|c| R r.
             let ratio = _mm512_div_pd(rad, r);
             let (ax, ay, az) = (
                 _mm512_mul_pd(dx, ratio),
                 _mm512_mul_pd(dy, ratio),
                 _mm512_mul_pd(dz, ratio),
             );
-            let (bx, by, bz) = (negate(f[0]), negate(f[1]), negate(f[2]));
-            torque = [
-                _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ay, bz), _mm512_mul_pd(by, az))),
-                _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(az, bx), _mm512_mul_pd(bz, ax))),
-                _mm512_maskz_mov_pd(real, _mm512_sub_pd(_mm512_mul_pd(ax, by), _mm512_mul_pd(bx, ay))),
+            let torque = [
+                _mm512_sub_pd(_mm512_mul_pd(ay, g[2]), _mm512_mul_pd(g[1], az)),
+                _mm512_sub_pd(_mm512_mul_pd(az, g[0]), _mm512_mul_pd(g[2], ax)),
+                _mm512_sub_pd(_mm512_mul_pd(ax, g[1]), _mm512_mul_pd(g[0], ay)),
             ];
-            stiffness = _mm512_maskz_mov_pd(
-                real,
-                _mm512_mul_pd(
-                    _mm512_mul_pd(_mm512_mul_pd(_mm512_abs_pd(cv), rad), r),
-                    two_thirds,
-                ),
-            );
-        }
-        if b.spin.is_none() {
             for a in 0..3 {
-                f[a] = _mm512_fmadd_pd(u[a], cv, f[a]);
+                own[4 + a] = _mm512_mask_sub_pd(own[4 + a], real, own[4 + a], torque[a]);
             }
+            let stiffness = _mm512_mul_pd(
+                _mm512_mul_pd(_mm512_mul_pd(_mm512_abs_pd(cv), rad), r),
+                two_thirds,
+            );
+            own[7] = _mm512_mask_add_pd(own[7], real, own[7], stiffness);
         }
-        if let (None, Some(rep)) = (b.viscous_velocity, b.repulsion) {
-            // Central, added after the torque: k (r0 − r)/r d for 0 < r < r0.
+        if let Some(rep) = row.repulsion {
+            // Central, added after the torque: k (r0 − r)/r (x_f − x_s) for 0 < r < r0,
+            // minus in g.
             let on = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(t.r2, splat(rep.range * rep.range))
                 & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(t.r2, zero);
             let k = _mm512_maskz_mov_pd(
@@ -811,27 +878,33 @@ pub(super) unsafe fn fluid_boundary(
                 ),
             );
             for (a, d) in [dx, dy, dz].into_iter().enumerate() {
-                f[a] = _mm512_add_pd(f[a], _mm512_maskz_mov_pd(on, _mm512_mul_pd(d, k)));
+                g[a] = _mm512_add_pd(g[a], _mm512_maskz_mov_pd(on, _mm512_mul_pd(d, k)));
             }
         }
         for a in 0..3 {
-            own[a] = _mm512_add_pd(own[a], f[a]);
+            own[a] = _mm512_add_pd(own[a], g[a]);
         }
-        let density_rate_j = _mm512_mul_pd(mi, t.v_dot_grad);
-        // The moment slot carries a solid's spin stiffness.
+        own[3] = _mm512_add_pd(own[3], _mm512_mul_pd(mf, t.v_dot_grad));
+        // The fluid's shares: f_fs = −g, m_s v·∇W, (m_s/ρ_s) of its viscous moment.
         let shares = [
-            negate(f[0]),
-            negate(f[1]),
-            negate(f[2]),
-            density_rate_j,
-            stiffness,
-            torque[0],
-            torque[1],
-            torque[2],
+            negate(g[0]),
+            negate(g[1]),
+            negate(g[2]),
+            _mm512_mul_pd(ms, t.v_dot_grad),
+            _mm512_mul_pd(vols, mt),
+            zero,
+            zero,
+            zero,
         ];
         unsafe { add_shares(sums, near, blk, &shares) };
     }
-    own_sums(&own)
+    let sum = |k: usize| _mm512_reduce_add_pd(own[k]);
+    SolidSums {
+        force: DVec3::new(sum(0), sum(1), sum(2)),
+        density_rate: sum(3),
+        torque: DVec3::new(sum(4), sum(5), sum(6)),
+        stiffness: sum(7),
+    }
 }
 
 const _: () = assert!(std::mem::size_of::<Hot>() == 64 && std::mem::align_of::<Hot>() == 64);
