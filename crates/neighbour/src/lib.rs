@@ -15,7 +15,9 @@
 //! AVX-512F (found at run time) a build tests its candidates eight at a time; the list is the
 //! same, pair for pair and in order.
 //!
-//! It owns no physics and must not touch particle data other than positions.
+//! It owns no physics and must not touch particle data other than positions. It also holds
+//! [`awake`], the worker kept awake for the small cells' two-way splits, which every crate
+//! above uses.
 //!
 //! ```
 //! use floc_core::{DVec3, SimBox};
@@ -28,9 +30,11 @@
 //! assert_eq!(pairs, vec![(0, 1)]); // across the periodic face, 0.1 apart
 //! ```
 
+pub mod awake;
 mod cell_list;
 mod pair_list;
 
+pub use awake::{join_if_awake, pool_awake, with_pool_awake};
 pub use cell_list::CellList;
 pub use pair_list::{NeighbourError, PairList, PlaneShear, PARALLEL_MIN};
 

@@ -51,6 +51,11 @@ pub enum NeighbourError {
 /// Particle count from which a build scans its slabs on the rayon pool.
 pub const PARALLEL_MIN: usize = 4096;
 
+/// Particle count from which a build below [`PARALLEL_MIN`] scans its cells in two pieces at
+/// the same time, with a worker awake (see [`crate::awake`]): the reference cell's 1 333
+/// particles took 1.0 ms a build, a tenth of its time on two threads from rest.
+pub const SPLIT_MIN: usize = 512;
+
 /// Cells of the full reach and a 3 × 3 × 3 stencil. (Half-reach cells with a 5 × 5 × 5
 /// stencil scan 42 % less space but measured slower at SPH densities: more, emptier cells.)
 const STENCIL: usize = 1;
@@ -420,7 +425,16 @@ impl PairList {
         // are appended in piece order, so the list is the same for any number of pieces or
         // threads.
         let x_rows = dims[1] * dims[2];
-        let slabs = if n >= PARALLEL_MIN { x_rows.min(PIECES) } else { 1 };
+        // Small lists from SPLIT_MIN particles scan in two pieces at the same time when a
+        // worker is awake (see `crate::awake`); the same list either way.
+        let split = n >= SPLIT_MIN && x_rows >= 2 && crate::pool_awake();
+        let slabs = if n >= PARALLEL_MIN {
+            x_rows.min(PIECES)
+        } else if split {
+            2
+        } else {
+            1
+        };
         let input = ScanInput {
             cells: &self.cells,
             sorted_positions: &self.sorted_positions,
@@ -443,6 +457,10 @@ impl PairList {
         };
         let parts: Vec<Slab> = if slabs == 1 {
             vec![scan(0)]
+        } else if n < PARALLEL_MIN {
+            let (mut first, mut second) = (None, None);
+            crate::join_if_awake(|| first = Some(scan(0)), || second = Some(scan(1)));
+            first.into_iter().chain(second).collect()
         } else {
             use rayon::prelude::*;
             (0..slabs).into_par_iter().map(scan).collect()
@@ -664,6 +682,46 @@ mod tests {
             assert_eq!(scalar.offsets, vector.offsets);
             assert_eq!(scalar.row_particle, vector.row_particle);
             assert_eq!(scalar.neighbours, vector.neighbours);
+        }
+    }
+
+    /// A small list (from SPLIT_MIN, below PARALLEL_MIN particles) built in two pieces at the
+    /// same time with a worker awake is the list built in one piece, pair for pair and in
+    /// order, on any pool.
+    #[test]
+    fn a_split_build_lists_what_one_piece_lists() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = |scale: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * scale
+        };
+        let b = SimBox::new(DVec3::ZERO, DVec3::new(4.0, 6.0, 4.0), [true, false, true]);
+        let x: Vec<DVec3> = (0..1500)
+            .map(|_| DVec3::new(uniform(4.0), uniform(6.0), uniform(4.0)))
+            .collect();
+        assert!((SPLIT_MIN..PARALLEL_MIN).contains(&x.len()));
+        let mut one = PairList::new(0.1);
+        one.build(&b, &x, 0.6, |_, _| 0.6).unwrap();
+        assert!(one.len() > 3 * x.len(), "{} pairs", one.len());
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (split, awake) = pool.install(|| {
+                crate::with_pool_awake(|| {
+                    let mut list = PairList::new(0.1);
+                    list.build(&b, &x, 0.6, |_, _| 0.6).unwrap();
+                    (list, crate::pool_awake())
+                })
+            });
+            assert_eq!(awake, threads > 1 && threads <= cores, "{threads} threads");
+            assert_eq!(one.offsets, split.offsets, "{threads} threads");
+            assert_eq!(one.row_particle, split.row_particle, "{threads} threads");
+            assert_eq!(one.neighbours, split.neighbours, "{threads} threads");
         }
     }
 }

@@ -240,7 +240,7 @@ pub const PARALLEL_MIN: usize = 4096;
 
 /// Particle count from which [`compute_rates`] splits the rows of a cell with a single z
 /// chunk (one too short, or too small, for [`SphPairs::chunk_start`]'s chunks) into two
-/// halves that run at the same time (with a worker awake, see [`crate::awake`]), each adding
+/// halves that run at the same time (with a worker awake, see [`floc_neighbour::awake`]), each adding
 /// into an accumulator of its own; the two are then added, first half first. The split
 /// follows the configuration, never the thread count, so one thread gives the same sums.
 /// Below, the rows run as one.
@@ -448,7 +448,7 @@ pub fn compute_rates<K: Kernel>(
         let [first_near, second_near] = &mut scratch.near[..2] else {
             unreachable!("two scratch slots were made above")
         };
-        crate::awake::join_if_awake(
+        crate::join_if_awake(
             || run(&sums, (&halves[0], first_near)),
             || run(&second_sums, (&halves[1], second_near)),
         );
@@ -1028,7 +1028,7 @@ fn wall_velocity_sums<K: Kernel>(
 /// too, densities) as [`extrapolate_boundary_density`], `wall_velocity` as
 /// [`extrapolate_wall_velocity`]; the same results as those two one after the other.
 ///
-/// Both from [`SPLIT_MIN`] particles, with a worker awake (see [`crate::awake`]), they run on
+/// Both from [`SPLIT_MIN`] particles, with a worker awake (see [`floc_neighbour::awake`]), they run on
 /// two threads: one takes the density rows up to where its listed fluid neighbours are half
 /// of both extrapolations', the other the rest and the walls' velocity (the solids' density
 /// cost the reference cell 2.8 times the walls' velocity).

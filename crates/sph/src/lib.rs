@@ -6,10 +6,11 @@
 //! - [`pairs`]: the SPH pairs of a neighbour list, split by kind once per build;
 //! - [`forces`]: the continuity density rate, pressure forces with Monaghan artificial
 //!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density;
-//!   on CPUs with AVX-512F (found at run time) its pair terms run eight neighbours at a time
-//!   (`forces/avx512.rs`), agreeing with the scalar loop to the last bits;
-//! - [`awake`]: a worker of the rayon pool kept awake through a run, which lets a small
-//!   cell's pair sums run in two halves at the same time.
+//!   on CPUs with AVX-512F (found at run time) its pair terms and boundary sums run eight
+//!   neighbours at a time (`forces/avx512.rs`), agreeing with the scalar loop to round-off;
+//! - [`with_pool_awake`] (re-exported from `floc-neighbour`): a worker of the rayon pool kept
+//!   awake through a run, which lets a small cell's pair sums run in two halves at the same
+//!   time.
 //!
 //! Walls and solids enter the sums as boundary particles: rigid (walls: no force moves them;
 //! the caller may translate a moving wall's particles with it) or moving with their DEM
@@ -27,14 +28,13 @@
 //! assert!(w.derivative(1.0e-5) < 0.0);
 //! ```
 
-pub mod awake;
 pub mod eos;
 pub mod forces;
 pub mod kernel;
 pub mod pairs;
 
-pub use awake::{join_if_awake, pool_awake, with_pool_awake};
 pub use eos::{tait_pressure, tait_sound_speed};
+pub use floc_neighbour::{join_if_awake, pool_awake, with_pool_awake};
 pub use forces::{
     compute_rates, extrapolate_boundary, extrapolate_boundary_density, extrapolate_wall_velocity,
     summation_density, viscous_moment, SolidRepulsion, SphInput, SphParams, SphScratch, PARALLEL_MIN,

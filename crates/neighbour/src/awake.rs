@@ -7,10 +7,13 @@
 //! loop that runs whatever work the pool has and spins otherwise, so parallel parts start
 //! at once. It burns that core while the run is serial.
 //!
-//! The small cell's two-way splits (see [`crate::SPLIT_MIN`]) run their parts at the same
-//! time only inside it ([`pool_awake`]), one after the other elsewhere: split the same way,
-//! they give the same sums either way (without a worker awake, running them at the same time
-//! made a 700-particle case 40 % slower on two threads).
+//! The small cell's two-way splits (the SPH pair sums and extrapolations of `floc-sph`, the
+//! pair list builds here) run their parts at the same time only inside it ([`pool_awake`]),
+//! one after the other elsewhere: split the same way, they give the same results either way
+//! (without a worker awake, running them at the same time made a 700-particle case 40 %
+//! slower on two threads).
+//!
+//! It lives here, the lowest crate that runs work on the pool, for every crate above.
 
 use std::cell::Cell;
 
