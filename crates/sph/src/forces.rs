@@ -588,7 +588,7 @@ type Lanes = ();
 
 /// Whether [`compute_rates`] runs its pair terms in AVX-512 lanes (see [`avx512`]): where
 /// [`floc_core::simd::avx512_enabled`], for kernels of polynomial form and without
-/// artificial viscosity. The two loops agree to the last bits of each particle's sums.
+/// artificial viscosity. The two loops agree to round-off (a few ulps of the largest term).
 fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
     params.beta == 0.0 && kernel.derivative_over_r_polynomial().is_some() && floc_core::simd::avx512_enabled()
 }
