@@ -652,6 +652,16 @@ impl PairList {
 mod tests {
     use super::*;
 
+    /// Uniform numbers in [0, scale) from a xorshift generator seeded with `seed`.
+    fn uniform_from(mut seed: u64) -> impl FnMut(f64) -> f64 {
+        move |scale| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * scale
+        }
+    }
+
     /// The AVX-512 candidate test lists the very same pairs in the same order as the scalar
     /// scan: random points with per-pair cutoffs (some zero), in a box periodic along x and z,
     /// once with ≥ 3 cells per axis and once narrow (2 cells along z: minimum image per pair).
@@ -662,13 +672,7 @@ mod tests {
             eprintln!("no AVX-512F on this CPU: the vector scan is not used here, nothing to compare");
             return;
         }
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut uniform = |scale: f64| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * scale
-        };
+        let mut uniform = uniform_from(0x9e37_79b9_7f4a_7c15);
         for lz in [10.0, 1.8] {
             let b = SimBox::new(DVec3::ZERO, DVec3::new(10.0, 4.0, lz), [true, false, true]);
             let x: Vec<DVec3> = (0..3000)
@@ -690,13 +694,7 @@ mod tests {
     /// order, on any pool.
     #[test]
     fn a_split_build_lists_what_one_piece_lists() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = |scale: f64| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * scale
-        };
+        let mut uniform = uniform_from(0x2545_f491_4f6c_dd1d);
         let b = SimBox::new(DVec3::ZERO, DVec3::new(4.0, 6.0, 4.0), [true, false, true]);
         let x: Vec<DVec3> = (0..1500)
             .map(|_| DVec3::new(uniform(4.0), uniform(6.0), uniform(4.0)))

@@ -650,13 +650,7 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         }
     };
     #[cfg(target_arch = "x86_64")]
-    let c = avx512::FluidConstants {
-        h,
-        kernel: kernel.derivative_over_r_polynomial().unwrap_or_default(),
-        eps_h2,
-        two_mu,
-        diffusion,
-    };
+    let c = fluid_constants(kernel, params);
     #[cfg(target_arch = "x86_64")]
     assert!(!VECTOR || kernel.derivative_over_r_polynomial().is_some());
     for row in range {
@@ -782,6 +776,21 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
     }
 }
 
+/// The constants of the vector pair terms (the kernel's polynomial zero for others, which
+/// the lanes do not run).
+#[cfg(target_arch = "x86_64")]
+fn fluid_constants<K: Kernel>(kernel: &K, params: &SphParams) -> avx512::FluidConstants {
+    let h = kernel.support();
+    avx512::FluidConstants {
+        h,
+        kernel: kernel.derivative_over_r_polynomial().unwrap_or_default(),
+        eps_h2: EPSILON * h * h,
+        two_mu: 2.0 * params.viscosity,
+        // δ h_s c0 with the smoothing length h_s = h/2 of the Molteni–Colagrossi paper.
+        diffusion: 2.0 * params.density_diffusion * 0.5 * h * params.sound_speed,
+    }
+}
+
 /// The fluid–solid pair sums of the solid rows `range` of [`SphPairs::solid_rows`] into `sums`,
 /// in AVX-512 lanes from the solid side (see [`avx512::solid_fluid`]).
 ///
@@ -802,17 +811,12 @@ unsafe fn accumulate_solid_rows_avx512<K: Kernel>(
         pairs,
         per,
     } = *lp;
-    let h = kernel.support();
-    let h2 = h * h;
-    let c = avx512::FluidConstants {
-        h,
-        kernel: kernel
-            .derivative_over_r_polynomial()
-            .expect("the lanes run polynomial kernels only"),
-        eps_h2: EPSILON * h2,
-        two_mu: 2.0 * params.viscosity,
-        diffusion: 0.0,
-    };
+    let h2 = kernel.support().powi(2);
+    assert!(
+        kernel.derivative_over_r_polynomial().is_some(),
+        "the lanes run polynomial kernels only"
+    );
+    let c = fluid_constants(kernel, params);
     for &row in &pairs.solid_rows[range] {
         let row = row as usize;
         let s = pairs.boundary_particle[row] as usize;
