@@ -1453,6 +1453,95 @@ mod tests {
         );
     }
 
+    /// The chunked vector path of a large cell (solid rows by chunk, two chunks at a time on
+    /// two threads) against the scalar loop over every row: rotating solids with the
+    /// repulsion, every 13th fluid particle a solid. The same sums to round-off, and the
+    /// solids' torques too.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
+        if !(std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("popcnt"))
+        {
+            eprintln!("no AVX-512F on this CPU: the lanes are not used here, nothing to compare");
+            return;
+        }
+        let (b, mut kind, x, v, rho) = lattice();
+        for k in kind.iter_mut().step_by(13) {
+            if *k == ParticleKind::Fluid {
+                *k = ParticleKind::Solid;
+            }
+        }
+        let pairs = lattice_pairs(&b, &kind, &x);
+        assert!(row_chunks(&pairs).1, "the lattice must be chunked");
+        let n = x.len();
+        let m = vec![1000.0; n];
+        let radius: Vec<f64> = (0..n)
+            .map(|i| if kind[i] == ParticleKind::Solid { 0.3 } else { 0.0 })
+            .collect();
+        let omega: Vec<DVec3> = v.iter().map(|w| DVec3::new(w.z, -w.x, 2.0 * w.y)).collect();
+        let params = SphParams {
+            repulsion: Some(SolidRepulsion {
+                stiffness: 3.0,
+                range: 1.1,
+            }),
+            beta: 0.0,
+            ..test_params()
+        };
+        let mut input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
+        input.solid_spin = Some((&radius, &omega));
+        let k = Lucy::new(2.3);
+        assert!(vector_unit(&k, &params));
+        let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
+        on_awake_pool(2, || {
+            compute_rates(&k, &params, &input, &pairs, &mut s, &mut f, &mut d)
+        });
+        let mut per = PerParticle::default();
+        per.compute(&params, &input, false, false);
+        let mut acc = vec![Acc::default(); n];
+        let sums = Sums {
+            n,
+            acc: acc.as_mut_ptr(),
+        };
+        let lp = PairLoop {
+            kernel: &k,
+            params: &params,
+            input: &input,
+            pairs: &pairs,
+            per: &per,
+        };
+        accumulate_rows::<_, false>(
+            &lp,
+            0..pairs.rows(),
+            &sums,
+            &mut Vec::new(),
+            &mut Lanes::default(),
+        );
+        let largest = |g: &dyn Fn(&Acc) -> f64| acc.iter().map(g).fold(0.0, f64::max);
+        let (fmax, dmax) = (largest(&|a| a.force.length()), largest(&|a| a.density_rate.abs()));
+        let solid_scale = (0..n)
+            .map(|i| radius[i] * acc[i].force.length())
+            .fold(0.0, f64::max);
+        assert!(fmax > 0.0 && dmax > 0.0 && solid_scale > 0.0);
+        for i in 0..n {
+            assert!(
+                (f[i] - acc[i].force).length() <= 1e-12 * fmax,
+                "force {i}: {} vs {}",
+                f[i],
+                acc[i].force
+            );
+            assert!(
+                (d[i] - acc[i].density_rate).abs() <= 1e-12 * dmax,
+                "density rate {i}"
+            );
+            assert!(
+                (s.torque[i] - acc[i].torque).length() <= 1e-12 * solid_scale,
+                "torque {i}: {} vs {}",
+                s.torque[i],
+                acc[i].torque
+            );
+        }
+    }
+
     /// [`compute_rates`] with [`test_params`] on a pool of `threads`, with a worker kept
     /// awake as `floc run` keeps it (so that a split cell's halves run at the same time).
     fn rates_on_threads(input: &SphInput, pairs: &SphPairs, threads: usize) -> (Vec<DVec3>, Vec<f64>) {
