@@ -1,6 +1,7 @@
 //! One SPH step (density rate, forces, integration, neighbour upkeep) of the fluid-only
 //! reference cell (`scenes/couette.ron`, 1 176 particles) and of a cell 10 × 10 times wider
-//! (117 600 particles), on 1 and 2 threads. Throughput is in particle-steps (every particle,
+//! (117 600 particles), on 1 and 2 threads, run as `floc run` runs them (inside the pool,
+//! with a worker awake). Throughput is in particle-steps (every particle,
 //! walls included, as LAMMPS counts them).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -25,8 +26,11 @@ fn bench(c: &mut Criterion) {
                 world.step().unwrap();
             }
             g.throughput(Throughput::Elements(world.particles.len() as u64));
+            // The whole measurement inside the pool, with a worker awake as in `floc run`:
+            // entering the pool each step (waking a worker) took longer than a step of the
+            // reference cell.
             g.bench_function(format!("{name}_{threads}_threads"), |b| {
-                b.iter(|| pool.install(|| world.step().unwrap()))
+                pool.install(|| floc_coupling::with_pool_awake(|| b.iter(|| world.step().unwrap())))
             });
         }
     }
