@@ -632,8 +632,7 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
     let h2 = h * h;
     let eps_h2 = EPSILON * h2;
     let two_mu = 2.0 * params.viscosity;
-    // δ h_s c0 with the smoothing length h_s = h/2 of the Molteni–Colagrossi paper.
-    let diffusion = 2.0 * params.density_diffusion * 0.5 * h * params.sound_speed;
+    let diffusion = diffusion_coefficient(params, h);
     let beta_h = params.beta * h;
     let (x, vv, rho) = (input.position, input.viscous_velocity, input.density);
     let (hot, cs) = (&per.hot[..x.len()], &per.sound);
@@ -776,6 +775,12 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
     }
 }
 
+/// 2 δ h_s c0 of the density diffusion for the support `h` (m), with the smoothing length
+/// h_s = h/2 of the Molteni–Colagrossi paper, m²/s (0 = off).
+fn diffusion_coefficient(params: &SphParams, h: f64) -> f64 {
+    2.0 * params.density_diffusion * 0.5 * h * params.sound_speed
+}
+
 /// The constants of the vector pair terms (the kernel's polynomial zero for others, which
 /// the lanes do not run).
 #[cfg(target_arch = "x86_64")]
@@ -786,8 +791,7 @@ fn fluid_constants<K: Kernel>(kernel: &K, params: &SphParams) -> avx512::FluidCo
         kernel: kernel.derivative_over_r_polynomial().unwrap_or_default(),
         eps_h2: EPSILON * h * h,
         two_mu: 2.0 * params.viscosity,
-        // δ h_s c0 with the smoothing length h_s = h/2 of the Molteni–Colagrossi paper.
-        diffusion: 2.0 * params.density_diffusion * 0.5 * h * params.sound_speed,
+        diffusion: diffusion_coefficient(params, h),
     }
 }
 
