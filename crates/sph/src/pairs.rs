@@ -118,6 +118,18 @@ fn row_chunk_count(lz: f64, reach: f64) -> usize {
     }
 }
 
+/// Sorts (chunk, item) pairs by chunk, stably (the given order stays within a chunk), into
+/// the items `out` and where each of the `chunks` chunks starts in them, `start` (one more
+/// entry than chunks).
+fn sort_by_chunk(mut items: Vec<(u32, u32)>, chunks: usize, out: &mut Vec<u32>, start: &mut Vec<u32>) {
+    items.sort_by_key(|&(c, _)| c);
+    out.clear();
+    out.extend(items.iter().map(|&(_, i)| i));
+    start.clear();
+    start.extend((0..chunks).map(|c| items.partition_point(|&(k, _)| (k as usize) < c) as u32));
+    start.push(items.len() as u32);
+}
+
 /// Which run a pair (fluid f, other j) belongs to, or `None` for pairs without fluid.
 #[inline]
 fn class(kind: &[ParticleKind], i: usize, j: usize) -> Option<(usize, usize, usize)> {
@@ -179,24 +191,18 @@ impl SphPairs {
         let (z0, lz) = (sim_box.lo.z, sim_box.lengths().z);
         let x = list.reference_positions();
         let chunk_of = |i: usize| (((x[i].z - z0) / lz * chunks as f64) as usize).min(chunks - 1);
-        let mut fluid_rows: Vec<(u32, u32)> = (0..list.rows())
+        let fluid_rows: Vec<(u32, u32)> = (0..list.rows())
             .map(|r| list.row(r).0)
             .filter(|&i| kind[i] == ParticleKind::Fluid)
             .map(|i| (chunk_of(i) as u32, i as u32))
             .collect();
         // Stable: the list order stays within a chunk.
-        fluid_rows.sort_by_key(|&(c, _)| c);
-        self.row_particle.clear();
-        self.row_particle.extend(fluid_rows.iter().map(|&(_, i)| i));
+        sort_by_chunk(fluid_rows, chunks, &mut self.row_particle, &mut self.chunk_start);
         self.row_of.clear();
         self.row_of.resize(n, u32::MAX);
         for (r, &i) in self.row_particle.iter().enumerate() {
             self.row_of[i as usize] = r as u32;
         }
-        self.chunk_start.clear();
-        self.chunk_start
-            .extend((0..chunks).map(|c| fluid_rows.partition_point(|&(k, _)| (k as usize) < c) as u32));
-        self.chunk_start.push(fluid_rows.len() as u32);
         // The fluid runs: each fluid row's fluid neighbours in its list row, in list order,
         // built by chunk (in parallel for large lists) and joined in chunk order.
         let (rows_of_chunk, row_particle) = (&self.chunk_start, &self.row_particle);
@@ -304,17 +310,16 @@ impl SphPairs {
             }
         });
         // The solids' boundary rows by chunk, each chunk in row order.
-        let mut solid_rows: Vec<(u32, u32)> = (0..self.boundary_particle.len())
+        let solid_rows: Vec<(u32, u32)> = (0..self.boundary_particle.len())
             .filter(|&r| kind[self.boundary_particle[r] as usize] == ParticleKind::Solid)
             .map(|r| (chunk_of(self.boundary_particle[r] as usize) as u32, r as u32))
             .collect();
-        solid_rows.sort_by_key(|&(c, _)| c);
-        self.solid_rows.clear();
-        self.solid_rows.extend(solid_rows.iter().map(|&(_, r)| r));
-        self.solid_chunk_start.clear();
-        self.solid_chunk_start
-            .extend((0..chunks).map(|c| solid_rows.partition_point(|&(k, _)| (k as usize) < c) as u32));
-        self.solid_chunk_start.push(solid_rows.len() as u32);
+        sort_by_chunk(
+            solid_rows,
+            chunks,
+            &mut self.solid_rows,
+            &mut self.solid_chunk_start,
+        );
         self.sorted_from = list.builds();
     }
 
