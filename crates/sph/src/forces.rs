@@ -31,6 +31,8 @@ use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
 
 #[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
 mod avx512;
 
 /// Regularisation ε of the 1/r² terms (spec §3).
@@ -373,8 +375,8 @@ pub fn compute_rates<K: Kernel>(
     use rayon::prelude::*;
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
-    let vector = vector_unit(kernel, params);
-    scratch.per.compute(params, input, parallel, vector);
+    let unit = vector_unit(kernel, params);
+    scratch.per.compute(params, input, parallel, unit != Unit::Scalar);
     let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
     let (acc, moment, torque, stiffness) = (
         &mut scratch.acc,
@@ -398,17 +400,18 @@ pub fn compute_rates<K: Kernel>(
         per: &scratch.per,
     };
     let run = |sums: &Sums, (rows, ChunkScratch((near, lanes))): (&RowChunk, &mut ChunkScratch)| {
-        #[cfg(target_arch = "x86_64")]
-        if vector {
-            // SAFETY: `vector_unit` found AVX-512F on this CPU.
-            unsafe {
+        match unit {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
+            Unit::Avx512 => unsafe {
                 accumulate_rows_avx512(&lp, rows.fluid.clone(), sums, near, lanes);
                 accumulate_solid_rows_avx512(&lp, rows.solids.clone(), sums, lanes);
-            }
-            return;
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `vector_unit` found AVX2, FMA and POPCNT on this CPU.
+            Unit::Avx2 => unsafe { accumulate_rows_avx2(&lp, rows.fluid.clone(), sums, near, lanes) },
+            _ => accumulate_rows::<K, { Unit::Scalar as u8 }>(&lp, rows.fluid.clone(), sums, near, lanes),
         }
-        let _ = vector;
-        accumulate_rows::<K, false>(&lp, rows.fluid.clone(), sums, near, lanes);
     };
     let sums = Sums {
         n,
@@ -433,7 +436,7 @@ pub fn compute_rates<K: Kernel>(
             acc: second.as_mut_ptr(),
         };
         // The lanes take the solids from their side, half the solid rows in each half.
-        let mid = pairs.balanced_split(!vector);
+        let mid = pairs.balanced_split(unit != Unit::Avx512);
         let solid_mid = pairs.solid_rows.len() / 2;
         let halves = [
             RowChunk {
@@ -586,11 +589,50 @@ type Lanes = avx512::NearLanes;
 #[cfg(not(target_arch = "x86_64"))]
 type Lanes = ();
 
-/// Whether [`compute_rates`] runs its pair terms in AVX-512 lanes (see [`avx512`]): where
-/// [`floc_core::simd::avx512_enabled`], for kernels of polynomial form and without
-/// artificial viscosity. The two loops agree to round-off (a few ulps of the largest term).
-fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
-    params.beta == 0.0 && kernel.derivative_over_r_polynomial().is_some() && floc_core::simd::avx512_enabled()
+/// The vector unit of [`compute_rates`]' pair terms (a `u8` as the const parameter of
+/// [`accumulate_rows`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Unit {
+    /// Every term in the scalar loop.
+    Scalar,
+    /// The fluid–fluid terms in AVX2 lanes (see [`avx2`]), the walls and solids in the
+    /// scalar loop.
+    Avx2,
+    /// The fluid–fluid and fluid–wall terms in AVX-512 lanes, and the fluid–solid ones from
+    /// the solid side (see [`avx512`]).
+    Avx512,
+}
+
+/// Which unit [`compute_rates`] runs its pair terms in: for kernels of polynomial form and
+/// without artificial viscosity, AVX-512 where [`floc_core::simd::avx512_enabled`], else
+/// AVX2 where [`floc_core::simd::avx2_enabled`]; the scalar loop otherwise. The loops agree
+/// to round-off (a few ulps of the largest term).
+fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> Unit {
+    if params.beta != 0.0 || kernel.derivative_over_r_polynomial().is_none() {
+        Unit::Scalar
+    } else if floc_core::simd::avx512_enabled() {
+        Unit::Avx512
+    } else if floc_core::simd::avx2_enabled() {
+        Unit::Avx2
+    } else {
+        Unit::Scalar
+    }
+}
+
+/// [`accumulate_rows`] with its fluid–fluid terms in AVX2 lanes.
+///
+/// # Safety
+/// The CPU must have AVX2, FMA and POPCNT.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,popcnt")]
+unsafe fn accumulate_rows_avx2<K: Kernel>(
+    lp: &PairLoop<K>,
+    range: std::ops::Range<usize>,
+    sums: &Sums,
+    near: &mut Vec<Near>,
+    lanes: &mut Lanes,
+) {
+    accumulate_rows::<K, { Unit::Avx2 as u8 }>(lp, range, sums, near, lanes)
 }
 
 /// [`accumulate_rows`] with its fluid–fluid terms in AVX-512 lanes.
@@ -606,15 +648,16 @@ unsafe fn accumulate_rows_avx512<K: Kernel>(
     near: &mut Vec<Near>,
     lanes: &mut Lanes,
 ) {
-    accumulate_rows::<K, true>(lp, range, sums, near, lanes)
+    accumulate_rows::<K, { Unit::Avx512 as u8 }>(lp, range, sums, near, lanes)
 }
 
 /// The pair sums of rows `range` into `sums` (see the module documentation): fluid–fluid
-/// pairs, then the fluid particle's walls, then its solids. With `VECTOR` (which only
-/// [`accumulate_rows_avx512`] sets) the first two run in AVX-512 lanes and the solids are
-/// left to [`accumulate_solid_rows_avx512`], which takes them from the solid side.
+/// pairs, then the fluid particle's walls, then its solids, in the [`Unit`] `UNIT`. With
+/// AVX-512 (which only [`accumulate_rows_avx512`] sets) the first two run in AVX-512 lanes
+/// and the solids are left to [`accumulate_solid_rows_avx512`], which takes them from the
+/// solid side; with AVX2 (only [`accumulate_rows_avx2`]) the first run in AVX2 lanes.
 #[inline(always)]
-fn accumulate_rows<K: Kernel, const VECTOR: bool>(
+fn accumulate_rows<K: Kernel, const UNIT: u8>(
     lp: &PairLoop<K>,
     range: std::ops::Range<usize>,
     sums: &Sums,
@@ -651,7 +694,7 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
     #[cfg(target_arch = "x86_64")]
     let c = fluid_constants(kernel, params);
     #[cfg(target_arch = "x86_64")]
-    assert!(!VECTOR || kernel.derivative_over_r_polynomial().is_some());
+    assert!(UNIT == Unit::Scalar as u8 || kernel.derivative_over_r_polynomial().is_some());
     for row in range {
         let i = pairs.row_particle[row] as usize;
         let (xi, hi) = (x[i], hot[i]);
@@ -662,16 +705,23 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         let mut moment_i = 0.0;
         // Fluid–fluid: continuity with density diffusion, pressure, Morris viscosity.
         #[cfg(target_arch = "x86_64")]
-        if VECTOR {
+        if UNIT == Unit::Avx512 as u8 {
             // SAFETY: as below.
             let padded = unsafe { lanes.gather(b, h2, &per.position[..], i, pairs.fluid.of(row)) };
-            // SAFETY: VECTOR is only set by `accumulate_rows_avx512`, whose caller found
+            // SAFETY: this unit is only set by `accumulate_rows_avx512`, whose caller found
             // AVX-512F; `sums` covers every particle (see `Sums`).
             (fi, drho_i, moment_i) = unsafe { avx512::fluid_fluid(&c, hot, i, lanes, padded, sums) };
+        } else if UNIT == Unit::Avx2 as u8 {
+            // SAFETY: this unit is only set by `accumulate_rows_avx2`, whose caller found
+            // AVX2, FMA and POPCNT; `sums` covers every particle (see `Sums`).
+            (fi, drho_i, moment_i) = unsafe {
+                let padded = lanes.gather_avx2(b, h2, &per.position[..], i, pairs.fluid.of(row));
+                avx2::fluid_fluid(&c, hot, i, lanes, padded, sums)
+            };
         }
         #[cfg(not(target_arch = "x86_64"))]
         let _ = &lanes;
-        let k = if VECTOR {
+        let k = if UNIT != Unit::Scalar as u8 {
             0
         } else {
             gather_near(b, h2, x, xi, pairs.fluid.of(row), near)
@@ -714,7 +764,7 @@ fn accumulate_rows<K: Kernel, const VECTOR: bool>(
         // The lanes take the walls here, the solids from their side (see
         // `accumulate_solid_rows_avx512`).
         #[cfg(target_arch = "x86_64")]
-        if VECTOR {
+        if UNIT == Unit::Avx512 as u8 {
             // Most fluid rows have no wall neighbour: skip the lanes' set-up.
             if !pairs.walls.of(row).is_empty() {
                 // SAFETY: as for the fluid–fluid lanes.
@@ -1494,7 +1544,7 @@ mod tests {
         let mut input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
         input.solid_spin = Some((&radius, &omega));
         let k = Lucy::new(2.3);
-        assert!(vector_unit(&k, &params));
+        assert_eq!(vector_unit(&k, &params), Unit::Avx512);
         let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
         on_awake_pool(2, || {
             compute_rates(&k, &params, &input, &pairs, &mut s, &mut f, &mut d)
@@ -1513,7 +1563,7 @@ mod tests {
             pairs: &pairs,
             per: &per,
         };
-        accumulate_rows::<_, false>(
+        accumulate_rows::<_, { Unit::Scalar as u8 }>(
             &lp,
             0..pairs.rows(),
             &sums,
@@ -1592,7 +1642,7 @@ mod tests {
             pairs,
             per: &per,
         };
-        accumulate_rows::<_, false>(
+        accumulate_rows::<_, { Unit::Scalar as u8 }>(
             &lp,
             0..pairs.rows(),
             &sums,
@@ -1620,7 +1670,8 @@ mod tests {
         assert!(differ > 0);
     }
 
-    /// The AVX-512 lanes against the scalar loop, for both kernels, with density diffusion,
+    /// The AVX-512 and the AVX2 lanes (those this CPU has) against the scalar loop, for both
+    /// kernels, with density diffusion,
     /// an uneven Morris normalisation, walls with a viscous velocity of their own and rotating
     /// solids with the repulsion: each pair's share agrees to an ulp or two (the lanes fuse
     /// some multiply-adds), so the sums agree to a few ulps of the largest term; a solid's
@@ -1628,8 +1679,18 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_lanes_equal_the_scalar_loop_to_round_off() {
-        if !std::arch::is_x86_feature_detected!("avx512f") {
-            eprintln!("no AVX-512F on this CPU: the vector loop is not used here, nothing to compare");
+        use std::arch::is_x86_feature_detected as has;
+        let mut units = Vec::new();
+        if has!("avx512f") && has!("popcnt") {
+            units.push(Unit::Avx512);
+        }
+        if has!("avx2") && has!("fma") && has!("popcnt") {
+            units.push(Unit::Avx2);
+        }
+        if units.is_empty() {
+            eprintln!(
+                "neither AVX-512F nor AVX2 on this CPU: no vector loop is used here, nothing to compare"
+            );
             return;
         }
         let (b, mut kind, x, v, rho) = lattice();
@@ -1670,11 +1731,11 @@ mod tests {
             params: &SphParams,
             input: &SphInput,
             pairs: &SphPairs,
-            vector: bool,
+            unit: Unit,
         ) -> Vec<Acc> {
             let n = input.position.len();
             let mut per = PerParticle::default();
-            per.compute(params, input, false, vector);
+            per.compute(params, input, false, unit != Unit::Scalar);
             let mut acc = vec![Acc::default(); n];
             let sums = Sums {
                 n,
@@ -1688,14 +1749,23 @@ mod tests {
                 per: &per,
             };
             let (mut near, mut lanes) = (Vec::new(), Lanes::default());
-            if vector {
-                // SAFETY: AVX-512F was detected above.
-                unsafe {
+            match unit {
+                // SAFETY: AVX-512F and POPCNT were detected above.
+                Unit::Avx512 => unsafe {
                     accumulate_rows_avx512(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
                     accumulate_solid_rows_avx512(&lp, 0..pairs.solid_rows.len(), &sums, &mut lanes);
-                }
-            } else {
-                accumulate_rows::<K, false>(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
+                },
+                // SAFETY: AVX2, FMA and POPCNT were detected above.
+                Unit::Avx2 => unsafe {
+                    accumulate_rows_avx2(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
+                },
+                Unit::Scalar => accumulate_rows::<K, { Unit::Scalar as u8 }>(
+                    &lp,
+                    0..pairs.rows(),
+                    &sums,
+                    &mut near,
+                    &mut lanes,
+                ),
             }
             acc
         }
@@ -1738,15 +1808,16 @@ mod tests {
             // The row sums really came from the lanes (otherwise this test shows nothing).
             assert!(differ > 0);
         };
-        let lucy = Lucy::new(h);
-        check(
-            sums_of(&lucy, &params, &input, &pairs, false),
-            sums_of(&lucy, &params, &input, &pairs, true),
-        );
-        let wendland = crate::kernel::WendlandC2::new(h);
-        check(
-            sums_of(&wendland, &params, &input, &pairs, false),
-            sums_of(&wendland, &params, &input, &pairs, true),
-        );
+        let (lucy, wendland) = (Lucy::new(h), crate::kernel::WendlandC2::new(h));
+        for unit in units {
+            check(
+                sums_of(&lucy, &params, &input, &pairs, Unit::Scalar),
+                sums_of(&lucy, &params, &input, &pairs, unit),
+            );
+            check(
+                sums_of(&wendland, &params, &input, &pairs, Unit::Scalar),
+                sums_of(&wendland, &params, &input, &pairs, unit),
+            );
+        }
     }
 }

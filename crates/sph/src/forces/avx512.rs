@@ -40,12 +40,12 @@ const LANES: usize = 8;
 #[derive(Clone, Debug, Default)]
 pub(super) struct NearLanes {
     /// Neighbours within the support (before the padding).
-    count: usize,
-    j: Vec<u32>,
-    dx: Vec<f64>,
-    dy: Vec<f64>,
-    dz: Vec<f64>,
-    r2: Vec<f64>,
+    pub(super) count: usize,
+    pub(super) j: Vec<u32>,
+    pub(super) dx: Vec<f64>,
+    pub(super) dy: Vec<f64>,
+    pub(super) dz: Vec<f64>,
+    pub(super) r2: Vec<f64>,
 }
 
 impl NearLanes {
