@@ -409,7 +409,10 @@ pub fn compute_rates<K: Kernel>(
             },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `vector_unit` found AVX2, FMA and POPCNT on this CPU.
-            Unit::Avx2 => unsafe { accumulate_rows_avx2(&lp, rows.fluid.clone(), sums, near, lanes) },
+            Unit::Avx2 => unsafe {
+                accumulate_rows_avx2(&lp, rows.fluid.clone(), sums, near, lanes);
+                accumulate_solid_rows_avx2(&lp, rows.solids.clone(), sums, lanes);
+            },
             _ => accumulate_rows::<K, { Unit::Scalar as u8 }>(&lp, rows.fluid.clone(), sums, near, lanes),
         }
     };
@@ -436,7 +439,7 @@ pub fn compute_rates<K: Kernel>(
             acc: second.as_mut_ptr(),
         };
         // The lanes take the solids from their side, half the solid rows in each half.
-        let mid = pairs.balanced_split(unit != Unit::Avx512);
+        let mid = pairs.balanced_split(unit == Unit::Scalar);
         let solid_mid = pairs.solid_rows.len() / 2;
         let halves = [
             RowChunk {
@@ -652,10 +655,10 @@ unsafe fn accumulate_rows_avx512<K: Kernel>(
 }
 
 /// The pair sums of rows `range` into `sums` (see the module documentation): fluid–fluid
-/// pairs, then the fluid particle's walls, then its solids, in the [`Unit`] `UNIT`. With
-/// AVX-512 (which only [`accumulate_rows_avx512`] sets) the first two run in AVX-512 lanes
-/// and the solids are left to [`accumulate_solid_rows_avx512`], which takes them from the
-/// solid side; with AVX2 (only [`accumulate_rows_avx2`]) the first run in AVX2 lanes.
+/// pairs, then the fluid particle's walls, then its solids, in the [`Unit`] `UNIT`. In a
+/// vector unit (which only [`accumulate_rows_avx512`] and [`accumulate_rows_avx2`] set) the
+/// first two run in its lanes and the solids are left to [`accumulate_solid_rows_avx512`] or
+/// [`accumulate_solid_rows_avx2`], which take them from the solid side.
 #[inline(always)]
 fn accumulate_rows<K: Kernel, const UNIT: u8>(
     lp: &PairLoop<K>,
@@ -762,15 +765,21 @@ fn accumulate_rows<K: Kernel, const UNIT: u8>(
         // velocity in the viscous term. Solids: a rotating solid's rigid-body velocity at the
         // fluid particle, v_s + ω_s × (x_f − x_s), and the pair force acting on its surface.
         // The lanes take the walls here, the solids from their side (see
-        // `accumulate_solid_rows_avx512`).
+        // `accumulate_solid_rows`).
         #[cfg(target_arch = "x86_64")]
-        if UNIT == Unit::Avx512 as u8 {
+        if UNIT != Unit::Scalar as u8 {
             // Most fluid rows have no wall neighbour: skip the lanes' set-up.
             if !pairs.walls.of(row).is_empty() {
+                let walls = pairs.walls.of(row);
                 // SAFETY: as for the fluid–fluid lanes.
                 let (f, d, m) = unsafe {
-                    let padded = lanes.gather(b, h2, &per.position[..], i, pairs.walls.of(row));
-                    avx512::fluid_wall(&c, vv, scale_i, hot, i, lanes, padded, sums)
+                    if UNIT == Unit::Avx512 as u8 {
+                        let padded = lanes.gather(b, h2, &per.position[..], i, walls);
+                        avx512::fluid_wall(&c, vv, scale_i, hot, i, lanes, padded, sums)
+                    } else {
+                        let padded = lanes.gather_avx2(b, h2, &per.position[..], i, walls);
+                        avx2::fluid_wall(&c, vv, scale_i, hot, i, lanes, padded, sums)
+                    }
                 };
                 fi += f;
                 drho_i += d;
@@ -851,8 +860,40 @@ fn fluid_constants<K: Kernel>(kernel: &K, params: &SphParams) -> avx512::FluidCo
 /// # Safety
 /// The CPU must have AVX-512F and POPCNT; `sums` as for [`accumulate_rows_avx512`].
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,popcnt")]
 unsafe fn accumulate_solid_rows_avx512<K: Kernel>(
+    lp: &PairLoop<K>,
+    range: std::ops::Range<usize>,
+    sums: &Sums,
+    lanes: &mut Lanes,
+) {
+    // SAFETY: the caller's contract.
+    unsafe { accumulate_solid_rows::<K, { Unit::Avx512 as u8 }>(lp, range, sums, lanes) }
+}
+
+/// [`accumulate_solid_rows_avx512`] in AVX2 lanes (see [`avx2::solid_fluid`]).
+///
+/// # Safety
+/// The CPU must have AVX2, FMA and POPCNT; `sums` as for [`accumulate_rows_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,popcnt")]
+unsafe fn accumulate_solid_rows_avx2<K: Kernel>(
+    lp: &PairLoop<K>,
+    range: std::ops::Range<usize>,
+    sums: &Sums,
+    lanes: &mut Lanes,
+) {
+    // SAFETY: the caller's contract.
+    unsafe { accumulate_solid_rows::<K, { Unit::Avx2 as u8 }>(lp, range, sums, lanes) }
+}
+
+/// The solid rows of the vector unit `UNIT` (AVX-512 or AVX2).
+///
+/// # Safety
+/// As [`accumulate_solid_rows_avx512`] or [`accumulate_solid_rows_avx2`], by `UNIT`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn accumulate_solid_rows<K: Kernel, const UNIT: u8>(
     lp: &PairLoop<K>,
     range: std::ops::Range<usize>,
     sums: &Sums,
@@ -878,16 +919,16 @@ unsafe fn accumulate_solid_rows_avx512<K: Kernel>(
             spin: input.solid_spin.map(|(radius, omega)| (omega[s], radius[s])),
             repulsion: params.repulsion,
         };
-        // SAFETY: the caller's CPU has AVX-512F and POPCNT; `sums` covers every particle.
+        let (b, x, js) = (input.sim_box, &per.position[..], pairs.boundary_fluid.of(row));
+        // SAFETY: the caller's CPU has the unit's features; `sums` covers every particle.
         let own = unsafe {
-            let padded = lanes.gather(
-                input.sim_box,
-                h2,
-                &per.position[..],
-                s,
-                pairs.boundary_fluid.of(row),
-            );
-            avx512::solid_fluid(&c, &solid, &per.hot, s, lanes, padded, sums)
+            if UNIT == Unit::Avx512 as u8 {
+                let padded = lanes.gather(b, h2, x, s, js);
+                avx512::solid_fluid(&c, &solid, &per.hot, s, lanes, padded, sums)
+            } else {
+                let padded = lanes.gather_avx2(b, h2, x, s, js);
+                avx2::solid_fluid(&c, &solid, &per.hot, s, lanes, padded, sums)
+            }
         };
         sums.add(s, own.force, own.density_rate, 0.0);
         if input.solid_spin.is_some() {
@@ -1507,18 +1548,13 @@ mod tests {
         );
     }
 
-    /// The chunked vector path of a large cell (solid rows by chunk, two chunks at a time on
-    /// two threads) against the scalar loop over every row: rotating solids with the
+    /// The chunked vector path of a large cell (AVX-512 or AVX2, whichever this CPU runs;
+    /// solid rows by chunk, two chunks at a time on two threads) against the scalar loop over every row: rotating solids with the
     /// repulsion, every 13th fluid particle a solid. The same sums to round-off, and the
     /// solids' torques too.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
-        if !(std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("popcnt"))
-        {
-            eprintln!("no AVX-512F on this CPU: the lanes are not used here, nothing to compare");
-            return;
-        }
         let (b, mut kind, x, v, rho) = lattice();
         for k in kind.iter_mut().step_by(13) {
             if *k == ParticleKind::Fluid {
@@ -1544,7 +1580,10 @@ mod tests {
         let mut input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
         input.solid_spin = Some((&radius, &omega));
         let k = Lucy::new(2.3);
-        assert_eq!(vector_unit(&k, &params), Unit::Avx512);
+        if vector_unit(&k, &params) == Unit::Scalar {
+            eprintln!("no AVX-512F or AVX2 on this CPU: the lanes are not used here, nothing to compare");
+            return;
+        }
         let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
         on_awake_pool(2, || {
             compute_rates(&k, &params, &input, &pairs, &mut s, &mut f, &mut d)
@@ -1758,6 +1797,7 @@ mod tests {
                 // SAFETY: AVX2, FMA and POPCNT were detected above.
                 Unit::Avx2 => unsafe {
                     accumulate_rows_avx2(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
+                    accumulate_solid_rows_avx2(&lp, 0..pairs.solid_rows.len(), &sums, &mut lanes);
                 },
                 Unit::Scalar => accumulate_rows::<K, { Unit::Scalar as u8 }>(
                     &lp,

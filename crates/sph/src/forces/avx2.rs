@@ -1,8 +1,8 @@
-//! The fluid–fluid pair terms of [`super::accumulate_rows`] four neighbours at a time, in AVX2
-//! registers, for x86-64 CPUs with AVX2 and FMA but without AVX-512F (AMD Zen 1–3 among them;
-//! found at run time, see [`floc_core::simd::avx2_enabled`]). They are the terms of the
-//! AVX-512 lanes ([`super::avx512`], whose module documentation gives them), in half as many
-//! lanes; the walls and the solids stay in the scalar loop. On the machine measured (AMD
+//! The pair terms of [`super::accumulate_rows`] four neighbours at a time, in AVX2 registers,
+//! for x86-64 CPUs with AVX2 and FMA but without AVX-512F (AMD Zen 1–3 among them; found at
+//! run time, see [`floc_core::simd::avx2_enabled`]): fluid–fluid, fluid–wall, and fluid–solid
+//! from the solid side. They are the terms of the AVX-512 lanes ([`super::avx512`], whose
+//! module documentation gives them), in half as many lanes. On the machine measured (AMD
 //! EPYC, Zen 3) the scalar loop took 78 % of the fluid-only reference cell's step.
 //!
 //! Per block of four neighbours:
@@ -24,7 +24,7 @@ use std::arch::x86_64::*;
 
 use floc_core::{DVec3, SimBox};
 
-use super::avx512::{FluidConstants, NearLanes, Positions};
+use super::avx512::{FluidConstants, NearLanes, Positions, SolidRow, SolidSums};
 use super::{Hot, Sums};
 
 /// Neighbours per block.
@@ -204,10 +204,151 @@ fn lane_sum(v: __m256d) -> f64 {
     _mm_cvtsd_f64(_mm_add_sd(pair, _mm_unpackhi_pd(pair, pair)))
 }
 
+/// The neighbours of the block of `near` at `b`, as indices.
+///
+/// # Safety
+/// `b + 4` must not exceed the length of `near.j`.
+#[inline(always)]
+unsafe fn block_indices(near: &NearLanes, b: usize) -> [usize; LANES] {
+    // SAFETY: the caller's contract.
+    std::array::from_fn(|l| unsafe { *near.j.get_unchecked(b + l) } as usize)
+}
+
+/// The packed lines of the neighbours `js`, transposed to one register per quantity of
+/// [`Hot`] (v_x, v_y, v_z, m, p/ρ², m/ρ, ρ, M).
+///
+/// # Safety
+/// The CPU must have AVX2; every index of `js` must be below `hot.len()`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn neighbour_lines(hot: &[Hot], js: &[usize; LANES]) -> [__m256d; 8] {
+    let base = hot.as_ptr() as *const f64;
+    // SAFETY: a Hot is one aligned line of 8 doubles, and each j < hot.len().
+    let line = |l: usize, half: usize| unsafe { _mm256_load_pd(base.add(8 * js[l] + 4 * half)) };
+    let [vx, vy, vz, m] = transpose([line(0, 0), line(1, 0), line(2, 0), line(3, 0)]);
+    let [pr, vol, rho, mom] = transpose([line(0, 1), line(1, 1), line(2, 1), line(3, 1)]);
+    [vx, vy, vz, m, pr, vol, rho, mom]
+}
+
+/// What one block of four pairs shares between the fluid and the boundary terms (those of
+/// the AVX-512 lanes' `BlockTerms`).
+struct BlockTerms {
+    d: [__m256d; 3],
+    r2: __m256d,
+    /// |r_ij|, m.
+    r: __m256d,
+    /// ∇_i W_ij, 1/m⁴.
+    grad: [__m256d; 3],
+    /// r dW/dr, 1/m³.
+    r_dw: __m256d,
+    /// 1/(r² + ε h²), 1/m².
+    inv_reg: __m256d,
+    /// v_i − v_j, m/s.
+    vij: [__m256d; 3],
+    /// v_ij · ∇_i W_ij, 1/(m³·s).
+    v_dot_grad: __m256d,
+}
+
+/// The [`BlockTerms`] of the block of `near` at `b` for the row particle moving at `vi`, with
+/// its neighbours' velocities `v`.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA; `b + 4` must not exceed the length of `near`'s arrays.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn block_terms(
+    c: &FluidConstants,
+    near: &NearLanes,
+    b: usize,
+    vi: [__m256d; 3],
+    v: [__m256d; 3],
+) -> BlockTerms {
+    let splat = _mm256_set1_pd;
+    // SAFETY: the caller's contract.
+    let load = |v: &Vec<f64>| unsafe { _mm256_loadu_pd(v.as_ptr().add(b)) };
+    let (dx, dy, dz, r2) = (load(&near.dx), load(&near.dy), load(&near.dz), load(&near.r2));
+    // dW/dr / r = coef (1 − r/h)^power within the support.
+    let (coef, inv_h, power) = c.kernel;
+    let one = splat(1.0);
+    let r = _mm256_sqrt_pd(r2);
+    let s = _mm256_fnmadd_pd(r, splat(inv_h), one);
+    let mut f = _mm256_mul_pd(_mm256_mul_pd(splat(coef), s), s);
+    for _ in 2..power {
+        f = _mm256_mul_pd(f, s);
+    }
+    let f = _mm256_and_pd(f, _mm256_cmp_pd::<_CMP_LT_OQ>(r, splat(c.h)));
+    let grad = [_mm256_mul_pd(dx, f), _mm256_mul_pd(dy, f), _mm256_mul_pd(dz, f)];
+    let vij = [
+        _mm256_sub_pd(vi[0], v[0]),
+        _mm256_sub_pd(vi[1], v[1]),
+        _mm256_sub_pd(vi[2], v[2]),
+    ];
+    let v_dot_grad = _mm256_fmadd_pd(
+        vij[0],
+        grad[0],
+        _mm256_fmadd_pd(vij[1], grad[1], _mm256_mul_pd(vij[2], grad[2])),
+    );
+    BlockTerms {
+        d: [dx, dy, dz],
+        r2,
+        r,
+        grad,
+        r_dw: _mm256_mul_pd(f, r2),
+        inv_reg: _mm256_div_pd(one, _mm256_add_pd(r2, splat(c.eps_h2))),
+        vij,
+        v_dot_grad,
+    }
+}
+
+/// Adds the neighbours' shares (force, density rate, moment: one register each) to their
+/// [`super::Acc`] lines, one neighbour after the other (the padding's lanes, all on the
+/// row's own particle, add zero).
+///
+/// # Safety
+/// The CPU must have AVX2; as `Sums::add` for every index of `js`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn add_shares(sums: &Sums, js: &[usize; LANES], [fx, fy, fz, rate, moment]: [__m256d; 5]) {
+    let acc = sums.acc as *mut f64;
+    let first = transpose([fx, fy, fz, rate]);
+    let mut moments = [0.0; LANES];
+    // SAFETY: four doubles into an array of four.
+    unsafe { _mm256_storeu_pd(moments.as_mut_ptr(), moment) };
+    for l in 0..LANES {
+        // SAFETY: j < sums.n (the caller's contract), an Acc is one aligned line of 8
+        // doubles (force, density rate, moment, torque), and no other thread writes
+        // particle j (see `Sums`).
+        unsafe {
+            let line = acc.add(8 * js[l]);
+            _mm256_store_pd(line, _mm256_add_pd(_mm256_load_pd(line), first[l]));
+            *line.add(4) += moments[l];
+        }
+    }
+}
+
+/// The particle's (force N, density rate kg/(m³·s), viscous moment) from per-lane sums.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn own_sums(own: &[__m256d; 5]) -> (DVec3, f64, f64) {
+    (
+        DVec3::new(lane_sum(own[0]), lane_sum(own[1]), lane_sum(own[2])),
+        lane_sum(own[3]),
+        lane_sum(own[4]),
+    )
+}
+
+/// Checks what the lane functions rely on: a row of `padded` lanes of `near` about particle
+/// `i`, all below `n` = `hot.len()` = `sums.n`.
+fn check_row(hot: &[Hot], i: usize, near: &NearLanes, padded: usize, sums: &Sums) {
+    let n = hot.len();
+    assert!(i < n && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == n);
+    assert!(padded <= near.r2.len() && near.j[..padded].iter().all(|&j| (j as usize) < n));
+}
+
 /// The fluid–fluid sums of the row of particle `i` over the `padded` lanes of `near` (from
 /// [`NearLanes::gather_avx2`]): adds each pair's share to the neighbour through `sums` and
 /// returns particle i's own (force N, density rate kg/(m³·s), viscous moment), the terms of
-/// [`super::avx512::fluid_fluid`].
+/// `avx512::fluid_fluid`.
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA; `sums` must point at `hot.len()` accumulators that no
@@ -221,13 +362,12 @@ pub(super) unsafe fn fluid_fluid(
     padded: usize,
     sums: &Sums,
 ) -> (DVec3, f64, f64) {
-    assert!(i < hot.len() && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == hot.len());
-    assert!(near.j[..padded].iter().all(|&j| (j as usize) < hot.len()));
+    check_row(hot, i, near, padded, sums);
     if c.diffusion > 0.0 {
-        // SAFETY: as this function's.
+        // SAFETY: as this function's, the row checked.
         unsafe { fluid_fluid_blocks::<true>(c, hot, i, near, padded, sums) }
     } else {
-        // SAFETY: as this function's.
+        // SAFETY: as this function's, the row checked.
         unsafe { fluid_fluid_blocks::<false>(c, hot, i, near, padded, sums) }
     }
 }
@@ -235,7 +375,7 @@ pub(super) unsafe fn fluid_fluid(
 /// The blocks of [`fluid_fluid`], with the density diffusion's terms if `DIFFUSION`.
 ///
 /// # Safety
-/// As [`fluid_fluid`], whose asserts it relies on.
+/// As [`fluid_fluid`], with the row checked by [`check_row`].
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn fluid_fluid_blocks<const DIFFUSION: bool>(
@@ -248,7 +388,7 @@ unsafe fn fluid_fluid_blocks<const DIFFUSION: bool>(
 ) -> (DVec3, f64, f64) {
     let splat = _mm256_set1_pd;
     let hi = &hot[i];
-    let (vix, viy, viz) = (splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z));
+    let vi = [splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z)];
     let (mi, pri, voli, rhoi, momi) = (
         splat(hi.mass),
         splat(hi.p_over_rho2),
@@ -258,85 +398,259 @@ unsafe fn fluid_fluid_blocks<const DIFFUSION: bool>(
     );
     let neg_mi = splat(-hi.mass);
     let mu_i = splat(c.two_mu * hi.volume);
-    let (coef, inv_h, power) = c.kernel;
-    let (one, two, third) = (splat(1.0), splat(2.0), splat(1.0 / 3.0));
-    let (coef, inv_h, support, eps_h2, diffusion) = (
-        splat(coef),
-        splat(inv_h),
-        splat(c.h),
-        splat(c.eps_h2),
-        splat(c.diffusion),
-    );
-    let hot_base = hot.as_ptr() as *const f64;
-    let acc = sums.acc as *mut f64;
+    let (two, third, diffusion) = (splat(2.0), splat(1.0 / 3.0), splat(c.diffusion));
+    let mut own = [_mm256_setzero_pd(); 5];
+    for b in (0..padded).step_by(LANES) {
+        // SAFETY (these calls): b + 4 ≤ padded, and the row was checked.
+        let js = unsafe { block_indices(near, b) };
+        let [vx, vy, vz, m, pr, vol, rho, mom] = unsafe { neighbour_lines(hot, &js) };
+        let t = unsafe { block_terms(c, near, b, vi, [vx, vy, vz]) };
+        // q = −r dW/dr / (r² + ε h²) ≥ 0.
+        let q = _mm256_mul_pd(negate(t.r_dw), t.inv_reg);
+        let pij = _mm256_add_pd(pri, pr);
+        let mt = _mm256_mul_pd(_mm256_mul_pd(q, t.r2), third);
+        let p = _mm256_mul_pd(_mm256_mul_pd(neg_mi, m), pij);
+        // M = 1 without the normalisation, so the scale is then exactly 1.
+        let scale = _mm256_div_pd(two, _mm256_add_pd(momi, mom));
+        let visc = negate(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(scale, mu_i), vol), q));
+        let f: [__m256d; 3] =
+            std::array::from_fn(|a| _mm256_fmadd_pd(t.grad[a], p, _mm256_mul_pd(t.vij[a], visc)));
+        for a in 0..3 {
+            own[a] = _mm256_add_pd(own[a], f[a]);
+        }
+        let (mut rate_i, mut rate_j) = (_mm256_mul_pd(m, t.v_dot_grad), _mm256_mul_pd(mi, t.v_dot_grad));
+        if DIFFUSION {
+            let psi = _mm256_mul_pd(_mm256_mul_pd(diffusion, _mm256_sub_pd(rho, rhoi)), q);
+            rate_i = _mm256_fmadd_pd(psi, vol, rate_i);
+            rate_j = _mm256_fnmadd_pd(psi, voli, rate_j);
+        } else {
+            let _ = (rho, rhoi, diffusion);
+        }
+        own[3] = _mm256_add_pd(own[3], rate_i);
+        own[4] = _mm256_fmadd_pd(vol, mt, own[4]);
+        let shares = [
+            negate(f[0]),
+            negate(f[1]),
+            negate(f[2]),
+            rate_j,
+            _mm256_mul_pd(voli, mt),
+        ];
+        // SAFETY: the row was checked.
+        unsafe { add_shares(sums, &js, shares) };
+    }
+    own_sums(&own)
+}
+
+/// The vectors `v` of the particles `js`, one register per component.
+///
+/// # Safety
+/// The CPU must have AVX2; every index of `js` must be below `v.len()`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn load_vectors(v: &[DVec3], js: &[usize; LANES]) -> [__m256d; 3] {
+    let base = v.as_ptr() as *const f64;
+    let three = _mm256_setr_epi64x(-1, -1, -1, 0);
+    // SAFETY: each load reads the three doubles of one vector (the fourth lane is masked off).
+    let rows = std::array::from_fn(|l| unsafe { _mm256_maskload_pd(base.add(3 * js[l]), three) });
+    let [x, y, z, _] = transpose(rows);
+    [x, y, z]
+}
+
+/// The fluid–wall sums of the row of particle `i` over the `padded` lanes of `near` (the
+/// scalar loop's fluid–wall terms, as `avx512::fluid_wall`), with the walls' velocities
+/// `viscous_velocity` in the viscous term and the fluid particle's own Morris normalisation
+/// `scale_i` = 1/M_i (1 without it): adds each pair's share to the wall particle through
+/// `sums` (force, density rate) and returns particle i's own (force N, density rate
+/// kg/(m³·s), viscous moment).
+///
+/// # Safety
+/// As [`fluid_fluid`]; `viscous_velocity` must have `hot.len()` entries.
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn fluid_wall(
+    c: &FluidConstants,
+    viscous_velocity: &[DVec3],
+    scale_i: f64,
+    hot: &[Hot],
+    i: usize,
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+) -> (DVec3, f64, f64) {
+    check_row(hot, i, near, padded, sums);
+    assert!(viscous_velocity.len() == hot.len());
+    let splat = _mm256_set1_pd;
+    let hi = &hot[i];
+    let vi = [splat(hi.velocity.x), splat(hi.velocity.y), splat(hi.velocity.z)];
+    let (mi, pri) = (splat(hi.mass), splat(hi.p_over_rho2));
+    let neg_mi = splat(-hi.mass);
+    let scale_mu_i = splat(scale_i * (c.two_mu * hi.volume));
+    let third = splat(1.0 / 3.0);
     let zero = _mm256_setzero_pd();
     let mut own = [zero; 5];
     for b in (0..padded).step_by(LANES) {
-        // SAFETY: b + 4 ≤ padded ≤ the length of each array; every j < hot.len() = sums.n
-        // (asserted by the caller); a Hot and an Acc are each one aligned line of 8 doubles.
-        unsafe {
-            let js: [usize; LANES] = std::array::from_fn(|l| *near.j.get_unchecked(b + l) as usize);
-            let line = |l: usize, half: usize| _mm256_load_pd(hot_base.add(8 * js[l] + 4 * half));
-            let [vx, vy, vz, m] = transpose([line(0, 0), line(1, 0), line(2, 0), line(3, 0)]);
-            let [pr, vol, rho, mom] = transpose([line(0, 1), line(1, 1), line(2, 1), line(3, 1)]);
-            let load = |v: &Vec<f64>| _mm256_loadu_pd(v.as_ptr().add(b));
-            let (dx, dy, dz, r2) = (load(&near.dx), load(&near.dy), load(&near.dz), load(&near.r2));
-            // dW/dr / r = coef (1 − r/h)^power within the support.
-            let r = _mm256_sqrt_pd(r2);
-            let s = _mm256_fnmadd_pd(r, inv_h, one);
-            let mut f = _mm256_mul_pd(_mm256_mul_pd(coef, s), s);
-            for _ in 2..power {
-                f = _mm256_mul_pd(f, s);
-            }
-            let f = _mm256_and_pd(f, _mm256_cmp_pd::<_CMP_LT_OQ>(r, support));
-            let (gx, gy, gz) = (_mm256_mul_pd(dx, f), _mm256_mul_pd(dy, f), _mm256_mul_pd(dz, f));
-            let (wx, wy, wz) = (
-                _mm256_sub_pd(vix, vx),
-                _mm256_sub_pd(viy, vy),
-                _mm256_sub_pd(viz, vz),
+        // SAFETY (these calls): b + 4 ≤ padded, and the row was checked.
+        let js = unsafe { block_indices(near, b) };
+        let [vx, vy, vz, m, pr, vol, _, _] = unsafe { neighbour_lines(hot, &js) };
+        let t = unsafe { block_terms(c, near, b, vi, [vx, vy, vz]) };
+        let vw = unsafe { load_vectors(viscous_velocity, &js) };
+        own[3] = _mm256_add_pd(own[3], _mm256_mul_pd(m, t.v_dot_grad));
+        let mt = _mm256_mul_pd(
+            _mm256_mul_pd(_mm256_mul_pd(negate(t.r_dw), t.r2), t.inv_reg),
+            third,
+        );
+        own[4] = _mm256_add_pd(own[4], _mm256_mul_pd(vol, mt));
+        let p = _mm256_mul_pd(_mm256_mul_pd(neg_mi, m), _mm256_add_pd(pri, pr));
+        let cv = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(scale_mu_i, vol), t.r_dw), t.inv_reg);
+        let f: [__m256d; 3] = std::array::from_fn(|a| {
+            _mm256_fmadd_pd(_mm256_sub_pd(vi[a], vw[a]), cv, _mm256_mul_pd(t.grad[a], p))
+        });
+        for a in 0..3 {
+            own[a] = _mm256_add_pd(own[a], f[a]);
+        }
+        let shares = [
+            negate(f[0]),
+            negate(f[1]),
+            negate(f[2]),
+            _mm256_mul_pd(mi, t.v_dot_grad),
+            zero,
+        ];
+        // SAFETY: the row was checked.
+        unsafe { add_shares(sums, &js, shares) };
+    }
+    own_sums(&own)
+}
+
+/// The fluid–solid sums of the boundary row of solid `s` over the `padded` lanes of `near`
+/// (its fluid neighbours within the support, from [`NearLanes::gather_avx2`] about s), the
+/// terms and signs of `avx512::solid_fluid`: adds each pair's share to the fluid particle
+/// through `sums` (force, density rate, viscous moment) and returns the solid's own.
+///
+/// # Safety
+/// As [`fluid_fluid`], with `sums` writing the fluid neighbours and `s`.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn solid_fluid(
+    c: &FluidConstants,
+    row: &SolidRow,
+    hot: &[Hot],
+    s: usize,
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+) -> SolidSums {
+    check_row(hot, s, near, padded, sums);
+    let splat = _mm256_set1_pd;
+    let hs = &hot[s];
+    let vs = [splat(hs.velocity.x), splat(hs.velocity.y), splat(hs.velocity.z)];
+    let (ms, prs, vols) = (splat(hs.mass), splat(hs.p_over_rho2), splat(hs.volume));
+    let neg_ms = splat(-hs.mass);
+    let (one, third, two_thirds) = (splat(1.0), splat(1.0 / 3.0), splat(2.0 / 3.0));
+    let two_mu = splat(c.two_mu);
+    let zero = _mm256_setzero_pd();
+    let (w, rad) = match row.spin {
+        Some((w, r)) => ([splat(w.x), splat(w.y), splat(w.z)], splat(r)),
+        None => ([zero; 3], zero),
+    };
+    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
+    // Force, density rate, torque and stiffness of the solid, per lane.
+    let mut own = [zero; 8];
+    for b in (0..padded).step_by(LANES) {
+        // Lanes of real pairs (the others are padding: the solid itself at zero distance).
+        let real = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
+            _mm256_set1_epi64x((near.count - b) as i64),
+            lane,
+        ));
+        // SAFETY (these calls): b + 4 ≤ padded, and the row was checked.
+        let js = unsafe { block_indices(near, b) };
+        let [vx, vy, vz, mf, prf, volf, _, momf] = unsafe { neighbour_lines(hot, &js) };
+        // t: d = x_s − x_f, ∇ = d dW/dr / r and v_sf = v_s − v_f, all of the scalar loop's
+        // reversed; v_sf · ∇ the scalar loop's.
+        let t = unsafe { block_terms(c, near, b, vs, [vx, vy, vz]) };
+        let ([dx, dy, dz], r) = (t.d, t.r);
+        let mt = _mm256_mul_pd(
+            _mm256_mul_pd(_mm256_mul_pd(negate(t.r_dw), t.r2), t.inv_reg),
+            third,
+        );
+        // The fluid's own normalisation 1/M_f (M = 1 without it).
+        let scale_mu_f = _mm256_mul_pd(_mm256_div_pd(one, momf), _mm256_mul_pd(two_mu, volf));
+        let p = _mm256_mul_pd(_mm256_mul_pd(neg_ms, mf), _mm256_add_pd(prf, prs));
+        let cv = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(scale_mu_f, vols), t.r_dw), t.inv_reg);
+        // g = −f_fs: ∇_s p + (v_sf − ω_s × (x_s − x_f)) c, not fused (the torque below is a
+        // difference of nearly parallel products).
+        let mut u = t.vij;
+        if row.spin.is_some() {
+            u[0] = _mm256_sub_pd(
+                u[0],
+                _mm256_sub_pd(_mm256_mul_pd(w[1], dz), _mm256_mul_pd(dy, w[2])),
             );
-            let v_dot_grad = _mm256_fmadd_pd(wx, gx, _mm256_fmadd_pd(wy, gy, _mm256_mul_pd(wz, gz)));
-            let r_dw = _mm256_mul_pd(f, r2);
-            let inv_reg = _mm256_div_pd(one, _mm256_add_pd(r2, eps_h2));
-            // q = −r dW/dr / (r² + ε h²) ≥ 0.
-            let q = _mm256_mul_pd(negate(r_dw), inv_reg);
-            let pij = _mm256_add_pd(pri, pr);
-            let mt = _mm256_mul_pd(_mm256_mul_pd(q, r2), third);
-            let p = _mm256_mul_pd(_mm256_mul_pd(neg_mi, m), pij);
-            // M = 1 without the normalisation, so the scale is then exactly 1.
-            let scale = _mm256_div_pd(two, _mm256_add_pd(momi, mom));
-            let visc = negate(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(scale, mu_i), vol), q));
-            let fx = _mm256_fmadd_pd(gx, p, _mm256_mul_pd(wx, visc));
-            let fy = _mm256_fmadd_pd(gy, p, _mm256_mul_pd(wy, visc));
-            let fz = _mm256_fmadd_pd(gz, p, _mm256_mul_pd(wz, visc));
-            own[0] = _mm256_add_pd(own[0], fx);
-            own[1] = _mm256_add_pd(own[1], fy);
-            own[2] = _mm256_add_pd(own[2], fz);
-            let (mut rate_i, mut rate_j) = (_mm256_mul_pd(m, v_dot_grad), _mm256_mul_pd(mi, v_dot_grad));
-            if DIFFUSION {
-                let psi = _mm256_mul_pd(_mm256_mul_pd(diffusion, _mm256_sub_pd(rho, rhoi)), q);
-                rate_i = _mm256_fmadd_pd(psi, vol, rate_i);
-                rate_j = _mm256_fnmadd_pd(psi, voli, rate_j);
-            } else {
-                let _ = (rho, rhoi, diffusion);
+            u[1] = _mm256_sub_pd(
+                u[1],
+                _mm256_sub_pd(_mm256_mul_pd(w[2], dx), _mm256_mul_pd(dz, w[0])),
+            );
+            u[2] = _mm256_sub_pd(
+                u[2],
+                _mm256_sub_pd(_mm256_mul_pd(w[0], dy), _mm256_mul_pd(dx, w[1])),
+            );
+        }
+        let mut g: [__m256d; 3] =
+            std::array::from_fn(|a| _mm256_add_pd(_mm256_mul_pd(t.grad[a], p), _mm256_mul_pd(u[a], cv)));
+        if row.spin.is_some() {
+            // The torque of the pair force on the surface, (x_f − x_s) R/r × (−f_fs)
+            // = −((d R/r) × g), and the isotropic part of −∂T/∂ω, (2/3)|c| R r; the
+            // padding's lanes (r = 0) masked off.
+            let ratio = _mm256_div_pd(rad, r);
+            let (ax, ay, az) = (
+                _mm256_mul_pd(dx, ratio),
+                _mm256_mul_pd(dy, ratio),
+                _mm256_mul_pd(dz, ratio),
+            );
+            let torque = [
+                _mm256_sub_pd(_mm256_mul_pd(ay, g[2]), _mm256_mul_pd(g[1], az)),
+                _mm256_sub_pd(_mm256_mul_pd(az, g[0]), _mm256_mul_pd(g[2], ax)),
+                _mm256_sub_pd(_mm256_mul_pd(ax, g[1]), _mm256_mul_pd(g[0], ay)),
+            ];
+            for a in 0..3 {
+                own[4 + a] = _mm256_sub_pd(own[4 + a], _mm256_and_pd(real, torque[a]));
             }
-            own[3] = _mm256_add_pd(own[3], rate_i);
-            own[4] = _mm256_fmadd_pd(vol, mt, own[4]);
-            // The shares: (−f, rate) onto the first half of each neighbour's Acc line, one
-            // neighbour after the other (the padding's lanes, all on particle i, add zero).
-            let shares = transpose([negate(fx), negate(fy), negate(fz), rate_j]);
-            let mut moment_j = [0.0; LANES];
-            _mm256_storeu_pd(moment_j.as_mut_ptr(), _mm256_mul_pd(voli, mt));
-            for l in 0..LANES {
-                let line = acc.add(8 * js[l]);
-                _mm256_store_pd(line, _mm256_add_pd(_mm256_load_pd(line), shares[l]));
-                *line.add(4) += moment_j[l];
+            let abs_cv = _mm256_andnot_pd(_mm256_set1_pd(-0.0), cv);
+            let stiffness = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(abs_cv, rad), r), two_thirds);
+            own[7] = _mm256_add_pd(own[7], _mm256_and_pd(real, stiffness));
+        }
+        if let Some(rep) = row.repulsion {
+            // Central, added after the torque: k (r0 − r)/r (x_f − x_s) for 0 < r < r0,
+            // minus in g.
+            let on = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_LT_OQ>(t.r2, splat(rep.range * rep.range)),
+                _mm256_cmp_pd::<_CMP_GT_OQ>(t.r2, zero),
+            );
+            let k = _mm256_div_pd(
+                _mm256_mul_pd(splat(rep.stiffness), _mm256_sub_pd(splat(rep.range), r)),
+                r,
+            );
+            let k = _mm256_and_pd(on, k);
+            for (a, d) in [dx, dy, dz].into_iter().enumerate() {
+                g[a] = _mm256_add_pd(g[a], _mm256_mul_pd(d, k));
             }
         }
+        for a in 0..3 {
+            own[a] = _mm256_add_pd(own[a], g[a]);
+        }
+        own[3] = _mm256_add_pd(own[3], _mm256_mul_pd(mf, t.v_dot_grad));
+        // The fluid's shares: f_fs = −g, m_s v·∇W, (m_s/ρ_s) of its viscous moment.
+        let shares = [
+            negate(g[0]),
+            negate(g[1]),
+            negate(g[2]),
+            _mm256_mul_pd(ms, t.v_dot_grad),
+            _mm256_mul_pd(vols, mt),
+        ];
+        // SAFETY: the row was checked.
+        unsafe { add_shares(sums, &js, shares) };
     }
-    (
-        DVec3::new(lane_sum(own[0]), lane_sum(own[1]), lane_sum(own[2])),
-        lane_sum(own[3]),
-        lane_sum(own[4]),
-    )
+    SolidSums {
+        force: DVec3::new(lane_sum(own[0]), lane_sum(own[1]), lane_sum(own[2])),
+        density_rate: lane_sum(own[3]),
+        torque: DVec3::new(lane_sum(own[4]), lane_sum(own[5]), lane_sum(own[6])),
+        stiffness: lane_sum(own[7]),
+    }
 }
