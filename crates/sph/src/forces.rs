@@ -613,7 +613,14 @@ enum Unit {
 fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> Unit {
     if params.beta != 0.0 || kernel.derivative_over_r_polynomial().is_none() {
         Unit::Scalar
-    } else if floc_core::simd::avx512_enabled() {
+    } else {
+        cpu_unit()
+    }
+}
+
+/// The widest vector unit of this CPU that [`floc_core::simd`] enables.
+fn cpu_unit() -> Unit {
+    if floc_core::simd::avx512_enabled() {
         Unit::Avx512
     } else if floc_core::simd::avx2_enabled() {
         Unit::Avx2
@@ -986,8 +993,8 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPai
 /// gather per boundary particle: rows are independent, large systems run them on the rayon
 /// pool, and the result does not depend on the thread count.
 ///
-/// With `vector` (and a kernel of polynomial form) the neighbours are found and summed in
-/// AVX-512 lanes by `lanes_sum(form, lanes, padded)`, the same sums to round-off.
+/// In a vector unit (and with a kernel of polynomial form) the neighbours are found and
+/// summed in its lanes by `lanes_sum(form, lanes, padded)`, the same sums to round-off.
 #[allow(clippy::too_many_arguments)]
 fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = T>>(
     kernel: &K,
@@ -997,11 +1004,11 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
     keep: impl Fn(ParticleKind) -> bool + Sync,
     zero: T,
     term: impl Fn(usize, f64) -> T + Sync,
-    (vector, lanes_sum): (bool, impl Fn((f64, f64, f64, u32), &Lanes, usize) -> T + Sync),
+    (unit, lanes_sum): (Unit, impl Fn((f64, f64, f64, u32), &Lanes, usize) -> T + Sync),
 ) -> Vec<(usize, T)> {
     use rayon::prelude::*;
     let h2 = kernel.support().powi(2);
-    let form = kernel.value_polynomial().filter(|_| vector);
+    let form = kernel.value_polynomial().filter(|_| unit != Unit::Scalar);
     let _ = &lanes_sum;
     let row = |(near, lanes): &mut (Vec<Near>, Lanes), r: usize| -> Option<(usize, T)> {
         let b = pairs.boundary_particle[r] as usize;
@@ -1012,8 +1019,14 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
         #[cfg(target_arch = "x86_64")]
         if let Some(form) = form {
             // The same neighbours as `gather_near`, found and summed in lanes.
-            // SAFETY: the caller's `vector` says the CPU has AVX-512F and POPCNT.
-            let padded = unsafe { lanes.gather(input.sim_box, h2, x, b, js) };
+            // SAFETY: the caller's unit says the CPU has its features.
+            let padded = unsafe {
+                if unit == Unit::Avx512 {
+                    lanes.gather(input.sim_box, h2, x, b, js)
+                } else {
+                    lanes.gather_avx2(input.sim_box, h2, x, b, js)
+                }
+            };
             return Some((b, lanes_sum(form, lanes, padded)));
         }
         let _ = (form, &lanes);
@@ -1070,15 +1083,20 @@ fn density_sums<K: Kernel>(
     pairs: &SphPairs,
     walls: bool,
     rows: std::ops::Range<usize>,
-    vector: bool,
+    unit: Unit,
 ) -> Vec<(usize, glam::DVec2)> {
     let (m, rho) = (input.mass, input.density);
     let set = |k| density_extrapolated(k, walls);
     let lanes_sum = |form, lanes: &Lanes, padded| {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: only called with `vector`, which says the CPU has AVX-512F; the gather
-        // checked every neighbour against the particle count.
-        return unsafe { avx512::shepard_density(form, m, rho, lanes, padded) };
+        // SAFETY: only called in a vector unit, which says the CPU has its features.
+        return unsafe {
+            if unit == Unit::Avx512 {
+                avx512::shepard_density(form, m, rho, lanes, padded)
+            } else {
+                avx2::shepard_density(form, m, rho, lanes, padded)
+            }
+        };
         #[cfg(not(target_arch = "x86_64"))]
         unreachable!("no lanes on this architecture: {form:?} {lanes:?} {padded}")
     };
@@ -1090,7 +1108,7 @@ fn density_sums<K: Kernel>(
         set,
         glam::DVec2::ZERO,
         |f, w| glam::DVec2::new(m[f] * w, m[f] / rho[f] * w),
-        (vector, lanes_sum),
+        (unit, lanes_sum),
     )
 }
 
@@ -1100,14 +1118,20 @@ fn wall_velocity_sums<K: Kernel>(
     input: &SphInput,
     pairs: &SphPairs,
     rows: std::ops::Range<usize>,
-    vector: bool,
+    unit: Unit,
 ) -> Vec<(usize, glam::DVec4)> {
     let v = input.velocity;
     let is_wall = |k| k == ParticleKind::Wall;
     let lanes_sum = |form, lanes: &Lanes, padded| {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as in `density_sums`.
-        return unsafe { avx512::shepard_velocity(form, v, lanes, padded) };
+        return unsafe {
+            if unit == Unit::Avx512 {
+                avx512::shepard_velocity(form, v, lanes, padded)
+            } else {
+                avx2::shepard_velocity(form, v, lanes, padded)
+            }
+        };
         #[cfg(not(target_arch = "x86_64"))]
         unreachable!("no lanes on this architecture: {form:?} {lanes:?} {padded}")
     };
@@ -1119,7 +1143,7 @@ fn wall_velocity_sums<K: Kernel>(
         is_wall,
         glam::DVec4::ZERO,
         |f, w| (v[f] * w).extend(w),
-        (vector, lanes_sum),
+        (unit, lanes_sum),
     )
 }
 
@@ -1138,18 +1162,17 @@ pub fn extrapolate_boundary<K: Kernel>(
     density: Option<(f64, bool, &mut [f64])>,
     wall_velocity: Option<&mut Vec<DVec3>>,
 ) {
-    let vector = floc_core::simd::avx512_enabled();
-    extrapolate_boundary_lanes(kernel, input, pairs, density, wall_velocity, vector);
+    extrapolate_boundary_lanes(kernel, input, pairs, density, wall_velocity, cpu_unit());
 }
 
-/// [`extrapolate_boundary`], in AVX-512 lanes if `vector` (the caller found the CPU able).
+/// [`extrapolate_boundary`], in the lanes of `unit` (which the CPU must have).
 fn extrapolate_boundary_lanes<K: Kernel>(
     kernel: &K,
     input: &SphInput,
     pairs: &SphPairs,
     density: Option<(f64, bool, &mut [f64])>,
     wall_velocity: Option<&mut Vec<DVec3>>,
-    vector: bool,
+    unit: Unit,
 ) {
     let rows = pairs.boundary_rows();
     let walls = density.as_ref().is_some_and(|d| d.1);
@@ -1181,19 +1204,19 @@ fn extrapolate_boundary_lanes<K: Kernel>(
         }
         let mut rest = Vec::new();
         rayon::join(
-            || rho_sums = density_sums(kernel, input, pairs, walls, 0..split, vector),
+            || rho_sums = density_sums(kernel, input, pairs, walls, 0..split, unit),
             || {
-                rest = density_sums(kernel, input, pairs, walls, split..rows, vector);
-                v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, vector);
+                rest = density_sums(kernel, input, pairs, walls, split..rows, unit);
+                v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
             },
         );
         rho_sums.append(&mut rest);
     } else {
         if with_density {
-            rho_sums = density_sums(kernel, input, pairs, walls, 0..rows, vector);
+            rho_sums = density_sums(kernel, input, pairs, walls, 0..rows, unit);
         }
         if with_velocity {
-            v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, vector);
+            v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
         }
     }
     if let Some((rest_density, walls, density)) = density {
@@ -1482,9 +1505,11 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn extrapolations_in_lanes_equal_the_scalar_fold_to_round_off() {
-        if !(std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("popcnt"))
-        {
-            eprintln!("no AVX-512F on this CPU: the lanes are not used here, nothing to compare");
+        let units = units_of_this_cpu();
+        if units.is_empty() {
+            eprintln!(
+                "neither AVX-512F nor AVX2 on this CPU: the lanes are not used here, nothing to compare"
+            );
             return;
         }
         let (b, mut kind, x, v, rho) = lattice();
@@ -1498,12 +1523,7 @@ mod tests {
             .map(|i| 1000.0 * (1.0 + 0.01 * (i % 7) as f64))
             .collect();
         let input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
-        fn both<K: Kernel>(
-            k: &K,
-            input: &SphInput,
-            pairs: &SphPairs,
-            vector: bool,
-        ) -> (Vec<f64>, Vec<DVec3>) {
+        fn both<K: Kernel>(k: &K, input: &SphInput, pairs: &SphPairs, unit: Unit) -> (Vec<f64>, Vec<DVec3>) {
             let (mut rho, mut vv) = (input.density.to_vec(), Vec::new());
             extrapolate_boundary_lanes(
                 k,
@@ -1511,7 +1531,7 @@ mod tests {
                 pairs,
                 Some((1000.0, true, &mut rho[..])),
                 Some(&mut vv),
-                vector,
+                unit,
             );
             (rho, vv)
         }
@@ -1536,16 +1556,31 @@ mod tests {
             // The lanes really ran (otherwise this test shows nothing).
             assert!(differ > 0);
         };
-        let lucy = Lucy::new(2.3);
-        check(
-            both(&lucy, &input, &pairs, false),
-            both(&lucy, &input, &pairs, true),
-        );
-        let wendland = crate::kernel::WendlandC2::new(2.3);
-        check(
-            both(&wendland, &input, &pairs, false),
-            both(&wendland, &input, &pairs, true),
-        );
+        let (lucy, wendland) = (Lucy::new(2.3), crate::kernel::WendlandC2::new(2.3));
+        for unit in units {
+            check(
+                both(&lucy, &input, &pairs, Unit::Scalar),
+                both(&lucy, &input, &pairs, unit),
+            );
+            check(
+                both(&wendland, &input, &pairs, Unit::Scalar),
+                both(&wendland, &input, &pairs, unit),
+            );
+        }
+    }
+
+    /// The vector units this CPU has (whatever `FLOC_SIMD` says).
+    #[cfg(target_arch = "x86_64")]
+    fn units_of_this_cpu() -> Vec<Unit> {
+        use std::arch::is_x86_feature_detected as has;
+        let mut units = Vec::new();
+        if has!("avx512f") && has!("popcnt") {
+            units.push(Unit::Avx512);
+        }
+        if has!("avx2") && has!("fma") && has!("popcnt") {
+            units.push(Unit::Avx2);
+        }
+        units
     }
 
     /// The chunked vector path of a large cell (AVX-512 or AVX2, whichever this CPU runs;
@@ -1718,14 +1753,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_lanes_equal_the_scalar_loop_to_round_off() {
-        use std::arch::is_x86_feature_detected as has;
-        let mut units = Vec::new();
-        if has!("avx512f") && has!("popcnt") {
-            units.push(Unit::Avx512);
-        }
-        if has!("avx2") && has!("fma") && has!("popcnt") {
-            units.push(Unit::Avx2);
-        }
+        let units = units_of_this_cpu();
         if units.is_empty() {
             eprintln!(
                 "neither AVX-512F nor AVX2 on this CPU: no vector loop is used here, nothing to compare"

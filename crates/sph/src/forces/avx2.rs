@@ -75,23 +75,34 @@ fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
     ]
 }
 
-/// The positions of the four particles `js`, one register per axis.
+/// The positions of the four particles `js`, one register per axis: padded ones by aligned
+/// loads, packed ones by loads of three lanes.
 ///
 /// # Safety
-/// The CPU must have AVX2; `base` must be the [`Positions::base`] of padded positions of more
-/// particles than every index of `js`.
+/// The CPU must have AVX2; `base` must be the [`Positions::base`] of more particles than
+/// every index of `js`.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn load_positions(base: *const f64, js: &[u32; LANES]) -> (__m256d, __m256d, __m256d) {
-    // SAFETY: each load reads one padded position, 32 bytes at a 32-byte boundary.
-    let rows = std::array::from_fn(|l| unsafe { _mm256_load_pd(base.add(4 * js[l] as usize)) });
+unsafe fn load_positions<P: Positions + ?Sized>(
+    base: *const f64,
+    js: &[u32; LANES],
+) -> (__m256d, __m256d, __m256d) {
+    let three = _mm256_setr_epi64x(-1, -1, -1, 0);
+    // SAFETY: each load reads one position: padded, 32 bytes at a 32-byte boundary; packed,
+    // its three doubles (the fourth lane is masked off and reads nothing).
+    let rows = std::array::from_fn(|l| unsafe {
+        if P::PADDED {
+            _mm256_load_pd(base.add(4 * js[l] as usize))
+        } else {
+            _mm256_maskload_pd(base.add(3 * js[l] as usize), three)
+        }
+    });
     let [x, y, z, _] = transpose(rows);
     (x, y, z)
 }
 
 impl NearLanes {
-    /// [`NearLanes::gather`] in AVX2 lanes, padded to whole blocks of four; positions padded
-    /// to 32 bytes only.
+    /// [`NearLanes::gather`] in AVX2 lanes, padded to whole blocks of four.
     ///
     /// # Safety
     /// The CPU must have AVX2 and POPCNT.
@@ -104,7 +115,6 @@ impl NearLanes {
         i: usize,
         js: &[u32],
     ) -> usize {
-        assert!(P::PADDED, "the AVX2 gather reads padded positions");
         let n = x.count();
         assert!(i < n && n < i32::MAX as usize / 4);
         assert!(js.iter().all(|&j| (j as usize) < n));
@@ -145,7 +155,7 @@ impl NearLanes {
                 None => std::array::from_fn(|l| js.get(c + l).copied().unwrap_or(i as u32)),
             };
             // SAFETY: every index of the block is below x.count() (asserted).
-            let (gx, gy, gz) = unsafe { load_positions(base, &block) };
+            let (gx, gy, gz) = unsafe { load_positions::<P>(base, &block) };
             let dx = fold(_mm256_sub_pd(xix, gx), folds[0]);
             // Walls make y non-periodic in every wall scene: skip its no-op fold.
             let dy = _mm256_sub_pd(xiy, gy);
@@ -551,15 +561,11 @@ pub(super) unsafe fn solid_fluid(
         Some((w, r)) => ([splat(w.x), splat(w.y), splat(w.z)], splat(r)),
         None => ([zero; 3], zero),
     };
-    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
     // Force, density rate, torque and stiffness of the solid, per lane.
     let mut own = [zero; 8];
     for b in (0..padded).step_by(LANES) {
         // Lanes of real pairs (the others are padding: the solid itself at zero distance).
-        let real = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
-            _mm256_set1_epi64x((near.count - b) as i64),
-            lane,
-        ));
+        let real = real_lanes(near, b);
         // SAFETY (these calls): b + 4 ≤ padded, and the row was checked.
         let js = unsafe { block_indices(near, b) };
         let [vx, vy, vz, mf, prf, volf, _, momf] = unsafe { neighbour_lines(hot, &js) };
@@ -653,4 +659,104 @@ pub(super) unsafe fn solid_fluid(
         torque: DVec3::new(lane_sum(own[4]), lane_sum(own[5]), lane_sum(own[6])),
         stiffness: lane_sum(own[7]),
     }
+}
+
+/// The mask of the lanes of block `b` of `near` that hold neighbours (not padding).
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn real_lanes(near: &NearLanes, b: usize) -> __m256d {
+    let left = near.count.saturating_sub(b) as i64;
+    _mm256_castsi256_pd(_mm256_cmpgt_epi64(
+        _mm256_set1_epi64x(left),
+        _mm256_setr_epi64x(0, 1, 2, 3),
+    ))
+}
+
+/// W(r) of the padded lanes of `near` at block `b` for a kernel w0 (1 + c q)(1 − q)^k
+/// (`form` = (w0, 1/h, c, k), see `Kernel::value_polynomial`), zero in the padding's lanes.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA; `b + 4` must not exceed the length of `near.r2`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn kernel_values(form: (f64, f64, f64, u32), near: &NearLanes, b: usize) -> __m256d {
+    let splat = _mm256_set1_pd;
+    let (w0, inv_h, c, k) = form;
+    // SAFETY: the caller's contract.
+    let r2 = unsafe { _mm256_loadu_pd(near.r2.as_ptr().add(b)) };
+    let q = _mm256_mul_pd(_mm256_sqrt_pd(r2), splat(inv_h));
+    let s = _mm256_sub_pd(splat(1.0), q);
+    let mut w = _mm256_mul_pd(splat(w0), _mm256_fmadd_pd(splat(c), q, splat(1.0)));
+    for _ in 0..k {
+        w = _mm256_mul_pd(w, s);
+    }
+    _mm256_and_pd(real_lanes(near, b), w)
+}
+
+/// The Shepard sums (Σ_f m_f W_bf, Σ_f (m_f/ρ_f) W_bf) over the neighbours within the support
+/// in the `padded` lanes of `near` (from [`NearLanes::gather_avx2`]), in lanes (the scalar
+/// fold's sums to round-off).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn shepard_density(
+    form: (f64, f64, f64, u32),
+    mass: &[f64],
+    density: &[f64],
+    near: &NearLanes,
+    padded: usize,
+) -> glam::DVec2 {
+    let n = mass.len();
+    assert!(density.len() == n && padded <= near.r2.len() && padded.is_multiple_of(LANES));
+    assert!(near.j[..padded].iter().all(|&j| (j as usize) < n));
+    let (mut sm, mut sv) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    for b in (0..padded).step_by(LANES) {
+        // SAFETY: b + 4 ≤ padded ≤ the arrays' length; every index is below n (asserted).
+        let (w, m, rho) = unsafe {
+            let idx = _mm_loadu_si128(near.j.as_ptr().add(b) as *const __m128i);
+            (
+                kernel_values(form, near, b),
+                _mm256_i32gather_pd::<8>(mass.as_ptr(), idx),
+                _mm256_i32gather_pd::<8>(density.as_ptr(), idx),
+            )
+        };
+        let mw = _mm256_mul_pd(m, w);
+        sm = _mm256_add_pd(sm, mw);
+        sv = _mm256_add_pd(sv, _mm256_div_pd(mw, rho));
+    }
+    glam::DVec2::new(lane_sum(sm), lane_sum(sv))
+}
+
+/// The sums (Σ_f v_f W_wf, Σ_f W_wf) of the wall-velocity extrapolation over the neighbours
+/// within the support in the `padded` lanes of `near` (from [`NearLanes::gather_avx2`]), in
+/// lanes (the scalar fold's sums to round-off).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn shepard_velocity(
+    form: (f64, f64, f64, u32),
+    velocity: &[DVec3],
+    near: &NearLanes,
+    padded: usize,
+) -> glam::DVec4 {
+    assert!(padded <= near.r2.len() && padded.is_multiple_of(LANES));
+    assert!(near.j[..padded].iter().all(|&j| (j as usize) < velocity.len()));
+    let mut sums = [_mm256_setzero_pd(); 4];
+    for b in (0..padded).step_by(LANES) {
+        // SAFETY: b + 4 ≤ padded ≤ the arrays' length; every index is below velocity.len()
+        // (asserted).
+        let (w, v) = unsafe {
+            (
+                kernel_values(form, near, b),
+                load_vectors(velocity, &block_indices(near, b)),
+            )
+        };
+        for (s, v) in sums.iter_mut().zip(v) {
+            *s = _mm256_fmadd_pd(v, w, *s);
+        }
+        sums[3] = _mm256_add_pd(sums[3], w);
+    }
+    glam::DVec4::from_array(sums.map(|s| lane_sum(s)))
 }
