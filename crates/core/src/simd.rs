@@ -52,3 +52,50 @@ pub fn avx2_enabled() -> bool {
         }
     })
 }
+
+/// For each 4-bit mask of lanes, the `_mm256_permutevar8x32` indices that move the 32-bit
+/// pieces of the kept lanes (`width` pieces a lane) to the front, in lane order: AVX2 has no
+/// compress instruction, so its lanes are compressed by a permutation looked up from their
+/// mask.
+const fn compress_table(width: usize) -> [[i32; 8]; 16] {
+    let mut table = [[0i32; 8]; 16];
+    let mut mask = 0;
+    while mask < 16 {
+        let (mut kept, mut lane) = (0, 0);
+        while lane < 4 {
+            if mask & (1 << lane) != 0 {
+                let mut w = 0;
+                while w < width {
+                    table[mask][kept * width + w] = (lane * width + w) as i32;
+                    w += 1;
+                }
+                kept += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+}
+
+/// [`compress_table`] of four doubles (two 32-bit pieces a lane).
+pub static COMPRESS_4_F64: [[i32; 8]; 16] = compress_table(2);
+
+/// [`compress_table`] of four 32-bit integers.
+pub static COMPRESS_4_U32: [[i32; 8]; 16] = compress_table(1);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compress_tables_move_the_kept_lanes_to_the_front_in_order() {
+        for mask in 0..16usize {
+            let kept: Vec<i32> = (0..4).filter(|l| mask & (1 << l) != 0).collect();
+            for (k, &l) in kept.iter().enumerate() {
+                assert_eq!(COMPRESS_4_U32[mask][k], l);
+                assert_eq!(COMPRESS_4_F64[mask][2 * k..2 * k + 2], [2 * l, 2 * l + 1]);
+            }
+        }
+    }
+}

@@ -6,6 +6,8 @@ use thiserror::Error;
 use crate::cell_list::CellList;
 
 #[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
 mod avx512;
 #[cfg(target_arch = "x86_64")]
 use avx512::SortedLanes;
@@ -82,6 +84,27 @@ struct ScanInput<'a, C> {
     cutoff: &'a C,
 }
 
+/// The unit a build tests its candidates in (a `u8` as the const parameter of [`scan_slab`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ScanUnit {
+    Scalar,
+    Avx2,
+    Avx512,
+}
+
+impl ScanUnit {
+    /// The widest unit of this CPU that [`floc_core::simd`] enables.
+    fn of_this_cpu() -> Self {
+        if floc_core::simd::avx512_enabled() {
+            ScanUnit::Avx512
+        } else if floc_core::simd::avx2_enabled() {
+            ScanUnit::Avx2
+        } else {
+            ScanUnit::Scalar
+        }
+    }
+}
+
 /// [`scan_slab`] with its candidate test in AVX-512 lanes.
 ///
 /// # Safety
@@ -92,14 +115,28 @@ unsafe fn scan_slab_avx512<C: Fn(usize, usize) -> f64 + Sync>(
     input: &ScanInput<C>,
     rows: std::ops::Range<usize>,
 ) -> Slab {
-    scan_slab::<C, true>(input, rows)
+    scan_slab::<C, { ScanUnit::Avx512 as u8 }>(input, rows)
+}
+
+/// [`scan_slab`] with its candidate test in AVX2 lanes.
+///
+/// # Safety
+/// The CPU must have AVX2 and POPCNT.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,popcnt")]
+unsafe fn scan_slab_avx2<C: Fn(usize, usize) -> f64 + Sync>(
+    input: &ScanInput<C>,
+    rows: std::ops::Range<usize>,
+) -> Slab {
+    scan_slab::<C, { ScanUnit::Avx2 as u8 }>(input, rows)
 }
 
 /// Scans the x-rows of cells `rows` (x-row `cy + dims[1] cz` holds the cells with those y
-/// and z indices; see [`PairList::build`]); with `VECTOR` (set only by
-/// [`scan_slab_avx512`]) the candidates are first tested against the reach in lanes.
+/// and z indices; see [`PairList::build`]); in a vector unit `UNIT` (set only by
+/// [`scan_slab_avx512`] and [`scan_slab_avx2`]) the candidates are first tested against the
+/// reach in its lanes.
 #[inline(always)]
-fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const VECTOR: bool>(
+fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
     input: &ScanInput<C>,
     rows: std::ops::Range<usize>,
 ) -> Slab {
@@ -175,24 +212,39 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const VECTOR: bool>(
                     };
                     let e2 = cells.cell_start[c2 + 1] as usize;
                     #[cfg(target_arch = "x86_64")]
-                    if VECTOR {
+                    if UNIT != ScanUnit::Scalar as u8 {
                         if within.len() < e2 - s2 + 16 {
                             within.resize(e2 - s2 + 16, 0);
                         }
-                        // SAFETY: VECTOR is only set by `scan_slab_avx512`, whose caller
-                        // found AVX-512F.
+                        let r2 = reach * reach;
+                        // SAFETY: the vector units are only set by `scan_slab_avx512` and
+                        // `scan_slab_avx2`, whose callers found the CPU able.
                         let found = unsafe {
-                            avx512::within_reach(
-                                lanes,
-                                s2..e2,
-                                shift,
-                                xi,
-                                sim_box,
-                                narrow,
-                                reach * reach,
-                                &mut within,
-                                0,
-                            )
+                            if UNIT == ScanUnit::Avx512 as u8 {
+                                avx512::within_reach(
+                                    lanes,
+                                    s2..e2,
+                                    shift,
+                                    xi,
+                                    sim_box,
+                                    narrow,
+                                    r2,
+                                    &mut within,
+                                    0,
+                                )
+                            } else {
+                                avx2::within_reach(
+                                    lanes,
+                                    s2..e2,
+                                    shift,
+                                    xi,
+                                    sim_box,
+                                    narrow,
+                                    r2,
+                                    &mut within,
+                                    0,
+                                )
+                            }
                         };
                         // Each pair's own cutoff, on the candidates within the reach only.
                         for &k2 in &within[..found] {
@@ -354,24 +406,18 @@ impl PairList {
         max_cutoff: f64,
         cutoff: impl Fn(usize, usize) -> f64 + Sync,
     ) -> Result<(), NeighbourError> {
-        self.build_scanning(
-            sim_box,
-            positions,
-            max_cutoff,
-            cutoff,
-            floc_core::simd::avx512_enabled(),
-        )
+        self.build_scanning(sim_box, positions, max_cutoff, cutoff, ScanUnit::of_this_cpu())
     }
 
-    /// [`build`](Self::build), the candidates tested in AVX-512 lanes if `vector` (which the
-    /// CPU must then have).
+    /// [`build`](Self::build), the candidates tested in the lanes of `unit` (which the CPU
+    /// must then have).
     fn build_scanning(
         &mut self,
         sim_box: &SimBox,
         positions: &[DVec3],
         max_cutoff: f64,
         cutoff: impl Fn(usize, usize) -> f64 + Sync,
-        vector: bool,
+        unit: ScanUnit,
     ) -> Result<(), NeighbourError> {
         let skin = self.skin;
         if !(max_cutoff.is_finite() && max_cutoff >= 0.0 && skin.is_finite() && skin >= 0.0) {
@@ -409,7 +455,7 @@ impl PairList {
         self.sorted_positions
             .extend(self.cells.sorted.iter().map(|&i| positions[i as usize]));
         #[cfg(target_arch = "x86_64")]
-        if vector {
+        if unit != ScanUnit::Scalar {
             self.sorted_lanes.fill(&self.sorted_positions);
         }
         let cutoff = &cutoff;
@@ -447,13 +493,15 @@ impl PairList {
         };
         let scan = |k: usize| {
             let rows = (k * x_rows / slabs)..((k + 1) * x_rows / slabs);
-            #[cfg(target_arch = "x86_64")]
-            if vector {
-                // SAFETY: `vector_scan` found AVX-512F.
-                return unsafe { scan_slab_avx512(&input, rows) };
+            match unit {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `ScanUnit::of_this_cpu` found AVX-512F.
+                ScanUnit::Avx512 => unsafe { scan_slab_avx512(&input, rows) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `ScanUnit::of_this_cpu` found AVX2 and POPCNT.
+                ScanUnit::Avx2 => unsafe { scan_slab_avx2(&input, rows) },
+                _ => scan_slab::<_, { ScanUnit::Scalar as u8 }>(&input, rows),
             }
-            let _ = vector;
-            scan_slab::<_, false>(&input, rows)
         };
         let parts: Vec<Slab> = if slabs == 1 {
             vec![scan(0)]
@@ -662,14 +710,24 @@ mod tests {
         }
     }
 
-    /// The AVX-512 candidate test lists the very same pairs in the same order as the scalar
+    /// The AVX-512 and AVX2 candidate tests (those this CPU has) list the very same pairs in the same order as the scalar
     /// scan: random points with per-pair cutoffs (some zero), in a box periodic along x and z,
     /// once with ≥ 3 cells per axis and once narrow (2 cells along z: minimum image per pair).
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_vector_scan_lists_what_the_scalar_scan_lists() {
-        if !std::arch::is_x86_feature_detected!("avx512f") {
-            eprintln!("no AVX-512F on this CPU: the vector scan is not used here, nothing to compare");
+        use std::arch::is_x86_feature_detected as has;
+        let mut units = Vec::new();
+        if has!("avx512f") {
+            units.push(ScanUnit::Avx512);
+        }
+        if has!("avx2") && has!("popcnt") {
+            units.push(ScanUnit::Avx2);
+        }
+        if units.is_empty() {
+            eprintln!(
+                "neither AVX-512F nor AVX2 on this CPU: the vector scan is not used here, nothing to compare"
+            );
             return;
         }
         let mut uniform = uniform_from(0x9e37_79b9_7f4a_7c15);
@@ -679,13 +737,18 @@ mod tests {
                 .map(|_| DVec3::new(uniform(10.0), uniform(4.0), uniform(lz)))
                 .collect();
             let cutoff = |i: usize, j: usize| if (i + j).is_multiple_of(3) { 0.0 } else { 0.6 };
-            let (mut scalar, mut vector) = (PairList::new(0.1), PairList::new(0.1));
-            scalar.build_scanning(&b, &x, 0.6, cutoff, false).unwrap();
-            vector.build_scanning(&b, &x, 0.6, cutoff, true).unwrap();
+            let mut scalar = PairList::new(0.1);
+            scalar
+                .build_scanning(&b, &x, 0.6, cutoff, ScanUnit::Scalar)
+                .unwrap();
             assert!(scalar.len() > 3 * x.len(), "{} pairs", scalar.len());
-            assert_eq!(scalar.offsets, vector.offsets);
-            assert_eq!(scalar.row_particle, vector.row_particle);
-            assert_eq!(scalar.neighbours, vector.neighbours);
+            for &unit in &units {
+                let mut vector = PairList::new(0.1);
+                vector.build_scanning(&b, &x, 0.6, cutoff, unit).unwrap();
+                assert_eq!(scalar.offsets, vector.offsets, "{unit:?}");
+                assert_eq!(scalar.row_particle, vector.row_particle, "{unit:?}");
+                assert_eq!(scalar.neighbours, vector.neighbours, "{unit:?}");
+            }
         }
     }
 

@@ -22,6 +22,7 @@
 
 use std::arch::x86_64::*;
 
+use floc_core::simd::{COMPRESS_4_F64, COMPRESS_4_U32};
 use floc_core::{DVec3, SimBox};
 
 use super::avx512::{FluidConstants, NearLanes, Positions, SolidRow, SolidSums};
@@ -29,35 +30,6 @@ use super::{Hot, Sums};
 
 /// Neighbours per block.
 const LANES: usize = 4;
-
-/// For each 4-bit mask of lanes, the `_mm256_permutevar8x32` indices that move the 32-bit
-/// pieces of the kept lanes (`width` pieces a lane: 2 for doubles, 1 for indices) to the
-/// front, in lane order.
-const fn compress_table(width: usize) -> [[i32; 8]; 16] {
-    let mut table = [[0i32; 8]; 16];
-    let mut mask = 0;
-    while mask < 16 {
-        let (mut kept, mut lane) = (0, 0);
-        while lane < LANES {
-            if mask & (1 << lane) != 0 {
-                let mut w = 0;
-                while w < width {
-                    table[mask][kept * width + w] = (lane * width + w) as i32;
-                    w += 1;
-                }
-                kept += 1;
-            }
-            lane += 1;
-        }
-        mask += 1;
-    }
-    table
-}
-
-/// [`compress_table`] of doubles.
-static COMPRESS_F64: [[i32; 8]; 16] = compress_table(2);
-/// [`compress_table`] of 32-bit indices.
-static COMPRESS_U32: [[i32; 8]; 16] = compress_table(1);
 
 /// Transposes four rows of four doubles: out[c] lane r = rows[r] lane c.
 #[inline]
@@ -117,7 +89,6 @@ impl NearLanes {
     ) -> usize {
         let n = x.count();
         assert!(i < n && n < i32::MAX as usize / 4);
-        assert!(js.iter().all(|&j| (j as usize) < n));
         // Whole vectors are stored past the count.
         let need = js.len() + 2 * LANES;
         if self.j.len() < need {
@@ -145,6 +116,7 @@ impl NearLanes {
         };
         let base = x.base();
         let (xix, xiy, xiz, h2) = (splat(xi.x), splat(xi.y), splat(xi.z), splat(h2));
+        let count = _mm_set1_epi32(n as i32);
         let mut k = 0;
         for c in (0..js.len()).step_by(LANES) {
             let rest = js.len() - c;
@@ -154,6 +126,10 @@ impl NearLanes {
                 Some(full) => full.try_into().expect("a block of LANES indices"),
                 None => std::array::from_fn(|l| js.get(c + l).copied().unwrap_or(i as u32)),
             };
+            // SAFETY: a block is four indices.
+            let idx = unsafe { _mm_loadu_si128(block.as_ptr() as *const __m128i) };
+            // Every index below n, checked four at a time (n < 2³¹, so signed compares do).
+            assert!(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(count, idx))) == 0xF);
             // SAFETY: every index of the block is below x.count() (asserted).
             let (gx, gy, gz) = unsafe { load_positions::<P>(base, &block) };
             let dx = fold(_mm256_sub_pd(xix, gx), folds[0]);
@@ -165,15 +141,15 @@ impl NearLanes {
             let inside = (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, h2)) & valid) as usize;
             // SAFETY: the tables have 16 rows of 8 indices; k + 4 ≤ need for every array.
             unsafe {
-                let perm = _mm256_loadu_si256(COMPRESS_F64[inside].as_ptr() as *const __m256i);
+                let perm = _mm256_loadu_si256(COMPRESS_4_F64[inside].as_ptr() as *const __m256i);
                 let compress =
                     |v: __m256d| _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm));
                 _mm256_storeu_pd(self.dx.as_mut_ptr().add(k), compress(dx));
                 _mm256_storeu_pd(self.dy.as_mut_ptr().add(k), compress(dy));
                 _mm256_storeu_pd(self.dz.as_mut_ptr().add(k), compress(dz));
                 _mm256_storeu_pd(self.r2.as_mut_ptr().add(k), compress(r2));
-                let perm = _mm256_loadu_si256(COMPRESS_U32[inside].as_ptr() as *const __m256i);
-                let idx = _mm256_castsi128_si256(_mm_loadu_si128(block.as_ptr() as *const __m128i));
+                let perm = _mm256_loadu_si256(COMPRESS_4_U32[inside].as_ptr() as *const __m256i);
+                let idx = _mm256_castsi128_si256(idx);
                 _mm_storeu_si128(
                     self.j.as_mut_ptr().add(k) as *mut __m128i,
                     _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(idx, perm)),
