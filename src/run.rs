@@ -391,6 +391,9 @@ fn drive(
         // The pool size this run (or its last resumed part) had: the wall time depends on it,
         // the results do not.
         "threads": rayon::current_num_threads(),
+        // The vector unit of the pair loops: the wall time depends on it, the results only to
+        // round-off.
+        "vector_unit": floc_core::simd::unit_name(),
         "particles": {
             "fluid": d.counts.fluid,
             "wall": d.counts.wall,

@@ -53,6 +53,7 @@ fn dem_pair_run_writes_the_contract_outputs() {
         "wall_time_s",
         "particles",
         "particle_steps_per_s",
+        "vector_unit",
         "re",
         "ad",
         "mach",

@@ -261,6 +261,7 @@ fn bench(args: &[String]) -> Result<()> {
         let wall = s["wall_time_s"].as_f64().unwrap_or(t0.elapsed().as_secs_f64());
         Ok((wall, s))
     };
+    let mut unit = String::from("unknown");
     for (name, extra) in &cases {
         let mut runs: [Vec<(f64, serde_json::Value)>; 2] = [Vec::new(), Vec::new()];
         for _ in 0..repeat {
@@ -275,6 +276,9 @@ fn bench(args: &[String]) -> Result<()> {
                 .expect("at least one run");
             let slowest = runs[k].iter().map(|r| r.0).fold(0.0, f64::max);
             let s = &fastest.1;
+            if let Some(u) = s["vector_unit"].as_str() {
+                unit = u.to_string();
+            }
             let row = format!(
                 "| {name} | {} | {threads} | {} | {:.3} | {:.3} | {:.3e} |\n",
                 s["particles"]["total"],
@@ -288,7 +292,7 @@ fn bench(args: &[String]) -> Result<()> {
         }
     }
     let doc = format!(
-        "# floc benchmark\n\nWritten by `cargo xtask bench` ({steps} steps per case, {repeat} runs each, one and two threads in turn) on {}.\n\
+        "# floc benchmark\n\nWritten by `cargo xtask bench` ({steps} steps per case, {repeat} runs each, one and two threads in turn) on {}; pair loops in {unit} lanes.\n\
          LAMMPS 2025 (SPH + GRANULAR, serial) runs the reference cell at about 1.7e6 particle-steps/s on this kind of machine.\n\n{table}",
         verify::machine()
     );

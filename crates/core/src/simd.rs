@@ -53,6 +53,20 @@ pub fn avx2_enabled() -> bool {
     })
 }
 
+/// The name of the widest vector unit the pair loops use on this CPU (`avx512`, `avx2` or
+/// `scalar`), as `summary.json` reports it: the wall time depends on it, the results only
+/// to round-off. Scenes with artificial viscosity run their pair terms in the scalar loop
+/// whatever this says.
+pub fn unit_name() -> &'static str {
+    if avx512_enabled() {
+        "avx512"
+    } else if avx2_enabled() {
+        "avx2"
+    } else {
+        "scalar"
+    }
+}
+
 /// For each 4-bit mask of lanes, the `_mm256_permutevar8x32` indices that move the 32-bit
 /// pieces of the kept lanes (`width` pieces a lane) to the front, in lane order: AVX2 has no
 /// compress instruction, so its lanes are compressed by a permutation looked up from their

@@ -73,8 +73,26 @@ unsafe fn load_positions<P: Positions + ?Sized>(
     (x, y, z)
 }
 
+/// What [`NearLanes::gather_avx2`] measures the neighbours of one row against.
+struct RowOrigin {
+    /// The row particle's position, one axis a register.
+    x: [__m256d; 3],
+    /// Per axis the length L (m) and 1/L of a periodic one, zeros for one that is not.
+    period: [(__m256d, __m256d); 3],
+    /// Whether y is periodic (in wall scenes it is not, and its no-op fold is skipped).
+    periodic_y: bool,
+    h2: __m256d,
+    /// The particle count, in each lane.
+    count: __m128i,
+}
+
 impl NearLanes {
     /// [`NearLanes::gather`] in AVX2 lanes, padded to whole blocks of four.
+    ///
+    /// The minimum image is d − L round(d/L): for separations of wrapped positions, |d| < L,
+    /// it folds by ±L exactly where the scalar fold does (the same single rounding of
+    /// d ∓ L), but within an ulp of |d| = L/2, beyond the support (the pair list refuses a
+    /// reach of half a period), where both images lie outside it alike.
     ///
     /// # Safety
     /// The CPU must have AVX2 and POPCNT.
@@ -100,62 +118,33 @@ impl NearLanes {
         let splat = _mm256_set1_pd;
         let xi = x.at(i);
         let l = b.lengths();
-        // The fold of SimBox::min_image_wrapped: ±L beyond ±L/2 along periodic axes.
-        let axis = |a: usize, l: f64| {
+        let period = |a: usize, l: f64| {
             if b.periodic[a] {
-                (splat(l), splat(0.5 * l), splat(-0.5 * l))
+                (splat(l), splat(1.0 / l))
             } else {
-                (splat(0.0), splat(f64::INFINITY), splat(f64::NEG_INFINITY))
+                (splat(0.0), splat(0.0))
             }
         };
-        let folds = [axis(0, l.x), axis(1, l.y), axis(2, l.z)];
-        let periodic_y = b.periodic[1];
-        let fold = |d: __m256d, (l, up, down): (__m256d, __m256d, __m256d)| {
-            let d = _mm256_sub_pd(d, _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, up), l));
-            _mm256_add_pd(d, _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, down), l))
+        let origin = RowOrigin {
+            x: [splat(xi.x), splat(xi.y), splat(xi.z)],
+            period: [period(0, l.x), period(1, l.y), period(2, l.z)],
+            periodic_y: b.periodic[1],
+            h2: splat(h2),
+            count: _mm_set1_epi32(n as i32),
         };
         let base = x.base();
-        let (xix, xiy, xiz, h2) = (splat(xi.x), splat(xi.y), splat(xi.z), splat(h2));
-        let count = _mm_set1_epi32(n as i32);
+        let full = js.len() - js.len() % LANES;
         let mut k = 0;
-        for c in (0..js.len()).step_by(LANES) {
-            let rest = js.len() - c;
-            let valid = if rest >= LANES { 0xF } else { (1 << rest) - 1 };
+        for c in (0..full).step_by(LANES) {
+            let block: &[u32; LANES] = js[c..c + LANES].try_into().expect("a block of LANES indices");
+            // SAFETY: as this function's; k + 4 ≤ need.
+            k = unsafe { self.gather_block::<P>(&origin, base, block, 0xF, k) };
+        }
+        if full < js.len() {
             // The lanes past the list read particle i.
-            let block: [u32; LANES] = match js.get(c..c + LANES) {
-                Some(full) => full.try_into().expect("a block of LANES indices"),
-                None => std::array::from_fn(|l| js.get(c + l).copied().unwrap_or(i as u32)),
-            };
-            // SAFETY: a block is four indices.
-            let idx = unsafe { _mm_loadu_si128(block.as_ptr() as *const __m128i) };
-            // Every index below n, checked four at a time (n < 2³¹, so signed compares do).
-            assert!(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(count, idx))) == 0xF);
-            // SAFETY: every index of the block is below x.count() (asserted).
-            let (gx, gy, gz) = unsafe { load_positions::<P>(base, &block) };
-            let dx = fold(_mm256_sub_pd(xix, gx), folds[0]);
-            // Walls make y non-periodic in every wall scene: skip its no-op fold.
-            let dy = _mm256_sub_pd(xiy, gy);
-            let dy = if periodic_y { fold(dy, folds[1]) } else { dy };
-            let dz = fold(_mm256_sub_pd(xiz, gz), folds[2]);
-            let r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
-            let inside = (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, h2)) & valid) as usize;
-            // SAFETY: the tables have 16 rows of 8 indices; k + 4 ≤ need for every array.
-            unsafe {
-                let perm = _mm256_loadu_si256(COMPRESS_4_F64[inside].as_ptr() as *const __m256i);
-                let compress =
-                    |v: __m256d| _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm));
-                _mm256_storeu_pd(self.dx.as_mut_ptr().add(k), compress(dx));
-                _mm256_storeu_pd(self.dy.as_mut_ptr().add(k), compress(dy));
-                _mm256_storeu_pd(self.dz.as_mut_ptr().add(k), compress(dz));
-                _mm256_storeu_pd(self.r2.as_mut_ptr().add(k), compress(r2));
-                let perm = _mm256_loadu_si256(COMPRESS_4_U32[inside].as_ptr() as *const __m256i);
-                let idx = _mm256_castsi128_si256(idx);
-                _mm_storeu_si128(
-                    self.j.as_mut_ptr().add(k) as *mut __m128i,
-                    _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(idx, perm)),
-                );
-            }
-            k += inside.count_ones() as usize;
+            let block: [u32; LANES] = std::array::from_fn(|l| js.get(full + l).copied().unwrap_or(i as u32));
+            // SAFETY: as above.
+            k = unsafe { self.gather_block::<P>(&origin, base, &block, (1 << (js.len() - full)) - 1, k) };
         }
         // The padding: whole vectors from the count, of which the lanes to the next block
         // boundary count.
@@ -172,6 +161,59 @@ impl NearLanes {
         }
         self.count = k;
         k.div_ceil(LANES) * LANES
+    }
+
+    /// One block of [`gather_avx2`](Self::gather_avx2): the neighbours `block` (the lanes of
+    /// `valid` real), the ones within the support written from `k` on; returns the next `k`.
+    ///
+    /// # Safety
+    /// As [`gather_avx2`](Self::gather_avx2), with k + 4 within every array.
+    #[inline]
+    #[target_feature(enable = "avx2,fma,popcnt")]
+    unsafe fn gather_block<P: Positions + ?Sized>(
+        &mut self,
+        origin: &RowOrigin,
+        base: *const f64,
+        block: &[u32; LANES],
+        valid: i32,
+        k: usize,
+    ) -> usize {
+        // SAFETY: a block is four indices.
+        let idx = unsafe { _mm_loadu_si128(block.as_ptr() as *const __m128i) };
+        // Every index below n, checked four at a time (n < 2³¹, so signed compares do).
+        assert!(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(origin.count, idx))) == 0xF);
+        // SAFETY: every index of the block is below x.count() (asserted).
+        let (gx, gy, gz) = unsafe { load_positions::<P>(base, block) };
+        let fold = |d: __m256d, (l, inv_l): (__m256d, __m256d)| {
+            let n =
+                _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(_mm256_mul_pd(d, inv_l));
+            _mm256_fnmadd_pd(n, l, d)
+        };
+        let dx = fold(_mm256_sub_pd(origin.x[0], gx), origin.period[0]);
+        let dy = _mm256_sub_pd(origin.x[1], gy);
+        let dy = if origin.periodic_y {
+            fold(dy, origin.period[1])
+        } else {
+            dy
+        };
+        let dz = fold(_mm256_sub_pd(origin.x[2], gz), origin.period[2]);
+        let r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
+        let inside = (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, origin.h2)) & valid) as usize;
+        // SAFETY: the tables have 16 rows of 8 indices; k + 4 ≤ the length of every array.
+        unsafe {
+            let perm = _mm256_loadu_si256(COMPRESS_4_F64[inside].as_ptr() as *const __m256i);
+            let compress = |v: __m256d| _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm));
+            _mm256_storeu_pd(self.dx.as_mut_ptr().add(k), compress(dx));
+            _mm256_storeu_pd(self.dy.as_mut_ptr().add(k), compress(dy));
+            _mm256_storeu_pd(self.dz.as_mut_ptr().add(k), compress(dz));
+            _mm256_storeu_pd(self.r2.as_mut_ptr().add(k), compress(r2));
+            let perm = _mm256_loadu_si256(COMPRESS_4_U32[inside].as_ptr() as *const __m256i);
+            _mm_storeu_si128(
+                self.j.as_mut_ptr().add(k) as *mut __m128i,
+                _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(idx), perm)),
+            );
+        }
+        k + inside.count_ones() as usize
     }
 }
 
