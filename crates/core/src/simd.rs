@@ -53,18 +53,44 @@ pub fn avx2_enabled() -> bool {
     })
 }
 
-/// The name of the widest vector unit the pair loops use on this CPU (`avx512`, `avx2` or
-/// `scalar`), as `summary.json` reports it: the wall time depends on it, the results only
-/// to round-off. Scenes with artificial viscosity run their pair terms in the scalar loop
-/// whatever this says.
-pub fn unit_name() -> &'static str {
-    if avx512_enabled() {
-        "avx512"
-    } else if avx2_enabled() {
-        "avx2"
-    } else {
-        "scalar"
+/// A vector unit the pair loops can run in (a `u8` where it is a const parameter).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    /// The scalar loops.
+    Scalar,
+    /// AVX2 lanes of four doubles (with FMA and POPCNT).
+    Avx2,
+    /// AVX-512 lanes of eight doubles.
+    Avx512,
+}
+
+impl Unit {
+    /// The widest unit of this CPU that [`avx512_enabled`] and [`avx2_enabled`] allow.
+    pub fn of_this_cpu() -> Unit {
+        if avx512_enabled() {
+            Unit::Avx512
+        } else if avx2_enabled() {
+            Unit::Avx2
+        } else {
+            Unit::Scalar
+        }
     }
+
+    /// `avx512`, `avx2` or `scalar`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Unit::Scalar => "scalar",
+            Unit::Avx2 => "avx2",
+            Unit::Avx512 => "avx512",
+        }
+    }
+}
+
+/// The name of the widest vector unit the pair loops use on this CPU, as `summary.json`
+/// reports it: the wall time depends on it, the results only to round-off. Scenes with
+/// artificial viscosity run their pair terms in the scalar loop whatever this says.
+pub fn unit_name() -> &'static str {
+    Unit::of_this_cpu().name()
 }
 
 /// For each 4-bit mask of lanes, the `_mm256_permutevar8x32` indices that move the 32-bit

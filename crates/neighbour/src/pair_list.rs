@@ -1,5 +1,6 @@
 //! Half Verlet pair list with skin.
 
+use floc_core::simd::Unit;
 use floc_core::{DVec3, SimBox};
 use thiserror::Error;
 
@@ -84,27 +85,6 @@ struct ScanInput<'a, C> {
     cutoff: &'a C,
 }
 
-/// The unit a build tests its candidates in (a `u8` as the const parameter of [`scan_slab`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum ScanUnit {
-    Scalar,
-    Avx2,
-    Avx512,
-}
-
-impl ScanUnit {
-    /// The widest unit of this CPU that [`floc_core::simd`] enables.
-    fn of_this_cpu() -> Self {
-        if floc_core::simd::avx512_enabled() {
-            ScanUnit::Avx512
-        } else if floc_core::simd::avx2_enabled() {
-            ScanUnit::Avx2
-        } else {
-            ScanUnit::Scalar
-        }
-    }
-}
-
 /// [`scan_slab`] with its candidate test in AVX-512 lanes.
 ///
 /// # Safety
@@ -115,7 +95,7 @@ unsafe fn scan_slab_avx512<C: Fn(usize, usize) -> f64 + Sync>(
     input: &ScanInput<C>,
     rows: std::ops::Range<usize>,
 ) -> Slab {
-    scan_slab::<C, { ScanUnit::Avx512 as u8 }>(input, rows)
+    scan_slab::<C, { Unit::Avx512 as u8 }>(input, rows)
 }
 
 /// [`scan_slab`] with its candidate test in AVX2 lanes.
@@ -128,7 +108,7 @@ unsafe fn scan_slab_avx2<C: Fn(usize, usize) -> f64 + Sync>(
     input: &ScanInput<C>,
     rows: std::ops::Range<usize>,
 ) -> Slab {
-    scan_slab::<C, { ScanUnit::Avx2 as u8 }>(input, rows)
+    scan_slab::<C, { Unit::Avx2 as u8 }>(input, rows)
 }
 
 /// Scans the x-rows of cells `rows` (x-row `cy + dims[1] cz` holds the cells with those y
@@ -212,7 +192,7 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
                     };
                     let e2 = cells.cell_start[c2 + 1] as usize;
                     #[cfg(target_arch = "x86_64")]
-                    if UNIT != ScanUnit::Scalar as u8 {
+                    if UNIT != Unit::Scalar as u8 {
                         if within.len() < e2 - s2 + 16 {
                             within.resize(e2 - s2 + 16, 0);
                         }
@@ -220,7 +200,7 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
                         // SAFETY: the vector units are only set by `scan_slab_avx512` and
                         // `scan_slab_avx2`, whose callers found the CPU able.
                         let found = unsafe {
-                            if UNIT == ScanUnit::Avx512 as u8 {
+                            if UNIT == Unit::Avx512 as u8 {
                                 avx512::within_reach(
                                     lanes,
                                     s2..e2,
@@ -406,7 +386,7 @@ impl PairList {
         max_cutoff: f64,
         cutoff: impl Fn(usize, usize) -> f64 + Sync,
     ) -> Result<(), NeighbourError> {
-        self.build_scanning(sim_box, positions, max_cutoff, cutoff, ScanUnit::of_this_cpu())
+        self.build_scanning(sim_box, positions, max_cutoff, cutoff, Unit::of_this_cpu())
     }
 
     /// [`build`](Self::build), the candidates tested in the lanes of `unit` (which the CPU
@@ -417,7 +397,7 @@ impl PairList {
         positions: &[DVec3],
         max_cutoff: f64,
         cutoff: impl Fn(usize, usize) -> f64 + Sync,
-        unit: ScanUnit,
+        unit: Unit,
     ) -> Result<(), NeighbourError> {
         let skin = self.skin;
         if !(max_cutoff.is_finite() && max_cutoff >= 0.0 && skin.is_finite() && skin >= 0.0) {
@@ -455,7 +435,7 @@ impl PairList {
         self.sorted_positions
             .extend(self.cells.sorted.iter().map(|&i| positions[i as usize]));
         #[cfg(target_arch = "x86_64")]
-        if unit != ScanUnit::Scalar {
+        if unit != Unit::Scalar {
             self.sorted_lanes.fill(&self.sorted_positions);
         }
         let cutoff = &cutoff;
@@ -495,12 +475,12 @@ impl PairList {
             let rows = (k * x_rows / slabs)..((k + 1) * x_rows / slabs);
             match unit {
                 #[cfg(target_arch = "x86_64")]
-                // SAFETY: `ScanUnit::of_this_cpu` found AVX-512F.
-                ScanUnit::Avx512 => unsafe { scan_slab_avx512(&input, rows) },
+                // SAFETY: `Unit::of_this_cpu` found AVX-512F.
+                Unit::Avx512 => unsafe { scan_slab_avx512(&input, rows) },
                 #[cfg(target_arch = "x86_64")]
-                // SAFETY: `ScanUnit::of_this_cpu` found AVX2 and POPCNT.
-                ScanUnit::Avx2 => unsafe { scan_slab_avx2(&input, rows) },
-                _ => scan_slab::<_, { ScanUnit::Scalar as u8 }>(&input, rows),
+                // SAFETY: `Unit::of_this_cpu` found AVX2 and POPCNT.
+                Unit::Avx2 => unsafe { scan_slab_avx2(&input, rows) },
+                _ => scan_slab::<_, { Unit::Scalar as u8 }>(&input, rows),
             }
         };
         let parts: Vec<Slab> = if slabs == 1 {
@@ -719,10 +699,10 @@ mod tests {
         use std::arch::is_x86_feature_detected as has;
         let mut units = Vec::new();
         if has!("avx512f") {
-            units.push(ScanUnit::Avx512);
+            units.push(Unit::Avx512);
         }
         if has!("avx2") && has!("popcnt") {
-            units.push(ScanUnit::Avx2);
+            units.push(Unit::Avx2);
         }
         if units.is_empty() {
             eprintln!(
@@ -738,9 +718,7 @@ mod tests {
                 .collect();
             let cutoff = |i: usize, j: usize| if (i + j).is_multiple_of(3) { 0.0 } else { 0.6 };
             let mut scalar = PairList::new(0.1);
-            scalar
-                .build_scanning(&b, &x, 0.6, cutoff, ScanUnit::Scalar)
-                .unwrap();
+            scalar.build_scanning(&b, &x, 0.6, cutoff, Unit::Scalar).unwrap();
             assert!(scalar.len() > 3 * x.len(), "{} pairs", scalar.len());
             for &unit in &units {
                 let mut vector = PairList::new(0.1);

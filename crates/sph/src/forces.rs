@@ -24,6 +24,7 @@
 //! Pairs interact only when at least one of them is fluid: wall–wall, wall–solid and
 //! solid–solid pairs have no SPH interaction (solids meet through DEM only, spec §5).
 
+use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind, SimBox};
 
 use crate::eos::{tait_pressure, tait_sound_speed};
@@ -592,20 +593,6 @@ type Lanes = avx512::NearLanes;
 #[cfg(not(target_arch = "x86_64"))]
 type Lanes = ();
 
-/// The vector unit of [`compute_rates`]' pair terms (a `u8` as the const parameter of
-/// [`accumulate_rows`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Unit {
-    /// Every term in the scalar loop.
-    Scalar,
-    /// The fluid–fluid terms in AVX2 lanes (see [`avx2`]), the walls and solids in the
-    /// scalar loop.
-    Avx2,
-    /// The fluid–fluid and fluid–wall terms in AVX-512 lanes, and the fluid–solid ones from
-    /// the solid side (see [`avx512`]).
-    Avx512,
-}
-
 /// Which unit [`compute_rates`] runs its pair terms in: for kernels of polynomial form and
 /// without artificial viscosity, AVX-512 where [`floc_core::simd::avx512_enabled`], else
 /// AVX2 where [`floc_core::simd::avx2_enabled`]; the scalar loop otherwise. The loops agree
@@ -614,18 +601,7 @@ fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> Unit {
     if params.beta != 0.0 || kernel.derivative_over_r_polynomial().is_none() {
         Unit::Scalar
     } else {
-        cpu_unit()
-    }
-}
-
-/// The widest vector unit of this CPU that [`floc_core::simd`] enables.
-fn cpu_unit() -> Unit {
-    if floc_core::simd::avx512_enabled() {
-        Unit::Avx512
-    } else if floc_core::simd::avx2_enabled() {
-        Unit::Avx2
-    } else {
-        Unit::Scalar
+        Unit::of_this_cpu()
     }
 }
 
@@ -1162,7 +1138,7 @@ pub fn extrapolate_boundary<K: Kernel>(
     density: Option<(f64, bool, &mut [f64])>,
     wall_velocity: Option<&mut Vec<DVec3>>,
 ) {
-    extrapolate_boundary_lanes(kernel, input, pairs, density, wall_velocity, cpu_unit());
+    extrapolate_boundary_lanes(kernel, input, pairs, density, wall_velocity, Unit::of_this_cpu());
 }
 
 /// [`extrapolate_boundary`], in the lanes of `unit` (which the CPU must have).
