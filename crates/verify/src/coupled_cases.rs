@@ -239,11 +239,22 @@ pub struct Carried {
     pub closest: f64,
     /// |y_upper − y_lower| / d at the closest approach (starts at dy/d).
     pub dy_at_closest: f64,
+    /// Simulated time at the end, s.
+    pub end_time: f64,
 }
 
-/// Runs a doublet on its approach with the given adhesion model.
+/// The separation (in diameters) beyond which a pair that touched counts as parted.
+pub const PARTED: f64 = 1.5;
+
+/// Runs a doublet on its approach with the given adhesion model for the approach's time.
 pub fn carry(adhesion: AdhesionModel, ap: &Approach) -> Result<Carried, CaseError> {
-    let t = ap.time;
+    carry_until(adhesion, ap, false)
+}
+
+/// [`carry`]; with `until_parted` the run instead stops once the pair has touched and parted
+/// more than [`PARTED`] d, or at twice the approach's time.
+pub fn carry_until(adhesion: AdhesionModel, ap: &Approach, until_parted: bool) -> Result<Carried, CaseError> {
+    let t = if until_parted { 2.0 * ap.time } else { ap.time };
     let mut w = World::new(&doublet(adhesion, ap))?;
     let solid = w.particles.indices_of(ParticleKind::Solid);
     let (a, b) = (solid[0], solid[1]);
@@ -267,6 +278,9 @@ pub fn carry(adhesion: AdhesionModel, ap: &Approach) -> Result<Carried, CaseErro
             closest = r.length() / D;
             dy_at_closest = r.y.abs() / D;
         }
+        if until_parted && touched && r.length() / D > PARTED && !in_contact(&w) {
+            break;
+        }
     }
     let sep = separation(&w);
     Ok(Carried {
@@ -276,6 +290,7 @@ pub fn carry(adhesion: AdhesionModel, ap: &Approach) -> Result<Carried, CaseErro
         distance: sep.length() / D,
         closest,
         dy_at_closest,
+        end_time: w.time(),
     })
 }
 
@@ -312,7 +327,9 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
                 // over each other for as long again before they part. A closer encounter can
                 // swap the pair across the centre line (the upper primary ends below and
                 // behind), which takes longer: measured at 0.506 d offset, in contact at 0.16 s
-                // and 4.8 d apart at 0.24 s.
+                // and 4.8 d apart at 0.24 s. The JKR pair must hold for this window; the Hertz
+                // pair runs until it has parted (at most twice the window), since in a fixed
+                // window a parted pair can meet again across the periodic x boundary.
                 time: 0.24,
                 ..base
             },
@@ -320,8 +337,16 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
         ));
     }
     for (ap, label) in approaches {
+        // With Hertz the run stops once the pair has parted (or at twice the JKR window): at
+        // a fixed end time a pair that parted can be in a second encounter across the
+        // periodic x boundary, and where round-off puts it then varies (measured at the
+        // reference c0 at 0.24 s: 6.78 d apart with the AVX-512 lanes, 2.88 d with the scalar
+        // loop, 1.01 d with the AVX2 lanes, which parted to 1.5 d at 0.054 s).
         let ((jkr, hertz), s) = timed(|| -> (Result<_, CaseError>, Result<_, CaseError>) {
-            (carry(AdhesionModel::Jkr, &ap), carry(AdhesionModel::Hertz, &ap))
+            (
+                carry(AdhesionModel::Jkr, &ap),
+                carry_until(AdhesionModel::Hertz, &ap, true),
+            )
         });
         let (j, h) = (jkr?, hertz?);
         c.checks.push((
@@ -333,10 +358,10 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
         ));
         c.checks.push((
             format!(
-                "{label}: with Hertz the pair touches and parts again, ending more than 1.5 d apart (|r| = {:.2} d, x_upper − x_lower = {:.2e} m at the end; closest {:.3} d with |Δy| = {:.3} d)",
-                h.distance, h.dx, h.closest, h.dy_at_closest
+                "{label}: with Hertz the pair touches and parts again, more than {PARTED} d apart within {:.2} s (|r| = {:.2} d, x_upper − x_lower = {:.2e} m at t = {:.3} s; closest {:.3} d with |Δy| = {:.3} d)",
+                2.0 * ap.time, h.distance, h.dx, h.end_time, h.closest, h.dy_at_closest
             ),
-            h.touched && !h.in_contact && h.distance > 1.5,
+            h.touched && !h.in_contact && h.distance > PARTED,
         ));
         c.note.push_str(&format!(" Both runs at {label}: {s:.1} s."));
     }
