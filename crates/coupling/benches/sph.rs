@@ -15,6 +15,9 @@ fn bench(c: &mut Criterion) {
     big.domain.size[2] *= 10.0;
     let mut g = c.benchmark_group("sph_step");
     g.sample_size(10);
+    // On a shared virtual machine one disturbed second moved the large cell's 5-second
+    // median by 15 % (54.5 against 47.2 ms in two runs): a longer window steadies it.
+    g.measurement_time(std::time::Duration::from_secs(15));
     for (name, scene) in [("reference_cell", base), ("cell_x100", big)] {
         for threads in [1usize, 2] {
             let pool = rayon::ThreadPoolBuilder::new()

@@ -173,7 +173,7 @@ struct PerParticle {
 }
 
 impl PerParticle {
-    /// `vector`: whether the AVX-512 lanes will read the positions.
+    /// `vector`: whether vector lanes (AVX-512 or AVX2) will read the padded positions.
     fn compute(&mut self, params: &SphParams, input: &SphInput, parallel: bool, vector: bool) {
         use rayon::prelude::*;
         let (mass, density, velocity) = (input.mass, input.density, input.velocity);
@@ -605,7 +605,7 @@ fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> Unit {
     }
 }
 
-/// [`accumulate_rows`] with its fluid–fluid terms in AVX2 lanes.
+/// [`accumulate_rows`] with its fluid–fluid and fluid–wall terms in AVX2 lanes.
 ///
 /// # Safety
 /// The CPU must have AVX2, FMA and POPCNT.
