@@ -66,9 +66,18 @@ pub(crate) unsafe fn within_reach(
                 _mm256_maskload_pd(lanes.z.as_ptr().add(k), valid),
             )
         };
-        let dx = fold(_mm256_sub_pd(_mm256_add_pd(px, sx), xx), folds[0]);
-        let dy = fold(_mm256_sub_pd(_mm256_add_pd(py, sy), xy), folds[1]);
-        let dz = fold(_mm256_sub_pd(_mm256_add_pd(pz, sz), xz), folds[2]);
+        let (dx, dy, dz) = (
+            _mm256_sub_pd(_mm256_add_pd(px, sx), xx),
+            _mm256_sub_pd(_mm256_add_pd(py, sy), xy),
+            _mm256_sub_pd(_mm256_add_pd(pz, sz), xz),
+        );
+        // Without narrow axes the shift gives the image, and the folds would change nothing
+        // (they took 18 of the block's 40-odd operations).
+        let (dx, dy, dz) = if narrow {
+            (fold(dx, folds[0]), fold(dy, folds[1]), fold(dz, folds[2]))
+        } else {
+            (dx, dy, dz)
+        };
         let r2 = _mm256_add_pd(
             _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
             _mm256_mul_pd(dz, dz),
