@@ -41,6 +41,10 @@ const LANES: usize = 8;
 pub(super) struct NearLanes {
     /// Neighbours within the support (before the padding).
     pub(super) count: usize,
+    /// The padded count of the last gather, and the particle count it checked every index of
+    /// `j[..padded]` against (each below it): lanes within it need no check of their own.
+    pub(super) padded: usize,
+    pub(super) below: usize,
     pub(super) j: Vec<u32>,
     pub(super) dx: Vec<f64>,
     pub(super) dy: Vec<f64>,
@@ -148,6 +152,7 @@ impl NearLanes {
             }
         }
         self.count = k;
+        (self.padded, self.below) = (padded, x.count());
         padded
     }
 }
