@@ -480,21 +480,6 @@ unsafe fn fluid_fluid_blocks<const DIFFUSION: bool>(
     own_sums(&own)
 }
 
-/// The vectors `v` of the particles `js`, one register per component.
-///
-/// # Safety
-/// The CPU must have AVX2; every index of `js` must be below `v.len()`.
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn load_vectors(v: &[DVec3], js: &[usize; LANES]) -> [__m256d; 3] {
-    let base = v.as_ptr() as *const f64;
-    let three = _mm256_setr_epi64x(-1, -1, -1, 0);
-    // SAFETY: each load reads the three doubles of one vector (the fourth lane is masked off).
-    let rows = std::array::from_fn(|l| unsafe { _mm256_maskload_pd(base.add(3 * js[l]), three) });
-    let [x, y, z, _] = transpose(rows);
-    [x, y, z]
-}
-
 /// The fluid–wall sums of the row of particle `i` over the `padded` lanes of `near` (the
 /// scalar loop's fluid–wall terms, as `avx512::fluid_wall`), with the walls' velocities
 /// `viscous_velocity` in the viscous term and the fluid particle's own Morris normalisation
@@ -532,7 +517,11 @@ pub(super) unsafe fn fluid_wall(
         let js = unsafe { block_indices(near, b) };
         let [vx, vy, vz, m, pr, vol, _, _] = unsafe { neighbour_lines(hot, &js) };
         let t = unsafe { block_terms(c, near, b, vi, [vx, vy, vz]) };
-        let vw = unsafe { load_vectors(viscous_velocity, &js) };
+        let block = near.j[b..b + LANES].try_into().expect("a block of LANES indices");
+        // SAFETY: every index is below n = viscous_velocity.len() (the row was checked).
+        let (wx, wy, wz) =
+            unsafe { load_positions::<[DVec3]>(viscous_velocity.as_ptr() as *const f64, block) };
+        let vw = [wx, wy, wz];
         own[3] = _mm256_add_pd(own[3], _mm256_mul_pd(m, t.v_dot_grad));
         let mt = _mm256_mul_pd(
             _mm256_mul_pd(_mm256_mul_pd(negate(t.r_dw), t.r2), t.inv_reg),
@@ -776,13 +765,16 @@ pub(super) unsafe fn shepard_velocity(
     for b in (0..padded).step_by(LANES) {
         // SAFETY: b + 4 ≤ padded ≤ the arrays' length; every index is below velocity.len()
         // (asserted).
-        let (w, v) = unsafe {
+        let (w, (vx, vy, vz)) = unsafe {
             (
                 kernel_values(form, near, b),
-                load_vectors(velocity, &block_indices(near, b)),
+                load_positions::<[DVec3]>(
+                    velocity.as_ptr() as *const f64,
+                    near.j[b..b + LANES].try_into().expect("a block of LANES indices"),
+                ),
             )
         };
-        for (s, v) in sums.iter_mut().zip(v) {
+        for (s, v) in sums.iter_mut().zip([vx, vy, vz]) {
             *s = _mm256_fmadd_pd(v, w, *s);
         }
         sums[3] = _mm256_add_pd(sums[3], w);
