@@ -6,7 +6,6 @@
 //! neighbours in the same order and sums that agree with its sums to round-off.
 
 /// The value of `FLOC_SIMD`, read once.
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn requested() -> Option<&'static str> {
     static REQUESTED: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
     REQUESTED
@@ -14,23 +13,29 @@ fn requested() -> Option<&'static str> {
         .as_deref()
 }
 
-/// Whether the AVX-512 pair loops and neighbour builds run: on x86-64 CPUs with AVX-512F and
-/// POPCNT (every CPU with the first has the second), unless `FLOC_SIMD` is `scalar` or
-/// `avx2`.
+/// Whether this CPU has what `unit`'s loops need, whatever `FLOC_SIMD` says: AVX-512F and
+/// POPCNT (every CPU with the first has the second); AVX2, FMA and POPCNT.
+fn cpu_has(unit: Unit) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        match unit {
+            Unit::Scalar => true,
+            Unit::Avx2 => has!("avx2") && has!("fma") && has!("popcnt"),
+            Unit::Avx512 => has!("avx512f") && has!("popcnt"),
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        unit == Unit::Scalar
+    }
+}
+
+/// Whether the AVX-512 pair loops and neighbour builds run: where the CPU has them, unless
+/// `FLOC_SIMD` is `scalar` or `avx2`.
 pub fn avx512_enabled() -> bool {
     static ENABLED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ENABLED.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            !matches!(requested(), Some("scalar" | "avx2"))
-                && std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("popcnt")
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
-    })
+    *ENABLED.get_or_init(|| !matches!(requested(), Some("scalar" | "avx2")) && cpu_has(Unit::Avx512))
 }
 
 /// Whether the AVX2 pair loops may run where the AVX-512 ones do not: on x86-64 CPUs with
@@ -38,19 +43,16 @@ pub fn avx512_enabled() -> bool {
 /// `FLOC_SIMD` is `scalar`.
 pub fn avx2_enabled() -> bool {
     static ENABLED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ENABLED.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            requested() != Some("scalar")
-                && std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-                && std::arch::is_x86_feature_detected!("popcnt")
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
-    })
+    *ENABLED.get_or_init(|| requested() != Some("scalar") && cpu_has(Unit::Avx2))
+}
+
+/// The vector units this CPU has, widest first, whatever `FLOC_SIMD` says: for the tests
+/// that compare each with the scalar loops.
+pub fn units_of_this_cpu() -> Vec<Unit> {
+    [Unit::Avx512, Unit::Avx2]
+        .into_iter()
+        .filter(|&u| cpu_has(u))
+        .collect()
 }
 
 /// A vector unit the pair loops can run in (a `u8` where it is a const parameter).

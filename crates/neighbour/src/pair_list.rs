@@ -696,14 +696,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_vector_scan_lists_what_the_scalar_scan_lists() {
-        use std::arch::is_x86_feature_detected as has;
-        let mut units = Vec::new();
-        if has!("avx512f") {
-            units.push(Unit::Avx512);
-        }
-        if has!("avx2") && has!("popcnt") {
-            units.push(Unit::Avx2);
-        }
+        let units = floc_core::simd::units_of_this_cpu();
         if units.is_empty() {
             eprintln!(
                 "neither AVX-512F nor AVX2 on this CPU: the vector scan is not used here, nothing to compare"

@@ -1481,7 +1481,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn extrapolations_in_lanes_equal_the_scalar_fold_to_round_off() {
-        let units = units_of_this_cpu();
+        let units = floc_core::simd::units_of_this_cpu();
         if units.is_empty() {
             eprintln!(
                 "neither AVX-512F nor AVX2 on this CPU: the lanes are not used here, nothing to compare"
@@ -1543,20 +1543,6 @@ mod tests {
                 both(&wendland, &input, &pairs, unit),
             );
         }
-    }
-
-    /// The vector units this CPU has (whatever `FLOC_SIMD` says).
-    #[cfg(target_arch = "x86_64")]
-    fn units_of_this_cpu() -> Vec<Unit> {
-        use std::arch::is_x86_feature_detected as has;
-        let mut units = Vec::new();
-        if has!("avx512f") && has!("popcnt") {
-            units.push(Unit::Avx512);
-        }
-        if has!("avx2") && has!("fma") && has!("popcnt") {
-            units.push(Unit::Avx2);
-        }
-        units
     }
 
     /// The chunked vector path of a large cell (AVX-512 or AVX2, whichever this CPU runs;
@@ -1729,7 +1715,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_lanes_equal_the_scalar_loop_to_round_off() {
-        let units = units_of_this_cpu();
+        let units = floc_core::simd::units_of_this_cpu();
         if units.is_empty() {
             eprintln!(
                 "neither AVX-512F nor AVX2 on this CPU: no vector loop is used here, nothing to compare"
