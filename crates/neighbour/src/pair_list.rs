@@ -196,35 +196,25 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
                         if within.len() < e2 - s2 + 16 {
                             within.resize(e2 - s2 + 16, 0);
                         }
-                        let r2 = reach * reach;
+                        let within_reach = if UNIT == Unit::Avx512 as u8 {
+                            avx512::within_reach
+                        } else {
+                            avx2::within_reach
+                        };
                         // SAFETY: the vector units are only set by `scan_slab_avx512` and
                         // `scan_slab_avx2`, whose callers found the CPU able.
                         let found = unsafe {
-                            if UNIT == Unit::Avx512 as u8 {
-                                avx512::within_reach(
-                                    lanes,
-                                    s2..e2,
-                                    shift,
-                                    xi,
-                                    sim_box,
-                                    narrow,
-                                    r2,
-                                    &mut within,
-                                    0,
-                                )
-                            } else {
-                                avx2::within_reach(
-                                    lanes,
-                                    s2..e2,
-                                    shift,
-                                    xi,
-                                    sim_box,
-                                    narrow,
-                                    r2,
-                                    &mut within,
-                                    0,
-                                )
-                            }
+                            within_reach(
+                                lanes,
+                                s2..e2,
+                                shift,
+                                xi,
+                                sim_box,
+                                narrow,
+                                reach * reach,
+                                &mut within,
+                                0,
+                            )
                         };
                         // Each pair's own cutoff, on the candidates within the reach only.
                         for &k2 in &within[..found] {
