@@ -28,10 +28,11 @@ use floc_core::scene::{
     DensityMethod, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity, WallVelocity,
 };
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_neighbour::{NeighbourError, PairList, PlaneShear};
+use floc_neighbour::{Departed, NeighbourError, PairList, PlaneShear};
 use floc_sph::{
-    compute_rates, extrapolate_boundary, summation_density, viscous_moment, Kernel, Lucy, SolidRepulsion,
-    SphInput, SphPairs, SphParams, SphScratch, WendlandC2, PARALLEL_MIN,
+    compute_rates, extrapolate_boundary_of, rates_fluid_pass, rates_in_two_passes, rates_solid_pass,
+    summation_density, viscous_moment, Boundary, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams,
+    SphScratch, WendlandC2, PARALLEL_MIN,
 };
 use rayon::prelude::*;
 
@@ -86,6 +87,15 @@ pub struct SphModule {
     pub(crate) v_est: Vec<DVec3>,
     v_sum: Vec<DVec3>,
     scratch: SphScratch,
+    /// The solids.
+    solids: Vec<usize>,
+    /// Masses of every particle, kg (constant), and positions of the fluid pass that runs
+    /// while the solids move (see [`fluid_pass`](Self::fluid_pass)), m.
+    pass_mass: Vec<f64>,
+    pass_position: Vec<DVec3>,
+    /// Fluid passes run while the solids moved: (kept, redone after the solids asked for a
+    /// rebuild of the pair list).
+    fluid_passes: (u64, u64),
 }
 
 impl SphModule {
@@ -151,9 +161,20 @@ impl SphModule {
             v_est: p.velocity.clone(),
             v_sum: Vec::with_capacity(n),
             scratch: SphScratch::default(),
+            solids: (0..n).filter(|&i| p.kind[i] == ParticleKind::Solid).collect(),
+            pass_mass: p.mass.clone(),
+            pass_position: Vec::new(),
+            fluid_passes: (0, 0),
         };
         sph.compute(&derived.sim_box, p, None)?;
         Ok(sph)
+    }
+
+    /// Fluid passes of the sums run while the solids moved (see
+    /// [`fluid_pass_ready`](Self::fluid_pass_ready)): (kept, redone because the solids then
+    /// asked for a rebuild of the pair list).
+    pub fn fluid_passes(&self) -> (u64, u64) {
+        self.fluid_passes
     }
 
     /// Kernel support h, m.
@@ -194,6 +215,17 @@ impl SphModule {
         p: &mut ParticleStore,
         moved: Option<(&[usize], &[DVec3], f64)>,
     ) -> Result<(), NeighbourError> {
+        self.update_pairs(b, p)?;
+        self.sum_velocities(p, moved);
+        match self.kernel {
+            AnyKernel::Lucy(k) => self.sums(&k, b, p),
+            AnyKernel::Wendland(k) => self.sums(&k, b, p),
+        }
+        Ok(())
+    }
+
+    /// Rebuilds the pair list if the particles at `position` ask for it, and sorts it.
+    fn update_pairs(&mut self, b: &SimBox, p: &ParticleStore) -> Result<(), NeighbourError> {
         let h = self.support();
         let is_fluid = &self.is_fluid;
         let cutoff = |i: usize, j: usize| if is_fluid[i] || is_fluid[j] { h } else { 0.0 };
@@ -207,6 +239,11 @@ impl SphModule {
             self.pair_age = 0.0;
         }
         self.sph_pairs.sort(&self.pairs, &p.kind, b);
+        Ok(())
+    }
+
+    /// The velocities of the sums (see [`compute`](Self::compute)).
+    fn sum_velocities(&mut self, p: &ParticleStore, moved: Option<(&[usize], &[DVec3], f64)>) {
         let (is_fluid, v_est) = (&self.is_fluid, &self.v_est);
         let pick = |(i, &v): (usize, &DVec3)| if is_fluid[i] { v_est[i] } else { v };
         self.v_sum.clear();
@@ -219,67 +256,49 @@ impl SphModule {
         } else {
             self.v_sum.extend(p.velocity.iter().enumerate().map(pick));
         }
+        self.solid_velocities(moved);
+    }
+
+    /// The solids' velocities of the sums: their mean velocity over the step where `moved`.
+    fn solid_velocities(&mut self, moved: Option<(&[usize], &[DVec3], f64)>) {
         if let Some((solids, displacement, dt)) = moved {
             for (&i, &dx) in solids.iter().zip(displacement) {
                 self.v_sum[i] = dx / dt;
             }
         }
-        match self.kernel {
-            AnyKernel::Lucy(k) => self.sums(&k, b, p),
-            AnyKernel::Wendland(k) => self.sums(&k, b, p),
-        }
-        Ok(())
     }
 
     fn sums<K: Kernel>(&mut self, k: &K, b: &SimBox, p: &mut ParticleStore) {
-        let v = &self.v_sum;
         if self.density_method == DensityMethod::Summation {
             let mut out = vec![0.0; p.len()];
-            let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
+            let input = SphInput::plain(b, &p.kind, &p.position, &self.v_sum, &p.mass, &p.density);
             summation_density(k, &input, &self.sph_pairs, &mut out);
             p.density = out;
         }
-        // Solids move through the liquid: integrating a continuity density for a point
-        // boundary particle that keeps meeting new fluid drifts without bound (measured: a
-        // sheared doublet's density passed 2 ρ0 within 5 000 steps). Their density is always
-        // Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`.
-        // Both extrapolations in one call, which runs them side by side in a small cell with
-        // a worker awake (see `floc_sph::extrapolate_boundary`).
-        let extrapolate_density = self.has_solids || self.wall_density == WallDensity::Extrapolated;
-        let extrapolate_velocity = self.wall_velocity == WallVelocity::Extrapolated;
-        let mut rho = Vec::new();
-        if extrapolate_density {
-            rho.clone_from(&p.density);
+        self.extrapolate(
+            k,
+            b,
+            (&p.kind, &p.position, &p.mass),
+            &mut p.density,
+            Boundary::All,
+        );
+        if self.viscosity_correction && self.params.viscosity > 0.0 && self.moment.len() != p.len() {
+            // The first evaluation computes M afresh (see `rates_input`).
+            let mut input = self.rates_input(b, (&p.kind, &p.position, &p.mass, &p.density), None);
+            input.viscous_moment = None;
+            let mut moment = Vec::new();
+            viscous_moment(k, &input, &self.sph_pairs, &mut moment);
+            self.moment = moment;
         }
-        {
-            let input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
-            let walls = self.wall_density == WallDensity::Extrapolated;
-            extrapolate_boundary(
-                k,
-                &input,
-                &self.sph_pairs,
-                extrapolate_density.then_some((self.params.rest_density, walls, &mut rho[..])),
-                extrapolate_velocity.then_some(&mut self.v_viscous),
-            );
-        }
-        if extrapolate_density {
-            p.density = rho;
-        }
-        let mut input = SphInput::plain(b, &p.kind, &p.position, v, &p.mass, &p.density);
-        if extrapolate_velocity {
-            input.viscous_velocity = &self.v_viscous;
-        }
-        if self.solid_spin {
-            input.solid_spin = Some((&p.radius, &p.angular_velocity));
-        }
-        if self.viscosity_correction && self.params.viscosity > 0.0 {
-            // M of the previous evaluation (accumulated in its pair loop), one step old: it
-            // changes by O(|v| Δt / h) ≈ 1e-3 a step. The first evaluation computes it afresh.
-            if self.moment.len() != p.len() {
-                viscous_moment(k, &input, &self.sph_pairs, &mut self.moment);
-            }
-            input.viscous_moment = Some(&self.moment);
-        }
+        let spin = self
+            .solid_spin
+            .then_some((&p.radius[..], &p.angular_velocity[..]));
+        let input = rates_input(
+            b,
+            (&p.kind, &p.position, &p.mass, &p.density),
+            spin,
+            inputs!(self),
+        );
         compute_rates(
             k,
             &self.params,
@@ -289,9 +308,196 @@ impl SphModule {
             &mut self.force,
             &mut self.density_rate,
         );
+        self.keep_moment();
+    }
+
+    /// Solids move through the liquid: integrating a continuity density for a point
+    /// boundary particle that keeps meeting new fluid drifts without bound (measured: a
+    /// sheared doublet's density passed 2 ρ0 within 5 000 steps). Their density is always
+    /// Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`, and
+    /// their viscous velocity `sph.wall_velocity`. Extrapolates those of the boundary
+    /// particles `of` (both kinds in one call, which runs them side by side in a small cell
+    /// with a worker awake: see `floc_sph::extrapolate_boundary`) into `density` and
+    /// `v_viscous`.
+    fn extrapolate<K: Kernel>(
+        &mut self,
+        k: &K,
+        b: &SimBox,
+        (kind, position, mass): (&[ParticleKind], &[DVec3], &[f64]),
+        density: &mut Vec<f64>,
+        of: Boundary,
+    ) {
+        let walls = self.wall_density == WallDensity::Extrapolated;
+        let extrapolate_density = match of {
+            Boundary::All => self.has_solids || walls,
+            Boundary::Walls => walls,
+            Boundary::Solids => self.has_solids,
+        };
+        let extrapolate_velocity = self.wall_velocity == WallVelocity::Extrapolated && of != Boundary::Solids;
+        if !extrapolate_density && !extrapolate_velocity {
+            return;
+        }
+        let mut rho = Vec::new();
+        if extrapolate_density {
+            rho.clone_from(density);
+        }
+        let input = SphInput::plain(b, kind, position, &self.v_sum, mass, density);
+        extrapolate_boundary_of(
+            k,
+            &input,
+            &self.sph_pairs,
+            extrapolate_density.then_some((self.params.rest_density, walls, &mut rho[..])),
+            extrapolate_velocity.then_some(&mut self.v_viscous),
+            of,
+        );
+        if extrapolate_density {
+            *density = rho;
+        }
+    }
+
+    /// [`rates_input`] with this module's inputs.
+    fn rates_input<'a>(
+        &'a self,
+        b: &'a SimBox,
+        particles: (&'a [ParticleKind], &'a [DVec3], &'a [f64], &'a [f64]),
+        spin: Option<(&'a [f64], &'a [DVec3])>,
+    ) -> SphInput<'a> {
+        rates_input(b, particles, spin, inputs!(self))
+    }
+
+    /// After the rates: M of this evaluation for the next (with the viscosity correction).
+    fn keep_moment(&mut self) {
         if self.viscosity_correction && self.params.viscosity > 0.0 {
             std::mem::swap(&mut self.moment, &mut self.scratch.moment);
         }
+    }
+
+    /// Begins this step's sums before the solids move, when they can take their fluid pass
+    /// while the solids do (see [`fluid_pass`](Self::fluid_pass)): continuity densities,
+    /// sums in two passes (`floc_sph::rates_in_two_passes`), M at hand, and a pair list that
+    /// the fluid and walls alone do not ask to rebuild. Then takes the velocities of the
+    /// sums (the solids' follow in [`solid_pass`](Self::solid_pass)) and a copy of the
+    /// positions, and returns what the fluid and walls said of the list; None otherwise (and
+    /// [`compute`](Self::compute) is for after the solids moved).
+    pub fn fluid_pass_ready(&mut self, b: &SimBox, p: &ParticleStore) -> Option<Departed> {
+        let two_passes = match self.kernel {
+            AnyKernel::Lucy(k) => rates_in_two_passes(&k, &self.params, &self.sph_pairs),
+            AnyKernel::Wendland(k) => rates_in_two_passes(&k, &self.params, &self.sph_pairs),
+        };
+        let corrected = self.viscosity_correction && self.params.viscosity > 0.0;
+        if !self.has_solids
+            || !two_passes
+            || self.density_method != DensityMethod::Continuity
+            || (corrected && self.moment.len() != p.len())
+            || self.sph_pairs.sorted_from() != self.pairs.builds()
+        {
+            return None;
+        }
+        let kind = &p.kind;
+        let departed = self.pairs.departed_among(
+            b,
+            &p.position,
+            self.shear.as_ref().map(|s| (s, self.pair_age)),
+            |i| kind[i] != ParticleKind::Solid,
+        );
+        if departed.needs_rebuild() {
+            return None;
+        }
+        self.sum_velocities(p, None);
+        self.pass_position.clone_from(&p.position);
+        Some(departed)
+    }
+
+    /// The fluid pass of this step's sums, after [`fluid_pass_ready`](Self::fluid_pass_ready)
+    /// said yes: the walls' extrapolations and `floc_sph::rates_fluid_pass`. Reads nothing of
+    /// the solids, and of the particles only their kinds and densities (`density`: the walls'
+    /// are set here if extrapolated), so that it can run while the solids move.
+    pub fn fluid_pass(&mut self, b: &SimBox, kind: &[ParticleKind], density: &mut Vec<f64>) {
+        let position = std::mem::take(&mut self.pass_position);
+        let mass = std::mem::take(&mut self.pass_mass);
+        match self.kernel {
+            AnyKernel::Lucy(k) => self.fluid_pass_of(&k, b, (kind, &position, &mass), density),
+            AnyKernel::Wendland(k) => self.fluid_pass_of(&k, b, (kind, &position, &mass), density),
+        }
+        (self.pass_position, self.pass_mass) = (position, mass);
+    }
+
+    fn fluid_pass_of<K: Kernel>(
+        &mut self,
+        k: &K,
+        b: &SimBox,
+        (kind, position, mass): (&[ParticleKind], &[DVec3], &[f64]),
+        density: &mut Vec<f64>,
+    ) {
+        self.extrapolate(k, b, (kind, position, mass), density, Boundary::Walls);
+        let input = rates_input(b, (kind, position, mass, density), None, inputs!(self));
+        rates_fluid_pass(k, &self.params, &input, &self.sph_pairs, &mut self.scratch);
+    }
+
+    /// Ends this step's sums after the solids moved (to their displacement `moved`, see
+    /// [`compute`](Self::compute)), with what the fluid and walls said of the list in
+    /// [`fluid_pass_ready`](Self::fluid_pass_ready): if the solids ask for a rebuild, the
+    /// whole of [`compute`](Self::compute); else the solids' velocities and densities and
+    /// `floc_sph::rates_solid_pass`. Either way the same sums as [`compute`](Self::compute)
+    /// after the solids moved.
+    pub fn solid_pass(
+        &mut self,
+        b: &SimBox,
+        p: &mut ParticleStore,
+        moved: Option<(&[usize], &[DVec3], f64)>,
+        fluid_departed: Departed,
+    ) -> Result<(), NeighbourError> {
+        let kind = &p.kind;
+        let solids_departed = self.pairs.departed_among(
+            b,
+            &p.position,
+            self.shear.as_ref().map(|s| (s, self.pair_age)),
+            |i| kind[i] == ParticleKind::Solid,
+        );
+        if fluid_departed.or(solids_departed).needs_rebuild() {
+            self.fluid_passes.1 += 1;
+            return self.compute(b, p, moved);
+        }
+        self.fluid_passes.0 += 1;
+        for &i in &self.solids {
+            self.v_sum[i] = p.velocity[i];
+        }
+        self.solid_velocities(moved);
+        match self.kernel {
+            AnyKernel::Lucy(k) => self.solid_pass_of(&k, b, p),
+            AnyKernel::Wendland(k) => self.solid_pass_of(&k, b, p),
+        }
+        Ok(())
+    }
+
+    fn solid_pass_of<K: Kernel>(&mut self, k: &K, b: &SimBox, p: &mut ParticleStore) {
+        self.extrapolate(
+            k,
+            b,
+            (&p.kind, &p.position, &p.mass),
+            &mut p.density,
+            Boundary::Solids,
+        );
+        let spin = self
+            .solid_spin
+            .then_some((&p.radius[..], &p.angular_velocity[..]));
+        let input = rates_input(
+            b,
+            (&p.kind, &p.position, &p.mass, &p.density),
+            spin,
+            inputs!(self),
+        );
+        rates_solid_pass(
+            k,
+            &self.params,
+            &input,
+            &self.sph_pairs,
+            &mut self.scratch,
+            &self.solids,
+            &mut self.force,
+            &mut self.density_rate,
+        );
+        self.keep_moment();
     }
 
     /// First half of the step: fluid kick and drift, half density update.
@@ -389,6 +595,38 @@ impl SphModule {
             .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
             .sum()
     }
+}
+
+/// What the rates' input takes from a `SphModule`: the velocities of the sums, the walls'
+/// viscous velocity (if extrapolated) and M (with the viscosity correction). A macro, so
+/// that it borrows those fields alone.
+macro_rules! inputs {
+    ($m:expr) => {
+        (
+            &$m.v_sum[..],
+            ($m.wall_velocity == WallVelocity::Extrapolated).then_some(&$m.v_viscous[..]),
+            ($m.viscosity_correction && $m.params.viscosity > 0.0).then_some(&$m.moment[..]),
+        )
+    };
+}
+use inputs;
+
+/// The input of the rates: the particles' (kinds, positions, masses, densities), the solids'
+/// (radii, angular velocities) if they spin, and the module's (velocities of the sums, the
+/// walls' viscous velocity, M; see `SphModule::inputs`).
+fn rates_input<'a>(
+    b: &'a SimBox,
+    (kind, position, mass, density): (&'a [ParticleKind], &'a [DVec3], &'a [f64], &'a [f64]),
+    spin: Option<(&'a [f64], &'a [DVec3])>,
+    (v, viscous, moment): (&'a [DVec3], Option<&'a [DVec3]>, Option<&'a [f64]>),
+) -> SphInput<'a> {
+    let mut input = SphInput::plain(b, kind, position, v, mass, density);
+    if let Some(vv) = viscous {
+        input.viscous_velocity = vv;
+    }
+    input.solid_spin = spin;
+    input.viscous_moment = moment;
+    input
 }
 
 /// The plane Couette flow of a channel whose top wall moves (U y/H along x from the wall at

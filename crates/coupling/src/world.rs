@@ -128,6 +128,10 @@ pub struct World {
     pub dem: Option<DemModule>,
     /// The SPH module, when the scene has a fluid.
     pub sph: Option<SphModule>,
+    /// Whether the fluid pass of the SPH sums runs while the solids take their sub-steps,
+    /// where it can (see [`SphModule::fluid_pass_ready`]); true unless set. Off, it runs
+    /// after them: the same sums, bit for bit, for tests and timings.
+    pub fluid_pass_while_solids_move: bool,
     time: f64,
     step: u64,
     wall_impulse: DVec3,
@@ -171,6 +175,7 @@ impl World {
             particles,
             dem,
             sph,
+            fluid_pass_while_solids_move: true,
             time: 0.0,
             step: 0,
             wall_impulse: DVec3::ZERO,
@@ -213,6 +218,15 @@ impl World {
     ///
     /// Fluid and solids receive each fluid–solid pair force with the same weights, so the
     /// momentum of fluid + solids changes only by the wall impulse. Then the guards.
+    ///
+    /// The SPH sums of a large cell take two passes (see `floc_sph::rates_in_two_passes`):
+    /// the fluid rows, which read nothing of the solids, then the solid rows. The fluid pass
+    /// runs while the solids take their DEM sub-steps (one core each, the second joining
+    /// the fluid pass when the sub-steps end) unless the fluid and walls alone ask for a
+    /// rebuild of the pair list; should the solids ask for one, the sums are redone after
+    /// them. Either way the sums are those of the pass after the sub-steps, bit for bit
+    /// (measured: the 16× cell's DEM sub-steps, 0.9 ms of a 6 ms step on two threads, had run
+    /// on one core while the other waited).
     pub fn step(&mut self) -> Result<(), StepError> {
         let step = self.step + 1;
         let b = self.derived.sim_box;
@@ -224,9 +238,30 @@ impl World {
                 kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
             }
         }
+        // The fluid pass of the SPH sums, which reads nothing of the solids, runs while the
+        // solids take their sub-steps, where it can (see `SphModule::fluid_pass_ready`).
+        let fluid_first = match (&mut self.sph, &self.dem) {
+            (Some(sph), Some(_)) if self.fluid_pass_while_solids_move => {
+                sph.fluid_pass_ready(&b, &self.particles)
+            }
+            _ => None,
+        };
         if let Some(dem) = &mut self.dem {
-            dem.substeps_of_step(&b, &mut self.particles)
-                .map_err(|source| StepError::Neighbour { step, source })?;
+            let substeps = match (&mut self.sph, fluid_first) {
+                (Some(sph), Some(_)) => {
+                    let p = &mut self.particles;
+                    // The DEM reads neither kinds nor densities: the fluid pass takes them.
+                    let (kind, mut density) = (std::mem::take(&mut p.kind), std::mem::take(&mut p.density));
+                    let (substeps, ()) = rayon::join(
+                        || dem.substeps_of_step(&b, p),
+                        || sph.fluid_pass(&b, &kind, &mut density),
+                    );
+                    (p.kind, p.density) = (kind, density);
+                    substeps
+                }
+                _ => dem.substeps_of_step(&b, &mut self.particles),
+            };
+            substeps.map_err(|source| StepError::Neighbour { step, source })?;
             self.wall_impulse += std::mem::take(&mut dem.wall_impulse);
         }
         if let Some(sph) = &mut self.sph {
@@ -236,8 +271,11 @@ impl World {
                 .dem
                 .as_ref()
                 .map(|d| (&d.solids[..], &d.step_displacement[..], dt));
-            sph.compute(&b, &mut self.particles, moved)
-                .map_err(|source| StepError::Neighbour { step, source })?;
+            match fluid_first {
+                Some(departed) => sph.solid_pass(&b, &mut self.particles, moved, departed),
+                None => sph.compute(&b, &mut self.particles, moved),
+            }
+            .map_err(|source| StepError::Neighbour { step, source })?;
             sph.second_half(&mut self.particles, dt);
             if let Some(dem) = &mut self.dem {
                 // The torque just evaluated used the spin of this moment.

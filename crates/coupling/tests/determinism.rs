@@ -86,3 +86,65 @@ fn the_reference_cell_is_the_same_on_one_and_two_threads() {
     assert_eq!(one.particles.angular_velocity, two.particles.angular_velocity);
     assert_eq!(one.particles.density, two.particles.density);
 }
+
+/// The fluid pass of the SPH sums, run on one core while the primaries take their
+/// sub-steps on the other, gives what it gives after them, bit for bit: kept when the
+/// primaries leave the pair list standing, redone when they ask for a rebuild. A cell four
+/// reference cells long in z (four row chunks, over 4 096 particles), with a worker awake as
+/// `floc run` keeps it.
+#[test]
+fn the_fluid_pass_run_while_the_solids_move_equals_the_pass_after_them() {
+    let scene = Scene::embedded_default()
+        .with_override("domain.size=(7.5e-5, 2.0e-4, 3.0e-4)")
+        .unwrap()
+        .with_override("solids.amount=Count(628)")
+        .unwrap();
+    let run_awake = |threads: usize, overlap: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            floc_coupling::with_pool_awake(|| {
+                let mut w = World::new(&scene).unwrap();
+                w.fluid_pass_while_solids_move = overlap;
+                for step in 0..400 {
+                    if step == 200 {
+                        // One primary sent off fast: in the step after, it asks for the
+                        // rebuild that the fluid and walls did not (a fluid pass redone).
+                        let i = w.dem.as_ref().unwrap().solids[0];
+                        w.particles.velocity[i].z += 0.05;
+                    }
+                    w.step().unwrap();
+                }
+                w
+            })
+        })
+    };
+    let after = run_awake(2, false);
+    let sph = after.sph.as_ref().unwrap();
+    assert!(
+        after.particles.len() >= floc_sph::PARALLEL_MIN && sph.pairs.builds() >= 3,
+        "{} particles, {} list builds",
+        after.particles.len(),
+        sph.pairs.builds()
+    );
+    assert_eq!(sph.fluid_passes(), (0, 0));
+    for (threads, overlapped) in [(2, run_awake(2, true)), (1, run_awake(1, true))] {
+        let (kept, redone) = overlapped.sph.as_ref().unwrap().fluid_passes();
+        assert!(
+            kept > 300 && redone >= 1,
+            "{threads} threads: {kept} kept, {redone} redone"
+        );
+        let (p, q) = (&overlapped.particles, &after.particles);
+        let differ = (0..p.len())
+            .filter(|&i| {
+                p.position[i] != q.position[i]
+                    || p.velocity[i] != q.velocity[i]
+                    || p.angular_velocity[i] != q.angular_velocity[i]
+                    || p.density[i] != q.density[i]
+            })
+            .count();
+        assert_eq!(differ, 0, "{threads} threads: {differ} particles differ");
+    }
+}

@@ -286,6 +286,31 @@ pub struct PairList {
     builds: u64,
 }
 
+/// Which rebuild tests some particles fail (see [`PairList::departed_among`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Departed {
+    /// Some particle moved more than half the skin since the build.
+    pub from_build: bool,
+    /// Some particle departed from the flow by more than its budget (always true where
+    /// only the plain test holds).
+    pub from_flow: bool,
+}
+
+impl Departed {
+    /// What the tests say of the particles of both.
+    pub fn or(self, other: Departed) -> Departed {
+        Departed {
+            from_build: self.from_build || other.from_build,
+            from_flow: self.from_flow || other.from_flow,
+        }
+    }
+
+    /// Whether the list needs a rebuild: both tests fail.
+    pub fn needs_rebuild(self) -> bool {
+        self.from_build && self.from_flow
+    }
+}
+
 impl PairList {
     /// An empty list with skin `skin` (m).
     pub fn new(skin: f64) -> Self {
@@ -513,7 +538,48 @@ impl PairList {
         if positions.len() != self.reference.len() || self.builds == 0 {
             return true;
         }
-        self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO)
+        self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, |_| true)
+    }
+
+    /// Which of the two tests of [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)
+    /// (`shear` = Some((flow, elapsed))), or of [`needs_rebuild`](Self::needs_rebuild)
+    /// (None), the particles `among` fail, for callers that move some particles after the
+    /// others: the [`Departed`] of two sets joined by [`Departed::or`] says what the test of
+    /// both says.
+    pub fn departed_among(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        shear: Option<(&PlaneShear, f64)>,
+        among: impl Fn(usize) -> bool + Sync,
+    ) -> Departed {
+        if positions.len() != self.reference.len() || self.builds == 0 {
+            return Departed {
+                from_build: true,
+                from_flow: true,
+            };
+        }
+        let from_build = self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, &among);
+        let from_flow = match shear {
+            Some((shear, elapsed)) if !sim_box.periodic[1] => {
+                let budget = self.flow_budget(shear, elapsed);
+                budget.is_nan()
+                    || budget <= 0.0
+                    || self.any_departed(
+                        sim_box,
+                        positions,
+                        budget,
+                        |y| shear.velocity_at(y) * elapsed,
+                        &among,
+                    )
+            }
+            // Only the plain test holds.
+            _ => true,
+        };
+        Departed {
+            from_build,
+            from_flow,
+        }
     }
 
     /// Whether some particle lies farther than `budget` (m, minimum image) from its build
@@ -524,10 +590,14 @@ impl PairList {
         positions: &[DVec3],
         budget: f64,
         drift: impl Fn(f64) -> DVec3 + Sync,
+        among: impl Fn(usize) -> bool + Sync,
     ) -> bool {
         let limit = budget * budget;
         let reference = &self.reference;
         let departed = |(i, &x): (usize, &DVec3)| {
+            if !among(i) {
+                return false;
+            }
             let x0 = reference[i];
             let e = x - x0 - drift(x0.y);
             // The minimum image is never longer than the raw difference: only a particle
@@ -579,7 +649,13 @@ impl PairList {
         // A NaN elapsed time or rate fails the flow's test too.
         let flow_fails = budget.is_nan()
             || budget <= 0.0
-            || self.any_departed(sim_box, positions, budget, |y| shear.velocity_at(y) * elapsed);
+            || self.any_departed(
+                sim_box,
+                positions,
+                budget,
+                |y| shear.velocity_at(y) * elapsed,
+                |_| true,
+            );
         flow_fails && self.needs_rebuild(sim_box, positions)
     }
 

@@ -176,23 +176,11 @@ impl PerParticle {
     /// `vector`: whether vector lanes (AVX-512 or AVX2) will read the padded positions.
     fn compute(&mut self, params: &SphParams, input: &SphInput, parallel: bool, vector: bool) {
         use rayon::prelude::*;
-        let (mass, density, velocity) = (input.mass, input.density, input.velocity);
+        let (mass, density) = (input.mass, input.density);
         let n = mass.len();
         self.hot.resize(n, Hot::default());
         self.sound.resize(if params.beta > 0.0 { n } else { 0 }, 0.0);
-        let one = |(i, h): (usize, &mut Hot)| {
-            let rho = density[i];
-            let p = tait_pressure(rho, params.rest_density, params.sound_speed);
-            let inv = 1.0 / rho;
-            *h = Hot {
-                velocity: velocity[i],
-                mass: mass[i],
-                p_over_rho2: p * inv * inv,
-                volume: mass[i] * inv,
-                density: rho,
-                viscous_moment: input.viscous_moment.map_or(1.0, |m| m[i]),
-            };
-        };
+        let one = |(i, h): (usize, &mut Hot)| *h = Hot::of(params, input, i);
         if parallel {
             self.hot.par_iter_mut().enumerate().for_each(one);
         } else {
@@ -216,6 +204,40 @@ impl PerParticle {
                     self.position.extend(input.position.iter().map(pad));
                 }
             }
+        }
+    }
+
+    /// Computes the factors of the particles `moved` again, from `input` (which gives them
+    /// new positions, velocities or densities since [`compute`](Self::compute)).
+    fn refresh(&mut self, params: &SphParams, input: &SphInput, moved: &[usize]) {
+        for &i in moved {
+            self.hot[i] = Hot::of(params, input, i);
+            if let Some(c) = self.sound.get_mut(i) {
+                *c = tait_sound_speed(input.density[i], params.rest_density, params.sound_speed);
+            }
+            #[cfg(target_arch = "x86_64")]
+            if let Some(x) = self.position.get_mut(i) {
+                let p = input.position[i];
+                *x = avx512::PaddedPosition([p.x, p.y, p.z, 0.0]);
+            }
+        }
+    }
+}
+
+impl Hot {
+    /// The factors of particle `i`.
+    #[inline]
+    fn of(params: &SphParams, input: &SphInput, i: usize) -> Hot {
+        let rho = input.density[i];
+        let p = tait_pressure(rho, params.rest_density, params.sound_speed);
+        let inv = 1.0 / rho;
+        Hot {
+            velocity: input.velocity[i],
+            mass: input.mass[i],
+            p_over_rho2: p * inv * inv,
+            volume: input.mass[i] * inv,
+            density: rho,
+            viscous_moment: input.viscous_moment.map_or(1.0, |m| m[i]),
         }
     }
 }
@@ -364,6 +386,9 @@ fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
 /// (sorted from a half list over the same particles, cutoff ≥ the kernel support).
 /// Overwrites `force` and `density_rate`. Large systems run chunks of rows on the rayon
 /// thread pool (see `row_chunks`); the sums then depend on the configuration only.
+///
+/// Where [`rates_in_two_passes`], the same as [`rates_fluid_pass`] then
+/// [`rates_solid_pass`] with nothing moved in between.
 pub fn compute_rates<K: Kernel>(
     kernel: &K,
     params: &SphParams,
@@ -373,23 +398,16 @@ pub fn compute_rates<K: Kernel>(
     force: &mut [DVec3],
     density_rate: &mut [f64],
 ) {
-    use rayon::prelude::*;
+    if rates_in_two_passes(kernel, params, pairs) {
+        rates_fluid_pass(kernel, params, input, pairs, scratch);
+        rates_solid_pass(kernel, params, input, pairs, scratch, &[], force, density_rate);
+        return;
+    }
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
     let unit = vector_unit(kernel, params);
     scratch.per.compute(params, input, parallel, unit != Unit::Scalar);
-    let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
-    let (acc, moment, torque, stiffness) = (
-        &mut scratch.acc,
-        &mut scratch.moment,
-        &mut scratch.torque,
-        &mut scratch.spin_stiffness,
-    );
-    acc.resize(n, Acc::default());
-    moment.resize(n, 0.0);
-    torque.resize(n, DVec3::ZERO);
-    stiffness.resize(n, 0.0);
-    fill(acc, Acc::default(), parallel);
+    zero_sums(scratch, n, parallel);
     let (chunks, in_parallel) = row_chunks(pairs);
     let split = !in_parallel && n >= SPLIT_MIN && pairs.rows() >= 2;
     scratch.near.resize_with(chunks.len().max(2), Default::default);
@@ -401,36 +419,15 @@ pub fn compute_rates<K: Kernel>(
         per: &scratch.per,
     };
     let run = |sums: &Sums, (rows, ChunkScratch((near, lanes))): (&RowChunk, &mut ChunkScratch)| {
-        match unit {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
-            Unit::Avx512 => unsafe {
-                accumulate_rows_avx512(&lp, rows.fluid.clone(), sums, near, lanes);
-                accumulate_solid_rows_avx512(&lp, rows.solids.clone(), sums, lanes);
-            },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `vector_unit` found AVX2, FMA and POPCNT on this CPU.
-            Unit::Avx2 => unsafe {
-                accumulate_rows_avx2(&lp, rows.fluid.clone(), sums, near, lanes);
-                accumulate_solid_rows_avx2(&lp, rows.solids.clone(), sums, lanes);
-            },
-            _ => accumulate_rows::<K, { Unit::Scalar as u8 }>(&lp, rows.fluid.clone(), sums, near, lanes),
-        }
+        run_rows(&lp, unit, rows, sums, near, lanes, [true, true])
     };
+    let acc = &mut scratch.acc;
     let sums = Sums {
         n,
         acc: acc.as_mut_ptr(),
     };
     if in_parallel {
-        // Even chunks at the same time, then odd ones (see `row_chunks`).
-        for parity in 0..2 {
-            chunks
-                .par_iter()
-                .zip(scratch.near.par_iter_mut())
-                .enumerate()
-                .filter(|(k, _)| k % 2 == parity)
-                .for_each(|(_, c)| run(&sums, c));
-        }
+        run_by_parity(&chunks, &mut scratch.near, |c| run(&sums, c));
     } else if split {
         let second = &mut scratch.second_acc;
         second.clear();
@@ -471,9 +468,185 @@ pub fn compute_rates<K: Kernel>(
             .zip(scratch.near.iter_mut())
             .for_each(|c| run(&sums, c));
     }
-    // Out of the packed sums. Particles without a moment of their own (boundary particles,
-    // isolated fluid) get 1; solids have their spin stiffness in its place.
-    let kind = input.kind;
+    unpack_sums(input.kind, scratch, force, density_rate, parallel);
+}
+
+/// Whether [`compute_rates`] takes its rows in two passes, [`rates_fluid_pass`] then
+/// [`rates_solid_pass`]: in a vector unit (whose fluid rows take no solid, see
+/// [`accumulate_rows`]) with the rows in chunks (see [`SphPairs::chunk_start`]). The fluid
+/// pass then reads nothing of the solids, so a caller may move them while it runs.
+pub fn rates_in_two_passes<K: Kernel>(kernel: &K, params: &SphParams, pairs: &SphPairs) -> bool {
+    vector_unit(kernel, params) != Unit::Scalar && pairs.chunk_start.len() > 2
+}
+
+/// The first of [`compute_rates`]' two passes (see [`rates_in_two_passes`], which must
+/// hold): the per-particle factors of every particle, and the sums of every fluid row
+/// (fluid–fluid and fluid–wall pairs), chunk by chunk, the even ones at the same time,
+/// then the odd ones. Reads of the solids nothing but their indices: their position,
+/// velocity and density may change before [`rates_solid_pass`].
+pub fn rates_fluid_pass<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+    scratch: &mut SphScratch,
+) {
+    debug_assert!(rates_in_two_passes(kernel, params, pairs));
+    let n = input.position.len();
+    let parallel = n >= PARALLEL_MIN;
+    let unit = vector_unit(kernel, params);
+    scratch.per.compute(params, input, parallel, true);
+    zero_sums(scratch, n, parallel);
+    two_pass_rows(kernel, params, input, pairs, scratch, unit, [true, false]);
+}
+
+/// The second of [`compute_rates`]' two passes, after [`rates_fluid_pass`] over the same
+/// pairs: the factors of the particles `moved` again (those whose position, velocity or
+/// density changed since), the sums of every solid row (fluid–solid pairs, from the solid
+/// side) in the same chunks, and the outputs. With `input` the particles as they are now,
+/// the result equals [`compute_rates`] of them.
+#[allow(clippy::too_many_arguments)]
+pub fn rates_solid_pass<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+    scratch: &mut SphScratch,
+    moved: &[usize],
+    force: &mut [DVec3],
+    density_rate: &mut [f64],
+) {
+    let n = input.position.len();
+    let unit = vector_unit(kernel, params);
+    assert!(
+        scratch.acc.len() == n && scratch.per.hot.len() == n,
+        "the fluid pass first"
+    );
+    scratch.per.refresh(params, input, moved);
+    two_pass_rows(kernel, params, input, pairs, scratch, unit, [false, true]);
+    unpack_sums(input.kind, scratch, force, density_rate, n >= PARALLEL_MIN);
+}
+
+/// The fluid rows and/or the solid rows (`which`) of every chunk, by parity.
+fn two_pass_rows<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+    scratch: &mut SphScratch,
+    unit: Unit,
+    which: [bool; 2],
+) {
+    let (chunks, in_parallel) = row_chunks(pairs);
+    assert!(
+        in_parallel && unit != Unit::Scalar,
+        "two passes need chunks and lanes"
+    );
+    scratch.near.resize_with(chunks.len(), Default::default);
+    let lp = PairLoop {
+        kernel,
+        params,
+        input,
+        pairs,
+        per: &scratch.per,
+    };
+    let sums = Sums {
+        n: input.position.len(),
+        acc: scratch.acc.as_mut_ptr(),
+    };
+    run_by_parity(
+        &chunks,
+        &mut scratch.near,
+        |(rows, ChunkScratch((near, lanes)))| run_rows(&lp, unit, rows, &sums, near, lanes, which),
+    );
+}
+
+/// Runs `run` on every chunk with its scratch: the even chunks at the same time, then the
+/// odd ones (see `row_chunks`).
+fn run_by_parity(
+    chunks: &[RowChunk],
+    near: &mut [ChunkScratch],
+    run: impl Fn((&RowChunk, &mut ChunkScratch)) + Sync,
+) {
+    use rayon::prelude::*;
+    for parity in 0..2 {
+        chunks
+            .par_iter()
+            .zip(near.par_iter_mut())
+            .enumerate()
+            .filter(|(k, _)| k % 2 == parity)
+            .for_each(|(_, c)| run(c));
+    }
+}
+
+/// The rows of one chunk in `unit`: its fluid rows if `which[0]`, its solid rows (lanes
+/// only, which take the fluid–solid pairs from the solid side) if `which[1]`. The scalar
+/// loop takes the solids in the fluid rows.
+fn run_rows<K: Kernel>(
+    lp: &PairLoop<K>,
+    unit: Unit,
+    rows: &RowChunk,
+    sums: &Sums,
+    near: &mut Vec<Near>,
+    lanes: &mut Lanes,
+    [fluid, solid]: [bool; 2],
+) {
+    match unit {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
+        Unit::Avx512 => unsafe {
+            if fluid {
+                accumulate_rows_avx512(lp, rows.fluid.clone(), sums, near, lanes);
+            }
+            if solid {
+                accumulate_solid_rows_avx512(lp, rows.solids.clone(), sums, lanes);
+            }
+        },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `vector_unit` found AVX2, FMA and POPCNT on this CPU.
+        Unit::Avx2 => unsafe {
+            if fluid {
+                accumulate_rows_avx2(lp, rows.fluid.clone(), sums, near, lanes);
+            }
+            if solid {
+                accumulate_solid_rows_avx2(lp, rows.solids.clone(), sums, lanes);
+            }
+        },
+        _ => {
+            if fluid {
+                accumulate_rows::<K, { Unit::Scalar as u8 }>(lp, rows.fluid.clone(), sums, near, lanes)
+            }
+        }
+    }
+}
+
+/// Sizes the accumulators and outputs of `scratch` for `n` particles, the accumulators zero.
+fn zero_sums(scratch: &mut SphScratch, n: usize, parallel: bool) {
+    scratch.acc.resize(n, Acc::default());
+    scratch.moment.resize(n, 0.0);
+    scratch.torque.resize(n, DVec3::ZERO);
+    scratch.spin_stiffness.resize(n, 0.0);
+    fill(&mut scratch.acc, Acc::default(), parallel);
+}
+
+/// Out of the packed sums. Particles without a moment of their own (boundary particles,
+/// isolated fluid) get 1; solids have their spin stiffness in its place.
+fn unpack_sums(
+    kind: &[ParticleKind],
+    scratch: &mut SphScratch,
+    force: &mut [DVec3],
+    density_rate: &mut [f64],
+    parallel: bool,
+) {
+    use rayon::prelude::*;
+    let n = scratch.acc.len();
+    let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
+    let (acc, moment, torque, stiffness) = (
+        &scratch.acc,
+        &mut scratch.moment,
+        &mut scratch.torque,
+        &mut scratch.spin_stiffness,
+    );
     let unpack = |(a, k, f, d, m, t, st): (
         &Acc,
         &ParticleKind,
@@ -1042,6 +1215,28 @@ pub fn extrapolate_boundary_density<K: Kernel>(
     extrapolate_boundary(kernel, input, pairs, Some((rest_density, walls, density)), None);
 }
 
+/// Which boundary particles an extrapolation sets (see [`extrapolate_boundary_of`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary {
+    /// Walls and solids.
+    All,
+    /// Walls only.
+    Walls,
+    /// Solids only.
+    Solids,
+}
+
+impl Boundary {
+    /// Whether particles of kind `k` are among these.
+    fn holds(self, k: ParticleKind) -> bool {
+        match self {
+            Boundary::All => k != ParticleKind::Fluid,
+            Boundary::Walls => k == ParticleKind::Wall,
+            Boundary::Solids => k == ParticleKind::Solid,
+        }
+    }
+}
+
 /// Whether a boundary particle of kind `k` has its density extrapolated (`walls`: walls too).
 fn density_extrapolated(k: ParticleKind, walls: bool) -> bool {
     match k {
@@ -1057,12 +1252,12 @@ fn density_sums<K: Kernel>(
     kernel: &K,
     input: &SphInput,
     pairs: &SphPairs,
-    walls: bool,
+    (walls, of): (bool, Boundary),
     rows: std::ops::Range<usize>,
     unit: Unit,
 ) -> Vec<(usize, glam::DVec2)> {
     let (m, rho) = (input.mass, input.density);
-    let set = |k| density_extrapolated(k, walls);
+    let set = |k| density_extrapolated(k, walls) && of.holds(k);
     let lanes_sum = |form, lanes: &Lanes, padded| {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: only called in a vector unit, which says the CPU has its features.
@@ -1138,7 +1333,34 @@ pub fn extrapolate_boundary<K: Kernel>(
     density: Option<(f64, bool, &mut [f64])>,
     wall_velocity: Option<&mut Vec<DVec3>>,
 ) {
-    extrapolate_boundary_lanes(kernel, input, pairs, density, wall_velocity, Unit::of_this_cpu());
+    extrapolate_boundary_of(kernel, input, pairs, density, wall_velocity, Boundary::All);
+}
+
+/// [`extrapolate_boundary`] of the boundary particles `of` alone (the wall velocity needs
+/// walls among them): the others' densities and velocities are left as they are (the
+/// velocity output as `input.velocity` there). Rows are independent, so
+/// [`Boundary::Walls`] then [`Boundary::Solids`] sets what [`Boundary::All`] sets, the same.
+pub fn extrapolate_boundary_of<K: Kernel>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &SphPairs,
+    density: Option<(f64, bool, &mut [f64])>,
+    wall_velocity: Option<&mut Vec<DVec3>>,
+    of: Boundary,
+) {
+    assert!(
+        wall_velocity.is_none() || of != Boundary::Solids,
+        "the wall velocity of solids alone"
+    );
+    extrapolate_boundary_lanes(
+        kernel,
+        input,
+        pairs,
+        density,
+        wall_velocity,
+        of,
+        Unit::of_this_cpu(),
+    );
 }
 
 /// [`extrapolate_boundary`], in the lanes of `unit` (which the CPU must have).
@@ -1148,6 +1370,7 @@ fn extrapolate_boundary_lanes<K: Kernel>(
     pairs: &SphPairs,
     density: Option<(f64, bool, &mut [f64])>,
     wall_velocity: Option<&mut Vec<DVec3>>,
+    of: Boundary,
     unit: Unit,
 ) {
     let rows = pairs.boundary_rows();
@@ -1160,7 +1383,7 @@ fn extrapolate_boundary_lanes<K: Kernel>(
         let kind = |r: usize| input.kind[pairs.boundary_particle[r] as usize];
         let rho_cost: Vec<usize> = (0..rows)
             .map(|r| {
-                if density_extrapolated(kind(r), walls) {
+                if density_extrapolated(kind(r), walls) && of.holds(kind(r)) {
                     cost(r)
                 } else {
                     0
@@ -1180,16 +1403,16 @@ fn extrapolate_boundary_lanes<K: Kernel>(
         }
         let mut rest = Vec::new();
         rayon::join(
-            || rho_sums = density_sums(kernel, input, pairs, walls, 0..split, unit),
+            || rho_sums = density_sums(kernel, input, pairs, (walls, of), 0..split, unit),
             || {
-                rest = density_sums(kernel, input, pairs, walls, split..rows, unit);
+                rest = density_sums(kernel, input, pairs, (walls, of), split..rows, unit);
                 v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
             },
         );
         rho_sums.append(&mut rest);
     } else {
         if with_density {
-            rho_sums = density_sums(kernel, input, pairs, walls, 0..rows, unit);
+            rho_sums = density_sums(kernel, input, pairs, (walls, of), 0..rows, unit);
         }
         if with_velocity {
             v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
@@ -1197,7 +1420,7 @@ fn extrapolate_boundary_lanes<K: Kernel>(
     }
     if let Some((rest_density, walls, density)) = density {
         for (i, &k) in input.kind.iter().enumerate() {
-            if density_extrapolated(k, walls) {
+            if density_extrapolated(k, walls) && of.holds(k) {
                 density[i] = rest_density;
             }
         }
@@ -1507,6 +1730,7 @@ mod tests {
                 pairs,
                 Some((1000.0, true, &mut rho[..])),
                 Some(&mut vv),
+                Boundary::All,
                 unit,
             );
             (rho, vv)
@@ -1849,5 +2073,104 @@ mod tests {
                 sums_of(&wendland, &params, &input, &pairs, unit),
             );
         }
+    }
+
+    /// The fluid pass, then the solids moved (positions, velocities, densities, spins), then
+    /// the solid pass, give what `compute_rates` gives of the moved state, bit for bit: the
+    /// fluid pass reads nothing of the solids. And the walls' extrapolations, then the
+    /// solids', set what one extrapolation of all boundary particles sets.
+    #[test]
+    fn two_passes_around_moving_solids_equal_one_evaluation_after_them() {
+        let (b, mut kind, x, v, rho) = lattice();
+        for k in kind.iter_mut().step_by(13) {
+            if *k == ParticleKind::Fluid {
+                *k = ParticleKind::Solid;
+            }
+        }
+        let pairs = lattice_pairs(&b, &kind, &x);
+        let n = x.len();
+        let solids: Vec<usize> = (0..n).filter(|&i| kind[i] == ParticleKind::Solid).collect();
+        let m = vec![1000.0; n];
+        let radius: Vec<f64> = (0..n)
+            .map(|i| if kind[i] == ParticleKind::Solid { 0.3 } else { 0.0 })
+            .collect();
+        let omega: Vec<DVec3> = v.iter().map(|w| DVec3::new(w.z, -w.x, 2.0 * w.y)).collect();
+        let params = SphParams {
+            beta: 0.0,
+            ..test_params()
+        };
+        let k = Lucy::new(2.3);
+        if !rates_in_two_passes(&k, &params, &pairs) {
+            eprintln!("no AVX-512F or AVX2 on this CPU: the rates take one pass here, nothing to compare");
+            return;
+        }
+        // The solids after their move: within half the skin, so the same pairs hold.
+        let (mut x1, mut v1, mut rho1, mut omega1) = (x.clone(), v.clone(), rho.clone(), omega.clone());
+        for (c, &i) in solids.iter().enumerate() {
+            let s = 0.01 * (c % 7) as f64;
+            x1[i] += DVec3::new(s, -s, 0.5 * s);
+            v1[i] = v1[i] * 1.5 + DVec3::splat(s);
+            rho1[i] += 3.0 + s;
+            omega1[i] = -omega1[i];
+        }
+        let before = {
+            let mut input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
+            input.solid_spin = Some((&radius, &omega));
+            input
+        };
+        let mut after = SphInput::plain(&b, &kind, &x1, &v1, &m, &rho1);
+        after.solid_spin = Some((&radius, &omega1));
+        let (mut f, mut d, mut s) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
+        let (mut f1, mut d1, mut s1) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
+        on_awake_pool(2, || {
+            compute_rates(&k, &params, &after, &pairs, &mut s, &mut f, &mut d);
+            rates_fluid_pass(&k, &params, &before, &pairs, &mut s1);
+            rates_solid_pass(&k, &params, &after, &pairs, &mut s1, &solids, &mut f1, &mut d1);
+        });
+        assert!(solids
+            .iter()
+            .any(|&i| f[i] != DVec3::ZERO && s.torque[i] != DVec3::ZERO));
+        assert_eq!(f, f1);
+        assert_eq!(d, d1);
+        assert_eq!(s.torque, s1.torque);
+        assert_eq!(s.spin_stiffness, s1.spin_stiffness);
+        assert_eq!(s.moment, s1.moment);
+        // Without the solids' factors computed again, the solids' share is that of before.
+        let (mut f2, mut d2, mut s2) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
+        rates_fluid_pass(&k, &params, &before, &pairs, &mut s2);
+        rates_solid_pass(&k, &params, &after, &pairs, &mut s2, &[], &mut f2, &mut d2);
+        assert_ne!(f, f2);
+
+        let input = SphInput::plain(&b, &kind, &x1, &v1, &m, &rho1);
+        let (mut rho_all, mut vv_all) = (rho1.clone(), Vec::new());
+        extrapolate_boundary(
+            &k,
+            &input,
+            &pairs,
+            Some((1000.0, true, &mut rho_all[..])),
+            Some(&mut vv_all),
+        );
+        let (mut rho_parts, mut vv_parts) = (rho1.clone(), Vec::new());
+        extrapolate_boundary_of(
+            &k,
+            &input,
+            &pairs,
+            Some((1000.0, true, &mut rho_parts[..])),
+            Some(&mut vv_parts),
+            Boundary::Walls,
+        );
+        let walls_only = rho_parts.clone();
+        extrapolate_boundary_of(
+            &k,
+            &input,
+            &pairs,
+            Some((1000.0, true, &mut rho_parts[..])),
+            None,
+            Boundary::Solids,
+        );
+        assert!((0..n).all(|i| (kind[i] == ParticleKind::Solid) == (walls_only[i] != rho_parts[i])));
+        assert!((0..n).any(|i| kind[i] == ParticleKind::Wall && rho_all[i] != rho1[i]));
+        assert_eq!(rho_all, rho_parts);
+        assert_eq!(vv_all, vv_parts);
     }
 }

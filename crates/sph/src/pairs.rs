@@ -323,6 +323,12 @@ impl SphPairs {
         self.sorted_from = list.builds();
     }
 
+    /// The build of the pair list these pairs were last sorted from (see
+    /// [`PairList::builds`]; 0 before the first sort).
+    pub fn sorted_from(&self) -> u64 {
+        self.sorted_from
+    }
+
     /// Number of boundary rows (walls and solids with a fluid neighbour).
     pub fn boundary_rows(&self) -> usize {
         self.boundary_particle.len()
