@@ -219,7 +219,7 @@ impl World {
     /// Fluid and solids receive each fluid–solid pair force with the same weights, so the
     /// momentum of fluid + solids changes only by the wall impulse. Then the guards.
     ///
-    /// The SPH sums of a large cell take two passes (see `floc_sph::rates_in_two_passes`):
+    /// In vector lanes the SPH sums take two passes (see `floc_sph::rates_in_two_passes`):
     /// the fluid rows, which read nothing of the solids, then the solid rows. The fluid pass
     /// runs while the solids take their DEM sub-steps (one core each, the second joining
     /// the fluid pass when the sub-steps end) unless the fluid and walls alone ask for a
@@ -252,7 +252,7 @@ impl World {
                     let p = &mut self.particles;
                     // The DEM reads neither kinds nor densities: the fluid pass takes them.
                     let (kind, mut density) = (std::mem::take(&mut p.kind), std::mem::take(&mut p.density));
-                    let (substeps, ()) = rayon::join(
+                    let (substeps, ()) = floc_neighbour::join_as_caller(
                         || dem.substeps_of_step(&b, p),
                         || sph.fluid_pass(&b, &kind, &mut density),
                     );

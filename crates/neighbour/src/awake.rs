@@ -39,6 +39,28 @@ pub fn join_if_awake(a: impl FnOnce() + Send, b: impl FnOnce() + Send) {
     }
 }
 
+/// `rayon::join(a, b)`, with `b` seeing [`pool_awake`] as the caller sees it, on whichever
+/// thread runs it: a worker that takes `b` would otherwise see false, and run the two-way
+/// splits inside `b` one after the other (measured: the reference cell's SPH fluid pass, run
+/// by the awake worker while the caller took the DEM sub-steps, made a step 115 µs slower).
+pub fn join_as_caller<RA: Send, RB: Send>(
+    a: impl FnOnce() -> RA + Send,
+    b: impl FnOnce() -> RB + Send,
+) -> (RA, RB) {
+    let awake = pool_awake();
+    rayon::join(a, move || {
+        /// Gives the thread back its own flag however `b` ends.
+        struct Restore(bool);
+        impl Drop for Restore {
+            fn drop(&mut self) {
+                AWAKE.with(|a| a.set(self.0));
+            }
+        }
+        let _restore = Restore(AWAKE.with(|a| a.replace(awake)));
+        b()
+    })
+}
+
 /// Runs `f` with one other worker of the current rayon pool kept awake (see the module
 /// documentation). Runs `f` alone outside a pool, in a pool of one thread, and in a pool of
 /// more threads than the machine has cores: there the spinning worker would take the core
@@ -124,5 +146,55 @@ mod tests {
             pool.install(|| with_pool_awake(|| -> u32 { panic!("inside the run") }))
         }));
         assert!(r.is_err());
+    }
+
+    /// The second closure of `join_as_caller` sees the pool awake as the caller does, also
+    /// on the worker that takes it (the first closure waits until the second has run, so
+    /// that a worker must take it), and the worker's own flag comes back afterwards.
+    #[test]
+    fn the_joined_closure_sees_the_pool_awake_as_the_caller() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        if cores < 2 {
+            eprintln!("one core: no worker is kept awake here, nothing to check");
+            return;
+        }
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let (caller, (ran, seen, worker_after)) = pool.install(|| {
+            with_pool_awake(|| {
+                let ran = std::sync::atomic::AtomicBool::new(false);
+                let caller = rayon::current_thread_index();
+                let (_, (seen, on)) = join_as_caller(
+                    || {
+                        let t0 = std::time::Instant::now();
+                        while !ran.load(Ordering::Acquire) && t0.elapsed().as_secs() < 5 {
+                            std::hint::spin_loop();
+                        }
+                    },
+                    || {
+                        ran.store(true, Ordering::Release);
+                        (pool_awake(), rayon::current_thread_index())
+                    },
+                );
+                // The worker's flag, asked on the worker.
+                let (_, worker_after) = rayon::join(
+                    || {
+                        let t0 = std::time::Instant::now();
+                        while t0.elapsed().as_millis() < 20 {
+                            std::hint::spin_loop();
+                        }
+                    },
+                    || (rayon::current_thread_index(), pool_awake()),
+                );
+                (
+                    caller,
+                    (ran.load(Ordering::Acquire) && on != caller, seen, worker_after),
+                )
+            })
+        });
+        assert!(ran, "the worker did not take the second closure");
+        assert!(seen, "the worker did not see the pool awake");
+        if worker_after.0 != caller {
+            assert!(!worker_after.1, "the worker kept the caller's flag");
+        }
     }
 }

@@ -34,7 +34,7 @@ pub mod awake;
 mod cell_list;
 mod pair_list;
 
-pub use awake::{join_if_awake, pool_awake, with_pool_awake};
+pub use awake::{join_as_caller, join_if_awake, pool_awake, with_pool_awake};
 pub use cell_list::CellList;
 pub use pair_list::{Departed, NeighbourError, PairList, PlaneShear, PARALLEL_MIN};
 

@@ -384,10 +384,10 @@ fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
 
 /// Forces (N) and density rates (kg/(m³·s)) of every particle from the SPH pairs `pairs`
 /// (sorted from a half list over the same particles, cutoff ≥ the kernel support).
-/// Overwrites `force` and `density_rate`. Large systems run chunks of rows on the rayon
-/// thread pool (see `row_chunks`); the sums then depend on the configuration only.
+/// Overwrites `force` and `density_rate`. The rows run in the [`Layout`] of the pairs; the
+/// sums then depend on the configuration only, never on the thread count.
 ///
-/// Where [`rates_in_two_passes`], the same as [`rates_fluid_pass`] then
+/// In a vector unit ([`rates_in_two_passes`]), the same as [`rates_fluid_pass`] then
 /// [`rates_solid_pass`] with nothing moved in between.
 pub fn compute_rates<K: Kernel>(
     kernel: &K,
@@ -398,92 +398,42 @@ pub fn compute_rates<K: Kernel>(
     force: &mut [DVec3],
     density_rate: &mut [f64],
 ) {
-    if rates_in_two_passes(kernel, params, pairs) {
+    if rates_in_two_passes(kernel, params) {
         rates_fluid_pass(kernel, params, input, pairs, scratch);
         rates_solid_pass(kernel, params, input, pairs, scratch, &[], force, density_rate);
         return;
     }
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
-    let unit = vector_unit(kernel, params);
-    scratch.per.compute(params, input, parallel, unit != Unit::Scalar);
-    zero_sums(scratch, n, parallel);
-    let (chunks, in_parallel) = row_chunks(pairs);
-    let split = !in_parallel && n >= SPLIT_MIN && pairs.rows() >= 2;
-    scratch.near.resize_with(chunks.len().max(2), Default::default);
-    let lp = PairLoop {
+    scratch.per.compute(params, input, parallel, false);
+    let layout = Layout::of(pairs, n, Unit::Scalar);
+    zero_sums(scratch, n, parallel, &layout);
+    run_layout(
         kernel,
         params,
         input,
         pairs,
-        per: &scratch.per,
-    };
-    let run = |sums: &Sums, (rows, ChunkScratch((near, lanes))): (&RowChunk, &mut ChunkScratch)| {
-        run_rows(&lp, unit, rows, sums, near, lanes, [true, true])
-    };
-    let acc = &mut scratch.acc;
-    let sums = Sums {
-        n,
-        acc: acc.as_mut_ptr(),
-    };
-    if in_parallel {
-        run_by_parity(&chunks, &mut scratch.near, |c| run(&sums, c));
-    } else if split {
-        let second = &mut scratch.second_acc;
-        second.clear();
-        second.resize(n, Acc::default());
-        let second_sums = Sums {
-            n,
-            acc: second.as_mut_ptr(),
-        };
-        // The lanes take the solids from their side, half the solid rows in each half.
-        let mid = pairs.balanced_split(unit == Unit::Scalar);
-        let solid_mid = pairs.solid_rows.len() / 2;
-        let halves = [
-            RowChunk {
-                fluid: 0..mid,
-                solids: 0..solid_mid,
-            },
-            RowChunk {
-                fluid: mid..pairs.rows(),
-                solids: solid_mid..pairs.solid_rows.len(),
-            },
-        ];
-        let [first_near, second_near] = &mut scratch.near[..2] else {
-            unreachable!("two scratch slots were made above")
-        };
-        crate::join_if_awake(
-            || run(&sums, (&halves[0], first_near)),
-            || run(&second_sums, (&halves[1], second_near)),
-        );
-        for (a, b) in acc.iter_mut().zip(second.iter()) {
-            a.force += b.force;
-            a.density_rate += b.density_rate;
-            a.moment += b.moment;
-            a.torque += b.torque;
-        }
-    } else {
-        chunks
-            .iter()
-            .zip(scratch.near.iter_mut())
-            .for_each(|c| run(&sums, c));
-    }
-    unpack_sums(input.kind, scratch, force, density_rate, parallel);
+        scratch,
+        Unit::Scalar,
+        &layout,
+        [true, true],
+    );
+    unpack_sums(input.kind, scratch, &layout, force, density_rate, parallel);
 }
 
 /// Whether [`compute_rates`] takes its rows in two passes, [`rates_fluid_pass`] then
-/// [`rates_solid_pass`]: in a vector unit (whose fluid rows take no solid, see
-/// [`accumulate_rows`]) with the rows in chunks (see [`SphPairs::chunk_start`]). The fluid
-/// pass then reads nothing of the solids, so a caller may move them while it runs.
-pub fn rates_in_two_passes<K: Kernel>(kernel: &K, params: &SphParams, pairs: &SphPairs) -> bool {
-    vector_unit(kernel, params) != Unit::Scalar && pairs.chunk_start.len() > 2
+/// [`rates_solid_pass`]: in a vector unit, whose fluid rows take no solid (see
+/// [`accumulate_rows`]). The fluid pass then reads nothing of the solids, so a caller may
+/// move them while it runs.
+pub fn rates_in_two_passes<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
+    vector_unit(kernel, params) != Unit::Scalar
 }
 
 /// The first of [`compute_rates`]' two passes (see [`rates_in_two_passes`], which must
 /// hold): the per-particle factors of every particle, and the sums of every fluid row
-/// (fluid–fluid and fluid–wall pairs), chunk by chunk, the even ones at the same time,
-/// then the odd ones. Reads of the solids nothing but their indices: their position,
-/// velocity and density may change before [`rates_solid_pass`].
+/// (fluid–fluid and fluid–wall pairs) in the [`Layout`] of the pairs. Reads of the solids
+/// nothing but their indices: their position, velocity and density may change before
+/// [`rates_solid_pass`].
 pub fn rates_fluid_pass<K: Kernel>(
     kernel: &K,
     params: &SphParams,
@@ -491,19 +441,29 @@ pub fn rates_fluid_pass<K: Kernel>(
     pairs: &SphPairs,
     scratch: &mut SphScratch,
 ) {
-    debug_assert!(rates_in_two_passes(kernel, params, pairs));
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
     let unit = vector_unit(kernel, params);
+    assert!(unit != Unit::Scalar, "two passes need lanes");
     scratch.per.compute(params, input, parallel, true);
-    zero_sums(scratch, n, parallel);
-    two_pass_rows(kernel, params, input, pairs, scratch, unit, [true, false]);
+    let layout = Layout::of(pairs, n, unit);
+    zero_sums(scratch, n, parallel, &layout);
+    run_layout(
+        kernel,
+        params,
+        input,
+        pairs,
+        scratch,
+        unit,
+        &layout,
+        [true, false],
+    );
 }
 
 /// The second of [`compute_rates`]' two passes, after [`rates_fluid_pass`] over the same
 /// pairs: the factors of the particles `moved` again (those whose position, velocity or
 /// density changed since), the sums of every solid row (fluid–solid pairs, from the solid
-/// side) in the same chunks, and the outputs. With `input` the particles as they are now,
+/// side) in the same layout, and the outputs. With `input` the particles as they are now,
 /// the result equals [`compute_rates`] of them.
 #[allow(clippy::too_many_arguments)]
 pub fn rates_solid_pass<K: Kernel>(
@@ -523,42 +483,123 @@ pub fn rates_solid_pass<K: Kernel>(
         "the fluid pass first"
     );
     scratch.per.refresh(params, input, moved);
-    two_pass_rows(kernel, params, input, pairs, scratch, unit, [false, true]);
-    unpack_sums(input.kind, scratch, force, density_rate, n >= PARALLEL_MIN);
+    let layout = Layout::of(pairs, n, unit);
+    run_layout(
+        kernel,
+        params,
+        input,
+        pairs,
+        scratch,
+        unit,
+        &layout,
+        [false, true],
+    );
+    unpack_sums(
+        input.kind,
+        scratch,
+        &layout,
+        force,
+        density_rate,
+        n >= PARALLEL_MIN,
+    );
 }
 
-/// The fluid rows and/or the solid rows (`which`) of every chunk, by parity.
-fn two_pass_rows<K: Kernel>(
+/// How the rows of [`compute_rates`] run, from the configuration alone.
+enum Layout {
+    /// The chunks of [`SphPairs::chunk_start`], the even ones at the same time, then the
+    /// odd ones (see `row_chunks`).
+    Chunks(Vec<RowChunk>),
+    /// A cell of one chunk from [`SPLIT_MIN`] particles: two halves that run at the same time
+    /// (with a worker awake), each adding into an accumulator of its own; the second is
+    /// added into the first at the end.
+    Halves([RowChunk; 2]),
+    /// Every row in one run.
+    One(RowChunk),
+}
+
+impl Layout {
+    fn of(pairs: &SphPairs, n: usize, unit: Unit) -> Layout {
+        let (mut chunks, in_parallel) = row_chunks(pairs);
+        if in_parallel {
+            Layout::Chunks(chunks)
+        } else if n >= SPLIT_MIN && pairs.rows() >= 2 {
+            // The lanes take the solids from their side, half the solid rows in each half.
+            let mid = pairs.balanced_split(unit == Unit::Scalar);
+            let solid_mid = pairs.solid_rows.len() / 2;
+            Layout::Halves([
+                RowChunk {
+                    fluid: 0..mid,
+                    solids: 0..solid_mid,
+                },
+                RowChunk {
+                    fluid: mid..pairs.rows(),
+                    solids: solid_mid..pairs.solid_rows.len(),
+                },
+            ])
+        } else {
+            Layout::One(chunks.remove(0))
+        }
+    }
+}
+
+/// The fluid rows and/or the solid rows (`which`, see `run_rows`) of the layout.
+#[allow(clippy::too_many_arguments)]
+fn run_layout<K: Kernel>(
     kernel: &K,
     params: &SphParams,
     input: &SphInput,
     pairs: &SphPairs,
     scratch: &mut SphScratch,
     unit: Unit,
+    layout: &Layout,
     which: [bool; 2],
 ) {
-    let (chunks, in_parallel) = row_chunks(pairs);
-    assert!(
-        in_parallel && unit != Unit::Scalar,
-        "two passes need chunks and lanes"
-    );
-    scratch.near.resize_with(chunks.len(), Default::default);
+    let n = input.position.len();
+    let SphScratch {
+        per,
+        acc,
+        second_acc,
+        near,
+        ..
+    } = scratch;
     let lp = PairLoop {
         kernel,
         params,
         input,
         pairs,
-        per: &scratch.per,
+        per,
     };
     let sums = Sums {
-        n: input.position.len(),
-        acc: scratch.acc.as_mut_ptr(),
+        n,
+        acc: acc.as_mut_ptr(),
     };
-    run_by_parity(
-        &chunks,
-        &mut scratch.near,
-        |(rows, ChunkScratch((near, lanes)))| run_rows(&lp, unit, rows, &sums, near, lanes, which),
-    );
+    near.resize_with(near.len().max(2), Default::default);
+    match layout {
+        Layout::Chunks(chunks) => {
+            near.resize_with(near.len().max(chunks.len()), Default::default);
+            run_by_parity(chunks, near, |(rows, ChunkScratch((near, lanes)))| {
+                run_rows(&lp, unit, rows, &sums, near, lanes, which)
+            });
+        }
+        Layout::Halves(halves) => {
+            assert_eq!(second_acc.len(), n, "the second half's sums are sized");
+            let second = Sums {
+                n,
+                acc: second_acc.as_mut_ptr(),
+            };
+            let [ChunkScratch((near_0, lanes_0)), ChunkScratch((near_1, lanes_1))] = &mut near[..2] else {
+                unreachable!("two scratch slots were made above")
+            };
+            crate::join_if_awake(
+                || run_rows(&lp, unit, &halves[0], &sums, near_0, lanes_0, which),
+                || run_rows(&lp, unit, &halves[1], &second, near_1, lanes_1, which),
+            );
+        }
+        Layout::One(rows) => {
+            let ChunkScratch((near, lanes)) = &mut near[0];
+            run_rows(&lp, unit, rows, &sums, near, lanes, which);
+        }
+    }
 }
 
 /// Runs `run` on every chunk with its scratch: the even chunks at the same time, then the
@@ -620,25 +661,40 @@ fn run_rows<K: Kernel>(
     }
 }
 
-/// Sizes the accumulators and outputs of `scratch` for `n` particles, the accumulators zero.
-fn zero_sums(scratch: &mut SphScratch, n: usize, parallel: bool) {
+/// Sizes the accumulators and outputs of `scratch` for `n` particles, the accumulators
+/// (the second half's too, in [`Layout::Halves`]) zero.
+fn zero_sums(scratch: &mut SphScratch, n: usize, parallel: bool, layout: &Layout) {
     scratch.acc.resize(n, Acc::default());
     scratch.moment.resize(n, 0.0);
     scratch.torque.resize(n, DVec3::ZERO);
     scratch.spin_stiffness.resize(n, 0.0);
     fill(&mut scratch.acc, Acc::default(), parallel);
+    if let Layout::Halves(_) = layout {
+        scratch.second_acc.clear();
+        scratch.second_acc.resize(n, Acc::default());
+    }
 }
 
-/// Out of the packed sums. Particles without a moment of their own (boundary particles,
-/// isolated fluid) get 1; solids have their spin stiffness in its place.
+/// Out of the packed sums (the second half's added first, in [`Layout::Halves`]).
+/// Particles without a moment of their own (boundary particles, isolated fluid) get 1;
+/// solids have their spin stiffness in its place.
 fn unpack_sums(
     kind: &[ParticleKind],
     scratch: &mut SphScratch,
+    layout: &Layout,
     force: &mut [DVec3],
     density_rate: &mut [f64],
     parallel: bool,
 ) {
     use rayon::prelude::*;
+    if let Layout::Halves(_) = layout {
+        for (a, b) in scratch.acc.iter_mut().zip(scratch.second_acc.iter()) {
+            a.force += b.force;
+            a.density_rate += b.density_rate;
+            a.moment += b.moment;
+            a.torque += b.torque;
+        }
+    }
     let n = scratch.acc.len();
     let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
     let (acc, moment, torque, stiffness) = (
@@ -1322,10 +1378,11 @@ fn wall_velocity_sums<K: Kernel>(
 /// too, densities) as [`extrapolate_boundary_density`], `wall_velocity` as
 /// [`extrapolate_wall_velocity`]; the same results as those two one after the other.
 ///
-/// Both from [`SPLIT_MIN`] particles, with a worker awake (see [`floc_neighbour::awake`]), they run on
-/// two threads: one takes the density rows up to where its listed fluid neighbours are half
-/// of both extrapolations', the other the rest and the walls' velocity (the solids' density
-/// cost the reference cell 2.8 times the walls' velocity).
+/// With the density, from [`SPLIT_MIN`] particles, with a worker awake (see
+/// [`floc_neighbour::awake`]), they run on two threads: one takes the density rows up to
+/// where its listed fluid neighbours are half of both extrapolations', the other the rest and
+/// the walls' velocity (the solids' density cost the reference cell 2.8 times the walls'
+/// velocity).
 pub fn extrapolate_boundary<K: Kernel>(
     kernel: &K,
     input: &SphInput,
@@ -1377,7 +1434,7 @@ fn extrapolate_boundary_lanes<K: Kernel>(
     let walls = density.as_ref().is_some_and(|d| d.1);
     let (mut rho_sums, mut v_sums) = (Vec::new(), Vec::new());
     let (with_density, with_velocity) = (density.is_some(), wall_velocity.is_some());
-    if with_density && with_velocity && input.position.len() >= SPLIT_MIN && crate::pool_awake() {
+    if with_density && input.position.len() >= SPLIT_MIN && crate::pool_awake() {
         // Listed fluid neighbours of each row, as the cost of its gather.
         let cost = |r: usize| pairs.boundary_fluid.of(r).len();
         let kind = |r: usize| input.kind[pairs.boundary_particle[r] as usize];
@@ -1391,7 +1448,7 @@ fn extrapolate_boundary_lanes<K: Kernel>(
             })
             .collect();
         let v_cost: usize = (0..rows)
-            .filter(|&r| kind(r) == ParticleKind::Wall)
+            .filter(|&r| with_velocity && kind(r) == ParticleKind::Wall)
             .map(cost)
             .sum();
         let half = (rho_cost.iter().sum::<usize>() + v_cost) / 2;
@@ -1406,7 +1463,9 @@ fn extrapolate_boundary_lanes<K: Kernel>(
             || rho_sums = density_sums(kernel, input, pairs, (walls, of), 0..split, unit),
             || {
                 rest = density_sums(kernel, input, pairs, (walls, of), split..rows, unit);
-                v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
+                if with_velocity {
+                    v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
+                }
             },
         );
         rho_sums.append(&mut rest);
@@ -2100,7 +2159,7 @@ mod tests {
             ..test_params()
         };
         let k = Lucy::new(2.3);
-        if !rates_in_two_passes(&k, &params, &pairs) {
+        if !rates_in_two_passes(&k, &params) {
             eprintln!("no AVX-512F or AVX2 on this CPU: the rates take one pass here, nothing to compare");
             return;
         }
