@@ -28,7 +28,7 @@ use floc_core::scene::{
     DensityMethod, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity, WallVelocity,
 };
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_neighbour::{Departed, NeighbourError, PairList, PlaneShear};
+use floc_neighbour::{NeighbourError, PairList, PlaneShear};
 use floc_sph::{
     compute_rates, extrapolate_boundary_of, rates_fluid_pass, rates_in_two_passes, rates_solid_pass,
     summation_density, viscous_moment, Boundary, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams,
@@ -379,7 +379,7 @@ impl SphModule {
     /// sums (the solids' follow in [`solid_pass`](Self::solid_pass)) and a copy of the
     /// positions, and returns what the fluid and walls said of the list; None otherwise (and
     /// [`compute`](Self::compute) is for after the solids moved).
-    pub fn fluid_pass_ready(&mut self, b: &SimBox, p: &ParticleStore) -> Option<Departed> {
+    pub fn fluid_pass_ready(&mut self, b: &SimBox, p: &ParticleStore) -> Option<FluidFirst> {
         let two_passes = match self.kernel {
             AnyKernel::Lucy(k) => rates_in_two_passes(&k, &self.params),
             AnyKernel::Wendland(k) => rates_in_two_passes(&k, &self.params),
@@ -394,18 +394,23 @@ impl SphModule {
             return None;
         }
         let kind = &p.kind;
-        let departed = self.pairs.departed_among(
-            b,
-            &p.position,
-            self.shear.as_ref().map(|s| (s, self.pair_age)),
-            |i| kind[i] != ParticleKind::Solid,
-        );
-        if departed.needs_rebuild() {
+        let not_solid = |i: usize| kind[i] != ParticleKind::Solid;
+        let flow = self.shear.as_ref().map(|s| (s, self.pair_age));
+        // The plain test only where the flow's fails (it rarely does once the flow is set
+        // up): the fluid and walls stay where they are while the solids move.
+        let from_flow = self
+            .pairs
+            .departed_from_flow_among(b, &p.position, flow, not_solid);
+        let from_build = from_flow.then(|| self.pairs.departed_from_build_among(b, &p.position, not_solid));
+        if from_flow && from_build == Some(true) {
             return None;
         }
         self.sum_velocities(p, None);
         self.pass_position.clone_from(&p.position);
-        Some(departed)
+        Some(FluidFirst {
+            from_flow,
+            from_build,
+        })
     }
 
     /// The fluid pass of this step's sums, after [`fluid_pass_ready`](Self::fluid_pass_ready)
@@ -445,16 +450,22 @@ impl SphModule {
         b: &SimBox,
         p: &mut ParticleStore,
         moved: Option<(&[usize], &[DVec3], f64)>,
-        fluid_departed: Departed,
+        fluid: FluidFirst,
     ) -> Result<(), NeighbourError> {
+        // The rebuild test of every particle: that of the fluid and walls, then the solids'.
         let kind = &p.kind;
-        let solids_departed = self.pairs.departed_among(
-            b,
-            &p.position,
-            self.shear.as_ref().map(|s| (s, self.pair_age)),
-            |i| kind[i] == ParticleKind::Solid,
+        let (solid, not_solid) = (
+            |i: usize| kind[i] == ParticleKind::Solid,
+            |i: usize| kind[i] != ParticleKind::Solid,
         );
-        if fluid_departed.or(solids_departed).needs_rebuild() {
+        let flow = self.shear.as_ref().map(|s| (s, self.pair_age));
+        let from_flow = fluid.from_flow || self.pairs.departed_from_flow_among(b, &p.position, flow, solid);
+        let rebuild = from_flow
+            && (fluid
+                .from_build
+                .unwrap_or_else(|| self.pairs.departed_from_build_among(b, &p.position, not_solid))
+                || self.pairs.departed_from_build_among(b, &p.position, solid));
+        if rebuild {
             self.fluid_passes.1 += 1;
             return self.compute(b, p, moved);
         }
@@ -595,6 +606,14 @@ impl SphModule {
             .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
             .sum()
     }
+}
+
+/// What the fluid and walls said of the pair list's rebuild tests before the solids moved
+/// (see [`SphModule::fluid_pass_ready`]): the flow's test, and the plain one if asked.
+#[derive(Clone, Copy, Debug)]
+pub struct FluidFirst {
+    from_flow: bool,
+    from_build: Option<bool>,
 }
 
 /// What the rates' input takes from a `SphModule`: the velocities of the sums, the walls'

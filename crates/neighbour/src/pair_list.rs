@@ -541,6 +541,50 @@ impl PairList {
         self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, |_| true)
     }
 
+    /// The plain half of [`departed_among`](Self::departed_among): whether some particle
+    /// `among` moved more than half the skin since the build.
+    pub fn departed_from_build_among(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        among: impl Fn(usize) -> bool + Sync,
+    ) -> bool {
+        if positions.len() != self.reference.len() || self.builds == 0 {
+            return true;
+        }
+        self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, among)
+    }
+
+    /// The flow's half of [`departed_among`](Self::departed_among): whether some particle
+    /// `among` departed from the flow by more than its budget; true where only the plain
+    /// test holds (no flow, a box periodic along y).
+    pub fn departed_from_flow_among(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        shear: Option<(&PlaneShear, f64)>,
+        among: impl Fn(usize) -> bool + Sync,
+    ) -> bool {
+        if positions.len() != self.reference.len() || self.builds == 0 {
+            return true;
+        }
+        match shear {
+            Some((shear, elapsed)) if !sim_box.periodic[1] => {
+                let budget = self.flow_budget(shear, elapsed);
+                budget.is_nan()
+                    || budget <= 0.0
+                    || self.any_departed(
+                        sim_box,
+                        positions,
+                        budget,
+                        |y| shear.velocity_at(y) * elapsed,
+                        among,
+                    )
+            }
+            _ => true,
+        }
+    }
+
     /// Which of the two tests of [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)
     /// (`shear` = Some((flow, elapsed))), or of [`needs_rebuild`](Self::needs_rebuild)
     /// (None), the particles `among` fail, for callers that move some particles after the
@@ -553,29 +597,8 @@ impl PairList {
         shear: Option<(&PlaneShear, f64)>,
         among: impl Fn(usize) -> bool + Sync,
     ) -> Departed {
-        if positions.len() != self.reference.len() || self.builds == 0 {
-            return Departed {
-                from_build: true,
-                from_flow: true,
-            };
-        }
-        let from_build = self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, &among);
-        let from_flow = match shear {
-            Some((shear, elapsed)) if !sim_box.periodic[1] => {
-                let budget = self.flow_budget(shear, elapsed);
-                budget.is_nan()
-                    || budget <= 0.0
-                    || self.any_departed(
-                        sim_box,
-                        positions,
-                        budget,
-                        |y| shear.velocity_at(y) * elapsed,
-                        &among,
-                    )
-            }
-            // Only the plain test holds.
-            _ => true,
-        };
+        let from_build = self.departed_from_build_among(sim_box, positions, &among);
+        let from_flow = self.departed_from_flow_among(sim_box, positions, shear, &among);
         Departed {
             from_build,
             from_flow,
