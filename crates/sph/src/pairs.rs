@@ -40,8 +40,8 @@ impl Runs {
         self.offsets.get(r).map_or(0, |&o| o as usize)
     }
 
-    /// Fills the runs from per-row counts with `emit(push)` calling push(row, j) in list order.
-    fn fill(&mut self, counts: &[u32], emit: impl FnOnce(&mut dyn FnMut(usize, u32))) {
+    /// Fills the runs from per-row counts with the (row, j) of `items`, in their order.
+    fn fill(&mut self, counts: &[u32], items: impl Iterator<Item = (usize, u32)>) {
         self.offsets.clear();
         self.offsets.push(0);
         let mut total = 0u32;
@@ -52,10 +52,10 @@ impl Runs {
         self.neighbours.clear();
         self.neighbours.resize(total as usize, 0);
         let mut next: Vec<u32> = self.offsets[..counts.len()].to_vec();
-        emit(&mut |r, j| {
+        for (r, j) in items {
             self.neighbours[next[r] as usize] = j;
             next[r] += 1;
-        });
+        }
     }
 }
 
@@ -70,7 +70,8 @@ pub struct SphPairs {
     pub walls: Runs,
     /// Solid neighbours.
     pub solids: Runs,
-    /// Boundary particle (wall or solid) of each boundary row.
+    /// Boundary particle (wall or solid) of each boundary row: the walls with a fluid
+    /// neighbour, then the solids with one, each in particle order.
     pub boundary_particle: Vec<u32>,
     /// The fluid neighbours of each boundary row: the wall and solid runs seen from the
     /// boundary side, for the sums that gather onto boundary particles.
@@ -228,31 +229,50 @@ impl SphPairs {
         let fluid = &mut self.fluid;
         fluid.offsets.clear();
         fluid.offsets.push(0);
-        fluid.neighbours.clear();
-        for (counts, js) in &pieces {
+        let mut end = 0;
+        for (counts, _) in &pieces {
             for &c in counts {
-                let end = fluid.offsets.last().copied().unwrap_or(0) + c;
+                end += c;
                 fluid.offsets.push(end);
             }
-            fluid.neighbours.extend_from_slice(js);
+        }
+        // The chunks' neighbours side by side, each copied into its place.
+        fluid.neighbours.resize(end as usize, 0);
+        let mut places = Vec::with_capacity(pieces.len());
+        let mut rest = &mut fluid.neighbours[..];
+        for (_, js) in &pieces {
+            let (place, after) = rest.split_at_mut(js.len());
+            places.push((place, &js[..]));
+            rest = after;
+        }
+        if parallel {
+            use rayon::prelude::*;
+            places
+                .into_par_iter()
+                .for_each(|(place, js)| place.copy_from_slice(js));
+        } else {
+            places
+                .into_iter()
+                .for_each(|(place, js)| place.copy_from_slice(js));
         }
         // The fluid–boundary pairs as (class, fluid row, other), in list order, from chunks of
         // list rows (in parallel for large lists) joined in list order.
         let row_of = &self.row_of;
+        // (fluid row, other) of the walls [0] and of the solids [1].
         let scan = |r0: usize, r1: usize| {
-            let mut boundary = Vec::new();
+            let mut boundary: [Vec<(u32, u32)>; 2] = Default::default();
             for r in r0..r1 {
                 let (i, js) = list.row(r);
                 for &j in js {
                     if let Some((c @ 1..=2, f, other)) = class(kind, i, j as usize) {
-                        boundary.push((c as u8, row_of[f], other as u32));
+                        boundary[c - 1].push((row_of[f], other as u32));
                     }
                 }
             }
             boundary
         };
         let rows_listed = list.rows();
-        let parts: Vec<Vec<(u8, u32, u32)>> = if parallel {
+        let parts: Vec<[Vec<(u32, u32)>; 2]> = if parallel {
             use rayon::prelude::*;
             (0..SORT_CHUNKS)
                 .into_par_iter()
@@ -262,52 +282,79 @@ impl SphPairs {
             vec![scan(0, rows_listed)]
         };
         let rows = self.row_particle.len();
-        for c in &mut self.counts[1..] {
-            c.clear();
-            c.resize(rows, 0);
-        }
-        for part in &parts {
-            for &(c, row, _) in part {
-                self.counts[c as usize][row as usize] += 1;
-            }
-        }
-        for (c, runs) in [(1u8, &mut self.walls), (2, &mut self.solids)] {
-            runs.fill(&self.counts[c as usize], |push| {
-                for part in &parts {
-                    for &(k, row, other) in part {
-                        if k == c {
-                            push(row as usize, other);
-                        }
-                    }
+        // Each class's runs (1: walls, 2: solids) and how many fluid neighbours each of its
+        // particles has, the two side by side for large lists.
+        let class_runs = |c: usize, runs: &mut Runs, counts: &mut Vec<u32>, per_particle: &mut Vec<u32>| {
+            counts.clear();
+            counts.resize(rows, 0);
+            for part in &parts {
+                for &(row, _) in &part[c - 1] {
+                    counts[row as usize] += 1;
                 }
-            });
-        }
-        // The boundary side: rows in particle order, fluid neighbours in fluid-row order.
-        let mut count = vec![0u32; n];
-        for runs in [&self.walls, &self.solids] {
-            for &b in &runs.neighbours {
-                count[b as usize] += 1;
             }
-        }
+            let items = parts.iter().flat_map(|part| part[c - 1].iter());
+            runs.fill(counts, items.map(|&(row, other)| (row as usize, other)));
+            per_particle.clear();
+            per_particle.resize(n, 0);
+            for &b in &runs.neighbours {
+                per_particle[b as usize] += 1;
+            }
+        };
+        let [_, wall_counts, solid_counts] = &mut self.counts;
+        let (mut wall_count, mut solid_count) = (Vec::new(), Vec::new());
+        let (walls, solids) = (&mut self.walls, &mut self.solids);
+        let join = |a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)| {
+            if parallel {
+                rayon::join(a, b);
+            } else {
+                a();
+                b();
+            }
+        };
+        join(
+            &mut || class_runs(1, walls, wall_counts, &mut wall_count),
+            &mut || class_runs(2, solids, solid_counts, &mut solid_count),
+        );
+        // The boundary side: the walls' rows, then the solids', each in particle order; fluid
+        // neighbours in fluid-row order.
         self.boundary_particle.clear();
         self.boundary_particle
-            .extend((0..n as u32).filter(|&b| count[b as usize] > 0));
+            .extend((0..n as u32).filter(|&b| wall_count[b as usize] > 0));
+        let wall_rows = self.boundary_particle.len();
+        self.boundary_particle
+            .extend((0..n as u32).filter(|&b| solid_count[b as usize] > 0));
         let mut brow = vec![u32::MAX; n];
         for (r, &b) in self.boundary_particle.iter().enumerate() {
             brow[b as usize] = r as u32;
         }
-        let counts: Vec<u32> = self
-            .boundary_particle
-            .iter()
-            .map(|&b| count[b as usize])
-            .collect();
-        let (walls, solids, fluid_of) = (&self.walls, &self.solids, &self.row_particle);
-        self.boundary_fluid.fill(&counts, |push| {
+        let bf = &mut self.boundary_fluid;
+        bf.offsets.clear();
+        bf.offsets.push(0);
+        let mut total = 0u32;
+        for &b in &self.boundary_particle {
+            total += wall_count[b as usize] + solid_count[b as usize];
+            bf.offsets.push(total);
+        }
+        bf.neighbours.clear();
+        bf.neighbours.resize(total as usize, 0);
+        let offsets = &bf.offsets;
+        let (wall_side, solid_side) = bf.neighbours.split_at_mut(offsets[wall_rows] as usize);
+        let fluid_of = &self.row_particle;
+        // One side's rows (from `first`, their neighbours from `out`'s start) from its runs.
+        let fill_side = |runs: &Runs, out: &mut [u32], first: usize| {
+            let base = offsets[first];
+            let mut next: Vec<u32> = offsets[first..].iter().map(|&o| o - base).collect();
             for (r, &f) in fluid_of.iter().enumerate() {
-                for &b in walls.of(r).iter().chain(solids.of(r)) {
-                    push(brow[b as usize] as usize, f);
+                for &b in runs.of(r) {
+                    let row = brow[b as usize] as usize - first;
+                    out[next[row] as usize] = f;
+                    next[row] += 1;
                 }
             }
+        };
+        let (walls, solids) = (&self.walls, &self.solids);
+        join(&mut || fill_side(walls, &mut *wall_side, 0), &mut || {
+            fill_side(solids, &mut *solid_side, wall_rows)
         });
         // The solids' boundary rows by chunk, each chunk in row order.
         let solid_rows: Vec<(u32, u32)> = (0..self.boundary_particle.len())
