@@ -28,7 +28,7 @@ use floc_core::scene::{
     DensityMethod, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity, WallVelocity,
 };
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_neighbour::{NeighbourError, PairList, PlaneShear};
+use floc_neighbour::{NeighbourError, PairCutoff, PairList, PlaneShear};
 use floc_sph::{
     compute_rates, extrapolate_boundary_of, rates_fluid_pass, rates_in_two_passes, rates_solid_pass,
     summation_density, viscous_moment, Boundary, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams,
@@ -188,13 +188,11 @@ impl SphModule {
     /// Rebuilds the pair list exactly as it was built at `reference` (a checkpoint).
     pub(crate) fn rebuild_pairs_at(&mut self, b: &SimBox, reference: &[DVec3]) -> Result<(), NeighbourError> {
         let h = self.support();
-        let is_fluid = &self.is_fluid;
-        self.pairs.build(
-            b,
-            reference,
+        let cutoff = SphCutoff {
+            is_fluid: &self.is_fluid,
             h,
-            |i, j| if is_fluid[i] || is_fluid[j] { h } else { 0.0 },
-        )
+        };
+        self.pairs.build(b, reference, h, cutoff)
     }
 
     /// SPH sums at the current positions: densities (summation or boundary extrapolation, if
@@ -227,8 +225,10 @@ impl SphModule {
     /// Rebuilds the pair list if the particles at `position` ask for it, and sorts it.
     fn update_pairs(&mut self, b: &SimBox, p: &ParticleStore) -> Result<(), NeighbourError> {
         let h = self.support();
-        let is_fluid = &self.is_fluid;
-        let cutoff = |i: usize, j: usize| if is_fluid[i] || is_fluid[j] { h } else { 0.0 };
+        let cutoff = SphCutoff {
+            is_fluid: &self.is_fluid,
+            h,
+        };
         let rebuilt = match &self.shear {
             Some(shear) => self
                 .pairs
@@ -605,6 +605,29 @@ impl SphModule {
             .filter(|&i| self.is_fluid[i])
             .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
             .sum()
+    }
+}
+
+/// The cutoff of the SPH pair list: the support h for a pair with fluid, none for the others
+/// (which have no SPH term); every pair of a fluid particle has h.
+struct SphCutoff<'a> {
+    is_fluid: &'a [bool],
+    h: f64,
+}
+
+impl PairCutoff for SphCutoff<'_> {
+    #[inline]
+    fn cutoff(&self, i: usize, j: usize) -> f64 {
+        if self.is_fluid[i] || self.is_fluid[j] {
+            self.h
+        } else {
+            0.0
+        }
+    }
+
+    #[inline]
+    fn whole_row(&self, i: usize) -> bool {
+        self.is_fluid[i]
     }
 }
 

@@ -74,6 +74,30 @@ struct Slab {
 }
 
 /// What a scan reads: the cells, the sorted positions (also in lanes), the box and the reach.
+/// The cutoff of each pair of a [`PairList`] build (m): any `Fn(i, j) -> f64`, or a type that
+/// also says which particles have the largest cutoff with every neighbour, whose candidates
+/// within the reach the vector scans then keep without testing each pair's own cutoff (the
+/// same list: the lanes test the reach in the scalar test's operations).
+pub trait PairCutoff: Sync {
+    /// The cutoff of the pair (i, j), m; at most the build's `max_cutoff`.
+    fn cutoff(&self, i: usize, j: usize) -> f64;
+
+    /// Whether every pair of particle `i` has the cutoff `max_cutoff` of the build (false
+    /// unless known).
+    #[inline]
+    fn whole_row(&self, i: usize) -> bool {
+        let _ = i;
+        false
+    }
+}
+
+impl<F: Fn(usize, usize) -> f64 + Sync> PairCutoff for F {
+    #[inline]
+    fn cutoff(&self, i: usize, j: usize) -> f64 {
+        self(i, j)
+    }
+}
+
 struct ScanInput<'a, C> {
     cells: &'a CellList,
     sorted_positions: &'a [DVec3],
@@ -91,10 +115,7 @@ struct ScanInput<'a, C> {
 /// The CPU must have AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn scan_slab_avx512<C: Fn(usize, usize) -> f64 + Sync>(
-    input: &ScanInput<C>,
-    rows: std::ops::Range<usize>,
-) -> Slab {
+unsafe fn scan_slab_avx512<C: PairCutoff>(input: &ScanInput<C>, rows: std::ops::Range<usize>) -> Slab {
     scan_slab::<C, { Unit::Avx512 as u8 }>(input, rows)
 }
 
@@ -104,10 +125,7 @@ unsafe fn scan_slab_avx512<C: Fn(usize, usize) -> f64 + Sync>(
 /// The CPU must have AVX2 and POPCNT.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,popcnt")]
-unsafe fn scan_slab_avx2<C: Fn(usize, usize) -> f64 + Sync>(
-    input: &ScanInput<C>,
-    rows: std::ops::Range<usize>,
-) -> Slab {
+unsafe fn scan_slab_avx2<C: PairCutoff>(input: &ScanInput<C>, rows: std::ops::Range<usize>) -> Slab {
     scan_slab::<C, { Unit::Avx2 as u8 }>(input, rows)
 }
 
@@ -116,10 +134,7 @@ unsafe fn scan_slab_avx2<C: Fn(usize, usize) -> f64 + Sync>(
 /// [`scan_slab_avx512`] and [`scan_slab_avx2`]) the candidates are first tested against the
 /// reach in its lanes.
 #[inline(always)]
-fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
-    input: &ScanInput<C>,
-    rows: std::ops::Range<usize>,
-) -> Slab {
+fn scan_slab<C: PairCutoff, const UNIT: u8>(input: &ScanInput<C>, rows: std::ops::Range<usize>) -> Slab {
     let &ScanInput {
         cells,
         sorted_positions,
@@ -162,6 +177,9 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
             for k in start..end {
                 let i = cells.sorted[k] as usize;
                 let xi = sorted_positions[k];
+                // The lanes test against the reach exactly as `accept` against cutoff + skin.
+                #[cfg(target_arch = "x86_64")]
+                let whole_row = UNIT != Unit::Scalar as u8 && cutoff.whole_row(i);
                 // Lists the candidate in sorted slot k2 (its cell's image at `shift`) and
                 // keeps it when within its pair's cutoff plus the skin, without a branch.
                 let accept = |neighbours: &mut Vec<u32>, len: &mut usize, k2: usize, shift: DVec3| {
@@ -170,7 +188,7 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
                     if narrow {
                         d = fold.apply(d);
                     }
-                    let rc = cutoff(i, j) + skin;
+                    let rc = cutoff.cutoff(i, j) + skin;
                     neighbours[*len] = j as u32;
                     *len += (d.length_squared() < rc * rc) as usize;
                 };
@@ -216,9 +234,19 @@ fn scan_slab<C: Fn(usize, usize) -> f64 + Sync, const UNIT: u8>(
                                 0,
                             )
                         };
-                        // Each pair's own cutoff, on the candidates within the reach only.
-                        for &k2 in &within[..found] {
-                            accept(&mut out.neighbours, &mut len, k2 as usize, shift);
+                        if whole_row {
+                            // Every pair of i has the reach: all of them are in.
+                            for (slot, &k2) in
+                                out.neighbours[len..len + found].iter_mut().zip(&within[..found])
+                            {
+                                *slot = cells.sorted[k2 as usize];
+                            }
+                            len += found;
+                        } else {
+                            // Each pair's own cutoff, on the candidates within the reach only.
+                            for &k2 in &within[..found] {
+                                accept(&mut out.neighbours, &mut len, k2 as usize, shift);
+                            }
                         }
                         continue;
                     }
@@ -399,7 +427,7 @@ impl PairList {
         sim_box: &SimBox,
         positions: &[DVec3],
         max_cutoff: f64,
-        cutoff: impl Fn(usize, usize) -> f64 + Sync,
+        cutoff: impl PairCutoff,
     ) -> Result<(), NeighbourError> {
         self.build_scanning(sim_box, positions, max_cutoff, cutoff, Unit::of_this_cpu())
     }
@@ -411,7 +439,7 @@ impl PairList {
         sim_box: &SimBox,
         positions: &[DVec3],
         max_cutoff: f64,
-        cutoff: impl Fn(usize, usize) -> f64 + Sync,
+        cutoff: impl PairCutoff,
         unit: Unit,
     ) -> Result<(), NeighbourError> {
         let skin = self.skin;
@@ -736,7 +764,7 @@ impl PairList {
         sim_box: &SimBox,
         positions: &[DVec3],
         max_cutoff: f64,
-        cutoff: impl Fn(usize, usize) -> f64 + Sync,
+        cutoff: impl PairCutoff,
         shear: &PlaneShear,
         elapsed: f64,
     ) -> Result<bool, NeighbourError> {
@@ -754,7 +782,7 @@ impl PairList {
         sim_box: &SimBox,
         positions: &[DVec3],
         max_cutoff: f64,
-        cutoff: impl Fn(usize, usize) -> f64 + Sync,
+        cutoff: impl PairCutoff,
     ) -> Result<bool, NeighbourError> {
         if max_cutoff > self.max_cutoff || self.needs_rebuild(sim_box, positions) {
             self.build(sim_box, positions, max_cutoff, cutoff)?;
@@ -808,6 +836,33 @@ mod tests {
                 assert_eq!(scalar.offsets, vector.offsets, "{unit:?}");
                 assert_eq!(scalar.row_particle, vector.row_particle, "{unit:?}");
                 assert_eq!(scalar.neighbours, vector.neighbours, "{unit:?}");
+            }
+            // Every fourth particle has the largest cutoff with all (the SPH list's fluid):
+            // said or not, the same list.
+            struct Rows;
+            impl PairCutoff for Rows {
+                fn cutoff(&self, i: usize, j: usize) -> f64 {
+                    if i.is_multiple_of(4) || j.is_multiple_of(4) {
+                        0.6
+                    } else {
+                        0.25
+                    }
+                }
+                fn whole_row(&self, i: usize) -> bool {
+                    i.is_multiple_of(4)
+                }
+            }
+            let mut scalar = PairList::new(0.1);
+            scalar
+                .build_scanning(&b, &x, 0.6, |i, j| Rows.cutoff(i, j), Unit::Scalar)
+                .unwrap();
+            assert!(scalar.len() > 2 * x.len(), "{} pairs", scalar.len());
+            for &unit in &units {
+                let mut vector = PairList::new(0.1);
+                vector.build_scanning(&b, &x, 0.6, Rows, unit).unwrap();
+                assert_eq!(scalar.offsets, vector.offsets, "{unit:?}, whole rows");
+                assert_eq!(scalar.row_particle, vector.row_particle, "{unit:?}, whole rows");
+                assert_eq!(scalar.neighbours, vector.neighbours, "{unit:?}, whole rows");
             }
         }
     }
