@@ -5,7 +5,8 @@
 //! a scene without solids has no contact code on its path. [`World::step`] advances one outer
 //! step (DEM sub-cycled inside it, spec physics.md §6) and guards stability: NaN, a primary
 //! leaving the channel, a broken neighbour search each stop the run with a [`StepError`] that
-//! names the step, the particle and the quantity.
+//! names the step, the particle and the quantity. Where the SPH sums take two passes (the
+//! vector lanes), the fluid pass runs on one core while the DEM sub-steps run on the other.
 //!
 //! It owns the time loop and the composition of modules. It must not implement pair physics
 //! (that is `floc-sph` and `floc-dem-contact`), nor write files or talk to a terminal (the

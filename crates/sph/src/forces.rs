@@ -384,8 +384,9 @@ fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
 
 /// Forces (N) and density rates (kg/(m³·s)) of every particle from the SPH pairs `pairs`
 /// (sorted from a half list over the same particles, cutoff ≥ the kernel support).
-/// Overwrites `force` and `density_rate`. The rows run in the [`Layout`] of the pairs; the
-/// sums then depend on the configuration only, never on the thread count.
+/// Overwrites `force` and `density_rate`. The rows run in the layout of the pairs (chunks
+/// along z, two halves, or one run: `Layout`); the sums then depend on the configuration
+/// only, never on the thread count.
 ///
 /// In a vector unit ([`rates_in_two_passes`]), the same as [`rates_fluid_pass`] then
 /// [`rates_solid_pass`] with nothing moved in between.
@@ -423,7 +424,7 @@ pub fn compute_rates<K: Kernel>(
 
 /// Whether [`compute_rates`] takes its rows in two passes, [`rates_fluid_pass`] then
 /// [`rates_solid_pass`]: in a vector unit, whose fluid rows take no solid (see
-/// [`accumulate_rows`]). The fluid pass then reads nothing of the solids, so a caller may
+/// `accumulate_rows`). The fluid pass then reads nothing of the solids, so a caller may
 /// move them while it runs.
 pub fn rates_in_two_passes<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
     vector_unit(kernel, params) != Unit::Scalar
@@ -431,7 +432,7 @@ pub fn rates_in_two_passes<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
 
 /// The first of [`compute_rates`]' two passes (see [`rates_in_two_passes`], which must
 /// hold): the per-particle factors of every particle, and the sums of every fluid row
-/// (fluid–fluid and fluid–wall pairs) in the [`Layout`] of the pairs. Reads of the solids
+/// (fluid–fluid and fluid–wall pairs) in the layout of the pairs. Reads of the solids
 /// nothing but their indices: their position, velocity and density may change before
 /// [`rates_solid_pass`].
 pub fn rates_fluid_pass<K: Kernel>(

@@ -7,7 +7,10 @@
 //! - [`forces`]: the continuity density rate, pressure forces with Monaghan artificial
 //!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density;
 //!   on CPUs with AVX-512F (found at run time) its pair terms and boundary sums run eight
-//!   neighbours at a time (`forces/avx512.rs`), agreeing with the scalar loop to round-off;
+//!   neighbours at a time (`forces/avx512.rs`), with AVX2 four (`forces/avx2.rs`), agreeing
+//!   with the scalar loop to round-off; there the rates take two passes, the fluid rows
+//!   ([`rates_fluid_pass`], which reads nothing of the solids) and then the solid rows
+//!   ([`rates_solid_pass`]), so that a caller can move the solids in between;
 //! - [`with_pool_awake`] (re-exported from `floc-neighbour`): a worker of the rayon pool kept
 //!   awake through a run, which lets a small cell's pair sums run in two halves at the same
 //!   time.
