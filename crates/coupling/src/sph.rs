@@ -290,15 +290,7 @@ impl SphModule {
             viscous_moment(k, &input, &self.sph_pairs, &mut moment);
             self.moment = moment;
         }
-        let spin = self
-            .solid_spin
-            .then_some((&p.radius[..], &p.angular_velocity[..]));
-        let input = rates_input(
-            b,
-            (&p.kind, &p.position, &p.mass, &p.density),
-            spin,
-            inputs!(self),
-        );
+        let input = store_input(b, p, self.solid_spin, inputs!(self));
         compute_rates(
             k,
             &self.params,
@@ -489,15 +481,7 @@ impl SphModule {
             &mut p.density,
             Boundary::Solids,
         );
-        let spin = self
-            .solid_spin
-            .then_some((&p.radius[..], &p.angular_velocity[..]));
-        let input = rates_input(
-            b,
-            (&p.kind, &p.position, &p.mass, &p.density),
-            spin,
-            inputs!(self),
-        );
+        let input = store_input(b, p, self.solid_spin, inputs!(self));
         rates_solid_pass(
             k,
             &self.params,
@@ -669,6 +653,17 @@ fn rates_input<'a>(
     input.solid_spin = spin;
     input.viscous_moment = moment;
     input
+}
+
+/// [`rates_input`] of every particle of `p`, with the solids' spin if `spin`.
+fn store_input<'a>(
+    b: &'a SimBox,
+    p: &'a ParticleStore,
+    spin: bool,
+    module: (&'a [DVec3], Option<&'a [DVec3]>, Option<&'a [f64]>),
+) -> SphInput<'a> {
+    let spin = spin.then_some((&p.radius[..], &p.angular_velocity[..]));
+    rates_input(b, (&p.kind, &p.position, &p.mass, &p.density), spin, module)
 }
 
 /// The plane Couette flow of a channel whose top wall moves (U y/H along x from the wall at

@@ -21,6 +21,15 @@ fn run(threads: usize, scene: &Scene, steps: usize) -> World {
     })
 }
 
+/// Runs `f` in a pool of `threads` with a worker awake, as `floc run` does.
+fn on_awake_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| floc_coupling::with_pool_awake(f))
+}
+
 #[test]
 fn a_large_coupled_cell_is_the_same_on_one_and_two_threads() {
     let scene = Scene::embedded_default()
@@ -61,18 +70,12 @@ fn a_large_coupled_cell_is_the_same_on_one_and_two_threads() {
 fn the_reference_cell_is_the_same_on_one_and_two_threads() {
     let scene = Scene::embedded_default();
     let run_awake = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            floc_coupling::with_pool_awake(|| {
-                let mut w = World::new(&scene).unwrap();
-                for _ in 0..300 {
-                    w.step().unwrap();
-                }
-                w
-            })
+        on_awake_pool(threads, || {
+            let mut w = World::new(&scene).unwrap();
+            for _ in 0..300 {
+                w.step().unwrap();
+            }
+            w
         })
     };
     let (one, two) = (run_awake(1), run_awake(2));
@@ -100,25 +103,19 @@ fn the_fluid_pass_run_while_the_solids_move_equals_the_pass_after_them() {
         .with_override("solids.amount=Count(628)")
         .unwrap();
     let run_awake = |threads: usize, overlap: bool| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            floc_coupling::with_pool_awake(|| {
-                let mut w = World::new(&scene).unwrap();
-                w.fluid_pass_while_solids_move = overlap;
-                for step in 0..400 {
-                    if step == 200 {
-                        // One primary sent off fast: in the step after, it asks for the
-                        // rebuild that the fluid and walls did not (a fluid pass redone).
-                        let i = w.dem.as_ref().unwrap().solids[0];
-                        w.particles.velocity[i].z += 0.05;
-                    }
-                    w.step().unwrap();
+        on_awake_pool(threads, || {
+            let mut w = World::new(&scene).unwrap();
+            w.fluid_pass_while_solids_move = overlap;
+            for step in 0..400 {
+                if step == 200 {
+                    // One primary sent off fast: in the step after, it asks for the rebuild
+                    // that the fluid and walls did not (a fluid pass redone).
+                    let i = w.dem.as_ref().unwrap().solids[0];
+                    w.particles.velocity[i].z += 0.05;
                 }
-                w
-            })
+                w.step().unwrap();
+            }
+            w
         })
     };
     let after = run_awake(2, false);

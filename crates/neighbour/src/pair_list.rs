@@ -563,10 +563,7 @@ impl PairList {
     /// True when the list may have become incomplete: the particle count changed, or some
     /// particle has moved more than half the skin (minimum image) since the last build.
     pub fn needs_rebuild(&self, sim_box: &SimBox, positions: &[DVec3]) -> bool {
-        if positions.len() != self.reference.len() || self.builds == 0 {
-            return true;
-        }
-        self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, |_| true)
+        self.departed_from_build_among(sim_box, positions, |_| true)
     }
 
     /// The plain half of [`departed_among`](Self::departed_among): whether some particle
@@ -584,8 +581,9 @@ impl PairList {
     }
 
     /// The flow's half of [`departed_among`](Self::departed_among): whether some particle
-    /// `among` departed from the flow by more than its budget; true where only the plain
-    /// test holds (no flow, a box periodic along y).
+    /// `among` departed from the flow by more than its budget (a NaN elapsed time or rate
+    /// fails too); true where only the plain test holds (no flow; a box periodic along y,
+    /// across which u(y) is not Lipschitz).
     pub fn departed_from_flow_among(
         &self,
         sim_box: &SimBox,
@@ -689,25 +687,9 @@ impl PairList {
         shear: &PlaneShear,
         elapsed: f64,
     ) -> bool {
-        if positions.len() != self.reference.len() || self.builds == 0 {
-            return true;
-        }
-        if sim_box.periodic[1] {
-            // u(y) is not Lipschitz across a periodic y: only the plain test holds.
-            return self.needs_rebuild(sim_box, positions);
-        }
-        let budget = self.flow_budget(shear, elapsed);
-        // A NaN elapsed time or rate fails the flow's test too.
-        let flow_fails = budget.is_nan()
-            || budget <= 0.0
-            || self.any_departed(
-                sim_box,
-                positions,
-                budget,
-                |y| shear.velocity_at(y) * elapsed,
-                |_| true,
-            );
-        flow_fails && self.needs_rebuild(sim_box, positions)
+        // The flow's test first: the plain one only where it fails.
+        self.departed_from_flow_among(sim_box, positions, Some((shear, elapsed)), |_| true)
+            && self.needs_rebuild(sim_box, positions)
     }
 
     /// The departure from the flow `shear` that the flow's half of

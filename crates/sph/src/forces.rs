@@ -1560,6 +1560,30 @@ mod tests {
         lattice_of_depth(25)
     }
 
+    /// [`lattice`] with every 13th fluid particle a solid.
+    fn lattice_with_solids() -> (SimBox, Vec<ParticleKind>, Vec<DVec3>, Vec<DVec3>, Vec<f64>) {
+        let (b, mut kind, x, v, rho) = lattice();
+        for k in kind.iter_mut().step_by(13) {
+            if *k == ParticleKind::Fluid {
+                *k = ParticleKind::Solid;
+            }
+        }
+        (b, kind, x, v, rho)
+    }
+
+    /// Radii (0.3 for solids, 0 elsewhere) and angular velocities of the particles of `kind`
+    /// with velocities `v`.
+    fn solid_spins(kind: &[ParticleKind], v: &[DVec3]) -> (Vec<f64>, Vec<DVec3>) {
+        let radius = kind
+            .iter()
+            .map(|&k| if k == ParticleKind::Solid { 0.3 } else { 0.0 })
+            .collect();
+        (
+            radius,
+            v.iter().map(|w| DVec3::new(w.z, -w.x, 2.0 * w.y)).collect(),
+        )
+    }
+
     /// [`lattice`] with `nz` layers along z.
     fn lattice_of_depth(nz: usize) -> (SimBox, Vec<ParticleKind>, Vec<DVec3>, Vec<DVec3>, Vec<f64>) {
         let b = SimBox::new(
@@ -1625,12 +1649,7 @@ mod tests {
     /// the lanes do) is written by no other chunk of the same parity.
     #[test]
     fn chunks_of_one_parity_write_disjoint_particles() {
-        let (b, mut kind, x, _, _) = lattice();
-        for k in kind.iter_mut().step_by(13) {
-            if *k == ParticleKind::Fluid {
-                *k = ParticleKind::Solid;
-            }
-        }
+        let (b, kind, x, _, _) = lattice_with_solids();
         let pairs = lattice_pairs(&b, &kind, &x);
         let (chunks, parallel) = row_chunks(&pairs);
         assert!(parallel && chunks.len() == 4, "{} chunks", chunks.len());
@@ -1836,20 +1855,12 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
-        let (b, mut kind, x, v, rho) = lattice();
-        for k in kind.iter_mut().step_by(13) {
-            if *k == ParticleKind::Fluid {
-                *k = ParticleKind::Solid;
-            }
-        }
+        let (b, kind, x, v, rho) = lattice_with_solids();
         let pairs = lattice_pairs(&b, &kind, &x);
         assert!(row_chunks(&pairs).1, "the lattice must be chunked");
         let n = x.len();
         let m = vec![1000.0; n];
-        let radius: Vec<f64> = (0..n)
-            .map(|i| if kind[i] == ParticleKind::Solid { 0.3 } else { 0.0 })
-            .collect();
-        let omega: Vec<DVec3> = v.iter().map(|w| DVec3::new(w.z, -w.x, 2.0 * w.y)).collect();
+        let (radius, omega) = solid_spins(&kind, &v);
         let params = SphParams {
             repulsion: Some(SolidRepulsion {
                 stiffness: 3.0,
@@ -2006,23 +2017,15 @@ mod tests {
             );
             return;
         }
-        let (b, mut kind, x, v, rho) = lattice();
         // Every 13th fluid particle a rotating solid of radius 0.3 with the repulsion; the
         // walls with a viscous velocity of their own.
-        for k in kind.iter_mut().step_by(13) {
-            if *k == ParticleKind::Fluid {
-                *k = ParticleKind::Solid;
-            }
-        }
+        let (b, kind, x, v, rho) = lattice_with_solids();
         let h = 2.3;
         let pairs = lattice_pairs(&b, &kind, &x);
         let n = x.len();
         let m: Vec<f64> = (0..n).map(|i| 1000.0 * (1.0 + 0.01 * (i % 7) as f64)).collect();
         let moment: Vec<f64> = (0..n).map(|i| 0.9 + 0.02 * (i % 5) as f64).collect();
-        let radius: Vec<f64> = (0..n)
-            .map(|i| if kind[i] == ParticleKind::Solid { 0.3 } else { 0.0 })
-            .collect();
-        let omega: Vec<DVec3> = v.iter().map(|w| DVec3::new(w.z, -w.x, 2.0 * w.y)).collect();
+        let (radius, omega) = solid_spins(&kind, &v);
         let wall_v: Vec<DVec3> = v.iter().map(|w| 0.5 * *w + DVec3::X).collect();
         let params = SphParams {
             repulsion: Some(SolidRepulsion {
@@ -2141,20 +2144,12 @@ mod tests {
     /// solids', set what one extrapolation of all boundary particles sets.
     #[test]
     fn two_passes_around_moving_solids_equal_one_evaluation_after_them() {
-        let (b, mut kind, x, v, rho) = lattice();
-        for k in kind.iter_mut().step_by(13) {
-            if *k == ParticleKind::Fluid {
-                *k = ParticleKind::Solid;
-            }
-        }
+        let (b, kind, x, v, rho) = lattice_with_solids();
         let pairs = lattice_pairs(&b, &kind, &x);
         let n = x.len();
         let solids: Vec<usize> = (0..n).filter(|&i| kind[i] == ParticleKind::Solid).collect();
         let m = vec![1000.0; n];
-        let radius: Vec<f64> = (0..n)
-            .map(|i| if kind[i] == ParticleKind::Solid { 0.3 } else { 0.0 })
-            .collect();
-        let omega: Vec<DVec3> = v.iter().map(|w| DVec3::new(w.z, -w.x, 2.0 * w.y)).collect();
+        let (radius, omega) = solid_spins(&kind, &v);
         let params = SphParams {
             beta: 0.0,
             ..test_params()
