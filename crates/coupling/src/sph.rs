@@ -283,8 +283,10 @@ impl SphModule {
             Boundary::All,
         );
         if self.viscosity_correction && self.params.viscosity > 0.0 && self.moment.len() != p.len() {
-            // The first evaluation computes M afresh (see `rates_input`).
-            let mut input = self.rates_input(b, (&p.kind, &p.position, &p.mass, &p.density), None);
+            // The sums take M of the previous evaluation (accumulated in its pair loop), one
+            // step old: it changes by O(|v| Δt / h) ≈ 1e-3 a step. The first evaluation
+            // computes it afresh.
+            let mut input = store_input(b, p, self.solid_spin, inputs!(self));
             input.viscous_moment = None;
             let mut moment = Vec::new();
             viscous_moment(k, &input, &self.sph_pairs, &mut moment);
@@ -345,16 +347,6 @@ impl SphModule {
         if extrapolate_density {
             *density = rho;
         }
-    }
-
-    /// [`rates_input`] with this module's inputs.
-    fn rates_input<'a>(
-        &'a self,
-        b: &'a SimBox,
-        particles: (&'a [ParticleKind], &'a [DVec3], &'a [f64], &'a [f64]),
-        spin: Option<(&'a [f64], &'a [DVec3])>,
-    ) -> SphInput<'a> {
-        rates_input(b, particles, spin, inputs!(self))
     }
 
     /// After the rates: M of this evaluation for the next (with the viscosity correction).
