@@ -314,31 +314,6 @@ pub struct PairList {
     builds: u64,
 }
 
-/// Which rebuild tests some particles fail (see [`PairList::departed_among`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Departed {
-    /// Some particle moved more than half the skin since the build.
-    pub from_build: bool,
-    /// Some particle departed from the flow by more than its budget (always true where
-    /// only the plain test holds).
-    pub from_flow: bool,
-}
-
-impl Departed {
-    /// What the tests say of the particles of both.
-    pub fn or(self, other: Departed) -> Departed {
-        Departed {
-            from_build: self.from_build || other.from_build,
-            from_flow: self.from_flow || other.from_flow,
-        }
-    }
-
-    /// Whether the list needs a rebuild: both tests fail.
-    pub fn needs_rebuild(self) -> bool {
-        self.from_build && self.from_flow
-    }
-}
-
 impl PairList {
     /// An empty list with skin `skin` (m).
     pub fn new(skin: f64) -> Self {
@@ -566,8 +541,11 @@ impl PairList {
         self.departed_from_build_among(sim_box, positions, |_| true)
     }
 
-    /// The plain half of [`departed_among`](Self::departed_among): whether some particle
-    /// `among` moved more than half the skin since the build.
+    /// The plain half of the rebuild test, asked of the particles `among` alone (for callers
+    /// that move some particles after the others): whether one of them moved more than half
+    /// the skin since the build. The list needs a rebuild when this and
+    /// [`departed_from_flow_among`](Self::departed_from_flow_among), each asked of every
+    /// particle (each joined by "or" over the sets they were asked of), are both true.
     pub fn departed_from_build_among(
         &self,
         sim_box: &SimBox,
@@ -580,8 +558,10 @@ impl PairList {
         self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, among)
     }
 
-    /// The flow's half of [`departed_among`](Self::departed_among): whether some particle
-    /// `among` departed from the flow by more than its budget (a NaN elapsed time or rate
+    /// The flow's half of the rebuild test of
+    /// [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear) (`shear` = Some((flow,
+    /// elapsed))), asked of the particles `among` alone: whether one of them departed from
+    /// the flow by more than its budget (a NaN elapsed time or rate
     /// fails too); true where only the plain test holds (no flow; a box periodic along y,
     /// across which u(y) is not Lipschitz).
     pub fn departed_from_flow_among(
@@ -608,26 +588,6 @@ impl PairList {
                     )
             }
             _ => true,
-        }
-    }
-
-    /// Which of the two tests of [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)
-    /// (`shear` = Some((flow, elapsed))), or of [`needs_rebuild`](Self::needs_rebuild)
-    /// (None), the particles `among` fail, for callers that move some particles after the
-    /// others: the [`Departed`] of two sets joined by [`Departed::or`] says what the test of
-    /// both says.
-    pub fn departed_among(
-        &self,
-        sim_box: &SimBox,
-        positions: &[DVec3],
-        shear: Option<(&PlaneShear, f64)>,
-        among: impl Fn(usize) -> bool + Sync,
-    ) -> Departed {
-        let from_build = self.departed_from_build_among(sim_box, positions, &among);
-        let from_flow = self.departed_from_flow_among(sim_box, positions, shear, &among);
-        Departed {
-            from_build,
-            from_flow,
         }
     }
 

@@ -200,14 +200,16 @@ proptest! {
             .map(|(&x, &m)| c.b.wrap(x + shear.velocity_at(x.y) * elapsed + m.clamp_length_max(1.0) * depart * c.skin))
             .collect();
         let stale = list.needs_rebuild_in_shear(&c.b, &moved, &shear, elapsed);
-        // Asked of two sets apart (every third particle, the rest), the tests say the same.
+        // Asked of two sets apart (every third particle, the rest) and joined as
+        // SphModule joins them, the halves of the test say what the whole test says.
         let third = |i: usize| i.is_multiple_of(3);
         let rest = |i: usize| !i.is_multiple_of(3);
         let flow = Some((&shear, elapsed));
-        let split = list.departed_among(&c.b, &moved, flow, third).or(list.departed_among(&c.b, &moved, flow, rest));
-        prop_assert_eq!(split.needs_rebuild(), stale);
-        let plain = list.departed_among(&c.b, &moved, None, third).or(list.departed_among(&c.b, &moved, None, rest));
-        prop_assert_eq!(plain.needs_rebuild(), list.needs_rebuild(&c.b, &moved));
+        let from_flow = |among: &(dyn Fn(usize) -> bool + Sync)| list.departed_from_flow_among(&c.b, &moved, flow, among);
+        let from_build = |among: &(dyn Fn(usize) -> bool + Sync)| list.departed_from_build_among(&c.b, &moved, among);
+        prop_assert_eq!((from_flow(&third) || from_flow(&rest)) && (from_build(&third) || from_build(&rest)), stale);
+        let plain = list.departed_from_flow_among(&c.b, &moved, None, third) && (from_build(&third) || from_build(&rest));
+        prop_assert_eq!(plain, list.needs_rebuild(&c.b, &moved));
         let rebuilt = list.update_in_shear(&c.b, &moved, maxc, &cut, &shear, elapsed).unwrap();
         prop_assert_eq!(rebuilt, stale);
         let got = listed(&list, &c.b, &moved);
