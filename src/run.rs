@@ -408,6 +408,9 @@ fn drive(
         "dt_binding": d.binding,
         "dem_substeps": d.dem_substeps,
         "dem_coasted_fraction": world.dem.as_ref().map(|dem| dem.coasted_fraction()),
+        // Builds of the SPH pair list (this run or its last resumed part): each costs about
+        // four evaluations of the sums.
+        "sph_pair_list_builds": world.sph.as_ref().map(|sph| sph.pairs.builds()),
         "solid_volume_fraction": d.solid_volume_fraction,
         "n_mean": n_mean,
         "n_star": n_star,

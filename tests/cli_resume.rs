@@ -51,6 +51,8 @@ fn summary(dir: &Path) -> serde_json::Value {
     // Wall-clock figures differ between any two runs.
     v.as_object_mut().unwrap().remove("wall_time_s");
     v.as_object_mut().unwrap().remove("particle_steps_per_s");
+    // Counted over the last part of a resumed run, which rebuilds the list as it resumes.
+    v.as_object_mut().unwrap().remove("sph_pair_list_builds");
     v
 }
 

@@ -558,8 +558,9 @@ impl DemModule {
     }
 
     /// Whether primary `k`, moving at its velocity from now to the end of the step (`t`
-    /// seconds), stays within 0.9 of the allowance of `test` at both ends, and so (its
-    /// departure being convex in time, the allowance linear) throughout. NaN fails.
+    /// seconds), stays within 0.9 of the allowance of `test` at the end of the step at both
+    /// ends, and so (its departure being convex in time, the allowance falling) throughout.
+    /// NaN fails.
     fn path_fits(&self, b: &SimBox, p: &ParticleStore, k: usize, test: ListTest, t: f64) -> bool {
         let i = self.solids[k];
         let (now, end) = (p.position[i], p.position[i] + p.velocity[i] * t);
@@ -572,10 +573,12 @@ impl DemModule {
                     .all(|&x| b.min_image(x - x0).length_squared() <= limit)
             }
             (ListTest::Flow, Some(shear)) => {
+                // The allowance falls with the list's age: its value at the end of the step
+                // holds throughout, for both ends.
+                let allowed = 0.9 * self.pairs.flow_budget(shear, self.pair_age + t);
                 [(now, self.pair_age), (end, self.pair_age + t)]
                     .iter()
                     .all(|&(x, age)| {
-                        let allowed = 0.9 * self.pairs.flow_budget(shear, age);
                         // Squared, as the half-skin test: no root per primary.
                         allowed >= 0.0
                             && self.pairs.departure_from_flow_squared(b, k, x, shear, age)

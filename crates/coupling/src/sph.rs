@@ -20,15 +20,15 @@
 //! equation, or are Shepard-extrapolated from the fluid (`sph.wall_density`).
 //!
 //! With translating walls the pair list is rebuilt by the shear-aware test of
-//! [`PairList::needs_rebuild_in_shear`]: neighbours carried by the Couette flow move apart
-//! only by γ̇ t · reach, so a list lasts about U/(γ̇ reach) times longer than with the plain
-//! half-skin test, which the fluid next to the moving wall trips after U t = skin/2.
+//! [`PairList::needs_rebuild_in_shear`]: neighbours carried by the Couette flow close in by
+//! at most about γ̇ t · reach/2, so a list lasts about U/(γ̇ reach) times longer than with
+//! the plain test, which the fluid next to the moving wall trips after U t = skin.
 
 use floc_core::scene::{
     DensityMethod, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity, WallVelocity,
 };
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_neighbour::{NeighbourError, PairCutoff, PairList, PlaneShear};
+use floc_neighbour::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear};
 use floc_sph::{
     compute_rates, extrapolate_boundary_of, rates_fluid_pass, rates_in_two_passes, rates_solid_pass,
     summation_density, viscous_moment, Boundary, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams,
@@ -381,14 +381,24 @@ impl SphModule {
         let not_solid = |i: usize| kind[i] != ParticleKind::Solid;
         let flow = self.shear.as_ref().map(|s| (s, self.pair_age));
         // The plain test only where the flow's fails (it rarely does once the flow is set
-        // up): the fluid and walls stay where they are while the solids move.
-        let from_flow = self
-            .pairs
-            .departed_from_flow_among(b, &p.position, flow, not_solid);
-        let from_build = from_flow.then(|| self.pairs.departed_from_build_among(b, &p.position, not_solid));
-        if from_flow && from_build == Some(true) {
-            return None;
-        }
+        // up): the fluid and walls stay where they are while the solids move. A test that
+        // fails for them fails for all (departures only spread as sets join).
+        let from_flow = flow
+            .map(|f| {
+                self.pairs
+                    .departures_from_flow_among(b, &p.position, f, not_solid)
+            })
+            .filter(|d| self.pairs.holds_in_flow(b, flow, d));
+        let from_build = match from_flow {
+            Some(_) => None,
+            None => {
+                let d = self.pairs.departures_from_build_among(b, &p.position, not_solid);
+                if !self.pairs.holds_after_build(&d) {
+                    return None;
+                }
+                Some(d)
+            }
+        };
         self.sum_velocities(p, None);
         self.pass_position.clone_from(&p.position);
         Some(FluidFirst {
@@ -443,12 +453,17 @@ impl SphModule {
             |i: usize| kind[i] != ParticleKind::Solid,
         );
         let flow = self.shear.as_ref().map(|s| (s, self.pair_age));
-        let from_flow = fluid.from_flow || self.pairs.departed_from_flow_among(b, &p.position, flow, solid);
-        let rebuild = from_flow
-            && (fluid
+        let pairs = &self.pairs;
+        let flow_holds = fluid.from_flow.zip(flow).is_some_and(|(d, f)| {
+            let all = d.merge(pairs.departures_from_flow_among(b, &p.position, f, solid));
+            pairs.holds_in_flow(b, flow, &all)
+        });
+        let rebuild = !flow_holds && {
+            let d = fluid
                 .from_build
-                .unwrap_or_else(|| self.pairs.departed_from_build_among(b, &p.position, not_solid))
-                || self.pairs.departed_from_build_among(b, &p.position, solid));
+                .unwrap_or_else(|| pairs.departures_from_build_among(b, &p.position, not_solid));
+            !pairs.holds_after_build(&d.merge(pairs.departures_from_build_among(b, &p.position, solid)))
+        };
         if rebuild {
             self.fluid_passes.1 += 1;
             return self.compute(b, p, moved);
@@ -607,12 +622,13 @@ impl PairCutoff for SphCutoff<'_> {
     }
 }
 
-/// What the fluid and walls said of the pair list's rebuild tests before the solids moved
-/// (see [`SphModule::fluid_pass_ready`]): the flow's test, and the plain one if asked.
+/// What the fluid and walls measured for the pair list's rebuild tests before the solids
+/// moved (see [`SphModule::fluid_pass_ready`]): their departures from the flow if the flow's
+/// test held for them, else their displacements, for which the plain test held.
 #[derive(Clone, Copy, Debug)]
 pub struct FluidFirst {
-    from_flow: bool,
-    from_build: Option<bool>,
+    from_flow: Option<Departures>,
+    from_build: Option<Departures>,
 }
 
 /// What the rates' input takes from a `SphModule`: the velocities of the sums, the walls'

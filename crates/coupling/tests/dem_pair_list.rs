@@ -29,8 +29,9 @@ fn every_pair_of_primaries_within_the_cutoff_stays_listed_in_a_sheared_cell() {
             dem.pairs.neighbours(a).contains(&(c as u32)) || dem.pairs.neighbours(c).contains(&(a as u32))
         };
         // The list's own rebuild test, written out: every primary within half the skin of
-        // its build position, or 2 max |e| + γ̇ t · reach ≤ skin for the departures e from
-        // the Couette flow u(y) = U y/H (the bound that PairList's property test checks).
+        // its build position, or 2 max |e| + (1 − σ) · reach ≤ skin for the departures e
+        // from the Couette flow u(y) = U y/H, σ = √(1 + (γ̇t)²/4) − γ̇t/2 the least stretch
+        // of the flow's shear (the bound that PairList's property test checks).
         // The module's age of the list, checked against the steps counted here: the list was
         // built during the step `built_at`, so its age is within a step of the time since.
         if dem.pairs.builds() != last_build {
@@ -52,7 +53,8 @@ fn every_pair_of_primaries_within_the_cutoff_stays_listed_in_a_sheared_cell() {
                 b.min_image(x[k] - x0[k] - flow).length()
             })
             .fold(0.0, f64::max);
-        let shear_term = u.abs() / h * age * dem.pairs.reach();
+        let strain = u.abs() / h * age;
+        let shear_term = (1.0 - ((1.0 + 0.25 * strain * strain).sqrt() - 0.5 * strain)) * dem.pairs.reach();
         assert!(
             max_moved <= 0.5 * skin || 2.0 * max_departure + shear_term <= skin,
             "step {step}: list of age {age:e} s kept with max move {max_moved:e}, departure {max_departure:e}, shear term {shear_term:e} (skin {skin:e})"

@@ -36,6 +36,6 @@ mod pair_list;
 
 pub use awake::{join_as_caller, join_if_awake, pool_awake, with_pool_awake};
 pub use cell_list::CellList;
-pub use pair_list::{NeighbourError, PairCutoff, PairList, PlaneShear, PARALLEL_MIN};
+pub use pair_list::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear, PARALLEL_MIN};
 
 pub use floc_core::SimBox;

@@ -263,6 +263,72 @@ fn scan_slab<C: PairCutoff, const UNIT: u8>(input: &ScanInput<C>, rows: std::ops
     out
 }
 
+/// How far a set of particles has moved from a reference motion since a pair list was built
+/// (their departures e, m): what the rebuild tests measure, joined over sets by
+/// [`merge`](Self::merge) exactly as if measured at once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Departures {
+    /// The largest |e|², m².
+    longest_squared: f64,
+    /// The least and the greatest e along each axis, m.
+    lo: DVec3,
+    hi: DVec3,
+    /// Some e was NaN, or the departures are unknown.
+    nan: bool,
+}
+
+impl Departures {
+    /// Of no particle.
+    pub const NONE: Self = Self {
+        longest_squared: 0.0,
+        lo: DVec3::INFINITY,
+        hi: DVec3::NEG_INFINITY,
+        nan: false,
+    };
+
+    /// Unknown: fails every test.
+    pub const UNKNOWN: Self = Self {
+        nan: true,
+        ..Self::NONE
+    };
+
+    /// These and the departure `e`.
+    #[inline]
+    pub fn with(self, e: DVec3) -> Self {
+        Self {
+            longest_squared: self.longest_squared.max(e.length_squared()),
+            lo: self.lo.min(e),
+            hi: self.hi.max(e),
+            nan: self.nan || e.is_nan(),
+        }
+    }
+
+    /// The departures of both sets.
+    pub fn merge(self, other: Self) -> Self {
+        Self {
+            longest_squared: self.longest_squared.max(other.longest_squared),
+            lo: self.lo.min(other.lo),
+            hi: self.hi.max(other.hi),
+            nan: self.nan || other.nan,
+        }
+    }
+
+    /// A bound on |e_i − e_j| over every two particles of the set, m: the smaller of
+    /// 2 max |e| and the diagonal of the box that holds every e. The box is the tighter when
+    /// the set departed to one side (a start-up profile lagging the flow, or a whole wall
+    /// moving), the sphere when it departed evenly. NaN when some e was NaN or they are
+    /// unknown; 0 for no particle.
+    pub fn spread(&self) -> f64 {
+        if self.nan {
+            return f64::NAN;
+        }
+        if self.lo.x > self.hi.x {
+            return 0.0;
+        }
+        (2.0 * self.longest_squared.sqrt()).min((self.hi - self.lo).length())
+    }
+}
+
 /// A plane shear flow that particles follow on average (plane Couette flow between a wall at
 /// rest at y = `y0` and one moving at `velocity` at y = `y1`): u(y) = U s(y) with s(y) =
 /// clamp((y − y0)/(y1 − y0), 0, 1), constant beyond the walls, so that wall particles
@@ -281,6 +347,26 @@ impl PlaneShear {
     /// The shear rate |U|/(y1 − y0), 1/s: the Lipschitz constant of u(y).
     pub fn rate(&self) -> f64 {
         self.velocity.length() / (self.y1 - self.y0)
+    }
+
+    /// The smallest factor by which the flow's displacement over `elapsed` = t seconds,
+    /// x ↦ x + u(y) t, shortens the separation of two particles: the least singular value
+    /// σ(γ̇ t) = √(1 + (γ̇t)²/4) − γ̇t/2 of the simple shear F = I + γ̇t û ŷᵀ (û ⊥ ŷ the
+    /// flow direction), about 1 − γ̇t/2. Between particles at y and y', u(y) t − u(y') t =
+    /// s' (y − y') û with |s'| ≤ γ̇ t (u is γ̇-Lipschitz, clamped beyond the walls), so the
+    /// displacement of their separation r is I + s' û ŷᵀ applied to it, which leaves it at
+    /// least σ(|s'|) |r| ≥ σ(γ̇ t) |r| long: a pair sliding past the other along the flow
+    /// (r along ŷ) only moves apart, and the one that closes most lies at about 45°. A flow
+    /// with a component along y (not a plane Couette flow) gets the triangle bound 1 − γ̇ t.
+    /// NaN stays NaN.
+    pub fn min_stretch(&self, elapsed: f64) -> f64 {
+        let s = self.rate() * elapsed;
+        if self.velocity.y == 0.0 {
+            // The same value as √(1 + s²/4) − s/2, without the cancellation.
+            1.0 / ((1.0 + 0.25 * s * s).sqrt() + 0.5 * s)
+        } else {
+            1.0 - s
+        }
     }
 
     /// u(y), m/s.
@@ -535,93 +621,98 @@ impl PairList {
         Ok(())
     }
 
-    /// True when the list may have become incomplete: the particle count changed, or some
-    /// particle has moved more than half the skin (minimum image) since the last build.
+    /// True when the list may have become incomplete: the particle count changed, or two
+    /// particles have moved, relative to each other, by more than the skin (minimum image)
+    /// since the last build: the spread of their displacements
+    /// ([`Departures::spread`]) passed the skin.
     pub fn needs_rebuild(&self, sim_box: &SimBox, positions: &[DVec3]) -> bool {
-        self.departed_from_build_among(sim_box, positions, |_| true)
+        !self.holds_after_build(&self.departures_from_build_among(sim_box, positions, |_| true))
     }
 
-    /// The plain half of the rebuild test, asked of the particles `among` alone (for callers
-    /// that move some particles after the others): whether one of them moved more than half
-    /// the skin since the build. The list needs a rebuild when this and
-    /// [`departed_from_flow_among`](Self::departed_from_flow_among), each asked of every
-    /// particle (each joined by "or" over the sets they were asked of), are both true.
-    pub fn departed_from_build_among(
+    /// The particles `among`'s displacements since the build (minimum image): the measure of
+    /// the plain rebuild test, for callers that move some particles after the others
+    /// ([`Departures::merge`] joins those of two sets). Unknown (NaN) when the particle
+    /// count changed or the list was never built.
+    pub fn departures_from_build_among(
         &self,
         sim_box: &SimBox,
         positions: &[DVec3],
         among: impl Fn(usize) -> bool + Sync,
-    ) -> bool {
-        if positions.len() != self.reference.len() || self.builds == 0 {
-            return true;
-        }
-        self.any_departed(sim_box, positions, 0.5 * self.skin, |_| DVec3::ZERO, among)
+    ) -> Departures {
+        self.departures_of(sim_box, positions, |_| DVec3::ZERO, among)
     }
 
-    /// The flow's half of the rebuild test of
-    /// [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear) (`shear` = Some((flow,
-    /// elapsed))), asked of the particles `among` alone: whether one of them departed from
-    /// the flow by more than its budget (a NaN elapsed time or rate
-    /// fails too); true where only the plain test holds (no flow; a box periodic along y,
-    /// across which u(y) is not Lipschitz).
-    pub fn departed_from_flow_among(
+    /// The particles `among`'s departures from their build positions carried by the flow
+    /// `shear` over `elapsed` seconds, e = x − x⁰ − u(y⁰) t (minimum image): the measure of
+    /// the flow's rebuild test (see [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)).
+    /// Unknown (NaN) when the particle count changed or the list was never built.
+    pub fn departures_from_flow_among(
         &self,
         sim_box: &SimBox,
         positions: &[DVec3],
-        shear: Option<(&PlaneShear, f64)>,
+        (shear, elapsed): (&PlaneShear, f64),
         among: impl Fn(usize) -> bool + Sync,
-    ) -> bool {
-        if positions.len() != self.reference.len() || self.builds == 0 {
-            return true;
-        }
+    ) -> Departures {
+        self.departures_of(sim_box, positions, |y| shear.velocity_at(y) * elapsed, among)
+    }
+
+    /// Whether the list is still complete for particles whose displacements since the build
+    /// are `d` (of every particle): no two moved by more than the skin relative to each other.
+    pub fn holds_after_build(&self, d: &Departures) -> bool {
+        d.spread() <= self.skin
+    }
+
+    /// Whether the list is still complete for particles whose departures from the flow
+    /// `shear` (`Some((flow, elapsed))`) are `d` (of every particle): d.spread() + (1 − σ) ·
+    /// reach ≤ skin, σ = [`PlaneShear::min_stretch`] (see
+    /// [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)). False without a flow, or
+    /// in a box periodic along y, across which u(y) is not Lipschitz.
+    pub fn holds_in_flow(&self, sim_box: &SimBox, shear: Option<(&PlaneShear, f64)>, d: &Departures) -> bool {
         match shear {
             Some((shear, elapsed)) if !sim_box.periodic[1] => {
-                let budget = self.flow_budget(shear, elapsed);
-                budget.is_nan()
-                    || budget <= 0.0
-                    || self.any_departed(
-                        sim_box,
-                        positions,
-                        budget,
-                        |y| shear.velocity_at(y) * elapsed,
-                        among,
-                    )
+                d.spread() + (1.0 - shear.min_stretch(elapsed)) * self.reach() <= self.skin
             }
-            _ => true,
+            _ => false,
         }
     }
 
-    /// Whether some particle lies farther than `budget` (m, minimum image) from its build
-    /// position carried by `drift(y at the build)` (m). NaN counts as departed.
-    fn any_departed(
+    /// The departures e = x − x⁰ − drift(y⁰) of the particles `among` (m, minimum image).
+    fn departures_of(
         &self,
         sim_box: &SimBox,
         positions: &[DVec3],
-        budget: f64,
         drift: impl Fn(f64) -> DVec3 + Sync,
         among: impl Fn(usize) -> bool + Sync,
-    ) -> bool {
-        let limit = budget * budget;
+    ) -> Departures {
+        if positions.len() != self.reference.len() || self.builds == 0 {
+            return Departures::UNKNOWN;
+        }
+        // Any image of a departure serves (see `needs_rebuild_in_shear`); the raw difference
+        // is folded only when it is long, which a particle that crossed a periodic face is.
+        let far = self.skin * self.skin;
         let reference = &self.reference;
-        let departed = |(i, &x): (usize, &DVec3)| {
+        let add = |d: Departures, (i, &x): (usize, &DVec3)| {
             if !among(i) {
-                return false;
+                return d;
             }
             let x0 = reference[i];
             let e = x - x0 - drift(x0.y);
-            // The minimum image is never longer than the raw difference: only a particle
-            // that seems to have gone far (or crossed a periodic face) needs the folding.
-            if e.length_squared() <= limit {
-                return false;
-            }
-            let e = sim_box.min_image(e).length_squared();
-            e > limit || e.is_nan()
+            let e = if e.length_squared() <= far {
+                e
+            } else {
+                sim_box.min_image(e)
+            };
+            d.with(e)
         };
         if positions.len() >= PARALLEL_MIN {
             use rayon::prelude::*;
-            positions.par_iter().enumerate().any(departed)
+            positions
+                .par_iter()
+                .enumerate()
+                .fold(|| Departures::NONE, add)
+                .reduce(|| Departures::NONE, Departures::merge)
         } else {
-            positions.iter().enumerate().any(departed)
+            positions.iter().enumerate().fold(Departures::NONE, add)
         }
     }
 
@@ -632,14 +723,17 @@ impl PairList {
     ///
     /// With u(y) the shear velocity at a particle's build position and e_i = x_i − x_i⁰ −
     /// u(y_i⁰) t its departure from the flow, a pair (i, j) unlisted at the build (distance
-    /// r⁰ ≥ cutoff(i, j) + skin) is now at least r⁰ − γ̇ t |y_i⁰ − y_j⁰| − |e_i| − |e_j| ≥
-    /// r⁰ (1 − γ̇ t) − 2 max |e| apart, γ̇ = [`PlaneShear::rate`]: u is γ̇-Lipschitz in y, and y
-    /// is not periodic, so |y_i⁰ − y_j⁰| ≤ r⁰. The list therefore stays complete while
-    /// 2 max |e| + γ̇ t · reach ≤ skin, which this tests (minimum image, NaN counts as moved).
-    /// Either this or the plain test of [`needs_rebuild`](Self::needs_rebuild) suffices, so
-    /// only when both fail is it true: the plain one is the tighter while the particles are
-    /// still far from the flow (the start-up of Couette flow from rest). With U = 0, or a box
-    /// periodic along y, it is the plain test.
+    /// r⁰ ≥ cutoff(i, j) + skin, in every periodic image: y is not periodic, so an image
+    /// changes neither y_i⁰ − y_j⁰ nor what the flow does to it) is now at least
+    /// σ r⁰ − |e_i − e_j| apart, with σ = [`PlaneShear::min_stretch`] (about 1 − γ̇ t/2,
+    /// γ̇ = [`PlaneShear::rate`]): the flow's displacement shortens no separation by more
+    /// than that factor. The list therefore stays complete while max |e_i − e_j| + (1 − σ) ·
+    /// reach ≤ skin, which this tests with the bound [`Departures::spread`] of max |e_i − e_j|
+    /// (minimum image; NaN counts as moved). Either this or the plain test of
+    /// [`needs_rebuild`](Self::needs_rebuild) suffices, so only when both fail is it true:
+    /// the plain one is the tighter while the particles are still far from the flow (the
+    /// start-up of Couette flow from rest). With U = 0, or a box periodic along y, it is the
+    /// plain test.
     pub fn needs_rebuild_in_shear(
         &self,
         sim_box: &SimBox,
@@ -648,16 +742,18 @@ impl PairList {
         elapsed: f64,
     ) -> bool {
         // The flow's test first: the plain one only where it fails.
-        self.departed_from_flow_among(sim_box, positions, Some((shear, elapsed)), |_| true)
-            && self.needs_rebuild(sim_box, positions)
+        let flow = Some((shear, elapsed));
+        let from_flow = self.departures_from_flow_among(sim_box, positions, (shear, elapsed), |_| true);
+        !self.holds_in_flow(sim_box, flow, &from_flow) && self.needs_rebuild(sim_box, positions)
     }
 
     /// The departure from the flow `shear` that the flow's half of
     /// [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear) allows `elapsed` seconds after
-    /// the build: (skin − γ̇ t · reach)/2, m. Not positive (or NaN) once that half cannot hold.
-    /// It only holds in a box not periodic along y.
+    /// the build: (skin − (1 − σ) · reach)/2, m, σ = [`PlaneShear::min_stretch`]; it falls
+    /// as `elapsed` grows. Not positive (or NaN) once that half cannot hold. It only holds in
+    /// a box not periodic along y.
     pub fn flow_budget(&self, shear: &PlaneShear, elapsed: f64) -> f64 {
-        0.5 * (self.skin - shear.rate() * elapsed * self.reach())
+        0.5 * (self.skin - (1.0 - shear.min_stretch(elapsed)) * self.reach())
     }
 
     /// |e_i|² = |x − x_i⁰ − u(y_i⁰) t|² (minimum image, m²): how far particle `i`, at `x`
@@ -747,6 +843,60 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * scale
         }
+    }
+
+    /// `PlaneShear::min_stretch` is the least factor by which the flow's displacement
+    /// shortens a separation: over separations in every direction, for a flow along x and
+    /// one along a diagonal of the x–z plane, at several γ̇ t, and across the clamped ends
+    /// of the profile, no separation ends shorter than σ |r|, and the shortest ends within
+    /// 1e-6 of it (directions 1e-4 rad apart in the flow–y plane, where the shortest lies).
+    #[test]
+    fn min_stretch_is_the_least_shortening_of_a_separation() {
+        let mut uniform = uniform_from(0x2545_f491_4f6c_dd1d);
+        for flow_dir in [DVec3::X, DVec3::new(1.0, 0.0, 1.0).normalize()] {
+            for s in [1e-3, 0.05, 0.3, 1.0, 3.0] {
+                let shear = PlaneShear {
+                    velocity: flow_dir * s,
+                    y0: 0.0,
+                    y1: 1.0,
+                };
+                let sigma = shear.min_stretch(1.0);
+                let stretch = |a: DVec3, r: DVec3| {
+                    let b = a + r;
+                    (b + shear.velocity_at(b.y) - a - shear.velocity_at(a.y)).length() / r.length()
+                };
+                // Random separations, some reaching past the walls (the clamped profile).
+                for _ in 0..20_000 {
+                    let a = DVec3::new(0.0, uniform(1.6) - 0.3, 0.0);
+                    let r = DVec3::new(uniform(2.0) - 1.0, uniform(2.0) - 1.0, uniform(2.0) - 1.0) * 0.4;
+                    if r.length() > 1e-6 {
+                        assert!(
+                            stretch(a, r) >= sigma * (1.0 - 1e-12),
+                            "s {s}: {} < σ {sigma}",
+                            stretch(a, r)
+                        );
+                    }
+                }
+                let shortest = (0..31_416)
+                    .map(|k| {
+                        let th = k as f64 * 1e-4;
+                        let r = (flow_dir * th.cos() + DVec3::Y * th.sin()) * 0.01;
+                        stretch(DVec3::new(0.0, 0.4, 0.0), r)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    shortest >= sigma * (1.0 - 1e-12) && shortest <= sigma + 1e-6,
+                    "s {s}: {shortest} against σ {sigma}"
+                );
+            }
+        }
+        // With a component along y only the triangle bound.
+        let tilted = PlaneShear {
+            velocity: DVec3::new(1.0, 0.5, 0.0),
+            y0: 0.0,
+            y1: 2.0,
+        };
+        assert_eq!(tilted.min_stretch(0.1), 1.0 - tilted.rate() * 0.1);
     }
 
     /// The AVX-512 and AVX2 candidate tests (those this CPU has) list the very same pairs in the same order as the scalar

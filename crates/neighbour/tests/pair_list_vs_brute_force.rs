@@ -138,17 +138,32 @@ proptest! {
         }
     }
 
+    /// Displacements whose spread stays within the skin keep the list complete, and those
+    /// that spread beyond it rebuild it: each particle moves by its own random step plus
+    /// (half the cases) one shift common to all, up to √3 skins long, which leaves every
+    /// separation as it was (short enough with the steps that each displacement is its own
+    /// minimum image).
     #[test]
-    fn stays_complete_below_half_skin_and_rebuilds_above(c in case(), frac in 0.0f64..1.0, big in any::<bool>()) {
+    fn stays_complete_below_half_skin_and_rebuilds_above(
+        c in case(),
+        frac in 0.0f64..1.0,
+        big in any::<bool>(),
+        shift in prop::option::of(prop::array::uniform3(-1.0f64..1.0)),
+    ) {
         let cut = cutoff_of(&c);
         let maxc = c.cut.iter().cloned().fold(0.0, f64::max);
         let mut list = PairList::new(c.skin);
         list.build(&c.b, &c.x, maxc, &cut).unwrap();
         // Displace every particle by at most `step`: below half the skin, or well above it.
         let step = if big { c.skin * (0.6 + 2.0 * frac) + 1e-3 } else { 0.49 * c.skin * frac };
+        let shift = shift.map_or(DVec3::ZERO, |s| DVec3::from_array(s) * c.skin);
         let moved: Vec<DVec3> = c.x.iter().zip(&c.moves)
-            .map(|(&x, &m)| c.b.wrap(x + m.clamp_length_max(1.0) * step)).collect();
-        let moved_far = c.x.iter().zip(&moved).any(|(&a, &b)| c.b.min_image(b - a).length() > 0.5 * c.skin);
+            .map(|(&x, &m)| c.b.wrap(x + m.clamp_length_max(1.0) * step + shift)).collect();
+        // The spread of the displacements.
+        let d: Vec<DVec3> = c.x.iter().zip(&moved).map(|(&a, &b)| c.b.min_image(b - a)).collect();
+        let longest = d.iter().map(|d| d.length()).fold(0.0, f64::max);
+        let (lo, hi) = d.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &d| (lo.min(d), hi.max(d)));
+        let moved_far = (2.0 * longest).min((hi - lo).length()) > c.skin;
         prop_assert_eq!(list.needs_rebuild(&c.b, &moved), moved_far);
         let rebuilt = list.update(&c.b, &moved, maxc, &cut).unwrap();
         prop_assert_eq!(rebuilt, moved_far);
@@ -200,16 +215,20 @@ proptest! {
             .map(|(&x, &m)| c.b.wrap(x + shear.velocity_at(x.y) * elapsed + m.clamp_length_max(1.0) * depart * c.skin))
             .collect();
         let stale = list.needs_rebuild_in_shear(&c.b, &moved, &shear, elapsed);
-        // Asked of two sets apart (every third particle, the rest) and joined as
-        // SphModule joins them, the halves of the test say what the whole test says.
+        // Measured over two sets apart (every third particle, the rest) and merged as
+        // SphModule merges them, the departures are those of all, and the tests on them say
+        // what the whole test says.
         let third = |i: usize| i.is_multiple_of(3);
         let rest = |i: usize| !i.is_multiple_of(3);
         let flow = Some((&shear, elapsed));
-        let from_flow = |among: &(dyn Fn(usize) -> bool + Sync)| list.departed_from_flow_among(&c.b, &moved, flow, among);
-        let from_build = |among: &(dyn Fn(usize) -> bool + Sync)| list.departed_from_build_among(&c.b, &moved, among);
-        prop_assert_eq!((from_flow(&third) || from_flow(&rest)) && (from_build(&third) || from_build(&rest)), stale);
-        let plain = list.departed_from_flow_among(&c.b, &moved, None, third) && (from_build(&third) || from_build(&rest));
-        prop_assert_eq!(plain, list.needs_rebuild(&c.b, &moved));
+        let from_flow = |among: &(dyn Fn(usize) -> bool + Sync)| list.departures_from_flow_among(&c.b, &moved, (&shear, elapsed), among);
+        let from_build = |among: &(dyn Fn(usize) -> bool + Sync)| list.departures_from_build_among(&c.b, &moved, among);
+        let (flow_all, build_all) = (from_flow(&third).merge(from_flow(&rest)), from_build(&third).merge(from_build(&rest)));
+        prop_assert_eq!(flow_all, from_flow(&|_| true));
+        prop_assert_eq!(build_all, from_build(&|_| true));
+        prop_assert_eq!(!list.holds_in_flow(&c.b, flow, &flow_all) && !list.holds_after_build(&build_all), stale);
+        prop_assert!(!list.holds_in_flow(&c.b, None, &flow_all));
+        prop_assert_eq!(!list.holds_after_build(&build_all), list.needs_rebuild(&c.b, &moved));
         let rebuilt = list.update_in_shear(&c.b, &moved, maxc, &cut, &shear, elapsed).unwrap();
         prop_assert_eq!(rebuilt, stale);
         let got = listed(&list, &c.b, &moved);
@@ -220,8 +239,9 @@ proptest! {
 }
 
 /// In a pure shear flow the shear-aware test keeps the list where the plain one rebuilds: the
-/// wall-side particles have moved by U t = 2 skins, but neighbours only by γ̇ t · reach =
-/// 0.4 skin relative to each other. Once γ̇ t · reach passes the skin it asks for a rebuild.
+/// wall-side particles have moved by U t = 2 skins, but neighbours closed in by at most
+/// (1 − σ(γ̇ t)) · reach ≈ γ̇ t · reach/2 = 0.2 skin ([`PlaneShear::min_stretch`]). It asks
+/// for a rebuild once (1 − σ) · reach passes the skin, and not before.
 #[test]
 fn shear_aware_test_allows_for_the_flow() {
     let b = SimBox::new(DVec3::ZERO, DVec3::new(2.0, 2.0, 2.0), [true, false, true]);
@@ -254,15 +274,24 @@ fn shear_aware_test_allows_for_the_flow() {
     );
     assert!(list.needs_rebuild(&b, &moved));
     assert!(!list.needs_rebuild_in_shear(&b, &moved, &shear, 1.0));
-    let t_limit = skin / (shear.rate() * reach);
+    // σ(s) = 1 − skin/reach = q solves √(1 + s²/4) − s/2 = q at s = 1/q − q.
+    let q = 1.0 - skin / reach;
+    let t_limit = (1.0 / q - q) / shear.rate();
+    assert!(!list.needs_rebuild_in_shear(&b, &flow(0.99 * t_limit), &shear, 0.99 * t_limit));
     assert!(list.needs_rebuild_in_shear(&b, &flow(1.01 * t_limit), &shear, 1.01 * t_limit));
     // At rest it is the plain test.
     let rest = PlaneShear {
         velocity: DVec3::ZERO,
         ..shear
     };
-    let nudged: Vec<DVec3> = x.iter().map(|&p| p + DVec3::new(0.51 * skin, 0.0, 0.0)).collect();
+    // Half the particles nudged by just over the skin, the others not: a rebuild. All of
+    // them nudged: none.
+    let nudge =
+        |p: DVec3, k: usize| p + DVec3::new(if k.is_multiple_of(2) { 1.01 * skin } else { 0.0 }, 0.0, 0.0);
+    let nudged: Vec<DVec3> = x.iter().enumerate().map(|(k, &p)| nudge(p, k)).collect();
     assert!(list.needs_rebuild_in_shear(&b, &nudged, &rest, 1.0));
+    let all_nudged: Vec<DVec3> = x.iter().map(|&p| nudge(p, 0)).collect();
+    assert!(!list.needs_rebuild_in_shear(&b, &all_nudged, &rest, 1.0));
     assert!(!list.needs_rebuild_in_shear(&b, &x, &rest, 1.0));
 }
 
