@@ -448,21 +448,18 @@ impl SphModule {
     ) -> Result<(), NeighbourError> {
         // The rebuild test of every particle: that of the fluid and walls, then the solids'.
         let kind = &p.kind;
-        let (solid, not_solid) = (
-            |i: usize| kind[i] == ParticleKind::Solid,
-            |i: usize| kind[i] != ParticleKind::Solid,
-        );
+        let not_solid = |i: usize| kind[i] != ParticleKind::Solid;
         let flow = self.shear.as_ref().map(|s| (s, self.pair_age));
-        let pairs = &self.pairs;
+        let (pairs, solids) = (&self.pairs, &self.solids[..]);
         let flow_holds = fluid.from_flow.zip(flow).is_some_and(|(d, f)| {
-            let all = d.merge(pairs.departures_from_flow_among(b, &p.position, f, solid));
+            let all = d.merge(pairs.departures_from_flow_of(b, &p.position, f, solids));
             pairs.holds_in_flow(b, flow, &all)
         });
         let rebuild = !flow_holds && {
             let d = fluid
                 .from_build
                 .unwrap_or_else(|| pairs.departures_from_build_among(b, &p.position, not_solid));
-            !pairs.holds_after_build(&d.merge(pairs.departures_from_build_among(b, &p.position, solid)))
+            !pairs.holds_after_build(&d.merge(pairs.departures_from_build_of(b, &p.position, solids)))
         };
         if rebuild {
             self.fluid_passes.1 += 1;

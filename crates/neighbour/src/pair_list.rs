@@ -263,6 +263,13 @@ fn scan_slab<C: PairCutoff, const UNIT: u8>(input: &ScanInput<C>, rows: std::ops
     out
 }
 
+/// The displacement of the flow `shear` over `elapsed` seconds at y, u(y) t (m), as
+/// [`PlaneShear::velocity_at`] with the division by the gap taken once.
+fn drift_of(shear: &PlaneShear, elapsed: f64) -> impl Fn(f64) -> DVec3 + Sync {
+    let (u, y0, inv_gap) = (shear.velocity * elapsed, shear.y0, 1.0 / (shear.y1 - shear.y0));
+    move |y| u * ((y - y0) * inv_gap).clamp(0.0, 1.0)
+}
+
 /// How far a set of particles has moved from a reference motion since a pair list was built
 /// (their departures e, m): what the rebuild tests measure, joined over sets by
 /// [`merge`](Self::merge) exactly as if measured at once.
@@ -293,7 +300,7 @@ impl Departures {
     };
 
     /// These and the departure `e`.
-    #[inline]
+    #[inline(always)]
     pub fn with(self, e: DVec3) -> Self {
         Self {
             longest_squared: self.longest_squared.max(e.length_squared()),
@@ -653,7 +660,31 @@ impl PairList {
         (shear, elapsed): (&PlaneShear, f64),
         among: impl Fn(usize) -> bool + Sync,
     ) -> Departures {
-        self.departures_of(sim_box, positions, |y| shear.velocity_at(y) * elapsed, among)
+        self.departures_of(sim_box, positions, drift_of(shear, elapsed), among)
+    }
+
+    /// [`departures_from_flow_among`](Self::departures_from_flow_among) of the particles
+    /// `indices` (each below `positions.len()`), visiting those alone: for a set much smaller
+    /// than all.
+    pub fn departures_from_flow_of(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        (shear, elapsed): (&PlaneShear, f64),
+        indices: &[usize],
+    ) -> Departures {
+        self.departures_of_indices(sim_box, positions, drift_of(shear, elapsed), indices)
+    }
+
+    /// [`departures_from_build_among`](Self::departures_from_build_among) of the particles
+    /// `indices` (each below `positions.len()`), visiting those alone.
+    pub fn departures_from_build_of(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        indices: &[usize],
+    ) -> Departures {
+        self.departures_of_indices(sim_box, positions, |_| DVec3::ZERO, indices)
     }
 
     /// Whether the list is still complete for particles whose displacements since the build
@@ -687,22 +718,12 @@ impl PairList {
         if positions.len() != self.reference.len() || self.builds == 0 {
             return Departures::UNKNOWN;
         }
-        // Any image of a departure serves (see `needs_rebuild_in_shear`); the raw difference
-        // is folded only when it is long, which a particle that crossed a periodic face is.
-        let far = self.skin * self.skin;
-        let reference = &self.reference;
         let add = |d: Departures, (i, &x): (usize, &DVec3)| {
-            if !among(i) {
-                return d;
-            }
-            let x0 = reference[i];
-            let e = x - x0 - drift(x0.y);
-            let e = if e.length_squared() <= far {
-                e
+            if among(i) {
+                d.with(self.departure(sim_box, &drift, i, x))
             } else {
-                sim_box.min_image(e)
-            };
-            d.with(e)
+                d
+            }
         };
         if positions.len() >= PARALLEL_MIN {
             use rayon::prelude::*;
@@ -712,7 +733,56 @@ impl PairList {
                 .fold(|| Departures::NONE, add)
                 .reduce(|| Departures::NONE, Departures::merge)
         } else {
-            positions.iter().enumerate().fold(Departures::NONE, add)
+            // A loop rather than a fold, whose closure the compiler did not inline (the
+            // accumulator then went through memory at every particle).
+            let mut d = Departures::NONE;
+            for (i, &x) in positions.iter().enumerate() {
+                if among(i) {
+                    d = d.with(self.departure(sim_box, &drift, i, x));
+                }
+            }
+            d
+        }
+    }
+
+    /// The departures e = x − x⁰ − drift(y⁰) of the particles `indices` (m, minimum image).
+    fn departures_of_indices(
+        &self,
+        sim_box: &SimBox,
+        positions: &[DVec3],
+        drift: impl Fn(f64) -> DVec3 + Sync,
+        indices: &[usize],
+    ) -> Departures {
+        if positions.len() != self.reference.len() || self.builds == 0 {
+            return Departures::UNKNOWN;
+        }
+        let add = |d: Departures, &i: &usize| d.with(self.departure(sim_box, &drift, i, positions[i]));
+        if indices.len() >= PARALLEL_MIN {
+            use rayon::prelude::*;
+            indices
+                .par_iter()
+                .fold(|| Departures::NONE, add)
+                .reduce(|| Departures::NONE, Departures::merge)
+        } else {
+            let mut d = Departures::NONE;
+            for &i in indices {
+                d = d.with(self.departure(sim_box, &drift, i, positions[i]));
+            }
+            d
+        }
+    }
+
+    /// The departure from its build position carried by `drift` of particle i, now at x (m).
+    #[inline(always)]
+    fn departure(&self, sim_box: &SimBox, drift: &impl Fn(f64) -> DVec3, i: usize, x: DVec3) -> DVec3 {
+        let x0 = self.reference[i];
+        let e = x - x0 - drift(x0.y);
+        // Any image of a departure serves (see `needs_rebuild_in_shear`); the raw difference
+        // is folded only when it is long, which a particle that crossed a periodic face is.
+        if e.length_squared() <= self.skin * self.skin {
+            e
+        } else {
+            sim_box.min_image(e)
         }
     }
 

@@ -225,6 +225,10 @@ proptest! {
         let from_build = |among: &(dyn Fn(usize) -> bool + Sync)| list.departures_from_build_among(&c.b, &moved, among);
         let (flow_all, build_all) = (from_flow(&third).merge(from_flow(&rest)), from_build(&third).merge(from_build(&rest)));
         prop_assert_eq!(flow_all, from_flow(&|_| true));
+        // The same sets as index lists.
+        let thirds: Vec<usize> = (0..moved.len()).filter(|&i| third(i)).collect();
+        prop_assert_eq!(list.departures_from_flow_of(&c.b, &moved, (&shear, elapsed), &thirds), from_flow(&third));
+        prop_assert_eq!(list.departures_from_build_of(&c.b, &moved, &thirds), from_build(&third));
         prop_assert_eq!(build_all, from_build(&|_| true));
         prop_assert_eq!(!list.holds_in_flow(&c.b, flow, &flow_all) && !list.holds_after_build(&build_all), stale);
         prop_assert!(!list.holds_in_flow(&c.b, None, &flow_all));

@@ -71,7 +71,8 @@ pub struct SphPairs {
     /// Solid neighbours.
     pub solids: Runs,
     /// Boundary particle (wall or solid) of each boundary row: the walls with a fluid
-    /// neighbour, then the solids with one, each in particle order.
+    /// neighbour in particle order, then the solids with one in the list's row order (cell
+    /// by cell).
     pub boundary_particle: Vec<u32>,
     /// The fluid neighbours of each boundary row: the wall and solid runs seen from the
     /// boundary side, for the sums that gather onto boundary particles.
@@ -315,14 +316,20 @@ impl SphPairs {
             &mut || class_runs(1, walls, wall_counts, &mut wall_count),
             &mut || class_runs(2, solids, solid_counts, &mut solid_count),
         );
-        // The boundary side: the walls' rows, then the solids', each in particle order; fluid
-        // neighbours in fluid-row order.
+        // The boundary side: the walls' rows in particle order (a wall is built layer by
+        // layer), then the solids' in the list's row order, which walks space cell by cell:
+        // consecutive solid rows then share more of their fluid neighbours, whose lines stay
+        // in cache (particle order is the order of random placement); fluid neighbours in
+        // fluid-row order.
         self.boundary_particle.clear();
         self.boundary_particle
             .extend((0..n as u32).filter(|&b| wall_count[b as usize] > 0));
         let wall_rows = self.boundary_particle.len();
-        self.boundary_particle
-            .extend((0..n as u32).filter(|&b| solid_count[b as usize] > 0));
+        self.boundary_particle.extend(
+            (0..list.rows())
+                .map(|r| list.row(r).0 as u32)
+                .filter(|&b| solid_count[b as usize] > 0),
+        );
         let mut brow = vec![u32::MAX; n];
         for (r, &b) in self.boundary_particle.iter().enumerate() {
             brow[b as usize] = r as u32;
