@@ -93,6 +93,8 @@ pub struct SphModule {
     /// while the solids move (see [`fluid_pass`](Self::fluid_pass)), m.
     pass_mass: Vec<f64>,
     pass_position: Vec<DVec3>,
+    /// The solids' densities of the solid pass (by particle; scratch).
+    solid_density: Vec<f64>,
     /// Fluid passes run while the solids moved: (kept, redone after the solids asked for a
     /// rebuild of the pair list).
     fluid_passes: (u64, u64),
@@ -164,6 +166,7 @@ impl SphModule {
             solids: (0..n).filter(|&i| p.kind[i] == ParticleKind::Solid).collect(),
             pass_mass: p.mass.clone(),
             pass_position: Vec::new(),
+            solid_density: Vec::new(),
             fluid_passes: (0, 0),
         };
         sph.compute(&derived.sim_box, p, None)?;
@@ -436,9 +439,10 @@ impl SphModule {
     /// Ends this step's sums after the solids moved (to their displacement `moved`, see
     /// [`compute`](Self::compute)), with what the fluid and walls said of the list in
     /// [`fluid_pass_ready`](Self::fluid_pass_ready): if the solids ask for a rebuild, the
-    /// whole of [`compute`](Self::compute); else the solids' velocities and densities and
-    /// `floc_sph::rates_solid_pass`. Either way the same sums as [`compute`](Self::compute)
-    /// after the solids moved.
+    /// whole of [`compute`](Self::compute); else the solids' velocities, then
+    /// `floc_sph::rates_solid_pass`, whose solid rows also extrapolate the solids' densities
+    /// from the neighbours they gather. Either way the same sums and densities as
+    /// [`compute`](Self::compute) after the solids moved, bit for bit.
     pub fn solid_pass(
         &mut self,
         b: &SimBox,
@@ -477,14 +481,12 @@ impl SphModule {
         Ok(())
     }
 
+    /// The solid pass proper: the solids' densities (their extrapolation from the fluid, as
+    /// `extrapolate(…, Boundary::Solids)` gives it, taken by the solid rows from the
+    /// neighbours they gather anyway) and the solid rows.
     fn solid_pass_of<K: Kernel>(&mut self, k: &K, b: &SimBox, p: &mut ParticleStore) {
-        self.extrapolate(
-            k,
-            b,
-            (&p.kind, &p.position, &p.mass),
-            &mut p.density,
-            Boundary::Solids,
-        );
+        let mut density = std::mem::take(&mut self.solid_density);
+        density.resize(p.len(), 0.0);
         let input = store_input(b, p, self.solid_spin, inputs!(self));
         rates_solid_pass(
             k,
@@ -493,9 +495,13 @@ impl SphModule {
             &self.sph_pairs,
             &mut self.scratch,
             &self.solids,
-            &mut self.force,
-            &mut self.density_rate,
+            (&mut self.force, &mut self.density_rate),
+            Some(&mut density),
         );
+        for &i in &self.solids {
+            p.density[i] = density[i];
+        }
+        self.solid_density = density;
         self.keep_moment();
     }
 

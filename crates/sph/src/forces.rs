@@ -228,7 +228,12 @@ impl Hot {
     /// The factors of particle `i`.
     #[inline]
     fn of(params: &SphParams, input: &SphInput, i: usize) -> Hot {
-        let rho = input.density[i];
+        Hot::with_density(params, input, i, input.density[i])
+    }
+
+    /// The factors of particle `i` at density `rho` (kg/m³) rather than its input density.
+    #[inline]
+    fn with_density(params: &SphParams, input: &SphInput, i: usize, rho: f64) -> Hot {
         let p = tait_pressure(rho, params.rest_density, params.sound_speed);
         let inv = 1.0 / rho;
         Hot {
@@ -370,7 +375,7 @@ pub struct SphScratch {
 /// between the cores' caches).
 #[derive(Clone, Debug, Default)]
 #[repr(align(128))]
-struct ChunkScratch((Vec<Near>, Lanes));
+struct ChunkScratch((Vec<Near>, Lanes), Vec<(u32, f64)>);
 
 /// Sets every element of `v` to `value`, on the rayon pool when `parallel`.
 fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
@@ -401,7 +406,16 @@ pub fn compute_rates<K: Kernel>(
 ) {
     if rates_in_two_passes(kernel, params) {
         rates_fluid_pass(kernel, params, input, pairs, scratch);
-        rates_solid_pass(kernel, params, input, pairs, scratch, &[], force, density_rate);
+        rates_solid_pass(
+            kernel,
+            params,
+            input,
+            pairs,
+            scratch,
+            &[],
+            (force, density_rate),
+            None,
+        );
         return;
     }
     let n = input.position.len();
@@ -417,7 +431,7 @@ pub fn compute_rates<K: Kernel>(
         scratch,
         Unit::Scalar,
         &layout,
-        [true, true],
+        ([true, true], false),
     );
     unpack_sums(input.kind, scratch, &layout, force, density_rate, parallel);
 }
@@ -457,7 +471,7 @@ pub fn rates_fluid_pass<K: Kernel>(
         scratch,
         unit,
         &layout,
-        [true, false],
+        ([true, false], false),
     );
 }
 
@@ -466,6 +480,14 @@ pub fn rates_fluid_pass<K: Kernel>(
 /// density changed since), the sums of every solid row (fluid–solid pairs, from the solid
 /// side) in the same layout, and the outputs. With `input` the particles as they are now,
 /// the result equals [`compute_rates`] of them.
+///
+/// With `solid_density` = Some(out), each solid row also takes its solid's density: the
+/// Shepard extrapolation from its fluid neighbours that
+/// [`extrapolate_boundary_of`]`(…, Boundary::Solids)` gives, bit for bit (the same gather,
+/// the same lane sums), computed from the neighbours the row has gathered anyway rather than
+/// in a gather of its own, and written into `out` (by particle; ρ0 for a solid without fluid
+/// neighbours). The solids' densities in `input` are then not read. The result equals
+/// that extrapolation followed by this pass without it.
 #[allow(clippy::too_many_arguments)]
 pub fn rates_solid_pass<K: Kernel>(
     kernel: &K,
@@ -474,14 +496,18 @@ pub fn rates_solid_pass<K: Kernel>(
     pairs: &SphPairs,
     scratch: &mut SphScratch,
     moved: &[usize],
-    force: &mut [DVec3],
-    density_rate: &mut [f64],
+    (force, density_rate): (&mut [DVec3], &mut [f64]),
+    solid_density: Option<&mut [f64]>,
 ) {
     let n = input.position.len();
     let unit = vector_unit(kernel, params);
     assert!(
         scratch.acc.len() == n && scratch.per.hot.len() == n,
         "the fluid pass first"
+    );
+    assert!(
+        solid_density.as_ref().is_none_or(|out| out.len() == n),
+        "the solids' densities sized"
     );
     scratch.per.refresh(params, input, moved);
     let layout = Layout::of(pairs, n, unit);
@@ -493,8 +519,20 @@ pub fn rates_solid_pass<K: Kernel>(
         scratch,
         unit,
         &layout,
-        [false, true],
+        ([false, true], solid_density.is_some()),
     );
+    if let Some(out) = solid_density {
+        for (i, &k) in input.kind.iter().enumerate() {
+            if k == ParticleKind::Solid {
+                out[i] = params.rest_density;
+            }
+        }
+        for ChunkScratch(_, densities) in &scratch.near {
+            for &(s, rho) in densities {
+                out[s as usize] = rho;
+            }
+        }
+    }
     unpack_sums(
         input.kind,
         scratch,
@@ -553,7 +591,7 @@ fn run_layout<K: Kernel>(
     scratch: &mut SphScratch,
     unit: Unit,
     layout: &Layout,
-    which: [bool; 2],
+    (which, solid_density): ([bool; 2], bool),
 ) {
     let n = input.position.len();
     let SphScratch {
@@ -569,6 +607,11 @@ fn run_layout<K: Kernel>(
         input,
         pairs,
         per,
+        solid_density: solid_density.then(|| {
+            kernel
+                .value_polynomial()
+                .expect("the lanes run polynomial kernels only")
+        }),
     };
     let sums = Sums {
         n,
@@ -578,8 +621,8 @@ fn run_layout<K: Kernel>(
     match layout {
         Layout::Chunks(chunks) => {
             near.resize_with(near.len().max(chunks.len()), Default::default);
-            run_by_parity(chunks, near, |(rows, ChunkScratch((near, lanes)))| {
-                run_rows(&lp, unit, rows, &sums, near, lanes, which)
+            run_by_parity(chunks, near, |(rows, ChunkScratch((near, lanes), densities))| {
+                run_rows(&lp, unit, rows, &sums, (near, lanes, densities), which)
             });
         }
         Layout::Halves(halves) => {
@@ -588,17 +631,19 @@ fn run_layout<K: Kernel>(
                 n,
                 acc: second_acc.as_mut_ptr(),
             };
-            let [ChunkScratch((near_0, lanes_0)), ChunkScratch((near_1, lanes_1))] = &mut near[..2] else {
+            let [ChunkScratch((near_0, lanes_0), dens_0), ChunkScratch((near_1, lanes_1), dens_1)] =
+                &mut near[..2]
+            else {
                 unreachable!("two scratch slots were made above")
             };
             crate::join_if_awake(
-                || run_rows(&lp, unit, &halves[0], &sums, near_0, lanes_0, which),
-                || run_rows(&lp, unit, &halves[1], &second, near_1, lanes_1, which),
+                || run_rows(&lp, unit, &halves[0], &sums, (near_0, lanes_0, dens_0), which),
+                || run_rows(&lp, unit, &halves[1], &second, (near_1, lanes_1, dens_1), which),
             );
         }
         Layout::One(rows) => {
-            let ChunkScratch((near, lanes)) = &mut near[0];
-            run_rows(&lp, unit, rows, &sums, near, lanes, which);
+            let ChunkScratch((near, lanes), densities) = &mut near[0];
+            run_rows(&lp, unit, rows, &sums, (near, lanes, densities), which);
         }
     }
 }
@@ -629,10 +674,12 @@ fn run_rows<K: Kernel>(
     unit: Unit,
     rows: &RowChunk,
     sums: &Sums,
-    near: &mut Vec<Near>,
-    lanes: &mut Lanes,
+    (near, lanes, densities): (&mut Vec<Near>, &mut Lanes, &mut Vec<(u32, f64)>),
     [fluid, solid]: [bool; 2],
 ) {
+    if solid {
+        densities.clear();
+    }
     match unit {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
@@ -641,7 +688,7 @@ fn run_rows<K: Kernel>(
                 accumulate_rows_avx512(lp, rows.fluid.clone(), sums, near, lanes);
             }
             if solid {
-                accumulate_solid_rows_avx512(lp, rows.solids.clone(), sums, lanes);
+                accumulate_solid_rows_avx512(lp, rows.solids.clone(), sums, lanes, densities);
             }
         },
         #[cfg(target_arch = "x86_64")]
@@ -651,7 +698,7 @@ fn run_rows<K: Kernel>(
                 accumulate_rows_avx2(lp, rows.fluid.clone(), sums, near, lanes);
             }
             if solid {
-                accumulate_solid_rows_avx2(lp, rows.solids.clone(), sums, lanes);
+                accumulate_solid_rows_avx2(lp, rows.solids.clone(), sums, lanes, densities);
             }
         },
         _ => {
@@ -815,6 +862,9 @@ struct PairLoop<'a, K> {
     input: &'a SphInput<'a>,
     pairs: &'a SphPairs,
     per: &'a PerParticle,
+    /// The value polynomial of the kernel when the solid rows extrapolate their solids'
+    /// densities (see [`rates_solid_pass`]).
+    solid_density: Option<(f64, f64, f64, u32)>,
 }
 
 /// The lanes of the vector fluid–fluid loop (none on other architectures).
@@ -886,6 +936,7 @@ fn accumulate_rows<K: Kernel, const UNIT: u8>(
         input,
         pairs,
         per,
+        ..
     } = *lp;
     let h = kernel.support();
     let h2 = h * h;
@@ -1079,9 +1130,10 @@ unsafe fn accumulate_solid_rows_avx512<K: Kernel>(
     range: std::ops::Range<usize>,
     sums: &Sums,
     lanes: &mut Lanes,
+    densities: &mut Vec<(u32, f64)>,
 ) {
     // SAFETY: the caller's contract.
-    unsafe { accumulate_solid_rows::<K, { Unit::Avx512 as u8 }>(lp, range, sums, lanes) }
+    unsafe { accumulate_solid_rows::<K, { Unit::Avx512 as u8 }>(lp, range, sums, lanes, densities) }
 }
 
 /// [`accumulate_solid_rows_avx512`] in AVX2 lanes (see [`avx2::solid_fluid`]).
@@ -1095,9 +1147,10 @@ unsafe fn accumulate_solid_rows_avx2<K: Kernel>(
     range: std::ops::Range<usize>,
     sums: &Sums,
     lanes: &mut Lanes,
+    densities: &mut Vec<(u32, f64)>,
 ) {
     // SAFETY: the caller's contract.
-    unsafe { accumulate_solid_rows::<K, { Unit::Avx2 as u8 }>(lp, range, sums, lanes) }
+    unsafe { accumulate_solid_rows::<K, { Unit::Avx2 as u8 }>(lp, range, sums, lanes, densities) }
 }
 
 /// The solid rows of the vector unit `UNIT` (AVX-512 or AVX2).
@@ -1111,6 +1164,7 @@ unsafe fn accumulate_solid_rows<K: Kernel, const UNIT: u8>(
     range: std::ops::Range<usize>,
     sums: &Sums,
     lanes: &mut Lanes,
+    densities: &mut Vec<(u32, f64)>,
 ) {
     let PairLoop {
         kernel,
@@ -1118,6 +1172,7 @@ unsafe fn accumulate_solid_rows<K: Kernel, const UNIT: u8>(
         input,
         pairs,
         per,
+        solid_density,
     } = *lp;
     let h2 = kernel.support().powi(2);
     assert!(
@@ -1128,18 +1183,24 @@ unsafe fn accumulate_solid_rows<K: Kernel, const UNIT: u8>(
     for &row in &pairs.solid_rows[range] {
         let row = row as usize;
         let s = pairs.boundary_particle[row] as usize;
-        let solid = avx512::SolidRow {
+        let solid = |own: Hot| avx512::SolidRow {
+            own,
             spin: input.solid_spin.map(|(radius, omega)| (omega[s], radius[s])),
             repulsion: params.repulsion,
         };
         let (b, x, js) = (input.sim_box, &per.position[..], pairs.boundary_fluid.of(row));
+        let (m, rho) = (input.mass, input.density);
         // SAFETY: the caller's CPU has the unit's features; `sums` covers every particle.
         let own = unsafe {
             if UNIT == Unit::Avx512 as u8 {
                 let padded = lanes.gather(b, h2, x, s, js);
+                let sum = solid_density.map(|form| avx512::shepard_density(form, m, rho, lanes, padded));
+                let solid = solid(solid_factors(params, input, per, s, sum, densities));
                 avx512::solid_fluid(&c, &solid, &per.hot, s, lanes, padded, sums)
             } else {
                 let padded = lanes.gather_avx2(b, h2, x, s, js);
+                let sum = solid_density.map(|form| avx2::shepard_density(form, m, rho, lanes, padded));
+                let solid = solid(solid_factors(params, input, per, s, sum, densities));
                 avx2::solid_fluid(&c, &solid, &per.hot, s, lanes, padded, sums)
             }
         };
@@ -1147,6 +1208,33 @@ unsafe fn accumulate_solid_rows<K: Kernel, const UNIT: u8>(
         if input.solid_spin.is_some() {
             sums.add_spin(s, own.torque, own.stiffness);
         }
+    }
+}
+
+/// The factors of solid `s` in its row: at the density of its Shepard sums `sum` (those of
+/// `density_sums`: Σ m_f W, Σ (m_f/ρ_f) W; ρ0 without a fluid neighbour within the support),
+/// noted in `densities`, or without sums as they are.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn solid_factors(
+    params: &SphParams,
+    input: &SphInput,
+    per: &PerParticle,
+    s: usize,
+    sum: Option<glam::DVec2>,
+    densities: &mut Vec<(u32, f64)>,
+) -> Hot {
+    match sum {
+        Some(sum) => {
+            let rho = if sum.y > 0.0 {
+                sum.x / sum.y
+            } else {
+                params.rest_density
+            };
+            densities.push((s as u32, rho));
+            Hot::with_density(params, input, s, rho)
+        }
+        None => per.hot[s],
     }
 }
 
@@ -1893,6 +1981,7 @@ mod tests {
             input: &input,
             pairs: &pairs,
             per: &per,
+            solid_density: None,
         };
         accumulate_rows::<_, { Unit::Scalar as u8 }>(
             &lp,
@@ -1972,6 +2061,7 @@ mod tests {
             input,
             pairs,
             per: &per,
+            solid_density: None,
         };
         accumulate_rows::<_, { Unit::Scalar as u8 }>(
             &lp,
@@ -2063,18 +2153,31 @@ mod tests {
                 input,
                 pairs,
                 per: &per,
+                solid_density: None,
             };
             let (mut near, mut lanes) = (Vec::new(), Lanes::default());
             match unit {
                 // SAFETY: AVX-512F and POPCNT were detected above.
                 Unit::Avx512 => unsafe {
                     accumulate_rows_avx512(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
-                    accumulate_solid_rows_avx512(&lp, 0..pairs.solid_rows.len(), &sums, &mut lanes);
+                    accumulate_solid_rows_avx512(
+                        &lp,
+                        0..pairs.solid_rows.len(),
+                        &sums,
+                        &mut lanes,
+                        &mut Vec::new(),
+                    );
                 },
                 // SAFETY: AVX2, FMA and POPCNT were detected above.
                 Unit::Avx2 => unsafe {
                     accumulate_rows_avx2(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
-                    accumulate_solid_rows_avx2(&lp, 0..pairs.solid_rows.len(), &sums, &mut lanes);
+                    accumulate_solid_rows_avx2(
+                        &lp,
+                        0..pairs.solid_rows.len(),
+                        &sums,
+                        &mut lanes,
+                        &mut Vec::new(),
+                    );
                 },
                 Unit::Scalar => accumulate_rows::<K, { Unit::Scalar as u8 }>(
                     &lp,
@@ -2180,7 +2283,16 @@ mod tests {
         on_awake_pool(2, || {
             compute_rates(&k, &params, &after, &pairs, &mut s, &mut f, &mut d);
             rates_fluid_pass(&k, &params, &before, &pairs, &mut s1);
-            rates_solid_pass(&k, &params, &after, &pairs, &mut s1, &solids, &mut f1, &mut d1);
+            rates_solid_pass(
+                &k,
+                &params,
+                &after,
+                &pairs,
+                &mut s1,
+                &solids,
+                (&mut f1, &mut d1),
+                None,
+            );
         });
         assert!(solids
             .iter()
@@ -2193,7 +2305,16 @@ mod tests {
         // Without the solids' factors computed again, the solids' share is that of before.
         let (mut f2, mut d2, mut s2) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
         rates_fluid_pass(&k, &params, &before, &pairs, &mut s2);
-        rates_solid_pass(&k, &params, &after, &pairs, &mut s2, &[], &mut f2, &mut d2);
+        rates_solid_pass(
+            &k,
+            &params,
+            &after,
+            &pairs,
+            &mut s2,
+            &[],
+            (&mut f2, &mut d2),
+            None,
+        );
         assert_ne!(f, f2);
 
         let input = SphInput::plain(&b, &kind, &x1, &v1, &m, &rho1);
@@ -2227,5 +2348,52 @@ mod tests {
         assert!((0..n).any(|i| kind[i] == ParticleKind::Wall && rho_all[i] != rho1[i]));
         assert_eq!(rho_all, rho_parts);
         assert_eq!(vv_all, vv_parts);
+
+        // The solid pass that extrapolates the solids' densities in its rows equals that
+        // extrapolation followed by the pass without it, bit for bit, and sets the same
+        // densities: with every boundary density extrapolated (`rho_parts`) against the same
+        // but the solids' entries spoilt, which it must not read.
+        let mut spoilt = rho_parts.clone();
+        for &i in &solids {
+            spoilt[i] = 1.0e9;
+        }
+        let mut extrapolated = SphInput::plain(&b, &kind, &x1, &v1, &m, &rho_parts);
+        extrapolated.solid_spin = Some((&radius, &omega1));
+        let mut unread = SphInput::plain(&b, &kind, &x1, &v1, &m, &spoilt);
+        unread.solid_spin = Some((&radius, &omega1));
+        let (mut f3, mut d3, mut s3) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
+        let (mut f4, mut d4, mut s4) = (vec![DVec3::ZERO; n], vec![0.0; n], SphScratch::default());
+        let mut rho4 = vec![0.0; n];
+        on_awake_pool(2, || {
+            rates_fluid_pass(&k, &params, &before, &pairs, &mut s3);
+            rates_solid_pass(
+                &k,
+                &params,
+                &extrapolated,
+                &pairs,
+                &mut s3,
+                &solids,
+                (&mut f3, &mut d3),
+                None,
+            );
+            rates_fluid_pass(&k, &params, &before, &pairs, &mut s4);
+            rates_solid_pass(
+                &k,
+                &params,
+                &unread,
+                &pairs,
+                &mut s4,
+                &solids,
+                (&mut f4, &mut d4),
+                Some(&mut rho4),
+            );
+        });
+        assert!(solids.iter().all(|&i| rho4[i] == rho_parts[i]));
+        assert!(solids.iter().any(|&i| rho_parts[i] != rho1[i]));
+        assert_eq!(f3, f4);
+        assert_eq!(d3, d4);
+        assert_eq!(s3.torque, s4.torque);
+        assert_eq!(s3.spin_stiffness, s4.spin_stiffness);
+        assert_eq!(s3.moment, s4.moment);
     }
 }

@@ -567,8 +567,8 @@ pub(super) unsafe fn solid_fluid(
     sums: &Sums,
 ) -> SolidSums {
     check_row(hot, s, near, padded, sums);
+    let hs = &row.own;
     let splat = _mm256_set1_pd;
-    let hs = &hot[s];
     let vs = [splat(hs.velocity.x), splat(hs.velocity.y), splat(hs.velocity.z)];
     let (ms, prs, vols) = (splat(hs.mass), splat(hs.p_over_rho2), splat(hs.volume));
     let neg_ms = splat(-hs.mass);

@@ -750,6 +750,9 @@ pub(super) unsafe fn fluid_wall(
 /// What a solid's row of fluid–solid lanes ([`solid_fluid`]) reads besides the packed lines.
 #[derive(Clone, Copy)]
 pub(super) struct SolidRow {
+    /// The solid's own factors (its line of `hot`, or those at the density its row
+    /// extrapolates, see `rates_solid_pass`).
+    pub own: Hot,
     /// Angular velocity ω_s (rad/s) and radius R_s (m) of a rotating solid; `None` for a
     /// non-rotating point.
     pub spin: Option<(DVec3, f64)>,
@@ -794,8 +797,8 @@ pub(super) unsafe fn solid_fluid(
 ) -> SolidSums {
     let n = hot.len();
     assert!(s < n && padded <= near.j.len() && padded.is_multiple_of(LANES) && sums.n == n);
+    let hs = &row.own;
     let splat = _mm512_set1_pd;
-    let hs = &hot[s];
     let vs = [splat(hs.velocity.x), splat(hs.velocity.y), splat(hs.velocity.z)];
     let (ms, prs, vols) = (splat(hs.mass), splat(hs.p_over_rho2), splat(hs.volume));
     let neg_ms = splat(-hs.mass);
