@@ -100,6 +100,15 @@ pub fn jkr_force_from_radius(e_eff: f64, r_eff: f64, gamma: f64, a: f64) -> f64 
     4.0 * e_eff * a * a * a / (3.0 * r_eff) - (16.0 * PI * gamma * e_eff * a * a * a).sqrt()
 }
 
+/// JKR force (N, repulsion positive) at the scaled contact radius A = s² (a = ℓ A, see
+/// [`jkr_length`]): with ℓ³ = πγR²/E the force 4E a³/(3R) − √(16πγE a³) of
+/// [`jkr_force_from_radius`] is πγR ((4/3) s⁶ − 4 s³), which takes no root and no division.
+#[inline]
+pub fn jkr_force_from_scaled_root(gamma: f64, r_eff: f64, s: f64) -> f64 {
+    let s3 = s * s * s;
+    PI * gamma * r_eff * (s3 * (4.0 / 3.0 * s3 - 4.0))
+}
+
 /// JKR force and contact radius at overlap `delta` on the stable branch.
 #[inline]
 pub fn jkr_force(e_eff: f64, r_eff: f64, gamma: f64, delta: f64) -> (f64, f64) {
@@ -134,6 +143,13 @@ pub fn jkr_zero_force_radius(e_eff: f64, r_eff: f64, gamma: f64) -> f64 {
 /// closed form).
 #[inline]
 pub fn jkr_scaled_radius_from(d: f64, a_start: f64) -> Option<f64> {
+    jkr_scaled_root_from(d, a_start).map(|s| s * s)
+}
+
+/// [`jkr_scaled_radius_from`] as s = √A, the variable its iteration solves for: the force
+/// in s needs no root ([`jkr_force_from_scaled_root`]).
+#[inline]
+pub fn jkr_scaled_root_from(d: f64, a_start: f64) -> Option<f64> {
     let mut s = a_start.sqrt();
     for _ in 0..4 {
         let s3 = s * s * s;
@@ -145,7 +161,7 @@ pub fn jkr_scaled_radius_from(d: f64, a_start: f64) -> Option<f64> {
         let step = g / dg;
         s -= step;
         if step.abs() <= 1e-8 * s {
-            return Some(s * s);
+            return Some(s);
         }
     }
     None

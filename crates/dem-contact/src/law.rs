@@ -20,8 +20,8 @@ use crate::dmt::{dmt_force, dmt_pull_off_force};
 use crate::hertz::{hertz_contact_radius, hertz_force};
 use crate::history::ContactState;
 use crate::jkr::{
-    jkr_critical_overlap, jkr_force_from_radius, jkr_length, jkr_pull_off_force, jkr_scaled_radius,
-    jkr_scaled_radius_from,
+    jkr_critical_overlap, jkr_force_from_radius, jkr_force_from_scaled_root, jkr_length, jkr_pull_off_force,
+    jkr_scaled_radius, jkr_scaled_root_from,
 };
 
 /// Normal contact model.
@@ -77,15 +77,22 @@ pub struct JkrScale {
     pub length: f64,
     /// δ_c, m.
     pub critical_overlap: f64,
+    /// 1/ℓ, 1/m.
+    pub inverse_length: f64,
+    /// R/ℓ², the scaled overlap Δ per overlap δ, 1/m.
+    pub scaled_overlap: f64,
 }
 
 impl JkrScale {
     /// The scales of a law at effective radius `r_eff`.
     pub fn new(e_eff: f64, r_eff: f64, gamma: f64) -> Self {
+        let length = jkr_length(e_eff, r_eff, gamma);
         Self {
             r_eff,
-            length: jkr_length(e_eff, r_eff, gamma),
+            length,
             critical_overlap: jkr_critical_overlap(e_eff, r_eff, gamma),
+            inverse_length: 1.0 / length,
+            scaled_overlap: r_eff / (length * length),
         }
     }
 }
@@ -206,14 +213,13 @@ impl ContactLaw {
         if delta < scale.critical_overlap {
             return None;
         }
-        let l = scale.length;
-        let d = delta * r_eff / (l * l);
-        let big_a =
-            jkr_scaled_radius_from(d, state.contact_radius / l).unwrap_or_else(|| jkr_scaled_radius(d));
-        let a = l * big_a;
+        // Scaled: Δ = δ R/ℓ², A = a/ℓ = s², and the force in s (no root, no division).
+        let d = delta * scale.scaled_overlap;
+        let s = jkr_scaled_root_from(d, state.contact_radius * scale.inverse_length)
+            .unwrap_or_else(|| jkr_scaled_radius(d).sqrt());
         Some(NormalContact {
-            force: jkr_force_from_radius(self.e_eff, r_eff, self.gamma, a),
-            contact_radius: a,
+            force: jkr_force_from_scaled_root(self.gamma, r_eff, s),
+            contact_radius: scale.length * (s * s),
         })
     }
 
@@ -238,10 +244,11 @@ impl ContactLaw {
         };
         state.touching = true;
         state.contact_radius = normal.contact_radius;
-        let n = r_ij / r;
+        let inv_r = 1.0 / r;
+        let n = r_ij * inv_r;
         // Levers to the radical plane (for a wall, j is infinite: the plane itself).
         let l_i = if bj.radius.is_finite() {
-            (r * r + bi.radius * bi.radius - bj.radius * bj.radius) / (2.0 * r)
+            (r * r + bi.radius * bi.radius - bj.radius * bj.radius) * (0.5 * inv_r)
         } else {
             r
         };

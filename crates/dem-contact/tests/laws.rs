@@ -280,4 +280,23 @@ proptest! {
         let exact = jkr_scaled_radius(d0 * (1.0 + 1e-6) + 1e-9);
         prop_assert!((near.unwrap() - exact).abs() <= 1e-12 * exact);
     }
+
+    /// The JKR force in the scaled root s = √(a/ℓ) (the form pairs with history use, without
+    /// a root) is the force at contact radius a = ℓ s², to round-off of its two terms,
+    /// across the stable branch from the break (Δ_c) to stiff Hertz-like contacts.
+    #[test]
+    fn the_force_in_the_scaled_root_is_the_force_at_the_radius(
+        d in -0.5f64..1e4,
+        e in 1e3f64..1e9,
+        r in 1e-7f64..1e-4,
+        gamma in 1e-6f64..1e-1,
+    ) {
+        let s = jkr_scaled_radius(d).sqrt();
+        let a = jkr_length(e, r, gamma) * s * s;
+        let (scaled, direct) = (jkr_force_from_scaled_root(gamma, r, s), jkr_force_from_radius(e, r, gamma, a));
+        // Each form is a difference of two terms; both are exact to a few ulp of the larger.
+        let larger = 4.0 * e * a.powi(3) / (3.0 * r);
+        prop_assert!((scaled - direct).abs() <= 1e-13 * larger.max((16.0 * std::f64::consts::PI * gamma * e * a.powi(3)).sqrt()),
+            "{scaled} vs {direct} at s {s}");
+    }
 }
