@@ -46,8 +46,10 @@ impl SimBox {
     }
 
     /// Wraps a position into `[lo, hi)` along the periodic axes; other axes are untouched.
-    /// A position exactly on the upper face maps to the lower face.
-    #[inline]
+    /// A position exactly on the upper face maps to the lower face. Always inlined: called
+    /// out of line, its result came back through memory and the caller's wide reload of it
+    /// stalled (measured in the DEM sub-steps).
+    #[inline(always)]
     pub fn wrap(&self, p: DVec3) -> DVec3 {
         let mut out = p.to_array();
         let (lo, hi) = (self.lo.to_array(), self.hi.to_array());
@@ -64,8 +66,9 @@ impl SimBox {
     ///
     /// Written with comparisons rather than `round`, which is a library call on baseline
     /// x86-64: separations of wrapped positions are below one box length, so one shift is
-    /// enough; anything longer falls back to rounding.
-    #[inline]
+    /// enough; anything longer falls back to rounding. Always inlined, as
+    /// [`wrap`](Self::wrap).
+    #[inline(always)]
     pub fn min_image(&self, d: DVec3) -> DVec3 {
         let l = self.hi - self.lo;
         DVec3::new(
