@@ -831,7 +831,7 @@ impl PairList {
     /// the flow `shear` (see [`needs_rebuild_in_shear`](Self::needs_rebuild_in_shear)), for
     /// callers that track only some of the particles; squared, to compare with the square of
     /// [`flow_budget`](Self::flow_budget) without a root. NaN stays NaN.
-    #[inline]
+    #[inline(always)]
     pub fn departure_from_flow_squared(
         &self,
         sim_box: &SimBox,
@@ -850,7 +850,7 @@ impl PairList {
     /// from where the list was last built: the test [`needs_rebuild`](Self::needs_rebuild)
     /// applies to every particle, for callers that track only some of them. NaN counts as
     /// moved.
-    #[inline]
+    #[inline(always)]
     pub fn moved_beyond_half_skin(&self, sim_box: &SimBox, i: usize, x: DVec3) -> bool {
         let limit = 0.25 * self.skin * self.skin;
         let x0 = self.reference[i];
