@@ -510,6 +510,10 @@ pub fn rates_solid_pass<K: Kernel>(
         "the solids' densities sized"
     );
     scratch.per.refresh(params, input, moved);
+    // Every slot's densities are read below, whichever slots this layout uses.
+    for ChunkScratch(_, densities) in &mut scratch.near {
+        densities.clear();
+    }
     let layout = Layout::of(pairs, n, unit);
     run_layout(
         kernel,
@@ -677,9 +681,6 @@ fn run_rows<K: Kernel>(
     (near, lanes, densities): (&mut Vec<Near>, &mut Lanes, &mut Vec<(u32, f64)>),
     [fluid, solid]: [bool; 2],
 ) {
-    if solid {
-        densities.clear();
-    }
     match unit {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
