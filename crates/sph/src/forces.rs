@@ -208,10 +208,14 @@ impl PerParticle {
     }
 
     /// Computes the factors of the particles `moved` again, from `input` (which gives them
-    /// new positions, velocities or densities since [`compute`](Self::compute)).
-    fn refresh(&mut self, params: &SphParams, input: &SphInput, moved: &[usize]) {
+    /// new positions, velocities or densities since [`compute`](Self::compute)); the
+    /// [`Hot`] lines of solids only if `solid_lines` (a solid pass that extrapolates its
+    /// solids' densities makes each solid's own line in its row, and no other row reads it).
+    fn refresh(&mut self, params: &SphParams, input: &SphInput, moved: &[usize], solid_lines: bool) {
         for &i in moved {
-            self.hot[i] = Hot::of(params, input, i);
+            if solid_lines || input.kind[i] != ParticleKind::Solid {
+                self.hot[i] = Hot::of(params, input, i);
+            }
             if let Some(c) = self.sound.get_mut(i) {
                 *c = tait_sound_speed(input.density[i], params.rest_density, params.sound_speed);
             }
@@ -509,7 +513,7 @@ pub fn rates_solid_pass<K: Kernel>(
         solid_density.as_ref().is_none_or(|out| out.len() == n),
         "the solids' densities sized"
     );
-    scratch.per.refresh(params, input, moved);
+    scratch.per.refresh(params, input, moved, solid_density.is_none());
     // Every slot's densities are read below, whichever slots this layout uses.
     for ChunkScratch(_, densities) in &mut scratch.near {
         densities.clear();
