@@ -992,12 +992,16 @@ mod tests {
             let mut scalar = PairList::new(0.1);
             scalar.build_scanning(&b, &x, 0.6, cutoff, Unit::Scalar).unwrap();
             assert!(scalar.len() > 3 * x.len(), "{} pairs", scalar.len());
+            // Row by row and pair for pair.
+            let same = |scalar: &PairList, vector: &PairList, label: &str| {
+                assert_eq!(scalar.offsets, vector.offsets, "{label}");
+                assert_eq!(scalar.row_particle, vector.row_particle, "{label}");
+                assert_eq!(scalar.neighbours, vector.neighbours, "{label}");
+            };
             for &unit in &units {
                 let mut vector = PairList::new(0.1);
                 vector.build_scanning(&b, &x, 0.6, cutoff, unit).unwrap();
-                assert_eq!(scalar.offsets, vector.offsets, "{unit:?}");
-                assert_eq!(scalar.row_particle, vector.row_particle, "{unit:?}");
-                assert_eq!(scalar.neighbours, vector.neighbours, "{unit:?}");
+                same(&scalar, &vector, &format!("{unit:?}"));
             }
             // Every fourth particle has the largest cutoff with all (the SPH list's fluid):
             // said or not, the same list.
@@ -1022,9 +1026,7 @@ mod tests {
             for &unit in &units {
                 let mut vector = PairList::new(0.1);
                 vector.build_scanning(&b, &x, 0.6, Rows, unit).unwrap();
-                assert_eq!(scalar.offsets, vector.offsets, "{unit:?}, whole rows");
-                assert_eq!(scalar.row_particle, vector.row_particle, "{unit:?}, whole rows");
-                assert_eq!(scalar.neighbours, vector.neighbours, "{unit:?}, whole rows");
+                same(&scalar, &vector, &format!("{unit:?}, whole rows"));
             }
         }
     }
