@@ -51,6 +51,11 @@ pub struct SphState {
     pub force: Vec<DVec3>,
     /// Density rate of every particle.
     pub density_rate: Vec<f64>,
+    /// The density rate of the evaluation before (the density predictor reads it).
+    /// Checkpoints written before it was kept have none: the resumed run's first step then
+    /// predicts with Euler's rule, as a run's first step does.
+    #[serde(default)]
+    pub previous_density_rate: Option<Vec<f64>>,
     /// Velocity estimate of the fluid.
     pub v_est: Vec<DVec3>,
     /// Viscous moment of the last evaluation.
@@ -113,6 +118,7 @@ impl World {
             sph: self.sph.as_ref().map(|s| SphState {
                 force: s.force.clone(),
                 density_rate: s.density_rate.clone(),
+                previous_density_rate: Some(s.previous_density_rate.clone()),
                 v_est: s.v_est.clone(),
                 moment: s.moment.clone(),
                 torque: s.torque().to_vec(),
@@ -192,11 +198,13 @@ impl World {
                 .iter()
                 .any(|&l| l != n)
                     || !(s.moment.is_empty() || s.moment.len() == n)
+                    || s.previous_density_rate.as_ref().is_some_and(|r| r.len() != n)
                 {
                     return Err(bad("SPH arrays do not match the particles".into()));
                 }
                 sph.pair_age = checked_age("SPH", s.pair_age)?;
                 sph.force = s.force;
+                sph.previous_density_rate = s.previous_density_rate.unwrap_or_else(|| s.density_rate.clone());
                 sph.density_rate = s.density_rate;
                 sph.v_est = s.v_est;
                 sph.moment = s.moment;

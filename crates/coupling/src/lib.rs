@@ -31,5 +31,5 @@ mod world;
 pub use checkpoint::{DemState, SphState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
 pub use dem::{DemModule, DemSample, PARALLEL_MIN as DEM_PARALLEL_MIN};
 pub use floc_sph::with_pool_awake;
-pub use sph::{FluidFirst, SphModule};
+pub use sph::{density_predictor, FluidFirst, SphModule};
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

@@ -37,10 +37,28 @@ use floc_sph::{
 use rayon::prelude::*;
 
 /// One particle's (index, ((v_est, v), x), ρ) in the first half of the step.
-type DriftItem<'a> = (
-    usize,
-    (((&'a mut DVec3, &'a mut DVec3), &'a mut DVec3), &'a mut f64),
-);
+type DriftItem<'a> = (usize, ((&'a mut DVec3, &'a mut DVec3), &'a mut DVec3));
+
+/// The densities of a step from t to t + Δt, from ρ(t) = `rho`, its rate ρ̇(t) = `rate`
+/// and the rate of the step before, ρ̇(t − Δt) = `previous` (kg/m³, kg/(m³·s), s):
+///
+/// ```text
+/// half      = ρ(t) + (Δt/2) ρ̇(t)                          the step's end adds (Δt/2) ρ̇(t + Δt)
+/// predicted = ρ(t) + Δt ((3/2) ρ̇(t) − (1/2) ρ̇(t − Δt))     the pressure of the sums at t + Δt
+/// ```
+///
+/// The sums at t + Δt need a pressure before their own ρ̇(t + Δt) exists. Taking it at the
+/// half-step density (the LAMMPS `fix sph` scheme) makes the pressure lag the motion by Δt/2,
+/// which pumps energy into every acoustic mode: the amplification per step is
+/// 1 + (ωΔt)²/4, and only the physical viscosity, which damps a mode of wavenumber k at
+/// ν k²/2, holds it back, so the scheme is stable only while c0² Δt ≲ 2ν (measured:
+/// docs/model.md, "Time integration"). The Adams–Bashforth extrapolation is second order in
+/// Δt and adds no energy to a mode with ωΔt below about 0.75, whatever the viscosity. The
+/// density integrated is unchanged: the trapezoidal rule over the step.
+#[inline(always)]
+pub fn density_predictor(rho: f64, rate: f64, previous: f64, dt: f64) -> (f64, f64) {
+    (rho + rate * (0.5 * dt), rho + dt * (1.5 * rate - 0.5 * previous))
+}
 
 #[derive(Clone, Copy, Debug)]
 enum AnyKernel {
@@ -62,6 +80,12 @@ pub struct SphModule {
     pub force: Vec<DVec3>,
     /// Density rate of every particle, kg/(m³·s).
     pub density_rate: Vec<f64>,
+    /// The density rate of the evaluation before the last, kg/(m³·s) (the predictor of
+    /// [`density_predictor`] reads it).
+    pub previous_density_rate: Vec<f64>,
+    /// Each particle's density at the step's start plus half the step's first rate, kg/m³
+    /// (scratch of a step, see [`density_predictor`]).
+    density_half: Vec<f64>,
     /// Body force per unit mass on the fluid, m/s².
     pub body_force: DVec3,
     density_method: DensityMethod,
@@ -133,6 +157,8 @@ impl SphModule {
             sph_pairs: SphPairs::default(),
             force: vec![DVec3::ZERO; n],
             density_rate: vec![0.0; n],
+            previous_density_rate: Vec::new(),
+            density_half: Vec::new(),
             body_force: DVec3::from_array(f.body_force),
             density_method: scene.sph.density,
             wall_density: scene.sph.wall_density,
@@ -170,6 +196,8 @@ impl SphModule {
             fluid_passes: (0, 0),
         };
         sph.compute(&derived.sim_box, p, None)?;
+        // The first step has no rate before its start: its predictor is Euler's.
+        sph.previous_density_rate = sph.density_rate.clone();
         Ok(sph)
     }
 
@@ -505,13 +533,14 @@ impl SphModule {
         self.keep_moment();
     }
 
-    /// First half of the step: fluid kick and drift, half density update.
+    /// First half of the step: fluid kick and drift, and the densities at which the sums of
+    /// the step's end are taken (see [`density_predictor`]).
     pub fn first_half(&mut self, b: &SimBox, p: &mut ParticleStore, dt: f64) {
-        let (force, rate, body) = (&self.force, &self.density_rate, self.body_force);
-        let (is_fluid, integrates, mass) = (&self.is_fluid, &self.integrates, &p.mass);
+        let (force, body) = (&self.force, self.body_force);
+        let (is_fluid, mass) = (&self.is_fluid, &p.mass);
         let drifts = &self.drifts;
         self.pair_age += dt;
-        let one = |(i, (((v_est, v), x), rho)): DriftItem| {
+        let one = |(i, ((v_est, v), x)): DriftItem| {
             if is_fluid[i] {
                 let a = force[i] / mass[i] + body;
                 *v_est = *v + a * dt;
@@ -520,17 +549,13 @@ impl SphModule {
             if drifts[i] {
                 *x = b.wrap(*x + *v * dt);
             }
-            if integrates[i] {
-                *rho += rate[i] * (0.5 * dt);
-            }
         };
-        let (v_est, v, x, rho) = (&mut self.v_est, &mut p.velocity, &mut p.position, &mut p.density);
+        let (v_est, v, x) = (&mut self.v_est, &mut p.velocity, &mut p.position);
         if v.len() >= PARALLEL_MIN {
             v_est
                 .par_iter_mut()
                 .zip(v.par_iter_mut())
                 .zip(x.par_iter_mut())
-                .zip(rho.par_iter_mut())
                 .enumerate()
                 .for_each(one);
         } else {
@@ -538,22 +563,46 @@ impl SphModule {
                 .iter_mut()
                 .zip(v.iter_mut())
                 .zip(x.iter_mut())
-                .zip(rho.iter_mut())
+                .enumerate()
+                .for_each(one);
+        }
+        let (integrates, rate) = (&self.integrates, &self.density_rate);
+        let (half, previous) = (&mut self.density_half, &mut self.previous_density_rate);
+        half.resize(rate.len(), 0.0);
+        let one = |(i, ((rho, half), previous)): (usize, ((&mut f64, &mut f64), &mut f64))| {
+            if integrates[i] {
+                (*half, *rho) = density_predictor(*rho, rate[i], *previous, dt);
+            }
+            *previous = rate[i];
+        };
+        let rho = &mut p.density;
+        if rho.len() >= PARALLEL_MIN {
+            rho.par_iter_mut()
+                .zip(half.par_iter_mut())
+                .zip(previous.par_iter_mut())
+                .enumerate()
+                .for_each(one);
+        } else {
+            rho.iter_mut()
+                .zip(half.iter_mut())
+                .zip(previous.iter_mut())
                 .enumerate()
                 .for_each(one);
         }
     }
 
-    /// Second half of the step: fluid kick, half density update.
+    /// Second half of the step: fluid kick, and the densities of the step's end,
+    /// ρ(t + Δt) = ρ(t) + (Δt/2) (ρ̇(t) + ρ̇(t + Δt)).
     pub fn second_half(&mut self, p: &mut ParticleStore, dt: f64) {
         let (force, rate, body) = (&self.force, &self.density_rate, self.body_force);
         let (is_fluid, integrates, mass) = (&self.is_fluid, &self.integrates, &p.mass);
+        let half = &self.density_half;
         let one = |(i, (v, rho)): (usize, (&mut DVec3, &mut f64))| {
             if is_fluid[i] {
                 *v += (force[i] / mass[i] + body) * (0.5 * dt);
             }
             if integrates[i] {
-                *rho += rate[i] * (0.5 * dt);
+                *rho = half[i] + rate[i] * (0.5 * dt);
             }
         };
         let (v, rho) = (&mut p.velocity, &mut p.density);

@@ -162,7 +162,14 @@ fn coasting_primaries_follow_the_sub_stepped_ones_to_round_off() {
         let mut w = World::new(&scene).unwrap();
         w.dem.as_mut().unwrap().coast = coast;
         let mut contacts = 0;
-        for _ in 0..STEPS {
+        for step in 0..STEPS {
+            if step == STEPS / 2 {
+                // One primary kicked across the flow at 4 U: it runs out of the list's skin
+                // within the step, and the rebuild during the sub-steps brings the coasting
+                // primaries back to them (a catch-up).
+                let i = w.dem.as_ref().unwrap().solids[0];
+                w.particles.velocity[i].z += 1.0;
+            }
             w.step().unwrap();
             contacts = contacts.max(w.dem.as_ref().unwrap().history.len());
         }
