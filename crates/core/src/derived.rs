@@ -193,6 +193,14 @@ fn contact_time(p: &Pair, gamma: f64, model: AdhesionModel, v: f64) -> f64 {
     hertz.min(PI * (p.mass / k).sqrt())
 }
 
+/// Largest overlap (m) of a sphere of mass `m` (kg) and radius `r` (m) striking a plane
+/// head-on at speed `v` (m/s) through a Hertz contact of effective modulus `e_star` (Pa):
+/// the work of F = (4/3) E* √r δ^{3/2} up to δ equals the kinetic energy ½ m v², so
+/// δ_max = (15 m v²/(16 E* √r))^{2/5}.
+pub fn hertz_impact_overlap(m: f64, r: f64, e_star: f64, v: f64) -> f64 {
+    (15.0 * m * v * v / (16.0 * e_star * r.sqrt())).powf(0.4)
+}
+
 impl Scene {
     /// Validates the scene and computes its derived quantities. The error names the key,
     /// the value and the bound.
@@ -586,6 +594,30 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
                     model,
                     v,
                 ));
+                // The wall contact must stop a primary that strikes it at the impact speed
+                // before its centre reaches the wall plane.
+                let overlap = hertz_impact_overlap(m, r, e_wall, v);
+                if overlap >= r {
+                    let e_min = 15.0 * m * v * v / (16.0 * r * r * r);
+                    return Err(SceneError::invalid(
+                        "solids.wall_contact.young_modulus",
+                        format!("{e_wall:.3e} Pa (effective modulus E* of the solid–wall pair)"),
+                        format!(
+                            "a primary striking a wall at {v:.3e} m/s (dem.impact_velocity, or the wall speed U) \
+                             would overlap it by {overlap:.3e} m, beyond its radius {r:.3e} m \
+                             (Hertz impact: δ = (15 m v²/(16 E* √R))^(2/5)), so the wall contact cannot \
+                             keep it in the channel; E* must be at least {e_min:.3e} Pa \
+                             (raise solids.young_modulus or solids.wall_contact.young_modulus)"
+                        ),
+                    ));
+                }
+                if overlap > 0.2 * r {
+                    warnings.push(format!(
+                        "a primary striking a wall at {v:.3e} m/s overlaps it by {:.2} of its radius \
+                         (Hertz impact), beyond the small strains of the Hertz law",
+                        overlap / r
+                    ));
+                }
             }
             contact_time_s = Some(tc);
             modules.push(format!(

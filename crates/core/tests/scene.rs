@@ -170,7 +170,7 @@ fn mach_above_a_tenth_is_warned() {
     assert!(d.warnings.iter().any(|w| w.contains("Mach")));
     s.sph.sound_speed = SoundSpeed::MachFactor(10.0);
     let d = s.validate().unwrap();
-    assert!((d.mach.unwrap() - 0.1).abs() < 1e-12 && d.warnings.is_empty());
+    assert!((d.mach.unwrap() - 0.1).abs() < 1e-12 && !d.warnings.iter().any(|w| w.contains("Mach")));
 }
 
 #[test]
@@ -243,4 +243,56 @@ fn every_scene_key_is_documented() {
     assert!(keys.len() > 40, "{keys:?}");
     let missing: Vec<_> = keys.iter().filter(|k| !doc.contains(&format!("`{k}`"))).collect();
     assert!(missing.is_empty(), "docs/scenes.md lacks {missing:?}");
+}
+
+#[test]
+fn a_wall_contact_too_soft_to_stop_a_primary_is_refused_with_its_numbers() {
+    // Re 150 (U = 0.75 m/s) with E = 1e3 Pa: a primary striking a wall at U would overlap it
+    // by 1.7 R (δ ∝ (v²/E)^{2/5}); refused, naming the key, the overlap and the modulus that
+    // would hold. E = 1e5 Pa holds it at 0.27 R (a warning beyond 0.2 R).
+    let scene = |re: f64, e: f64| {
+        let mut s = Scene::default();
+        s.walls.as_mut().unwrap().top = TopWall::Reynolds(re);
+        s.solids.as_mut().unwrap().young_modulus = e;
+        s
+    };
+    let err = scene(150.0, 1e3).validate().unwrap_err();
+    assert_eq!(key_of(&err), "solids.wall_contact.young_modulus");
+    let text = err.to_string();
+    assert!(
+        text.contains("beyond its radius") && text.contains("at least"),
+        "{text}"
+    );
+    let stiff = scene(150.0, 1e5).validate().unwrap();
+    assert!(
+        stiff.warnings.iter().any(|w| w.contains("overlaps it by 0.27")),
+        "{:?}",
+        stiff.warnings
+    );
+    // The overlap depends on v²/E only: Re 15 with E = 1e3 Pa is Re 150 with E = 1e5 Pa.
+    let slow = scene(15.0, 1e3).validate().unwrap();
+    assert!(
+        slow.warnings.iter().any(|w| w.contains("overlaps it by 0.27")),
+        "{:?}",
+        slow.warnings
+    );
+}
+
+#[test]
+fn the_hertz_impact_overlap_takes_the_whole_kinetic_energy() {
+    // ∫0^δ (4/3) E* √R x^{3/2} dx = (8/15) E* √R δ^{5/2} = ½ m v², by the midpoint rule.
+    let (m, r, e, v) = (1.13e-13, 3e-6, 5.6e4, 0.75);
+    let delta = floc_core::derived::hertz_impact_overlap(m, r, e, v);
+    let n = 100_000;
+    let work: f64 = (0..n)
+        .map(|k| {
+            let x = (k as f64 + 0.5) * delta / n as f64;
+            4.0 / 3.0 * e * r.sqrt() * x.powf(1.5) * delta / n as f64
+        })
+        .sum();
+    let kinetic = 0.5 * m * v * v;
+    assert!(
+        (work / kinetic - 1.0).abs() < 1e-6,
+        "work {work:e} J against {kinetic:e} J"
+    );
 }

@@ -239,9 +239,8 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
         ));
     }
     // Strong shear runs 2000 steps (1000 quick): long enough for the instabilities measured at
-    // Re = 1500 to show (without density diffusion the Ma 7.5 cell stopped at step 808; at
-    // Ma 0.1 a primary is pushed through the wall at step 458), which must end in a guard's
-    // message, not in NaN.
+    // Re = 1500 to show (without density diffusion the Ma 7.5 cell stopped at step 808), which
+    // must end in a guard's message, not in NaN.
     rows.push((
         "14",
         format!(
@@ -259,14 +258,19 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
             warning: Some("Mach"),
         },
     ));
+    // Re = 1500 puts U = 7.5 m/s on the top wall: a primary of E = 1e5 Pa striking a wall at U
+    // would pass through it (Hertz impact overlap 1.7 R), which validation refuses. With
+    // E = 1e7 Pa the wall contact holds it (0.27 R), and the reference c0 = 1 m/s (Ma 7.5)
+    // must warn, then stay bounded or end in a guard's message.
     for (name, ad) in [("", None), (" with Ad = 6e-2", Some(6e-2))] {
         rows.push((
             "14",
-            format!("reference cell, Re = 1500{name} (reference c0 = 1 m/s: Ma = {:.1}): warned, then bounded or stopped by a guard", 100.0 * u_ref),
+            format!("reference cell, Re = 1500{name}, E = 1e7 Pa (reference c0 = 1 m/s: Ma = {:.1}): warned, then bounded or stopped by a guard", 100.0 * u_ref),
             reference(|s| {
                 if let Some(w) = s.walls.as_mut() {
                     w.top = TopWall::Reynolds(1500.0)
                 }
+                solids(s).young_modulus = 1e7;
                 if let Some(ad) = ad {
                     solids(s).surface_energy = SurfaceEnergy::AdhesionNumber(ad);
                 }
@@ -280,7 +284,7 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
     }
     rows.push((
         "14",
-        "reference cell, Re = 1500 with c0 = 10 U (Ma = 0.1): the fluid load drives a soft (E = 1e5 Pa) primary through the top wall, and the channel guard stops it".into(),
+        "reference cell, Re = 1500 with c0 = 10 U (Ma = 0.1) and E = 1e5 Pa: a primary striking a wall at U would pass through it, refused before it runs".into(),
         reference(|s| {
             if let Some(w) = s.walls.as_mut() {
                 w.top = TopWall::Reynolds(1500.0)
@@ -288,7 +292,7 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
             s.sph.sound_speed = SoundSpeed::MachFactor(10.0);
         }),
         steps(2000),
-        Expect::Refused("left the channel"),
+        Expect::Refused("solids.wall_contact.young_modulus"),
     ));
     // 15: degenerate scenes.
     rows.push((
