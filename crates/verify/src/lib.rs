@@ -206,7 +206,7 @@ fn failed(id: &str, title: &str, e: &CaseError) -> Case {
     c
 }
 
-/// Every verification case of the spec (1–12), in order. Cases 13–15 are
+/// Every verification case (1–12 and 16), in order. Cases 13–15 are
 /// [`stability_table`].
 pub fn all_cases(mode: Mode) -> Vec<Case> {
     let mut out = Vec::new();
@@ -236,6 +236,7 @@ pub fn groups() -> Vec<(&'static str, Group)> {
         ("10", coupled_cases::momentum_case),
         ("11", coupled_cases::lone_primary_cases),
         ("12", coupled_cases::doublet_case),
+        ("16", sph_cases::grid_couette_cases),
     ]
 }
 
@@ -243,9 +244,10 @@ pub fn groups() -> Vec<(&'static str, Group)> {
 pub fn run_group(id: &str, mode: Mode) -> Result<Vec<Case>, CaseError> {
     match groups().into_iter().find(|(g, _)| *g == id) {
         Some((_, run)) => run(mode),
-        None => {
-            Err(format!("no verification case {id} (cases are 1–12; 13–15 are the stability table)").into())
-        }
+        None => Err(format!(
+            "no verification case {id} (cases are 1–12 and 16; 13–15 are the stability table)"
+        )
+        .into()),
     }
 }
 

@@ -416,3 +416,107 @@ pub(crate) fn artificial_viscosity_case(mode: Mode) -> Result<Vec<Case>, CaseErr
     }
     Ok(vec![c])
 }
+
+/// Case 16: plane Couette flow from rest in the reference cell itself (fluid only, H = 2e-4 m,
+/// Δx = 1.11e-5 m) at every Re of the study's grid and both sound-speed policies, over 100
+/// shear strains: the profile against the start-up series, the largest |ρ/ρ0 − 1| and the
+/// largest Mach. One case per policy, one rung per Re.
+pub(crate) fn grid_couette_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
+    let policies: &[(&str, SoundSpeed, &str)] = &[
+        ("16a", SoundSpeed::MachFactor(10.0), "c0 = 10 U (Ma = 0.1)"),
+        ("16b", SoundSpeed::Fixed(1.0), "c0 = 1 m/s (the study's)"),
+    ];
+    let res: &[f64] = &[1.5, 5.0, 15.0, 50.0, 150.0];
+    let mut out = Vec::new();
+    for &(id, c0, label) in policies {
+        let grid: Vec<f64> = match (mode, id) {
+            (Mode::Full, _) => res.to_vec(),
+            (Mode::Quick, "16a") => vec![50.0, 150.0],
+            (Mode::Quick, _) => vec![150.0],
+        };
+        let mut c = Case::new(
+            id,
+            &format!("Plane Couette in the reference cell at the study's Re, {label}, 100 strains from rest"),
+            "relative L2 error of u_x at the fluid particles against the start-up series at t = 100 H/U",
+            "Re",
+            0.05,
+        );
+        c.note = "Not a convergence ladder: one rung per Re of the grid at the reference \
+                  resolution (18 layers across H). The flow is the start-up from rest, still \
+                  transient at high Re (t = 100 H/U is 100/Re viscous times), so the series is the \
+                  reference. Tolerance: case 3a's (5 % for the Couette start-up). The error grows \
+                  with Re at c0 = 10 U and not at c0 = 1 m/s: it is the fluid's acoustic noise, \
+                  whose velocity is c0 times the density noise of the sheared lattice, and which \
+                  less viscosity damps less. Checks at every Re: the error within the tolerance; \
+                  the largest |ρ/ρ0 − 1| below U/c0, the density jump of the acoustic wave the \
+                  impulsive wall sends; the largest speed below 1.2 U (Mach below 1.2 U/c0). \
+                  Before the density predictor (docs/model.md §6) the Re 50 and Re 150 rungs at \
+                  c0 = 10 U stopped at steps 2 028 and 900."
+            .into();
+        for &re in &grid {
+            let scene = Scene {
+                walls: Some(Walls {
+                    layers: None,
+                    top: TopWall::Reynolds(re),
+                }),
+                solids: None,
+                sph: Sph {
+                    sound_speed: c0,
+                    ..Sph::default()
+                },
+                time: Time {
+                    end: End::Steps(u64::MAX),
+                    ..Time::default()
+                },
+                ..Scene::default()
+            };
+            let (r, s) = timed(|| -> Result<_, CaseError> {
+                let mut w = World::new(&scene)?;
+                let f = scene.fluid.as_ref().expect("the reference cell has a fluid");
+                let (rho0, h) = (f.density, scene.domain.size[1]);
+                let nu = f.viscosity / rho0;
+                let u = re * nu / h;
+                let c0 = w.sph.as_ref().expect("a fluid").params.sound_speed;
+                let (mut rho_dev, mut speed): (f64, f64) = (0.0, 0.0);
+                let end = 100.0 * h / u;
+                while w.time() < end - 0.5 * w.dt() {
+                    w.step()?;
+                    let p = &w.particles;
+                    for i in 0..p.len() {
+                        if p.kind[i] == ParticleKind::Fluid {
+                            rho_dev = rho_dev.max((p.density[i] / rho0 - 1.0).abs());
+                            speed = speed.max(p.velocity[i].length());
+                        }
+                    }
+                }
+                let t = w.time();
+                let error = l2_error(&w, |y| couette_start_up(y, t, u, h, nu));
+                Ok((error, rho_dev, speed / c0, u / c0, w.step_count(), w.dt()))
+            });
+            let (error, rho_dev, mach, ma, steps, dt) = r?;
+            c.checks.push((
+                format!("Re {re}: error {error:.2e} within {:.0e}", c.tolerance),
+                error <= c.tolerance,
+            ));
+            c.checks.push((
+                format!("Re {re}: largest |ρ/ρ0 − 1| = {rho_dev:.2e} below U/c0 = {ma:.3}"),
+                rho_dev < ma,
+            ));
+            c.checks.push((
+                format!("Re {re}: largest Mach {mach:.3} below 1.2 U/c0 = {:.3}", 1.2 * ma),
+                mach < 1.2 * ma,
+            ));
+            c.rungs.push(Rung {
+                setting: format!("Re = {re}"),
+                param: re,
+                error,
+                seconds: s,
+                detail: format!(
+                    "{steps} steps of {dt:.3e} s; largest |ρ/ρ0 − 1| {rho_dev:.2e}, largest Mach {mach:.3}"
+                ),
+            });
+        }
+        out.push(c);
+    }
+    Ok(out)
+}
