@@ -7,6 +7,7 @@
 mod analyse;
 mod contact;
 mod dump;
+mod exit;
 mod run;
 mod snapshot;
 
@@ -16,9 +17,21 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use floc_core::{Derived, Scene};
 
+use crate::exit::Input;
+
+/// Exit codes, shown by `floc --help` (and in the README).
+const EXIT_CODES: &str = "\
+Exit codes:
+  0    done (a finished run prints one result line on stdout: n*, regime, steady, wall time)
+  1    any other failure (a file that cannot be written, an internal error)
+  2    bad input: a flag, scene, dump or checkpoint refused (the message names the key, the
+       value and the bound), or an --out folder holding another run's outputs (see --force)
+  3    a run stopped by a guard (NaN or infinity, a particle leaving the channel, a density
+       outside its bound); its outputs so far are kept, summary.json says \"status\": \"failed\"";
+
 /// floc: SPH–DEM simulation of adhesive microparticles agglomerating in plane Couette shear.
 #[derive(Parser, Debug)]
-#[command(name = "floc", version, about, long_about = None)]
+#[command(name = "floc", version, about, long_about = None, after_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -42,6 +55,10 @@ enum Command {
         /// Threads for the step (default: all cores; results do not depend on it).
         #[arg(long)]
         threads: Option<usize>,
+        /// Replace the outputs of an earlier run in the output folder (floc's own files only:
+        /// summary.json, timeseries.csv, checkpoint.json, snapshots, ...; other files stay).
+        #[arg(long)]
+        force: bool,
         /// Test hook: exit right after this step without a summary, as if killed.
         #[arg(long, hide = true)]
         stop_after: Option<u64>,
@@ -142,7 +159,7 @@ fn main() {
                 max_overlap,
                 points,
             };
-            contact::curve(&opts).map(|csv| print!("{csv}"))
+            contact::curve(&opts).map(|csv| print!("{csv}")).input()
         }
         Command::Run {
             scene,
@@ -150,8 +167,10 @@ fn main() {
             set,
             until_steady,
             threads,
+            force,
             stop_after,
-        } => load_scene(scene.as_deref(), &set).and_then(|s| {
+        } => load_scene_text(scene.as_deref(), &set).and_then(|(s, text)| {
+            let provenance = run::Provenance::new(scene.as_deref().zip(text.as_deref()));
             in_pool(threads, || {
                 run::run(
                     &s,
@@ -159,6 +178,8 @@ fn main() {
                     &run::RunOptions {
                         until_steady,
                         stop_after,
+                        force,
+                        provenance,
                     },
                 )
             })
@@ -167,18 +188,18 @@ fn main() {
             dir,
             threads,
             stop_after,
-        } => in_pool(threads, || run::resume(&dir, stop_after)),
+        } => in_pool(threads, || run::resume(&dir, stop_after, run::command_line())),
         Command::Analyse {
             dump,
             frame,
             tolerance,
             types,
             json,
-        } => analyse::run(&dump, frame, tolerance, &types, json),
+        } => analyse::run(&dump, frame, tolerance, &types, json).input(),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(1);
+        std::process::exit(exit::code(&e));
     }
 }
 
@@ -191,7 +212,7 @@ fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> Result<T> + Se
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         if n == 0 {
-            anyhow::bail!("--threads = 0: must be at least 1");
+            return Err(anyhow::anyhow!("--threads = 0: must be at least 1")).input();
         }
         builder = builder.num_threads(n);
     }
@@ -201,25 +222,35 @@ fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> Result<T> + Se
         .install(job)
 }
 
-/// Loads a scene file (or the embedded default) and applies `--set` overrides.
+/// Loads a scene file (or the embedded default) and applies `--set` overrides; any error is
+/// bad input.
 fn load_scene(path: Option<&Path>, overrides: &[String]) -> Result<Scene> {
-    let mut scene = match path {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("cannot read scene {}", p.display()))?;
-            Scene::from_ron(&text).with_context(|| format!("in {}", p.display()))?
+    load_scene_text(path, overrides).map(|(scene, _)| scene)
+}
+
+/// [`load_scene`], also returning the scene file's text.
+fn load_scene_text(path: Option<&Path>, overrides: &[String]) -> Result<(Scene, Option<String>)> {
+    let read = || -> Result<(Scene, Option<String>)> {
+        let (mut scene, text) = match path {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read scene {}", p.display()))?;
+                let scene = Scene::from_ron(&text).with_context(|| format!("in {}", p.display()))?;
+                (scene, Some(text))
+            }
+            None => (Scene::embedded_default(), None),
+        };
+        for o in overrides {
+            scene = scene.with_override(o)?;
         }
-        None => Scene::embedded_default(),
+        Ok((scene, text))
     };
-    for o in overrides {
-        scene = scene.with_override(o)?;
-    }
-    Ok(scene)
+    read().input()
 }
 
 fn check(path: Option<&Path>, overrides: &[String], json: bool) -> Result<()> {
     let scene = load_scene(path, overrides)?;
-    let d = scene.validate()?;
+    let d = scene.validate().input()?;
     if json {
         println!("{}", serde_json::to_string_pretty(&d)?);
     } else {

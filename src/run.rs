@@ -10,13 +10,16 @@
 //! - `snapshots/` when `output.snapshot_interval` is set: LAMMPS dumps and/or VTK files;
 //! - `checkpoint.json` when `output.checkpoint_interval` is set: the whole state, from which
 //!   `floc resume DIR` continues bit for bit (written atomically; the previous one is replaced).
+//!
+//! A folder that already holds another run's outputs is refused unless `--force`, which
+//! removes floc's own files there (and nothing else) before the run starts.
 
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{anyhow, Context, Result};
 use floc_analysis::{detect_steady, Steady, SteadyOptions};
 use floc_core::scene::End;
 use floc_core::Scene;
@@ -24,7 +27,11 @@ use floc_coupling::{Sample, World};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
+use crate::exit::{classify, Input, Kind};
 use crate::snapshot::{write_atomic, Snapshots};
+
+/// Version of summary.json's layout: raised when a field is renamed or changes meaning.
+pub const SUMMARY_SCHEMA_VERSION: u32 = 1;
 
 /// Shear strains γ̇ t before a steady state may be declared.
 const MIN_STEADY_STRAINS: f64 = 50.0;
@@ -34,6 +41,142 @@ pub struct RunOptions {
     pub until_steady: bool,
     /// Test hook: exit abruptly (no summary) right after this step, as a killed run would.
     pub stop_after: Option<u64>,
+    /// Replace an earlier run's outputs in the folder (`--force`).
+    pub force: bool,
+    /// What started the run, for its summary.
+    pub provenance: Provenance,
+}
+
+/// What a run was started from: the command line and the scene file with the FNV-1a 64 hash
+/// of its text (the identity `cargo xtask sweep` checks a case's results against).
+#[derive(Clone, Default, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The `floc run` command line.
+    pub command_line: String,
+    /// The scene file, as given (none: the embedded reference cell).
+    pub scene_file: Option<String>,
+    /// FNV-1a 64 of the scene file's text, 16 hex digits.
+    pub scene_file_fnv1a64: Option<String>,
+}
+
+impl Provenance {
+    /// The provenance of this process's run of `scene` (its path and text), if any.
+    pub fn new(scene: Option<(&Path, &str)>) -> Self {
+        Self {
+            command_line: command_line(),
+            scene_file: scene.map(|(p, _)| p.display().to_string()),
+            scene_file_fnv1a64: scene.map(|(_, text)| format!("{:016x}", fnv1a64(text.as_bytes()))),
+        }
+    }
+}
+
+/// FNV-1a, 64 bits: a small stable hash (the same on every platform and version).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// This process's command line, each argument quoted for a POSIX shell where it needs it.
+pub fn command_line() -> String {
+    std::env::args_os()
+        .map(|a| {
+            let a = a.to_string_lossy().into_owned();
+            let plain = !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+            if plain {
+                a
+            } else {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The files a run writes into its folder (besides `snapshots/`).
+const OWN_FILES: [&str; 9] = [
+    "summary.json",
+    "summary.tmp",
+    "checkpoint.json",
+    "checkpoint.tmp",
+    "timeseries.csv",
+    "profile.csv",
+    "snapshots.pvd",
+    "snapshots.tmp",
+    "scene.ron",
+];
+
+/// Is `name` (in `snapshots/`) one of the files a run writes there?
+fn own_snapshot(name: &str) -> bool {
+    (name.starts_with("dump.") || name.starts_with("snap."))
+        && [".lammpstrj", ".vtp", ".tmp"].iter().any(|e| name.ends_with(e))
+}
+
+/// floc's own files in `out` that show an earlier run (not `scene.ron` alone, which a user
+/// may have put there to run), and the whole list of them to remove.
+fn earlier_outputs(out: &Path) -> (Vec<String>, Vec<PathBuf>) {
+    let mut shown = Vec::new();
+    let mut files = Vec::new();
+    for name in OWN_FILES {
+        let p = out.join(name);
+        if p.is_file() {
+            if name != "scene.ron" {
+                shown.push(name.to_string());
+            }
+            files.push(p);
+        }
+    }
+    if let Ok(entries) = std::fs::read_dir(out.join("snapshots")) {
+        let mut k = 0;
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if own_snapshot(&name) && e.path().is_file() {
+                files.push(e.path());
+                k += 1;
+            }
+        }
+        if k > 0 {
+            shown.push(format!("snapshots/ ({k} files)"));
+        }
+    }
+    (shown, files)
+}
+
+/// Refuses an output folder that holds another run's outputs, unless `force`: then removes
+/// floc's own files there (never another file) and `snapshots/` if that leaves it empty.
+fn claim_out_folder(out: &Path, force: bool) -> Result<()> {
+    let (shown, files) = earlier_outputs(out);
+    if shown.is_empty() {
+        return Ok(());
+    }
+    if !force {
+        return Err(anyhow!(
+            "--out {}: the folder holds another run's outputs ({}); a new run would mix with \
+             them (and `floc resume` would continue the old one): choose another folder, or \
+             pass --force to remove floc's files there first",
+            out.display(),
+            shown.join(", ")
+        ))
+        .input();
+    }
+    for f in &files {
+        std::fs::remove_file(f).with_context(|| format!("--force: cannot remove {}", f.display()))?;
+    }
+    let snaps = out.join("snapshots");
+    if std::fs::read_dir(&snaps).is_ok_and(|mut d| d.next().is_none()) {
+        let _ = std::fs::remove_dir(&snaps);
+    }
+    eprintln!(
+        "--force: removed the earlier run's outputs in {} ({})",
+        out.display(),
+        shown.join(", ")
+    );
+    Ok(())
 }
 
 /// What the run loop carries from step to step besides the world (stored in checkpoints).
@@ -46,6 +189,9 @@ struct RunState {
     mach_warned: bool,
     frames: Vec<(f64, String)>,
     wall_before: f64,
+    /// What started the run (empty in checkpoints written before it was kept).
+    #[serde(default)]
+    provenance: Provenance,
 }
 
 /// Checkpoint file layout.
@@ -175,9 +321,11 @@ impl Series {
 
 /// Runs a scene into `out`. Returns an error (after writing the summary) when the run fails.
 pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
+    // A scene that cannot be built is bad input; so is a folder holding another run.
+    let world = World::new(scene).input()?;
+    claim_out_folder(out, opts.force)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     std::fs::write(out.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
-    let world = World::new(scene)?;
     for w in &world.derived.warnings {
         eprintln!("warning: {w}");
     }
@@ -194,6 +342,7 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         mach_warned: false,
         frames: Vec::new(),
         wall_before: 0.0,
+        provenance: opts.provenance.clone(),
     };
     let mut ts =
         BufWriter::new(File::create(out.join("timeseries.csv")).context("cannot create timeseries.csv")?);
@@ -204,22 +353,21 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     if let Some(s) = &mut snapshots {
         s.write(&world)?;
     }
-    floc_coupling::with_pool_awake(|| drive(world, state, first, out, ts, snapshots, opts.stop_after))
+    floc_coupling::with_pool_awake(|| drive(world, state, first, out, ts, snapshots, opts.stop_after, None))
 }
 
 /// `floc resume DIR`: continues the run in `dir` from its checkpoint.
-pub fn resume(dir: &Path, stop_after: Option<u64>) -> Result<()> {
+pub fn resume(dir: &Path, stop_after: Option<u64>, command_line: String) -> Result<()> {
     let path = dir.join("checkpoint.json");
     let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
-    let cp: CheckpointFile = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "checkpoint {} is truncated, corrupt or not a floc checkpoint",
-            path.display()
-        )
-    })?;
-    let world =
-        World::from_state(cp.world).with_context(|| format!("cannot resume from {}", path.display()))?;
+        .with_context(|| format!("cannot read checkpoint {}", path.display()))
+        .input()?;
+    let cp = parse_checkpoint(&text)
+        .with_context(|| format!("checkpoint {}", path.display()))
+        .input()?;
+    let world = World::from_state(cp.world)
+        .with_context(|| format!("cannot resume from {}", path.display()))
+        .input()?;
     let step = world.step_count();
     // Drop the samples written after the checkpoint (a killed run may have written some).
     let ts_path = dir.join("timeseries.csv");
@@ -242,7 +390,75 @@ pub fn resume(dir: &Path, stop_after: Option<u64>) -> Result<()> {
         cp.run.total_steps
     );
     let last = world.sample();
-    floc_coupling::with_pool_awake(|| drive(world, cp.run, last, dir, ts, snapshots, stop_after))
+    floc_coupling::with_pool_awake(|| {
+        drive(
+            world,
+            cp.run,
+            last,
+            dir,
+            ts,
+            snapshots,
+            stop_after,
+            Some(command_line),
+        )
+    })
+}
+
+/// Reads a checkpoint's text, saying what is wrong with one that cannot be resumed: cut
+/// short, a number JSON cannot hold (NaN and infinities, written as `null`), or a layout
+/// that is not a floc checkpoint.
+fn parse_checkpoint(text: &str) -> Result<CheckpointFile> {
+    let value: serde_json::Value = match serde_json::from_str(text) {
+        Ok(v) => v,
+        Err(e) if e.classify() == serde_json::error::Category::Eof => {
+            return Err(anyhow!(
+                "is truncated (the JSON ends at line {}, column {})",
+                e.line(),
+                e.column()
+            ))
+        }
+        Err(e) if e.to_string().contains("number out of range") => {
+            return Err(anyhow!(
+                "holds a number out of range (an infinity) at line {}, column {}",
+                e.line(),
+                e.column()
+            ))
+        }
+        Err(e) => return Err(anyhow!("is corrupt or not a floc checkpoint: {e}")),
+    };
+    if let Some(at) = null_in_array(&value, "") {
+        return Err(anyhow!(
+            "holds a non-finite number at {at} (NaN or infinity, which JSON writes as null): \
+             the state it saved had already blown up"
+        ));
+    }
+    serde_json::from_value(value).map_err(|e| anyhow!("is corrupt or not a floc checkpoint: {e}"))
+}
+
+/// The path (`world.particles.velocity[3][1]`) of the first `null` in an array of `v`: where
+/// a checkpoint's arrays of numbers held a NaN or an infinity.
+fn null_in_array(v: &serde_json::Value, at: &str) -> Option<String> {
+    match v {
+        serde_json::Value::Array(items) => items.iter().enumerate().find_map(|(k, x)| {
+            let here = format!("{at}[{k}]");
+            if x.is_null() {
+                Some(here)
+            } else {
+                null_in_array(x, &here)
+            }
+        }),
+        serde_json::Value::Object(map) => map.iter().find_map(|(key, x)| {
+            null_in_array(
+                x,
+                &if at.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{at}.{key}")
+                },
+            )
+        }),
+        _ => None,
+    }
 }
 
 impl Snapshots {
@@ -263,7 +479,9 @@ fn every(interval: Option<f64>, dt: f64) -> Option<u64> {
     interval.map(|i| ((i / dt).round() as u64).max(1))
 }
 
-/// The time loop with its observers, then the summary.
+/// The time loop with its observers, then the summary and the result line on stdout.
+/// `resumed_by`: the command line of a `floc resume` that continues the run.
+#[allow(clippy::too_many_arguments)]
 fn drive(
     mut world: World,
     mut state: RunState,
@@ -272,6 +490,7 @@ fn drive(
     mut ts: BufWriter<File>,
     mut snapshots: Option<Snapshots>,
     stop_after: Option<u64>,
+    resumed_by: Option<String>,
 ) -> Result<()> {
     let scene = world.scene.clone();
     let dt = world.dt();
@@ -328,8 +547,16 @@ fn drive(
                 ts.flush()?;
                 state.frames = snapshots.as_ref().map_or(Vec::new(), |s| s.frames().to_vec());
                 let wall = state.wall_before + start.elapsed().as_secs_f64();
+                let saved = world.state();
+                if let Some(bad) = saved.first_non_finite() {
+                    failure = Some(format!(
+                        "step {step}: the state to checkpoint holds a non-finite {bad} (no \
+                         checkpoint written; the last one stays)"
+                    ));
+                    break;
+                }
                 let cp = CheckpointFile {
-                    world: world.state(),
+                    world: saved,
                     run: RunState {
                         wall_before: wall,
                         ..std::mem::replace(&mut state, placeholder())
@@ -344,7 +571,8 @@ fn drive(
         }
         if stop_after == Some(step) {
             ts.flush()?;
-            std::process::exit(3);
+            // As if killed by SIGKILL (a shell's 128 + 9).
+            std::process::exit(137);
         }
         progress.tick(step, world.time(), start.elapsed().as_secs_f64());
         if steady.is_some() {
@@ -380,7 +608,7 @@ fn drive(
         (Some(n), Some(s)) if s.primaries > 0 => Some(n / s.primaries as f64),
         _ => None,
     };
-    let doc = json!({
+    let mut doc = json!({
         "status": if failure.is_some() { "failed" } else { "ok" },
         "error": failure,
         "scene": scene.name,
@@ -436,14 +664,47 @@ fn drive(
         })),
         "warnings": d.warnings,
     });
+    // What wrote the summary and from what (the sweep checks a case's scene hash).
+    for (key, value) in [
+        ("schema_version", json!(SUMMARY_SCHEMA_VERSION)),
+        ("floc_version", json!(env!("CARGO_PKG_VERSION"))),
+        ("command_line", json!(state.provenance.command_line)),
+        ("resume_command_line", json!(resumed_by)),
+        ("scene_file", json!(state.provenance.scene_file)),
+        ("scene_file_fnv1a64", json!(state.provenance.scene_file_fnv1a64)),
+    ] {
+        doc[key] = value;
+    }
     write_atomic(
         &out.join("summary.json"),
         &(serde_json::to_string_pretty(&doc)? + "\n"),
     )?;
     match failure {
-        Some(e) => anyhow::bail!("run failed: {e} (outputs so far kept in {})", out.display()),
-        None => Ok(()),
+        Some(e) => Err(classify(
+            Kind::Guard,
+            anyhow!("run failed: {e} (outputs so far kept in {})", out.display()),
+        )),
+        None => {
+            println!(
+                "{}",
+                result_line(n_star, steady.is_some(), world.time(), wall, out)
+            );
+            Ok(())
+        }
     }
+}
+
+/// The one line a finished run prints on stdout.
+fn result_line(n_star: Option<f64>, steady: bool, sim_time: f64, wall: f64, out: &Path) -> String {
+    let (n, regime) = match n_star {
+        Some(n) => (format!("{n:.4e}"), floc_analysis::regime(n).name().to_string()),
+        None => ("n/a".into(), "n/a".into()),
+    };
+    format!(
+        "floc: done: n* = {n}, regime {regime}, {}, {sim_time:.4e} s simulated in {wall:.1} s wall; {}",
+        if steady { "steady" } else { "not steady" },
+        out.join("summary.json").display()
+    )
 }
 
 /// An empty run state, only to move the real one through a checkpoint.
@@ -456,6 +717,7 @@ fn placeholder() -> RunState {
         mach_warned: false,
         frames: Vec::new(),
         wall_before: 0.0,
+        provenance: Provenance::default(),
     }
 }
 
@@ -502,5 +764,25 @@ impl Progress {
         if self.terminal && self.last_report > 0.0 {
             eprintln!();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a64_gives_the_published_test_vectors() {
+        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+    }
+
+    #[test]
+    fn only_floc_snapshot_names_count_as_its_own() {
+        assert!(own_snapshot("dump.000000100.lammpstrj"));
+        assert!(own_snapshot("snap.000000100.vtp"));
+        assert!(!own_snapshot("notes.txt"));
+        assert!(!own_snapshot("dump.py"));
     }
 }

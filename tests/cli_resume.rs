@@ -53,7 +53,14 @@ fn summary(dir: &Path) -> serde_json::Value {
     v.as_object_mut().unwrap().remove("particle_steps_per_s");
     // Counted over the last part of a resumed run, which rebuilds the list as it resumes.
     v.as_object_mut().unwrap().remove("sph_pair_list_builds");
+    // The command lines name each run's own folder.
+    v.as_object_mut().unwrap().remove("command_line");
+    v.as_object_mut().unwrap().remove("resume_command_line");
     v
+}
+
+fn full_summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
 #[test]
@@ -71,6 +78,11 @@ fn a_killed_and_resumed_run_equals_the_unbroken_one() {
     let ts = |d: &Path| std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
     assert_eq!(ts(&a), ts(&b), "timeseries differ");
     assert_eq!(summary(&a), summary(&b));
+    // The resumed run's summary names both commands.
+    let (sa, sb) = (full_summary(&a), full_summary(&b));
+    assert_eq!(sa["resume_command_line"], serde_json::Value::Null);
+    assert!(sb["command_line"].as_str().unwrap().contains("--stop-after 350"));
+    assert!(sb["resume_command_line"].as_str().unwrap().contains(" resume "));
     let dumps = |d: &Path| {
         let mut v: Vec<_> = std::fs::read_dir(d.join("snapshots"))
             .unwrap()
@@ -173,7 +185,68 @@ fn a_run_killed_mid_way_leaves_readable_outputs() {
     std::fs::write(a.join("checkpoint.json"), &text[..text.len() / 2]).unwrap();
     let (ok, err) = floc(&["resume", a.to_str().unwrap()]);
     assert!(
-        !ok && err.contains("truncated, corrupt or not a floc checkpoint"),
+        !ok && err.contains("is truncated (the JSON ends at line"),
         "{err}"
     );
+}
+
+/// Runs `floc` and returns its exit code and stderr.
+fn floc_code(args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(args)
+        .output()
+        .expect("floc runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_checkpoint_holding_nan_or_infinity_is_refused_as_such() {
+    let a = tmp("nan");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/dem-pair-jkr.ron");
+    let (ok, err) = floc(&[
+        "run",
+        scene,
+        "--out",
+        a.to_str().unwrap(),
+        "--set",
+        "time.end=Steps(40)",
+        "--set",
+        "output.checkpoint_interval=Some(1e-12)",
+    ]);
+    assert!(ok, "{err}");
+    let path = a.join("checkpoint.json");
+    let good = std::fs::read_to_string(&path).unwrap();
+    let mut cp: serde_json::Value = serde_json::from_str(&good).unwrap();
+    assert!(cp["world"]["particles"]["velocity"][1][0].is_number());
+    // serde_json writes a NaN or an infinity as null.
+    cp["world"]["particles"]["velocity"][1][0] = serde_json::Value::Null;
+    std::fs::write(&path, serde_json::to_string(&cp).unwrap()).unwrap();
+    let (code, err) = floc_code(&["resume", a.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("non-finite number at world.particles.velocity[1][0]")
+            && err.contains("NaN or infinity")
+            && !err.contains("truncated"),
+        "{err}"
+    );
+    // A number too large for a double (an infinity written out in full).
+    cp["world"]["particles"]["velocity"][1][0] = serde_json::json!(1.0);
+    let text = serde_json::to_string(&cp).unwrap();
+    let at = text.find("\"velocity\":[[").unwrap();
+    let big = format!(
+        "{}\"velocity\":[[1e999{}",
+        &text[..at],
+        &text[at + 13..].trim_start_matches(|c: char| c != ',')
+    );
+    std::fs::write(&path, big).unwrap();
+    let (code, err) = floc_code(&["resume", a.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("number out of range (an infinity)"), "{err}");
+    // The untouched checkpoint still resumes.
+    std::fs::write(&path, good).unwrap();
+    let (code, err) = floc_code(&["resume", a.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
 }

@@ -1,7 +1,7 @@
 //! End-to-end: `floc run` on DEM-only scenes, its outputs, and its failures.
 
 mod common;
-use common::{floc, summary};
+use common::{floc, floc_code, summary};
 
 use std::path::PathBuf;
 
@@ -138,8 +138,9 @@ fn a_failing_run_names_step_particle_and_quantity_and_keeps_its_outputs() {
     )
     .unwrap();
     let out = dir.join("out");
-    let (ok, _, err) = floc(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(!ok);
+    let (code, stdout, err) = floc_code(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, Some(3), "a guard stop exits 3: {err}");
+    assert!(stdout.is_empty(), "no result line for a failed run: {stdout}");
     assert!(
         err.contains("step") && err.contains("solid particle 0") && err.contains("bottom wall"),
         "{err}"
@@ -194,7 +195,7 @@ fn fluid_only_run_writes_the_profile() {
 fn a_blow_up_stops_with_step_particle_and_quantity_and_keeps_the_files() {
     // Six times the acoustic bound, allowed by check_bounds: false, must blow up and say so.
     let out = tmp("blow");
-    let (ok, _, err) = floc(&[
+    let (code, _, err) = floc_code(&[
         "run",
         &scene("couette.ron"),
         "--out",
@@ -206,7 +207,7 @@ fn a_blow_up_stops_with_step_particle_and_quantity_and_keeps_the_files() {
         "--set",
         "time.end=Steps(20000)",
     ]);
-    assert!(!ok);
+    assert_eq!(code, Some(3), "a guard stop exits 3: {err}");
     assert!(
         err.contains("above the acoustic bound"),
         "the risk is warned: {err}"
@@ -247,4 +248,170 @@ fn an_unsteady_run_reports_the_last_quarter_mean_of_its_samples() {
     let want = assert_n_mean_is_its_window_mean(&out);
     let primaries = s["particles"]["solid"].as_f64().unwrap();
     assert!((s["n_star"].as_f64().unwrap() - want / primaries).abs() < 1e-7);
+}
+
+/// FNV-1a 64, written out again here from its definition.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x100000001b3)
+    })
+}
+
+#[test]
+fn a_finished_run_prints_its_result_and_names_version_command_and_scene() {
+    let out = tmp("result");
+    let path = scene("dem-pair-jkr.ron");
+    let (code, stdout, err) = floc_code(&[
+        "run",
+        &path,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "time.end=Steps(300)",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let s = summary(&out);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 1, "one result line: {stdout}");
+    let want = format!(
+        "floc: done: n* = {:.4e}, regime {}, {}, ",
+        s["n_star"].as_f64().unwrap(),
+        s["regime"].as_str().unwrap(),
+        if s["steady"] == true {
+            "steady"
+        } else {
+            "not steady"
+        }
+    );
+    assert!(lines[0].starts_with(&want), "{} vs {want}", lines[0]);
+    assert!(
+        lines[0].contains(" s wall; ") && lines[0].ends_with("summary.json"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(s["schema_version"], 1);
+    assert_eq!(s["floc_version"], env!("CARGO_PKG_VERSION"));
+    let cl = s["command_line"].as_str().unwrap();
+    assert!(
+        cl.contains(" run ") && cl.contains(&path) && cl.contains("'time.end=Steps(300)'"),
+        "{cl}"
+    );
+    assert_eq!(s["scene_file"], path);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(
+        s["scene_file_fnv1a64"],
+        format!("{:016x}", fnv1a64(text.as_bytes()))
+    );
+}
+
+#[test]
+fn bad_input_exits_2_and_help_lists_the_codes() {
+    let (code, _, err) = floc_code(&[
+        "run",
+        "--set",
+        "solids.diameter=-1e-6",
+        "--out",
+        tmp("bad").to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("solids.diameter"), "{err}");
+    assert!(!tmp("bad").exists(), "a refused scene writes nothing");
+    let (code, _, err) = floc_code(&["run", "/no/such/scene.ron"]);
+    assert_eq!(
+        (code, err.contains("cannot read scene")),
+        (Some(2), true),
+        "{err}"
+    );
+    let (code, _, _) = floc_code(&["run", "--threads", "many"]);
+    assert_eq!(code, Some(2));
+    let (code, _, _) = floc_code(&["run", "--threads", "0", "--out", tmp("t0").to_str().unwrap()]);
+    assert_eq!(code, Some(2));
+    let (code, _, _) = floc_code(&["check", "--set", "walls.top=Reynolds(-1.0)"]);
+    assert_eq!(code, Some(2));
+    let (code, _, _) = floc_code(&["resume", tmp("nothing-here").to_str().unwrap()]);
+    assert_eq!(code, Some(2));
+    let (code, help, _) = floc_code(&["--help"]);
+    assert_eq!(code, Some(0));
+    for want in ["Exit codes:", "2    bad input", "3    a run stopped by a guard"] {
+        assert!(help.contains(want), "floc --help lacks `{want}`:\n{help}");
+    }
+}
+
+#[test]
+fn a_folder_holding_another_run_is_refused_and_force_removes_only_flocs_files() {
+    let out = tmp("reuse");
+    let o = out.to_str().unwrap();
+    let pair = scene("dem-pair-jkr.ron");
+    let first = [
+        "run",
+        &pair,
+        "--out",
+        o,
+        "--set",
+        "time.end=Steps(200)",
+        "--set",
+        "output.snapshot_interval=Some(1e-5)",
+        "--set",
+        "output.checkpoint_interval=Some(1e-5)",
+    ];
+    let (code, _, err) = floc_code(&first);
+    assert_eq!(code, Some(0), "{err}");
+    let dumps = |o: &std::path::Path| -> usize {
+        std::fs::read_dir(o.join("snapshots")).map_or(0, |d| {
+            d.filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with("dump.")
+            })
+            .count()
+        })
+    };
+    assert!(dumps(&out) > 1 && out.join("checkpoint.json").exists());
+    // The researcher's own files beside the outputs.
+    std::fs::write(out.join("notes.txt"), "keep me").unwrap();
+    std::fs::write(out.join("snapshots").join("picked.png"), "keep me too").unwrap();
+    let second = ["run", &pair, "--out", o, "--set", "time.end=Steps(50)"];
+    let (code, _, err) = floc_code(&second);
+    assert_eq!(code, Some(2), "{err}");
+    for want in [
+        "another run's outputs",
+        "summary.json",
+        "checkpoint.json",
+        "timeseries.csv",
+        "snapshots/",
+        "--force",
+    ] {
+        assert!(err.contains(want), "`{want}` not in: {err}");
+    }
+    assert_eq!(summary(&out)["steps"], 200, "the old run untouched");
+    let mut forced = second.to_vec();
+    forced.push("--force");
+    let (code, _, err) = floc_code(&forced);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(summary(&out)["steps"], 50);
+    assert_eq!(dumps(&out), 0, "the old dumps are gone");
+    assert!(
+        !out.join("checkpoint.json").exists(),
+        "the old checkpoint is gone"
+    );
+    assert!(!out.join("snapshots.pvd").exists());
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
+    assert!(out.join("snapshots").join("picked.png").exists());
+    // So `floc resume` cannot continue the old run.
+    let (code, _, err) = floc_code(&["resume", o]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("cannot read checkpoint"), "{err}");
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let last: u64 = ts
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last, 50, "the timeseries is the new run's alone");
 }

@@ -21,3 +21,17 @@ pub fn summary(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json"))
         .expect("JSON")
 }
+
+/// Runs the `floc` binary: (exit code, stdout, stderr).
+#[allow(dead_code)]
+pub fn floc_code(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args(args)
+        .output()
+        .expect("floc runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}

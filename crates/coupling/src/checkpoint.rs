@@ -89,6 +89,49 @@ pub struct WorldState {
     pub sph: Option<SphState>,
 }
 
+impl WorldState {
+    /// The first NaN or infinite number among the particles' and modules' arrays, named with
+    /// its index (`particles.velocity[12]`): such a state cannot be resumed, and JSON would
+    /// store the number as `null`.
+    pub fn first_non_finite(&self) -> Option<String> {
+        fn vecs(name: &str, v: &[DVec3]) -> Option<String> {
+            let i = v.iter().position(|x| !x.is_finite())?;
+            Some(format!("{name}[{i}] = {}", v[i]))
+        }
+        fn nums(name: &str, v: &[f64]) -> Option<String> {
+            let i = v.iter().position(|x| !x.is_finite())?;
+            Some(format!("{name}[{i}] = {}", v[i]))
+        }
+        let p = &self.particles;
+        vecs("particles.position", &p.position)
+            .or_else(|| vecs("particles.velocity", &p.velocity))
+            .or_else(|| vecs("particles.angular_velocity", &p.angular_velocity))
+            .or_else(|| nums("particles.mass", &p.mass))
+            .or_else(|| nums("particles.radius", &p.radius))
+            .or_else(|| nums("particles.density", &p.density))
+            .or_else(|| nums("particles.density_rate", &p.density_rate))
+            .or_else(|| vecs("wall_impulse", &[self.wall_impulse]))
+            .or_else(|| {
+                let d = self.dem.as_ref()?;
+                vecs("dem.force", &d.force)
+                    .or_else(|| vecs("dem.torque", &d.torque))
+                    .or_else(|| vecs("dem.wall_force", &[d.wall_force]))
+                    .or_else(|| vecs("dem.spin_at_evaluation", &d.spin_at_evaluation))
+                    .or_else(|| vecs("dem.pair_reference", &d.pair_reference))
+            })
+            .or_else(|| {
+                let s = self.sph.as_ref()?;
+                vecs("sph.force", &s.force)
+                    .or_else(|| nums("sph.density_rate", &s.density_rate))
+                    .or_else(|| vecs("sph.v_est", &s.v_est))
+                    .or_else(|| nums("sph.moment", &s.moment))
+                    .or_else(|| vecs("sph.torque", &s.torque))
+                    .or_else(|| nums("sph.spin_stiffness", &s.spin_stiffness))
+                    .or_else(|| vecs("sph.pair_reference", &s.pair_reference))
+            })
+    }
+}
+
 impl World {
     /// The state a checkpoint stores.
     pub fn state(&self) -> WorldState {
@@ -134,6 +177,11 @@ impl World {
             return Err(bad(format!(
                 "checkpoint version {} (this floc reads {CHECKPOINT_VERSION})",
                 state.version
+            )));
+        }
+        if let Some(bad_value) = state.first_non_finite() {
+            return Err(bad(format!(
+                "non-finite {bad_value}: the saved state had already blown up"
             )));
         }
         let mut world = World::new(&state.scene)?;
@@ -221,5 +269,30 @@ fn checked_age(module: &str, age: Option<f64>) -> Result<f64, WorldError> {
         ))),
         Some(a) => Ok(a),
         None => Ok(f64::INFINITY),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_state_holding_nan_or_infinity_is_refused_naming_the_value() {
+        let scene = Scene::from_ron(include_str!("../../../scenes/dem-pair-jkr.ron")).unwrap();
+        let world = World::new(&scene).unwrap();
+        assert_eq!(world.state().first_non_finite(), None);
+        let mut state = world.state();
+        state.particles.velocity[1].y = f64::NAN;
+        let Err(e) = World::from_state(state) else {
+            panic!("a NaN velocity was resumed")
+        };
+        let e = e.to_string();
+        assert!(
+            e.contains("non-finite particles.velocity[1]") && e.contains("NaN"),
+            "{e}"
+        );
+        let mut state = world.state();
+        state.dem.as_mut().unwrap().force[0].x = f64::INFINITY;
+        assert!(state.first_non_finite().unwrap().starts_with("dem.force[0]"));
     }
 }
