@@ -242,8 +242,10 @@ fn bench(args: &[String]) -> Result<()> {
     let run_once = |name: &str, extra: &[String], threads: usize| -> Result<(f64, serde_json::Value)> {
         let dir = out.join(format!("{}-{threads}", name.len()));
         let t0 = Instant::now();
+        // --force: each repeat replaces the previous run of the case in the same folder.
         let status = Command::new(&floc)
             .arg("run")
+            .arg("--force")
             .arg("--out")
             .arg(&dir)
             .args([
@@ -253,6 +255,7 @@ fn bench(args: &[String]) -> Result<()> {
                 &format!("time.end=Steps({steps})"),
             ])
             .args(extra)
+            .stdout(std::process::Stdio::null())
             .status()?;
         if !status.success() {
             bail!("benchmark case `{name}` failed");

@@ -14,6 +14,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use serde::Deserialize;
 
 /// One case of the grid.
 #[derive(Clone, Debug)]
@@ -150,27 +151,160 @@ fn scene_text(c: &Case, g: &Grid) -> String {
     )
 }
 
+/// FNV-1a, 64 bits, of `bytes` (the same hash `floc run` records in summary.json as
+/// `scene_file_fnv1a64`).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// A case's identity: the FNV-1a 64 hash of its whole scene text, 16 hex digits.
+fn scene_hash(text: &str) -> String {
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// The version of summary.json's layout this sweep reads (`schema_version`).
+const SUMMARY_SCHEMA_VERSION: u32 = 1;
+
+/// The fields of a case's summary.json that the sweep reads. Every one must be present (null
+/// where floc writes null): a renamed or missing field makes the summary unreadable, with the
+/// field's name, and the case counts as failed — never as a case not run.
+#[derive(Debug, Deserialize)]
+struct CaseSummary {
+    schema_version: u32,
+    status: String,
+    #[serde(deserialize_with = "Option::deserialize")]
+    error: Option<String>,
+    #[serde(deserialize_with = "Option::deserialize")]
+    n_star: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
+    rg_star: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
+    shape: Option<String>,
+    #[serde(deserialize_with = "Option::deserialize")]
+    scene_file_fnv1a64: Option<String>,
+}
+
+/// Reads `dir/summary.json`: none if there is none.
+fn read_summary(dir: &Path) -> Option<Result<CaseSummary, String>> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    Some(
+        serde_json::from_str::<CaseSummary>(&text)
+            .map_err(|e| format!("summary.json unreadable: {e}"))
+            .and_then(|s| {
+                if s.schema_version == SUMMARY_SCHEMA_VERSION {
+                    Ok(s)
+                } else {
+                    Err(format!(
+                        "summary.json has schema_version {} (this sweep reads {SUMMARY_SCHEMA_VERSION})",
+                        s.schema_version
+                    ))
+                }
+            }),
+    )
+}
+
 /// Result of a finished case.
 #[derive(Clone, Debug, Default)]
 struct Outcome {
     n_star: Option<f64>,
     rg_star: Option<f64>,
     shape: Option<String>,
-    error: Option<String>,
 }
 
-fn read_outcome(dir: &Path) -> Option<Outcome> {
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).ok()?).ok()?;
-    Some(Outcome {
-        n_star: s["n_star"].as_f64(),
-        rg_star: s["rg_star"].as_f64(),
-        shape: s["shape"].as_str().map(str::to_string),
-        error: s["error"].as_str().map(str::to_string),
-    })
+/// Where a case folder stands against the scene the grid gives it.
+#[derive(Clone, Debug)]
+enum CaseState {
+    /// No outputs.
+    NotRun,
+    /// Outputs of another scene (the reason says which difference).
+    Stale(String),
+    /// Finished, of this scene.
+    Ok(Outcome),
+    /// Failed (or unreadable), of this scene: the error.
+    Failed(String),
+    /// Stopped with a checkpoint to continue from.
+    Interrupted,
 }
 
-/// Runs the grid's cases (slice `shard` = (i, n): every case k with k mod n = i − 1).
+/// The first line where two texts differ, as "`old` → `new`".
+fn first_difference(old: &str, new: &str) -> String {
+    let (mut a, mut b) = (old.lines(), new.lines());
+    loop {
+        match (a.next(), b.next()) {
+            (Some(x), Some(y)) if x == y => continue,
+            (None, None) => return "the same lines".into(),
+            (x, y) => {
+                return format!(
+                    "`{}` → `{}`",
+                    x.map_or("(end)", str::trim),
+                    y.map_or("(end)", str::trim)
+                )
+            }
+        }
+    }
+}
+
+/// The state of case folder `dir`, whose scene should be `scene` (the text the grid writes).
+fn case_state(dir: &Path, scene: &str) -> CaseState {
+    let want = scene_hash(scene);
+    let has = |f: &str| dir.join(f).exists();
+    match std::fs::read_to_string(dir.join("scene-in.ron")) {
+        Ok(old) if scene_hash(&old) != want => {
+            return CaseState::Stale(format!(
+                "its scene changed ({}, scene hash {} → {want})",
+                first_difference(&old, scene),
+                scene_hash(&old)
+            ))
+        }
+        Ok(_) => {}
+        Err(_) if has("summary.json") || has("checkpoint.json") || has("timeseries.csv") => {
+            return CaseState::Stale("its folder holds outputs but no scene-in.ron".into())
+        }
+        Err(_) => return CaseState::NotRun,
+    }
+    match read_summary(dir) {
+        Some(Ok(s)) => match s.scene_file_fnv1a64 {
+            Some(h) if h != want => CaseState::Stale(format!(
+                "its summary.json is of another scene (hash {h}, not {want})"
+            )),
+            _ if s.status == "ok" => CaseState::Ok(Outcome {
+                n_star: s.n_star,
+                rg_star: s.rg_star,
+                shape: s.shape,
+            }),
+            _ if s.status == "interrupted" && has("checkpoint.json") => CaseState::Interrupted,
+            _ => CaseState::Failed(
+                s.error
+                    .unwrap_or_else(|| format!("summary.json says \"status\": \"{}\"", s.status)),
+            ),
+        },
+        Some(Err(e)) => CaseState::Failed(e),
+        None if has("checkpoint.json") => CaseState::Interrupted,
+        None => match std::fs::read_to_string(dir.join("stderr.txt")) {
+            // floc ended without a summary: its last words say why.
+            Ok(err) if !err.trim().is_empty() => CaseState::Failed(format!(
+                "no summary.json; stderr.txt ends: {}",
+                err.lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .unwrap_or("")
+                    .trim()
+            )),
+            _ => CaseState::NotRun,
+        },
+    }
+}
+
+/// Runs the grid's cases (slice `shard` = (i, n): every case k with k mod n = i − 1). A case
+/// is its whole scene text: one finished with that scene is kept, one of another scene (an
+/// earlier sweep with other settings into the same folder) is cleared and rerun from
+/// scratch, one with a checkpoint and no final summary continues from it. Fails, after the
+/// tables are written, when any case failed.
 pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usize)) -> Result<()> {
     grid.validate()?;
     let cases: Vec<Case> = grid
@@ -181,14 +315,24 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
         .map(|(_, c)| c)
         .collect();
     std::fs::create_dir_all(out.join("cases"))?;
-    let todo: Vec<Case> = cases
-        .iter()
-        .filter(|c| {
-            let dir = out.join("cases").join(c.name());
-            !matches!(read_outcome(&dir), Some(o) if o.error.is_none())
-        })
-        .cloned()
-        .collect();
+    let mut todo: Vec<(Case, bool)> = Vec::new();
+    for c in &cases {
+        let dir = out.join("cases").join(c.name());
+        match case_state(&dir, &scene_text(c, grid)) {
+            CaseState::Ok(_) => {}
+            CaseState::Stale(why) => {
+                eprintln!(
+                    "sweep: case {}: {why}; rerunning it from scratch (its old outputs removed)",
+                    c.name()
+                );
+                std::fs::remove_dir_all(&dir)
+                    .with_context(|| format!("cannot clear stale case folder {}", dir.display()))?;
+                todo.push((c.clone(), false));
+            }
+            CaseState::Interrupted => todo.push((c.clone(), true)),
+            CaseState::Failed(_) | CaseState::NotRun => todo.push((c.clone(), false)),
+        }
+    }
     eprintln!(
         "sweep: {} cases, {} to run, {jobs} at a time, into {}",
         cases.len(),
@@ -211,29 +355,34 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                 grid.clone(),
             );
             std::thread::spawn(move || loop {
-                let Some(case) = queue.lock().unwrap().pop() else {
+                let Some((case, resume)) = queue.lock().unwrap().pop() else {
                     break;
                 };
                 running.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                 let dir = out.join("cases").join(case.name());
                 let _ = std::fs::create_dir_all(&dir);
                 let scene = dir.join("scene-in.ron");
-                // An interrupted case continues from its last checkpoint.
-                let resume = dir.join("checkpoint.json").exists();
                 let mut cmd = Command::new(&floc);
                 if resume {
-                    cmd.arg("resume").arg(&dir);
+                    // An interrupted case (of this very scene) continues from its checkpoint.
+                    cmd.arg("resume").arg(&dir).args(["--threads", "1"]);
                 } else {
                     let _ = std::fs::write(&scene, scene_text(&case, &grid));
-                    cmd.arg("run").arg(&scene).arg("--out").arg(&dir);
+                    // --force: the folder may hold the outputs of this case's failed run,
+                    // which floc run would otherwise refuse to replace.
+                    cmd.arg("run")
+                        .arg(&scene)
+                        .arg("--out")
+                        .arg(&dir)
+                        .args(["--threads", "1", "--force"]);
                 }
                 let status = cmd
-                    .args(["--threads", "1"])
                     .stderr(
                         std::fs::File::create(dir.join("stderr.txt"))
                             .map(std::process::Stdio::from)
                             .unwrap_or(std::process::Stdio::null()),
                     )
+                    .stdout(std::process::Stdio::null())
                     .status();
                 if let Err(e) = &status {
                     // floc did not start: say why where the case's errors go.
@@ -260,7 +409,24 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     for h in handles {
         let _ = h.join();
     }
-    report(grid, out)
+    let failed = report(grid, out)?;
+    fail_if_any(&failed, out)
+}
+
+/// An error naming every failed case (also listed in index.md), or Ok.
+fn fail_if_any(failed: &[(String, String)], out: &Path) -> Result<()> {
+    if failed.is_empty() {
+        return Ok(());
+    }
+    eprintln!("sweep: {} cases FAILED:", failed.len());
+    for (name, e) in failed {
+        eprintln!("  {name}: {e}");
+    }
+    bail!(
+        "{} cases failed (listed above and in {}; each folder's stderr.txt has the details)",
+        failed.len(),
+        out.join("index.md").display()
+    )
 }
 
 /// Quotes `s` for bash (single quotes).
@@ -336,28 +502,52 @@ esac
     Ok(())
 }
 
-/// `sweep merge`: gathers the case folders of several shard outputs into `out` (a case is
-/// taken from the first folder where it finished) and writes the tables and maps of the grid.
+/// `sweep merge`: gathers the case folders of several shard outputs into `out` and writes the
+/// tables and maps of the grid. A case is taken from the first shard where it finished ok with
+/// the grid's scene, else from the first where it failed with it (so that its error shows);
+/// copies of another scene are never taken. Fails when a case failed or is missing.
 pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
     grid.validate()?;
     if shards.is_empty() {
         bail!("sweep merge: give the shard folders to merge");
     }
     std::fs::create_dir_all(out.join("cases"))?;
+    let mut missing = Vec::new();
     for case in grid.cases() {
+        let scene = scene_text(&case, grid);
         let target = out.join("cases").join(case.name());
-        if matches!(read_outcome(&target), Some(o) if o.error.is_none()) {
+        if matches!(case_state(&target, &scene), CaseState::Ok(_)) {
             continue;
         }
+        let mut failed_copy: Option<PathBuf> = None;
+        let mut ok_copy: Option<PathBuf> = None;
         for shard in shards {
             let source = shard.join("cases").join(case.name());
-            if read_outcome(&source).is_some() {
-                copy_dir(&source, &target)?;
-                break;
+            match case_state(&source, &scene) {
+                CaseState::Ok(_) => {
+                    ok_copy = Some(source);
+                    break;
+                }
+                CaseState::Failed(_) if failed_copy.is_none() => failed_copy = Some(source),
+                CaseState::Stale(why) => eprintln!("sweep merge: {} not taken: {why}", source.display()),
+                _ => {}
             }
         }
+        match ok_copy.or(failed_copy) {
+            Some(source) => {
+                if target.exists() {
+                    std::fs::remove_dir_all(&target)
+                        .with_context(|| format!("cannot clear {}", target.display()))?;
+                }
+                copy_dir(&source, &target)?;
+            }
+            None if matches!(case_state(&target, &scene), CaseState::Failed(_)) => {}
+            None => missing.push((case.name(), "in no shard folder".to_string())),
+        }
     }
-    report(grid, out)
+    let mut failed = report(grid, out)?;
+    failed.extend(missing);
+    fail_if_any(&failed, out)
 }
 
 fn copy_dir(from: &Path, to: &Path) -> Result<()> {
@@ -391,8 +581,11 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
 }
 
-/// Writes the tables and maps of every α and model from the case folders under `out`.
-pub fn report(grid: &Grid, out: &Path) -> Result<()> {
+/// Writes the tables and maps of every α and model from the case folders under `out`, and
+/// returns the failed cases (name, error), which index.md lists. A case folder of another
+/// scene than the grid's counts as not run.
+pub fn report(grid: &Grid, out: &Path) -> Result<Vec<(String, String)>> {
+    let mut failed: Vec<(String, String)> = Vec::new();
     let tables = out.join("tables");
     std::fs::create_dir_all(&tables)?;
     let mut index = String::from("# Sweep results\n\nRe rows from high to low, Ad columns from low to high (the reference study's orientation).\n\n");
@@ -403,8 +596,9 @@ pub fn report(grid: &Grid, out: &Path) -> Result<()> {
     for model in &grid.model {
         for &alpha in &grid.alpha {
             let tag = format!("{model}-a{alpha}");
-            // (re index, ad index) → outcomes over seeds
+            // (re index, ad index) → outcomes over seeds, and the number of failed seeds
             let mut cells: BTreeMap<(usize, usize), Vec<Outcome>> = BTreeMap::new();
+            let mut errors: BTreeMap<(usize, usize), usize> = BTreeMap::new();
             for (i, &re) in res.iter().enumerate() {
                 for (j, &ad) in ads.iter().enumerate() {
                     for seed in 1..=grid.seeds {
@@ -415,8 +609,13 @@ pub fn report(grid: &Grid, out: &Path) -> Result<()> {
                             ad,
                             seed,
                         };
-                        if let Some(o) = read_outcome(&out.join("cases").join(c.name())) {
-                            cells.entry((i, j)).or_default().push(o);
+                        match case_state(&out.join("cases").join(c.name()), &scene_text(&c, grid)) {
+                            CaseState::Ok(o) => cells.entry((i, j)).or_default().push(o),
+                            CaseState::Failed(e) => {
+                                *errors.entry((i, j)).or_default() += 1;
+                                failed.push((c.name(), e));
+                            }
+                            _ => {}
                         }
                     }
                 }
@@ -486,7 +685,7 @@ pub fn report(grid: &Grid, out: &Path) -> Result<()> {
                 let _ = write!(md, "| {re} |");
                 for (j, ad) in ads.iter().enumerate() {
                     let outs = cells.get(&(i, j)).cloned().unwrap_or_default();
-                    let errors = outs.iter().filter(|o| o.error.is_some()).count();
+                    let errors = errors.get(&(i, j)).copied().unwrap_or(0);
                     let shape = outs
                         .iter()
                         .filter_map(|o| o.shape.clone())
@@ -515,10 +714,24 @@ pub fn report(grid: &Grid, out: &Path) -> Result<()> {
             let _ = writeln!(index, "- [{model}, α = {alpha} %](tables/{tag}.md): map [PNG](tables/{tag}-map.png) [SVG](tables/{tag}-map.svg), CSV: [n*](tables/{tag}-n_star.csv), [R_g*](tables/{tag}-rg_star.csv), [regime and shape](tables/{tag}-regime.csv)");
         }
     }
+    if !failed.is_empty() {
+        let _ = write!(
+            index,
+            "\n## Failed cases ({}; not in the tables)\n\n",
+            failed.len()
+        );
+        for (name, e) in &failed {
+            let _ = writeln!(
+                index,
+                "- [{name}](cases/{name}/): {} (details in its stderr.txt)",
+                e.replace('\n', " ")
+            );
+        }
+    }
     index.push_str("\nEvery case keeps its scene, summary.json and timeseries.csv under cases/.\n");
     std::fs::write(out.join("index.md"), index)?;
     eprintln!("sweep: tables and maps in {}", out.join("index.md").display());
-    Ok(())
+    Ok(failed)
 }
 
 /// Regime map: log-spaced Ad (x) and Re (y) cells coloured by regime, with n* and the shape,
@@ -631,6 +844,228 @@ pub fn default_out() -> PathBuf {
 mod tests {
     use super::*;
 
+    /// A stand-in for `floc run SCENE --out DIR --threads 1 --force` and `floc resume DIR
+    /// --threads 1`: logs each call (`run` or `resume` and the case) and writes a summary
+    /// whose n* grows with Ad (read back from the case name). While `dir/fail-6e-4` exists,
+    /// the cases at Ad = 6e-4 fail as a guard-stopped run does (failed summary, exit 3).
+    fn fake_floc(dir: &Path) -> (PathBuf, PathBuf) {
+        let fake = dir.join("fake-floc.sh");
+        let log = dir.join("calls.log");
+        let script = r#"#!/bin/sh
+if [ "$1" = resume ]; then dir="$2"; else dir="$4"; fi
+echo "$1 $(basename "$dir")" >> 'LOG'
+ad=$(basename "$dir" | sed 's/.*-ad\(.*\)-s[0-9]*$/\1/')
+mkdir -p "$dir"
+if [ -e 'MARKER' ] && [ "$ad" = 6e-4 ]; then
+    echo '{"schema_version":1,"status":"failed","error":"step 12: Solid particle 3 left the channel","n_star":0.5,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}' > "$dir/summary.json"
+    echo 'error: run failed: step 12: Solid particle 3 left the channel' >&2
+    exit 3
+fi
+printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}' "$(awk "BEGIN{print $ad*10}")" > "$dir/summary.json"
+"#;
+        let script = script
+            .replace("LOG", &log.display().to_string())
+            .replace("MARKER", &dir.join("fail-6e-4").display().to_string());
+        std::fs::write(&fake, script).unwrap();
+        Command::new("chmod").arg("+x").arg(&fake).status().unwrap();
+        (fake, log)
+    }
+
+    /// The calls logged by the stand-in, one `run CASE` or `resume CASE` each.
+    fn calls(log: &Path) -> Vec<String> {
+        std::fs::read_to_string(log)
+            .map(|s| s.lines().map(str::to_string).collect())
+            .unwrap_or_default()
+    }
+
+    fn summary_status(dir: &Path) -> String {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        s["status"].as_str().unwrap().to_string()
+    }
+
+    #[test]
+    fn fnv1a64_gives_the_published_test_vectors() {
+        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+        assert_eq!(scene_hash("a"), "af63dc4c8601ec8c");
+    }
+
+    #[test]
+    fn a_case_of_another_scene_is_rerun_from_scratch_and_never_resumed() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-stale-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, log) = fake_floc(&dir);
+        let out = dir.join("sweep");
+        let quick = Grid::preset("quick").unwrap();
+        run(&fake, &quick, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(&log).len(), 6);
+        let case = out.join("cases").join(quick.cases()[0].name());
+        // Leftovers of the first sweep: an old file, and a checkpoint in another case.
+        std::fs::write(case.join("old-output.txt"), "from the 0.2 s sweep").unwrap();
+        let other = out.join("cases").join(quick.cases()[1].name());
+        std::fs::write(other.join("checkpoint.json"), "{}").unwrap();
+        // The same grid again: nothing to do, and the checkpoint beside an ok summary is
+        // not resumed.
+        run(&fake, &quick, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(&log).len(), 6);
+        // Another --time into the same folder: the case names are the same, the scenes not.
+        let longer = Grid {
+            time: 0.4,
+            ..quick.clone()
+        };
+        let state = case_state(&case, &scene_text(&quick.cases()[0], &longer));
+        let CaseState::Stale(why) = state else {
+            panic!("not stale: {state:?}")
+        };
+        assert!(
+            why.contains("Time(0.2)") && why.contains("Time(0.4)"),
+            "the reason names the change: {why}"
+        );
+        run(&fake, &longer, &out, 2, (1, 1)).unwrap();
+        let c = calls(&log);
+        assert_eq!(c.len(), 12, "every case rerun: {c:?}");
+        assert!(
+            c[6..].iter().all(|l| l.starts_with("run ")),
+            "none resumed: {c:?}"
+        );
+        assert!(!case.join("old-output.txt").exists(), "old outputs cleared");
+        assert!(
+            !other.join("checkpoint.json").exists(),
+            "the old checkpoint cleared"
+        );
+        assert!(std::fs::read_to_string(case.join("scene-in.ron"))
+            .unwrap()
+            .contains("end: Time(0.4)"));
+        // --preset paper's until-steady flag alone also makes another scene.
+        let steady = Grid {
+            until_steady: true,
+            ..longer.clone()
+        };
+        assert!(matches!(
+            case_state(&case, &scene_text(&steady.cases()[0], &steady)),
+            CaseState::Stale(_)
+        ));
+        // A case interrupted with a checkpoint of its own scene continues from it.
+        std::fs::remove_file(other.join("summary.json")).unwrap();
+        std::fs::write(other.join("checkpoint.json"), "{}").unwrap();
+        run(&fake, &longer, &out, 2, (1, 1)).unwrap();
+        let c = calls(&log);
+        assert_eq!(&c[12..], [format!("resume {}", quick.cases()[1].name())]);
+        // A summary of another scene (its recorded hash) is stale too.
+        let text = std::fs::read_to_string(case.join("summary.json"))
+            .unwrap()
+            .replace(
+                "\"scene_file_fnv1a64\":null",
+                "\"scene_file_fnv1a64\":\"0123456789abcdef\"",
+            );
+        std::fs::write(case.join("summary.json"), text).unwrap();
+        assert!(matches!(
+            case_state(&case, &scene_text(&longer.cases()[0], &longer)),
+            CaseState::Stale(why) if why.contains("0123456789abcdef")
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_renamed_summary_field_reads_as_a_failure_naming_it() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-schema-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let grid = Grid::preset("quick").unwrap();
+        let scene = scene_text(&grid.cases()[0], &grid);
+        std::fs::write(dir.join("scene-in.ron"), &scene).unwrap();
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"schema_version":1,"status":"ok","error":null,"nstar":0.1,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}"#,
+        )
+        .unwrap();
+        let state = case_state(&dir, &scene);
+        assert!(
+            matches!(&state, CaseState::Failed(e) if e.contains("missing field `n_star`")),
+            "{state:?}"
+        );
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"schema_version":2,"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}"#,
+        )
+        .unwrap();
+        let state = case_state(&dir, &scene);
+        assert!(
+            matches!(&state, CaseState::Failed(e) if e.contains("schema_version 2")),
+            "{state:?}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn failed_cases_fail_the_sweep_are_listed_and_lose_to_an_ok_copy_in_a_merge() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-fail-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, _) = fake_floc(&dir);
+        let grid = Grid::preset("quick").unwrap();
+        std::fs::write(dir.join("fail-6e-4"), "").unwrap();
+        let bad = dir.join("bad");
+        let e = run(&fake, &grid, &bad, 2, (1, 1)).unwrap_err().to_string();
+        assert!(e.contains("2 cases failed"), "{e}");
+        let index = std::fs::read_to_string(bad.join("index.md")).unwrap();
+        assert!(index.contains("## Failed cases (2"), "{index}");
+        for c in grid.cases().iter().filter(|c| c.ad == 6e-4) {
+            assert!(
+                index.contains(&format!(
+                    "[{}](cases/{}/): step 12: Solid particle 3 left the channel",
+                    c.name(),
+                    c.name()
+                )),
+                "{index}"
+            );
+        }
+        // The failed cases' n* (0.5) is not in the tables.
+        let csv = std::fs::read_to_string(bad.join("tables/jkr-a4.2-n_star.csv")).unwrap();
+        assert!(!csv.contains("5.00000e-1"), "{csv}");
+        assert_eq!(csv.lines().nth(1).unwrap().split(',').nth(2), Some(""), "{csv}");
+        // A case that ends without any summary (floc refused it, or crashed) fails too.
+        let gone = bad.join("cases").join(grid.cases()[0].name());
+        std::fs::remove_file(gone.join("summary.json")).unwrap();
+        std::fs::write(
+            gone.join("stderr.txt"),
+            "error: bad input: solids.diameter = -1: must be > 0\n",
+        )
+        .unwrap();
+        let e = report(&grid, &bad).unwrap();
+        assert!(
+            e.iter()
+                .any(|(n, m)| *n == grid.cases()[0].name() && m.contains("solids.diameter = -1")),
+            "{e:?}"
+        );
+        // Without the fault, the same cases succeed in another shard folder.
+        std::fs::remove_file(dir.join("fail-6e-4")).unwrap();
+        let good = dir.join("good");
+        run(&fake, &grid, &good, 2, (1, 1)).unwrap();
+        // The merge takes the ok copy even from a later folder, and succeeds.
+        let merged = dir.join("merged");
+        merge(&grid, &merged, &[bad.clone(), good.clone()]).unwrap();
+        for c in grid.cases() {
+            assert_eq!(
+                summary_status(&merged.join("cases").join(c.name())),
+                "ok",
+                "{}",
+                c.name()
+            );
+        }
+        // Only failed copies: the merge fails and names them.
+        let only_bad = dir.join("only-bad");
+        std::fs::write(dir.join("fail-6e-4"), "").unwrap();
+        let e = merge(&grid, &only_bad, std::slice::from_ref(&bad))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("3 cases failed"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn the_slurm_script_is_valid_bash_with_an_array_and_a_dependent_merge() {
         let dir = std::env::temp_dir().join(format!("floc-slurm-emit-{}", std::process::id()));
@@ -713,26 +1148,10 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("floc-sweep-test-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        // A stand-in for `floc run SCENE --out DIR --threads 1`: logs each call and writes a
-        // summary whose n* grows with Ad (read back from the scene name).
-        let fake = dir.join("fake-floc.sh");
-        let log = dir.join("calls.log");
-        std::fs::write(
-            &fake,
-            format!(
-                "#!/bin/sh\necho \"$2\" >> {log}\nad=$(basename \"$4\" | sed 's/.*-ad\\(.*\\)-s[0-9]*$/\\1/')\nmkdir -p \"$4\"\nprintf '{{\"status\":\"ok\",\"error\":null,\"n_star\":%s,\"rg_star\":1.0,\"shape\":\"thread\"}}' \"$(awk \"BEGIN{{print $ad*10}}\")\" > \"$4/summary.json\"\n",
-                log = log.display()
-            ),
-        )
-        .unwrap();
-        Command::new("chmod").arg("+x").arg(&fake).status().unwrap();
+        let (fake, log) = fake_floc(&dir);
         let grid = Grid::preset("quick").unwrap();
         let out = dir.join("sweep");
-        let calls = || {
-            std::fs::read_to_string(&log)
-                .map(|s| s.lines().count())
-                .unwrap_or(0)
-        };
+        let calls = || calls(&log).len();
         run(&fake, &grid, &out, 2, (1, 1)).unwrap();
         assert_eq!(calls(), 6);
         // Interrupted and restarted: nothing finished is rerun.
