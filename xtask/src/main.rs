@@ -12,121 +12,279 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
+use clap::{Args, Parser, Subcommand};
 
-fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("bench") => bench(&args[1..]),
-        Some("sweep") => sweep_cmd(&args[1..]),
-        Some("verify") => verify::verify_cmd(&root(), &args[1..]),
-        _ => {
-            eprintln!("usage: cargo xtask <bench [--steps N] | sweep [options] | verify [--quick] [--case N,..] [--out DIR]>");
-            std::process::exit(2)
-        }
+/// `cargo xtask`: studies built on the `floc` binary.
+#[derive(Parser, Debug)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask", about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Task,
+}
+
+#[derive(Subcommand, Debug)]
+enum Task {
+    /// Wall time and particle-steps per second of the reference cell and larger cells, on one
+    /// and two threads → docs/bench.md.
+    Bench {
+        /// Steps per run.
+        #[arg(long, default_value_t = 1000, value_parser = at_least_one::<u64>)]
+        steps: u64,
+        /// Runs of each case (the fastest is reported).
+        #[arg(long, default_value_t = 3, value_parser = at_least_one::<usize>)]
+        repeat: usize,
+    },
+    /// The Re × Ad × α × model agglomeration study: runs the cases (resumable, in parallel)
+    /// and writes OUT/index.md with the tables and regime maps; exits non-zero if a case
+    /// failed. `sweep merge` gathers shards run elsewhere.
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep(Box<SweepArgs>),
+    /// The verification report → docs/verification.md; exits non-zero if a case misses its
+    /// tolerance.
+    Verify {
+        /// The cheapest rungs only (writes to target/verify-quick/ unless --out).
+        #[arg(long)]
+        quick: bool,
+        /// Only these cases, e.g. `--case 3,6` (13-15: the stability table).
+        #[arg(long, value_name = "N,M,..", value_parser = case_list)]
+        case: Option<Vec<String>>,
+        /// Folder of the report.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+}
+
+/// A comma-separated list as given and as parsed: the SLURM script repeats it verbatim.
+#[derive(Clone, Debug)]
+struct Listed<T> {
+    raw: String,
+    values: Vec<T>,
+}
+
+/// The grid: a preset and what changes it.
+#[derive(Args, Clone, Debug)]
+struct GridArgs {
+    /// Grid preset: `quick` (2 Re × 3 Ad, 0.2 s per case) or `paper` (the reference study's
+    /// 5 Re × 5 Ad × 3 α × JKR/DMT, each until steady, 20 s at most).
+    #[arg(long, default_value = "quick", value_parser = ["quick", "paper"])]
+    preset: String,
+    /// Reynolds numbers, e.g. `--re 1.5,15`.
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = number_list)]
+    re: Option<Listed<f64>>,
+    /// Adhesion numbers, e.g. `--ad 6e-5,6e-3`.
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = number_list)]
+    ad: Option<Listed<f64>>,
+    /// Solid fractions α in per cent, e.g. `--alpha 1.2,4.2`.
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = number_list)]
+    alpha: Option<Listed<f64>>,
+    /// Adhesion models: jkr, dmt, hertz, e.g. `--model jkr,dmt`.
+    #[arg(long, value_name = "LIST", value_parser = model_list)]
+    model: Option<Listed<String>>,
+    /// Seeds per grid point.
+    #[arg(long, value_name = "K", value_parser = at_least_one::<u64>)]
+    seeds: Option<u64>,
+    /// Simulated time per case, s.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = seconds)]
+    time: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+struct SweepArgs {
+    #[command(subcommand)]
+    merge: Option<SweepTask>,
+    #[command(flatten)]
+    grid: GridArgs,
+    /// Cases at a time (default: the number of cores).
+    #[arg(long, value_name = "N", value_parser = at_least_one::<usize>)]
+    jobs: Option<usize>,
+    /// Run slice I of N: every case k with k mod N = I − 1.
+    #[arg(long, value_name = "I/N", value_parser = shard)]
+    shard: Option<(usize, usize)>,
+    /// Folder of the sweep (default runs/sweep).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write a SLURM script running the grid as a job array and a merge job, instead of
+    /// running it here.
+    #[arg(long, value_name = "FILE")]
+    emit_slurm: Option<PathBuf>,
+    /// Array tasks of the SLURM script (default: one per case).
+    #[arg(long, value_name = "N", requires = "emit_slurm", value_parser = at_least_one::<usize>)]
+    shards: Option<usize>,
+}
+
+#[derive(Subcommand, Debug)]
+enum SweepTask {
+    /// Gathers the case folders of shard outputs into --out and writes the tables and maps;
+    /// exits non-zero if a case failed or is missing.
+    Merge {
+        #[command(flatten)]
+        grid: GridArgs,
+        /// Folder of the merged sweep (default runs/sweep).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// The shard folders.
+        #[arg(required = true, value_name = "SHARD_DIR")]
+        shard_dirs: Vec<PathBuf>,
+    },
+}
+
+/// A whole number ≥ 1.
+fn at_least_one<T: std::str::FromStr + PartialOrd + From<u8>>(v: &str) -> Result<T, String> {
+    match v.trim().parse::<T>() {
+        Ok(n) if n >= T::from(1) => Ok(n),
+        Ok(_) => Err(format!("`{v}` must be at least 1")),
+        Err(_) => Err(format!("`{v}` is not a whole number")),
     }
 }
 
-/// `cargo xtask sweep [--preset quick|paper] [--re ..] [--ad ..] [--alpha ..] [--model ..]
-/// [--seeds K] [--time T] [--jobs N] [--shard I/N] [--out DIR] [--emit-slurm FILE [--shards N]]`,
-/// `cargo xtask sweep merge [the same grid options] --out DIR SHARD_DIR...`.
-fn sweep_cmd(args: &[String]) -> Result<()> {
-    // `sweep merge [options] DIR...`: the shard folders come last, after the options.
-    let (merge, args) = match args.first().map(String::as_str) {
-        Some("merge") => (true, &args[1..]),
-        _ => (false, args),
+fn number_list(v: &str) -> Result<Listed<f64>, String> {
+    let values = v
+        .split(',')
+        .filter(|t| !t.trim().is_empty())
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{}` is not a number", t.trim()))
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    if values.is_empty() {
+        return Err("the list is empty".into());
+    }
+    if let Some(bad) = values.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+        return Err(format!("{bad} must be > 0"));
+    }
+    Ok(Listed {
+        raw: v.to_string(),
+        values,
+    })
+}
+
+fn model_list(v: &str) -> Result<Listed<String>, String> {
+    let values: Vec<String> = v
+        .split(',')
+        .map(|m| m.trim().to_lowercase())
+        .filter(|m| !m.is_empty())
+        .collect();
+    if values.is_empty() {
+        return Err("the list is empty".into());
+    }
+    if let Some(m) = values
+        .iter()
+        .find(|m| !matches!(m.as_str(), "jkr" | "dmt" | "hertz"))
+    {
+        return Err(format!("unknown model `{m}` (jkr, dmt or hertz)"));
+    }
+    Ok(Listed {
+        raw: v.to_string(),
+        values,
+    })
+}
+
+fn seconds(v: &str) -> Result<f64, String> {
+    match v.trim().parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        Ok(_) => Err(format!("{v} must be > 0 s")),
+        Err(_) => Err(format!("`{v}` is not a number of seconds")),
+    }
+}
+
+fn shard(v: &str) -> Result<(usize, usize), String> {
+    let (i, n) = v
+        .split_once('/')
+        .ok_or_else(|| format!("`{v}`: expected I/N, e.g. 2/4"))?;
+    let (i, n): (usize, usize) = match (i.trim().parse(), n.trim().parse()) {
+        (Ok(i), Ok(n)) => (i, n),
+        _ => return Err(format!("`{v}`: I and N must be whole numbers")),
     };
-    let mut shards: Vec<PathBuf> = Vec::new();
-    let mut it = args.iter();
-    let mut preset = "quick".to_string();
-    let mut opts: Vec<(String, String)> = Vec::new();
-    while let Some(a) = it.next() {
-        if merge && !a.starts_with("--") {
-            shards.push(PathBuf::from(a));
-            continue;
-        }
-        let v = it.next().with_context(|| format!("{a} needs a value"))?;
-        match a.as_str() {
-            "--preset" => preset = v.clone(),
-            "--re" | "--ad" | "--alpha" | "--model" | "--seeds" | "--time" | "--jobs" | "--shard"
-            | "--out" | "--emit-slurm" | "--shards" => opts.push((a.clone(), v.clone())),
-            other => bail!("unknown option {other}"),
-        }
+    if n == 0 || i == 0 || i > n {
+        return Err(format!("`{v}`: I must lie in 1..=N"));
     }
-    let mut grid = sweep::Grid::preset(&preset)?;
-    // The grid options as given, for a SLURM script that reruns this grid shard by shard.
-    let mut grid_args: Vec<String> = vec!["--preset".into(), preset.clone()];
-    for (k, v) in &opts {
-        if matches!(
-            k.as_str(),
-            "--re" | "--ad" | "--alpha" | "--model" | "--seeds" | "--time"
-        ) {
-            grid_args.extend([k.clone(), v.clone()]);
-        }
+    Ok((i, n))
+}
+
+fn case_list(v: &str) -> Result<Vec<String>, String> {
+    let list: Vec<String> = v
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect();
+    if list.is_empty() {
+        return Err("the list is empty".into());
     }
-    let mut emit_slurm: Option<PathBuf> = None;
-    let mut shards_opt: Option<usize> = None;
-    let mut jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut shard = (1usize, 1usize);
-    let mut jobs_given: Option<usize> = None;
-    let mut out = root().join(sweep::default_out());
-    for (k, v) in opts {
-        match k.as_str() {
-            "--re" => grid.re = sweep::parse_list(&k, &v)?,
-            "--ad" => grid.ad = sweep::parse_list(&k, &v)?,
-            "--alpha" => grid.alpha = sweep::parse_list(&k, &v)?,
-            "--model" => {
-                grid.model = v
-                    .split(',')
-                    .map(|m| m.trim().to_lowercase())
-                    .filter(|m| !m.is_empty())
-                    .collect()
-            }
-            "--seeds" => {
-                grid.seeds = v
-                    .parse()
-                    .with_context(|| format!("--seeds: `{v}` is not a count"))?
-            }
-            "--time" => {
-                grid.time = v
-                    .parse()
-                    .with_context(|| format!("--time: `{v}` is not a number"))?
-            }
-            "--jobs" => {
-                jobs = v
-                    .parse()
-                    .with_context(|| format!("--jobs: `{v}` is not a count"))?;
-                if jobs == 0 {
-                    bail!("--jobs: must be at least 1");
-                }
-                jobs_given = Some(jobs);
-            }
-            "--shard" => {
-                let (i, n) = v
-                    .split_once('/')
-                    .with_context(|| format!("--shard {v}: expected I/N"))?;
-                let (i, n): (usize, usize) = (i.parse()?, n.parse()?);
-                if n == 0 || i == 0 || i > n {
-                    bail!("--shard {v}: I must lie in 1..=N");
-                }
-                shard = (i, n);
-            }
-            "--emit-slurm" => emit_slurm = Some(PathBuf::from(v)),
-            "--shards" => {
-                let n: usize = v
-                    .parse()
-                    .with_context(|| format!("--shards: `{v}` is not a count"))?;
-                if n == 0 {
-                    bail!("--shards: must be at least 1");
-                }
-                shards_opt = Some(n);
-            }
-            _ => out = PathBuf::from(v),
+    Ok(list)
+}
+
+impl GridArgs {
+    /// The preset with the given changes, validated.
+    fn grid(&self) -> Result<sweep::Grid> {
+        let mut grid = sweep::Grid::preset(&self.preset)?;
+        if let Some(l) = &self.re {
+            grid.re = l.values.clone();
         }
+        if let Some(l) = &self.ad {
+            grid.ad = l.values.clone();
+        }
+        if let Some(l) = &self.alpha {
+            grid.alpha = l.values.clone();
+        }
+        if let Some(l) = &self.model {
+            grid.model = l.values.clone();
+        }
+        if let Some(k) = self.seeds {
+            grid.seeds = k;
+        }
+        if let Some(t) = self.time {
+            grid.time = t;
+        }
+        grid.validate()?;
+        Ok(grid)
     }
-    grid.validate()?;
-    if let Some(file) = emit_slurm {
-        let n = shards_opt
+
+    /// The options as given, for a SLURM script that reruns this grid shard by shard.
+    fn as_args(&self) -> Vec<String> {
+        let mut v: Vec<String> = vec!["--preset".into(), self.preset.clone()];
+        for (flag, raw) in [
+            ("--re", self.re.as_ref().map(|l| l.raw.clone())),
+            ("--ad", self.ad.as_ref().map(|l| l.raw.clone())),
+            ("--alpha", self.alpha.as_ref().map(|l| l.raw.clone())),
+            ("--model", self.model.as_ref().map(|l| l.raw.clone())),
+            ("--seeds", self.seeds.map(|k| k.to_string())),
+            ("--time", self.time.map(|t| t.to_string())),
+        ] {
+            if let Some(raw) = raw {
+                v.extend([flag.to_string(), raw]);
+            }
+        }
+        v
+    }
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Task::Bench { steps, repeat } => bench(steps, repeat),
+        Task::Sweep(args) => sweep_cmd(*args),
+        Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case, out),
+    }
+}
+
+/// `cargo xtask sweep [grid options] [--jobs N] [--shard I/N] [--out DIR] [--emit-slurm FILE
+/// [--shards N]]`, `cargo xtask sweep merge [grid options] --out DIR SHARD_DIR...`.
+fn sweep_cmd(args: SweepArgs) -> Result<()> {
+    if let Some(SweepTask::Merge {
+        grid,
+        out,
+        shard_dirs,
+    }) = args.merge
+    {
+        let out = out.unwrap_or_else(|| root().join(sweep::default_out()));
+        return sweep::merge(&grid.grid()?, &out, &shard_dirs);
+    }
+    let grid = args.grid.grid()?;
+    let out = args.out.unwrap_or_else(|| root().join(sweep::default_out()));
+    if let Some(file) = args.emit_slurm {
+        let n = args
+            .shards
             .unwrap_or_else(|| grid.cases().len())
             .min(grid.cases().len().max(1));
         let out = std::path::absolute(&out)?;
@@ -134,10 +292,10 @@ fn sweep_cmd(args: &[String]) -> Result<()> {
             &file,
             &root(),
             &target_dir(),
-            &grid_args,
+            &args.grid.as_args(),
             &out,
             n,
-            jobs_given.unwrap_or(1),
+            args.jobs.unwrap_or(1),
         )?;
         eprintln!(
             "sweep: wrote {} ({n} array tasks + a merge job); submit it with `bash {}`",
@@ -146,14 +304,11 @@ fn sweep_cmd(args: &[String]) -> Result<()> {
         );
         return Ok(());
     }
-    if shards_opt.is_some() {
-        bail!("--shards only goes with --emit-slurm (use --shard I/N to run one slice here)");
-    }
-    if merge {
-        return sweep::merge(&grid, &out, &shards);
-    }
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let floc = floc_binary()?;
-    sweep::run(&floc, &grid, &out, jobs, shard)
+    sweep::run(&floc, &grid, &out, jobs, args.shard.unwrap_or((1, 1)))
 }
 
 fn root() -> PathBuf {
@@ -198,20 +353,7 @@ fn floc_binary() -> Result<PathBuf> {
 /// turn, and the fastest run is reported with the slowest beside it: on a shared machine
 /// the fastest is the one least disturbed. Prints a Markdown table and writes it to
 /// docs/bench.md.
-fn bench(args: &[String]) -> Result<()> {
-    let (mut steps, mut repeat) = (1000u64, 3usize);
-    let mut it = args.iter();
-    while let Some(flag) = it.next() {
-        let value = it.next();
-        match (flag.as_str(), value) {
-            ("--steps", Some(n)) => steps = n.parse().context("--steps takes a number")?,
-            ("--repeat", Some(n)) => repeat = n.parse().context("--repeat takes a number")?,
-            _ => bail!("usage: cargo xtask bench [--steps N] [--repeat N]"),
-        }
-    }
-    if steps == 0 || repeat == 0 {
-        bail!("--steps and --repeat must be at least 1");
-    }
+fn bench(steps: u64, repeat: usize) -> Result<()> {
     let floc = floc_binary()?;
     let out = std::env::temp_dir().join(format!("floc-bench-{}", std::process::id()));
     let cases: Vec<(&str, Vec<String>)> = vec![
@@ -258,7 +400,7 @@ fn bench(args: &[String]) -> Result<()> {
             .stdout(std::process::Stdio::null())
             .status()?;
         if !status.success() {
-            bail!("benchmark case `{name}` failed");
+            bail!("benchmark case `{name}` failed ({status})");
         }
         let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
         let wall = s["wall_time_s"].as_f64().unwrap_or(t0.elapsed().as_secs_f64());
@@ -303,4 +445,177 @@ fn bench(args: &[String]) -> Result<()> {
     println!("{table}");
     let _ = std::fs::remove_dir_all(&out);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::error::ErrorKind;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("xtask").chain(args.iter().copied()))
+    }
+
+    fn sweep_args(args: &[&str]) -> SweepArgs {
+        match parse(args).unwrap().command {
+            Task::Sweep(a) => *a,
+            other => panic!("not a sweep: {other:?}"),
+        }
+    }
+
+    /// The error of parsing `args` and then building the grid, as the user sees it.
+    fn error(args: &[&str]) -> String {
+        match parse(args) {
+            Err(e) => e.to_string(),
+            Ok(cli) => match cli.command {
+                Task::Sweep(a) => match a.merge {
+                    Some(SweepTask::Merge { grid, .. }) => grid.grid().unwrap_err().to_string(),
+                    None => a.grid.grid().unwrap_err().to_string(),
+                },
+                other => panic!("parsed: {other:?}"),
+            },
+        }
+    }
+
+    #[test]
+    fn help_works_for_every_task() {
+        for args in [
+            &["sweep", "--help"][..],
+            &["sweep", "merge", "--help"],
+            &["verify", "--help"],
+            &["bench", "--help"],
+        ] {
+            let e = parse(args).unwrap_err();
+            assert_eq!(e.kind(), ErrorKind::DisplayHelp, "{args:?}: {e}");
+        }
+        let help = parse(&["sweep", "--help"]).unwrap_err().to_string();
+        for flag in [
+            "--preset",
+            "--re",
+            "--ad",
+            "--alpha",
+            "--model",
+            "--seeds",
+            "--time",
+            "--jobs",
+            "--shard",
+            "--out",
+            "--emit-slurm",
+            "--shards",
+        ] {
+            assert!(help.contains(flag), "sweep --help lacks {flag}:\n{help}");
+        }
+    }
+
+    #[test]
+    fn equals_and_space_forms_give_the_same_grid() {
+        let a = sweep_args(&["sweep", "--re=1.5,15", "--ad=6e-5", "--time=0.004"]);
+        let b = sweep_args(&["sweep", "--re", "1.5,15", "--ad", "6e-5", "--time", "0.004"]);
+        let (ga, gb) = (a.grid.grid().unwrap(), b.grid.grid().unwrap());
+        assert_eq!(ga.re, vec![1.5, 15.0]);
+        assert_eq!((ga.re, ga.ad, ga.time), (gb.re, gb.ad, gb.time));
+        let p = sweep_args(&["sweep", "--preset", "paper", "--alpha", "4.2"])
+            .grid
+            .grid()
+            .unwrap();
+        assert!(p.until_steady && p.time == 20.0 && p.alpha == vec![4.2]);
+    }
+
+    #[test]
+    fn every_error_names_the_flag_and_the_value() {
+        for (args, flag, value) in [
+            (&["sweep", "--re", "1.5,abc"][..], "--re", "abc"),
+            (&["sweep", "--ad=-6e-4"], "--ad", "-0.0006"),
+            (&["sweep", "--alpha", "0"], "--alpha", "0"),
+            (&["sweep", "--model", "jkr,sticky"], "--model", "sticky"),
+            (&["sweep", "--seeds", "0"], "--seeds", "0"),
+            (&["sweep", "--time", "-1"], "--time", "-1"),
+            (&["sweep", "--time", "soon"], "--time", "soon"),
+            (&["sweep", "--jobs", "two"], "--jobs", "two"),
+            (&["sweep", "--shard", "3/2"], "--shard", "3/2"),
+            (&["sweep", "--shard", "1"], "--shard", "1"),
+            (&["sweep", "--preset", "huge"], "--preset", "huge"),
+            (&["sweep", "merge", "--re", "x", "d1"], "--re", "x"),
+            (&["bench", "--steps", "0"], "--steps", "0"),
+            (&["verify", "--case", ","], "--case", ","),
+        ] {
+            let e = error(args);
+            assert!(e.contains(flag) && e.contains(value), "{args:?}: {e}");
+        }
+        let e = error(&["sweep", "--shards", "2"]);
+        assert!(e.contains("--shards") && e.contains("--emit-slurm"), "{e}");
+        let e = error(&["sweep", "--bogus", "1"]);
+        assert!(e.contains("--bogus"), "{e}");
+    }
+
+    #[test]
+    fn the_ci_and_slurm_command_lines_parse() {
+        // .ci/run and scripts/slurm-test.sh.
+        let a = sweep_args(&["sweep", "--out", "target/ci-sweep"]);
+        assert_eq!(a.out, Some(PathBuf::from("target/ci-sweep")));
+        assert_eq!(a.grid.grid().unwrap().cases().len(), 6);
+        let Task::Verify { quick, case, out } = parse(&["verify", "--quick", "--out", "target/ci-verify"])
+            .unwrap()
+            .command
+        else {
+            panic!()
+        };
+        assert!(quick && case.is_none() && out == Some(PathBuf::from("target/ci-verify")));
+        let grid = ["--re", "1.5,15", "--ad", "6e-5,6e-3", "--time", "0.004"];
+        let mut emit = vec!["sweep"];
+        emit.extend(grid);
+        emit.extend([
+            "--shards",
+            "2",
+            "--out",
+            "w/cluster",
+            "--emit-slurm",
+            "w/sweep.sbatch",
+        ]);
+        let a = sweep_args(&emit);
+        assert_eq!(
+            (a.shards, a.emit_slurm.clone()),
+            (Some(2), Some(PathBuf::from("w/sweep.sbatch")))
+        );
+        // The emitted script's shard and merge lines, with the grid options it repeats.
+        let repeated = a.grid.as_args();
+        assert_eq!(
+            repeated,
+            [
+                "--preset",
+                "quick",
+                "--re",
+                "1.5,15",
+                "--ad",
+                "6e-5,6e-3",
+                "--time",
+                "0.004"
+            ]
+        );
+        let mut shard: Vec<&str> = vec!["sweep"];
+        shard.extend(repeated.iter().map(String::as_str));
+        shard.extend(["--jobs", "2", "--shard", "2/2", "--out", "w/cluster/shard-2"]);
+        let s = sweep_args(&shard);
+        assert_eq!((s.jobs, s.shard), (Some(2), Some((2, 2))));
+        assert_eq!(
+            s.grid.grid().unwrap().cases().len(),
+            a.grid.grid().unwrap().cases().len()
+        );
+        let mut merge: Vec<&str> = vec!["sweep", "merge"];
+        merge.extend(repeated.iter().map(String::as_str));
+        merge.extend(["--out", "w/cluster", "w/cluster/shard-1", "w/cluster/shard-2"]);
+        let Some(SweepTask::Merge {
+            grid,
+            out,
+            shard_dirs,
+        }) = sweep_args(&merge).merge
+        else {
+            panic!("not a merge")
+        };
+        assert_eq!(grid.grid().unwrap().ad, vec![6e-5, 6e-3]);
+        assert_eq!(out, Some(PathBuf::from("w/cluster")));
+        assert_eq!(shard_dirs.len(), 2);
+        // A merge needs its shard folders.
+        assert!(error(&["sweep", "merge", "--out", "o"]).contains("SHARD_DIR"));
+    }
 }

@@ -823,18 +823,6 @@ fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<MapCell>]) -> Str
     s
 }
 
-/// Parses a comma-separated list of numbers.
-pub fn parse_list(key: &str, v: &str) -> Result<Vec<f64>> {
-    v.split(',')
-        .filter(|t| !t.trim().is_empty())
-        .map(|t| {
-            t.trim()
-                .parse::<f64>()
-                .with_context(|| format!("{key}: `{t}` is not a number"))
-        })
-        .collect()
-}
-
 /// Default folder of a sweep.
 pub fn default_out() -> PathBuf {
     PathBuf::from("runs/sweep")

@@ -16,30 +16,9 @@ use floc_verify::{run_group, stability_table, Case, Mode, StabilityRow};
 
 use crate::picture::{loglog_svg, write_png, Series};
 
-/// Parses the options and runs.
-pub fn verify_cmd(root: &Path, args: &[String]) -> Result<()> {
-    let mut mode = Mode::Full;
-    let mut only: Option<Vec<String>> = None;
-    let mut out: Option<PathBuf> = None;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--quick" => mode = Mode::Quick,
-            "--case" => {
-                let v = it.next().context("--case needs a value, e.g. --case 3,6")?;
-                only = Some(
-                    v.split(',')
-                        .map(|s| s.trim().to_string())
-                        .filter(|s| !s.is_empty())
-                        .collect(),
-                );
-            }
-            "--out" => out = Some(PathBuf::from(it.next().context("--out needs a folder")?)),
-            other => bail!(
-                "unknown option {other} (usage: cargo xtask verify [--quick] [--case N,M,..] [--out DIR])"
-            ),
-        }
-    }
+/// Runs the cases (`quick`: the cheapest rungs; `only`: these groups) into `out`.
+pub fn verify_cmd(root: &Path, quick: bool, only: Option<Vec<String>>, out: Option<PathBuf>) -> Result<()> {
+    let mode = if quick { Mode::Quick } else { Mode::Full };
     let out = out.unwrap_or_else(|| match mode {
         Mode::Full if only.is_none() => root.join("docs"),
         _ => root.join("target/verify-quick"),
