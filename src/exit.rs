@@ -6,7 +6,9 @@
 //!   errors for unknown or malformed flags);
 //! - 3: a run stopped by one of its guards (a NaN or infinite value, a particle leaving the
 //!   channel, a density outside its bound): the outputs so far are kept, with
-//!   `"status": "failed"` in summary.json.
+//!   `"status": "failed"` in summary.json;
+//! - 130: a run interrupted by SIGINT or SIGTERM, after it wrote its checkpoint and summary
+//!   (`"status": "interrupted"`).
 
 use std::fmt;
 
@@ -14,6 +16,8 @@ use std::fmt;
 pub const INPUT: i32 = 2;
 /// Exit code of a run stopped by a guard.
 pub const GUARD: i32 = 3;
+/// Exit code of an interrupted run.
+pub const INTERRUPTED: i32 = 130;
 
 /// The kind of a classified failure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,6 +26,8 @@ pub enum Kind {
     Input,
     /// Exit 3.
     Guard,
+    /// Exit 130.
+    Interrupted,
 }
 
 /// An error with its exit code: the root of an `anyhow::Error` chain, found again by
@@ -65,6 +71,7 @@ pub fn code(e: &anyhow::Error) -> i32 {
     match e.downcast_ref::<Classified>().map(|c| c.kind) {
         Some(Kind::Input) => INPUT,
         Some(Kind::Guard) => GUARD,
+        Some(Kind::Interrupted) => INTERRUPTED,
         None => 1,
     }
 }

@@ -9,6 +9,7 @@ mod contact;
 mod dump;
 mod exit;
 mod run;
+mod signal;
 mod snapshot;
 
 use std::path::{Path, PathBuf};
@@ -27,7 +28,9 @@ Exit codes:
   2    bad input: a flag, scene, dump or checkpoint refused (the message names the key, the
        value and the bound), or an --out folder holding another run's outputs (see --force)
   3    a run stopped by a guard (NaN or infinity, a particle leaving the channel, a density
-       outside its bound); its outputs so far are kept, summary.json says \"status\": \"failed\"";
+       outside its bound); its outputs so far are kept, summary.json says \"status\": \"failed\"
+  130  a run interrupted by SIGINT or SIGTERM: it finished its step and wrote checkpoint.json
+       and summary.json with \"status\": \"interrupted\"; `floc resume DIR` continues it";
 
 /// floc: SPH–DEM simulation of adhesive microparticles agglomerating in plane Couette shear.
 #[derive(Parser, Debug)]

@@ -321,6 +321,7 @@ impl Series {
 
 /// Runs a scene into `out`. Returns an error (after writing the summary) when the run fails.
 pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
+    crate::signal::install();
     // A scene that cannot be built is bad input; so is a folder holding another run.
     let world = World::new(scene).input()?;
     claim_out_folder(out, opts.force)?;
@@ -358,6 +359,7 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
 
 /// `floc resume DIR`: continues the run in `dir` from its checkpoint.
 pub fn resume(dir: &Path, stop_after: Option<u64>, command_line: String) -> Result<()> {
+    crate::signal::install();
     let path = dir.join("checkpoint.json");
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("cannot read checkpoint {}", path.display()))
@@ -511,6 +513,7 @@ fn drive(
     let start = Instant::now();
     let mut progress = Progress::new(total_steps, world.step_count());
     let mut failure = None;
+    let mut interrupted = false;
     let mut steady: Option<Steady> = None;
     while world.step_count() < total_steps {
         if let Err(e) = world.step() {
@@ -544,30 +547,22 @@ fn drive(
         }
         if let Some(k) = checkpoint_every {
             if step.is_multiple_of(k) {
-                ts.flush()?;
-                state.frames = snapshots.as_ref().map_or(Vec::new(), |s| s.frames().to_vec());
                 let wall = state.wall_before + start.elapsed().as_secs_f64();
-                let saved = world.state();
-                if let Some(bad) = saved.first_non_finite() {
-                    failure = Some(format!(
-                        "step {step}: the state to checkpoint holds a non-finite {bad} (no \
-                         checkpoint written; the last one stays)"
-                    ));
+                if let Some(bad) = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)? {
+                    failure = Some(bad);
                     break;
                 }
-                let cp = CheckpointFile {
-                    world: saved,
-                    run: RunState {
-                        wall_before: wall,
-                        ..std::mem::replace(&mut state, placeholder())
-                    },
-                };
-                write_atomic(&out.join("checkpoint.json"), &serde_json::to_string(&cp)?)?;
-                state = RunState {
-                    wall_before: state.wall_before,
-                    ..cp.run
-                };
             }
+        }
+        if crate::signal::requested() {
+            // SIGINT/SIGTERM: this step is whole; keep it, then the summary.
+            let wall = state.wall_before + start.elapsed().as_secs_f64();
+            if let Some(bad) = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)? {
+                failure = Some(bad);
+            } else {
+                interrupted = true;
+            }
+            break;
         }
         if stop_after == Some(step) {
             ts.flush()?;
@@ -609,7 +604,7 @@ fn drive(
         _ => None,
     };
     let mut doc = json!({
-        "status": if failure.is_some() { "failed" } else { "ok" },
+        "status": if failure.is_some() { "failed" } else if interrupted { "interrupted" } else { "ok" },
         "error": failure,
         "scene": scene.name,
         "seed": scene.seed,
@@ -684,6 +679,14 @@ fn drive(
             Kind::Guard,
             anyhow!("run failed: {e} (outputs so far kept in {})", out.display()),
         )),
+        None if interrupted => Err(classify(
+            Kind::Interrupted,
+            anyhow!(
+                "interrupted at step {steps} of {total_steps}: checkpoint and summary written; \
+                 `floc resume {}` continues the run",
+                out.display()
+            ),
+        )),
         None => {
             println!(
                 "{}",
@@ -692,6 +695,44 @@ fn drive(
             Ok(())
         }
     }
+}
+
+/// Writes `checkpoint.json` of the world and the run state (`wall`: the run's wall time so
+/// far, all parts). Returns the failure of a state that holds a non-finite number, which is
+/// not written (the last checkpoint stays).
+fn save_checkpoint(
+    world: &World,
+    state: &mut RunState,
+    snapshots: &Option<Snapshots>,
+    ts: &mut BufWriter<File>,
+    out: &Path,
+    wall: f64,
+) -> Result<Option<String>> {
+    ts.flush()?;
+    let saved = world.state();
+    if let Some(bad) = saved.first_non_finite() {
+        return Ok(Some(format!(
+            "step {}: the state to checkpoint holds a non-finite {bad} (no checkpoint written; \
+             the last one stays)",
+            world.step_count()
+        )));
+    }
+    state.frames = snapshots.as_ref().map_or(Vec::new(), |s| s.frames().to_vec());
+    let wall_before = state.wall_before;
+    let cp = CheckpointFile {
+        world: saved,
+        run: RunState {
+            wall_before: wall,
+            ..std::mem::replace(state, placeholder())
+        },
+    };
+    write_atomic(&out.join("checkpoint.json"), &serde_json::to_string(&cp)?)?;
+    // The run goes on counting its wall time from the parts before this one.
+    *state = RunState {
+        wall_before,
+        ..cp.run
+    };
+    Ok(None)
 }
 
 /// The one line a finished run prints on stdout.

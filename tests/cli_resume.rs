@@ -73,8 +73,17 @@ fn a_killed_and_resumed_run_equals_the_unbroken_one() {
     assert!(!ok, "the hook exits like a killed run");
     assert!(!b.join("summary.json").exists());
     assert!(b.join("checkpoint.json").exists());
+    let cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("checkpoint.json")).unwrap()).unwrap();
+    let wall_before = cp["run"]["wall_before"].as_f64().unwrap();
     let (ok, err) = floc(&["resume", b.to_str().unwrap()]);
     assert!(ok, "{err}");
+    // The wall time counts every part of the run, also after a checkpoint of the resumed part.
+    let wall = full_summary(&b)["wall_time_s"].as_f64().unwrap();
+    assert!(
+        wall > wall_before,
+        "{wall} s total, {wall_before} s before the break"
+    );
     let ts = |d: &Path| std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
     assert_eq!(ts(&a), ts(&b), "timeseries differ");
     assert_eq!(summary(&a), summary(&b));
@@ -249,4 +258,96 @@ fn a_checkpoint_holding_nan_or_infinity_is_refused_as_such() {
     std::fs::write(&path, good).unwrap();
     let (code, err) = floc_code(&["resume", a.to_str().unwrap()]);
     assert_eq!(code, Some(0), "{err}");
+}
+
+#[test]
+fn sigterm_writes_a_checkpoint_and_an_interrupted_summary_and_exits_130() {
+    let a = tmp("sigterm");
+    // No checkpoints in the scene: the interrupt writes one all the same.
+    let child = Command::new(env!("CARGO_BIN_EXE_floc"))
+        .args([
+            "run",
+            "--out",
+            a.to_str().unwrap(),
+            "--set",
+            "solids.amount=Count(60)",
+            "--set",
+            "time.end=Steps(1000000)",
+            "--set",
+            "output.sample_interval=3e-5",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let rows = || {
+        std::fs::read_to_string(a.join("timeseries.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    let t0 = std::time::Instant::now();
+    while rows() < 4 && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(!a.join("checkpoint.json").exists());
+    let st = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(out.stdout.is_empty(), "no result line for an unfinished run");
+    assert!(
+        err.contains("interrupted at step") && err.contains("floc resume"),
+        "{err}"
+    );
+    let s = full_summary(&a);
+    assert_eq!(s["status"], "interrupted");
+    let cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("checkpoint.json")).unwrap()).unwrap();
+    let step = cp["world"]["step"].as_u64().unwrap();
+    assert_eq!(s["steps"], step, "the checkpoint is of the last step");
+    let ts = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    assert!(ts.ends_with('\n'));
+    // And the run continues from it.
+    let (ok, err) = floc(&[
+        "resume",
+        a.to_str().unwrap(),
+        "--stop-after",
+        &(step + 3).to_string(),
+    ]);
+    assert!(
+        !ok && err.contains(&format!("at step {step} of 1000000")),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_resumed_runs_wall_time_counts_the_parts_before_it() {
+    // Checkpoints every ~100 steps; killed at 450, so the resumed part (from step ~396) is
+    // half as long as the first and writes checkpoints of its own.
+    let b = tmp("wall");
+    let (ok, _) = floc(&run_args(
+        b.to_str().unwrap(),
+        &[
+            "--set",
+            "output.checkpoint_interval=Some(3e-4)",
+            "--stop-after",
+            "450",
+        ],
+    ));
+    assert!(!ok);
+    let cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("checkpoint.json")).unwrap()).unwrap();
+    assert!(cp["world"]["step"].as_u64().unwrap() < 420);
+    let wall_before = cp["run"]["wall_before"].as_f64().unwrap();
+    let (ok, err) = floc(&["resume", b.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let wall = full_summary(&b)["wall_time_s"].as_f64().unwrap();
+    assert!(
+        wall > wall_before,
+        "{wall} s in all, but {wall_before} s before the break"
+    );
 }
