@@ -618,4 +618,25 @@ mod tests {
         // A merge needs its shard folders.
         assert!(error(&["sweep", "merge", "--out", "o"]).contains("SHARD_DIR"));
     }
+
+    #[test]
+    fn the_docs_point_only_into_the_repository() {
+        let mut files = vec![root().join("README.md"), root().join("Cargo.toml")];
+        for e in std::fs::read_dir(root().join("docs")).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "md") {
+                files.push(p);
+            }
+        }
+        for f in &files {
+            let text = std::fs::read_to_string(f).unwrap();
+            for bad in ["../shared", "spec/", "example.invalid"] {
+                assert!(!text.contains(bad), "{} cites `{bad}`", f.display());
+            }
+        }
+        let cff = std::fs::read_to_string(root().join("CITATION.cff")).unwrap();
+        // The cited version is the workspace's.
+        let version = format!("\nversion: {}\n", env!("CARGO_PKG_VERSION"));
+        assert!(cff.starts_with("cff-version: 1.2.0") && cff.contains(&version));
+    }
 }

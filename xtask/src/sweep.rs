@@ -66,7 +66,7 @@ impl Grid {
                 time: 0.2,
                 until_steady: false,
             }),
-            // The reference study's grid (spec §2), each case until steady, 20 s at most.
+            // The reference study's grid, each case until steady, 20 s at most.
             "paper" => Ok(Grid {
                 re: vec![1.5, 5.0, 15.0, 50.0, 150.0],
                 ad: vec![6e-5, 2e-4, 6e-4, 2e-3, 6e-3],

@@ -1,7 +1,7 @@
 //! # floc-analysis
 //!
 //! Aggregate analysis as pure functions over positions, radii, masses and the contact graph
-//! (spec physics.md §7), so that the stepper, the sweep and users with a dump file can all call it:
+//! (docs/model.md), so that the stepper, the sweep and users with a dump file can all call it:
 //! - [`find_aggregates`]: connected components of the contact graph (union–find), with periodic
 //!   images unwrapped; [`contacts_by_distance`] builds the graph when no contact state is known;
 //! - per aggregate: size, mass, centre of mass, radius of gyration, gyration-tensor eigenvalues,

@@ -1,6 +1,6 @@
 //! # floc-verify
 //!
-//! Owns the verification cases of `spec/verification.md`: the exact and reference solutions,
+//! Owns the verification cases (each module documents its case): the exact and reference solutions,
 //! a driver per case that runs it through the real stepper (`floc_coupling::World`) over a
 //! ladder of resolutions or time steps, and the verdict logic (tolerance, observed order).
 //! `cargo xtask verify` turns the results into `docs/verification.md`; the tests of this crate
