@@ -170,11 +170,15 @@ fn scene_hash(text: &str) -> String {
 /// The version of summary.json's layout this sweep reads (`schema_version`).
 const SUMMARY_SCHEMA_VERSION: u32 = 1;
 
-/// The fields of a case's summary.json that the sweep reads. Every one must be present (null
-/// where floc writes null): a renamed or missing field makes the summary unreadable, with the
-/// field's name, and the case counts as failed — never as a case not run.
+/// The fields of a case's summary.json that the sweep reads. Every data field must be present
+/// (null where floc writes null): a renamed or missing field makes the summary unreadable,
+/// with the field's name, and the case counts as failed — never as a case not run. Only the
+/// two fields older flocs did not write may be absent: `schema_version` (then 0, the layout
+/// before versions, whose data fields are those of 1) and `scene_file_fnv1a64` (then the
+/// case's identity is its scene-in.ron alone), so that a finished sweep is not rerun whole.
 #[derive(Debug, Deserialize)]
 struct CaseSummary {
+    #[serde(default)]
     schema_version: u32,
     status: String,
     #[serde(deserialize_with = "Option::deserialize")]
@@ -185,7 +189,7 @@ struct CaseSummary {
     rg_star: Option<f64>,
     #[serde(deserialize_with = "Option::deserialize")]
     shape: Option<String>,
-    #[serde(deserialize_with = "Option::deserialize")]
+    #[serde(default)]
     scene_file_fnv1a64: Option<String>,
 }
 
@@ -196,7 +200,7 @@ fn read_summary(dir: &Path) -> Option<Result<CaseSummary, String>> {
         serde_json::from_str::<CaseSummary>(&text)
             .map_err(|e| format!("summary.json unreadable: {e}"))
             .and_then(|s| {
-                if s.schema_version == SUMMARY_SCHEMA_VERSION {
+                if s.schema_version <= SUMMARY_SCHEMA_VERSION {
                     Ok(s)
                 } else {
                     Err(format!(
@@ -983,6 +987,18 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         let state = case_state(&dir, &scene);
         assert!(
             matches!(&state, CaseState::Failed(e) if e.contains("schema_version 2")),
+            "{state:?}"
+        );
+        // A summary of an older floc (no schema_version, no scene hash) with every data field
+        // still counts: a finished sweep is not rerun whole after an upgrade.
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread"}"#,
+        )
+        .unwrap();
+        let state = case_state(&dir, &scene);
+        assert!(
+            matches!(&state, CaseState::Ok(o) if o.n_star == Some(0.1)),
             "{state:?}"
         );
         let _ = std::fs::remove_dir_all(&dir);
