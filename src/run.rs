@@ -187,11 +187,32 @@ struct RunState {
     series: Series,
     profile: Profile,
     mach_warned: bool,
+    /// The fluid's extremes over the samples so far (none in checkpoints written before
+    /// they were kept: then over the resumed part).
+    #[serde(default)]
+    fluid_peaks: FluidPeaks,
     frames: Vec<(f64, String)>,
     wall_before: f64,
     /// What started the run (empty in checkpoints written before it was kept).
     #[serde(default)]
     provenance: Provenance,
+}
+
+/// The largest values a run's samples showed of the fluid's Mach number, of a fluid
+/// particle's |ρ/ρ0 − 1|, and of the mean fluid density's |ρ/ρ0 − 1| (its drift).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+struct FluidPeaks {
+    max_mach: f64,
+    max_density_deviation: f64,
+    max_mean_density_drift: f64,
+}
+
+impl FluidPeaks {
+    fn record(&mut self, f: &floc_coupling::FluidSample) {
+        self.max_mach = self.max_mach.max(f.max_mach);
+        self.max_density_deviation = self.max_density_deviation.max(f.max_density_deviation);
+        self.max_mean_density_drift = self.max_mean_density_drift.max(f.mean_density_deviation.abs());
+    }
 }
 
 /// Checkpoint file layout.
@@ -202,7 +223,7 @@ struct CheckpointFile {
 }
 
 const TIMESERIES_HEADER: &str =
-    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s,rho_fluid_mean_rel";
+    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s,rho_fluid_mean_rel,rho_fluid_max_dev";
 
 fn row(s: &Sample) -> String {
     let dem = match &s.dem {
@@ -221,16 +242,18 @@ fn row(s: &Sample) -> String {
         .dem
         .as_ref()
         .map_or((0.0, 0.0), |d| (d.kinetic_energy, d.rotational_energy));
-    let (ke_f, mach, u, drho) = s.fluid.as_ref().map_or((0.0, f64::NAN, f64::NAN, f64::NAN), |f| {
+    let nan = f64::NAN;
+    let (ke_f, mach, u, drho, dmax) = s.fluid.as_ref().map_or((0.0, nan, nan, nan, nan), |f| {
         (
             f.kinetic_energy,
             f.max_mach,
             f.mean_velocity_x,
             f.mean_density_deviation,
+            f.max_density_deviation,
         )
     });
     format!(
-        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e},{drho:.6e}",
+        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e},{drho:.6e},{dmax:.6e}",
         s.time, s.step
     )
 }
@@ -341,6 +364,7 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         series: Series::default(),
         profile: Profile::new(scene.output.profile_bins as usize, scene.domain.size[1]),
         mach_warned: false,
+        fluid_peaks: FluidPeaks::default(),
         frames: Vec::new(),
         wall_before: 0.0,
         provenance: opts.provenance.clone(),
@@ -525,6 +549,7 @@ fn drive(
             last = world.sample();
             state.series.record(&last, &mut ts)?;
             if let Some(f) = &last.fluid {
+                state.fluid_peaks.record(f);
                 if f.max_mach > 0.1 && !state.mach_warned {
                     eprintln!(
                         "warning: step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
@@ -630,6 +655,12 @@ fn drive(
         "dt_s": dt,
         "dt_binding": d.binding,
         "dem_substeps": d.dem_substeps,
+        // The fluid's extremes over every sample of the run.
+        "fluid_peaks": world.sph.as_ref().map(|_| json!({
+            "max_mach": state.fluid_peaks.max_mach,
+            "max_density_deviation": state.fluid_peaks.max_density_deviation,
+            "max_mean_density_drift": state.fluid_peaks.max_mean_density_drift,
+        })),
         "dem_coasted_fraction": world.dem.as_ref().map(|dem| dem.coasted_fraction()),
         // Builds of the SPH pair list (this run or its last resumed part): each costs about
         // four evaluations of the sums.
@@ -756,6 +787,7 @@ fn placeholder() -> RunState {
         series: Series::default(),
         profile: Profile::new(1, 1.0),
         mach_warned: false,
+        fluid_peaks: FluidPeaks::default(),
         frames: Vec::new(),
         wall_before: 0.0,
         provenance: Provenance::default(),

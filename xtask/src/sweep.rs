@@ -191,6 +191,66 @@ struct CaseSummary {
     shape: Option<String>,
     #[serde(default)]
     scene_file_fnv1a64: Option<String>,
+    /// Figures of the run for the cases table (absent from older summaries).
+    #[serde(default)]
+    steps: Option<u64>,
+    #[serde(default)]
+    dt_s: Option<f64>,
+    #[serde(default)]
+    dem_substeps: Option<u32>,
+    #[serde(default)]
+    wall_time_s: Option<f64>,
+    #[serde(default)]
+    steady: Option<bool>,
+    #[serde(default)]
+    fluid_peaks: Option<FluidPeaks>,
+}
+
+/// The fluid's extremes over a run's samples (summary.json `fluid_peaks`).
+#[derive(Clone, Copy, Debug, serde::Deserialize)]
+struct FluidPeaks {
+    max_mach: f64,
+    max_density_deviation: f64,
+    max_mean_density_drift: f64,
+}
+
+/// One row per case of the grid that has a summary: what it cost and how far the fluid
+/// strayed from incompressibility (`cases.csv` and the cases table of index.md).
+fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
+    let mut csv = String::from(
+        "case,status,steps,dt_s,dem_substeps,max_mach,max_density_deviation,max_mean_density_drift,wall_time_s,n_star,steady\n",
+    );
+    let mut md = String::from(
+        "\n## Cases\n\n| case | status | steps | Δt (s) | DEM sub-steps | largest Mach | largest \\|ρ/ρ0 − 1\\| | largest \\|mean ρ/ρ0 − 1\\| | wall time (s) | n* | steady |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or_else(|| "–".to_string(), f);
+    for c in grid.cases() {
+        let Some(Ok(s)) = read_summary(&out.join("cases").join(c.name())) else {
+            continue;
+        };
+        let peaks = s.fluid_peaks;
+        let cells = [
+            s.steps.map_or("–".into(), |v| v.to_string()),
+            opt(s.dt_s, &|v| format!("{v:.3e}")),
+            s.dem_substeps.map_or("–".into(), |v| v.to_string()),
+            opt(peaks.map(|p| p.max_mach), &|v| format!("{v:.3}")),
+            opt(peaks.map(|p| p.max_density_deviation), &|v| format!("{v:.2e}")),
+            opt(peaks.map(|p| p.max_mean_density_drift), &|v| format!("{v:.2e}")),
+            opt(s.wall_time_s, &|v| format!("{v:.0}")),
+            opt(s.n_star, &|v| format!("{v:.4}")),
+            s.steady.map_or("–".into(), |v| v.to_string()),
+        ];
+        let _ = writeln!(
+            csv,
+            "{},{},{}",
+            c.name(),
+            s.status,
+            cells.join(",").replace('–', "")
+        );
+        let _ = writeln!(md, "| {} | {} | {} |", c.name(), s.status, cells.join(" | "));
+    }
+    std::fs::write(out.join("cases.csv"), csv)?;
+    Ok(md)
 }
 
 /// Reads `dir/summary.json`: none if there is none.
@@ -732,7 +792,8 @@ pub fn report(grid: &Grid, out: &Path) -> Result<Vec<(String, String)>> {
             );
         }
     }
-    index.push_str("\nEvery case keeps its scene, summary.json and timeseries.csv under cases/.\n");
+    index.push_str(&cases_table(grid, out)?);
+    index.push_str("\nEvery case keeps its scene, summary.json and timeseries.csv under cases/ (the table above also as cases.csv).\n");
     std::fs::write(out.join("index.md"), index)?;
     eprintln!("sweep: tables and maps in {}", out.join("index.md").display());
     Ok(failed)

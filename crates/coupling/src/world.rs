@@ -113,6 +113,9 @@ pub struct FluidSample {
     /// Mean fluid density / ρ0 − 1: in a closed cell it stays near 0, and a drift of it is
     /// a drift of the continuity density (the whole liquid's pressure level with it).
     pub mean_density_deviation: f64,
+    /// Largest |ρ/ρ0 − 1| of a fluid particle: the local compressibility error, of order Ma²
+    /// in a steady flow.
+    pub max_density_deviation: f64,
 }
 
 /// The state of a run: plain data that the step advances.
@@ -437,12 +440,18 @@ impl World {
                 let fluid = p.indices_of(ParticleKind::Fluid);
                 let count = fluid.len().max(1) as f64;
                 let mean = fluid.iter().map(|&i| p.velocity[i].x).sum::<f64>() / count;
+                let rho0 = s.params.rest_density;
                 let rho = fluid.iter().map(|&i| p.density[i]).sum::<f64>() / count;
+                let max_dev = fluid
+                    .iter()
+                    .map(|&i| (p.density[i] / rho0 - 1.0).abs())
+                    .fold(0.0, f64::max);
                 FluidSample {
                     kinetic_energy: s.kinetic_energy(p),
                     max_mach: s.max_mach(p),
                     mean_velocity_x: mean,
-                    mean_density_deviation: rho / s.params.rest_density - 1.0,
+                    mean_density_deviation: rho / rho0 - 1.0,
+                    max_density_deviation: max_dev,
                 }
             }),
         }
