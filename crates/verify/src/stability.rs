@@ -294,6 +294,44 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
         steps(2000),
         Expect::Refused("solids.wall_contact.young_modulus"),
     ));
+    // 14: the study's extreme corners, as the sweep runs them (c0 = 10 U, 157 primaries, seed
+    // 1): Re 150 and 50, Ad 6e-5 and 6e-3, JKR and DMT, over 100 shear strains (2 000 steps
+    // quick). With the half-step density every one of them ended in a guard (Re 150 at step
+    // 766, Re 50 near step 18 000).
+    for re in [150.0, 50.0] {
+        for ad in [6e-5, 6e-3] {
+            for model in [AdhesionModel::Jkr, AdhesionModel::Dmt] {
+                let scene = reference(|s| {
+                    s.seed = 1;
+                    if let Some(w) = s.walls.as_mut() {
+                        w.top = TopWall::Reynolds(re)
+                    }
+                    s.sph.sound_speed = SoundSpeed::MachFactor(10.0);
+                    let so = solids(s);
+                    so.adhesion = model;
+                    so.surface_energy = SurfaceEnergy::AdhesionNumber(ad);
+                });
+                let u = u_ref * re / 15.0;
+                let dt = scene.validate().map_or(f64::NAN, |d| d.dt);
+                let strains = (100.0 * scene.domain.size[1] / u / dt).round() as u64;
+                let n = if quick { 2000 } else { strains };
+                rows.push((
+                    "14",
+                    format!(
+                        "the grid's corner Re = {re}, Ad = {ad:.0e}, {model:?}, c0 = 10 U, {} ({n} steps)",
+                        if quick {
+                            "the first 2 000 steps"
+                        } else {
+                            "100 shear strains"
+                        }
+                    ),
+                    scene,
+                    n,
+                    bounded(2.0 * u),
+                ));
+            }
+        }
+    }
     // 15: degenerate scenes.
     rows.push((
         "15",
