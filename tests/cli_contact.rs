@@ -1,4 +1,4 @@
-//! End-to-end: `floc contact` curves against the closed forms of spec §4.
+//! End-to-end: `floc contact` curves against the closed forms of model §4.
 
 use std::f64::consts::PI;
 use std::process::Command;

@@ -1,11 +1,11 @@
-//! Per-sample summary measures and the agglomeration regime (spec §7).
+//! Per-sample summary measures and the agglomeration regime (model §7).
 
 use serde::Serialize;
 
 use crate::clusters::Aggregate;
 use crate::shape::{fractal_dimension, Shape};
 
-/// Agglomeration regime from n* (spec §7): low n* < 0.015 ≤ intermediate ≤ 0.1 < high.
+/// Agglomeration regime from n* (model §7): low n* < 0.015 ≤ intermediate ≤ 0.1 < high.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Regime {

@@ -1,5 +1,5 @@
 //! Validation of a [`Scene`] and the quantities derived from it: Re, Ad, Mach, the lattice,
-//! particle counts and the time-step bounds of spec §6 with the one that binds.
+//! particle counts and the time-step bounds of model §6 with the one that binds.
 
 use std::f64::consts::PI;
 
@@ -43,7 +43,7 @@ pub struct Counts {
     pub total: usize,
 }
 
-/// Time-step bounds of spec §6, s (`None` where a bound does not apply).
+/// Time-step bounds of model §6, s (`None` where a bound does not apply).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StepBounds {
     /// Acoustic CFL  C_a h/(c0 + |v|max).
@@ -166,7 +166,7 @@ fn in_range(key: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, Scen
     }
 }
 
-/// Effective contact parameters of a pair (spec §4 notation).
+/// Effective contact parameters of a pair (model §4 notation).
 struct Pair {
     radius: f64,
     mass: f64,
@@ -843,7 +843,7 @@ fn solid_repulsion(
     }))
 }
 
-/// Picks the outer step and the DEM sub-steps from the bounds (spec §6): the SPH bounds set
+/// Picks the outer step and the DEM sub-steps from the bounds (model §6): the SPH bounds set
 /// the outer step; when DEM needs a shorter one it is sub-cycled, never the SPH step shrunk.
 fn choose_step(
     s: &Scene,

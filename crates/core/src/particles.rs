@@ -7,7 +7,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-/// What a particle is, which decides which forces act on it (spec §3–§5).
+/// What a particle is, which decides which forces act on it (model §3–§5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum ParticleKind {
     /// Weakly compressible SPH liquid particle; integrated in time.
@@ -72,7 +72,7 @@ pub struct ParticleStore {
     pub radius: Vec<f64>,
     /// Density, kg/m³.
     pub density: Vec<f64>,
-    /// Density rate dρ/dt, kg/(m³·s) (continuity equation, spec §3).
+    /// Density rate dρ/dt, kg/(m³·s) (continuity equation, model §3).
     pub density_rate: Vec<f64>,
     /// Next id to hand out; ids are never reused.
     next_id: ParticleId,

@@ -1,7 +1,7 @@
 //! The scene model: everything a run needs, as plain serde structs read from RON.
 //!
 //! Every field has a documented default (`Default` impls below), so a scene file states only
-//! what differs from the reference shear cell of spec §1. Unknown keys are rejected.
+//! what differs from the reference shear cell of model §1. Unknown keys are rejected.
 //! Keys, units, defaults and ranges are listed in `docs/scenes.md`; a test keeps it in step.
 //!
 //! Validation ([`Scene::validate`]) and derived quantities live in [`crate::derived`].
@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
 
-/// A complete scene. The default is the reference shear cell of spec §1
+/// A complete scene. The default is the reference shear cell of model §1
 /// (JKR, Re = 15, Ad = 6e-4, 157 primaries).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -139,7 +139,7 @@ pub enum TopWall {
     AtRest,
     /// U in m/s.
     Velocity(f64),
-    /// Reynolds number Re = ρ U H / μ (spec §2), needs a fluid.
+    /// Reynolds number Re = ρ U H / μ (model §2), needs a fluid.
     Reynolds(f64),
 }
 
@@ -152,7 +152,7 @@ pub enum Amount {
     VolumeFraction(f64),
 }
 
-/// Normal contact law of the solids (spec §4).
+/// Normal contact law of the solids (model §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum AdhesionModel {
     /// Hertz elasticity, no adhesion.
@@ -166,7 +166,7 @@ pub enum AdhesionModel {
 /// How the surface energy γ is given.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum SurfaceEnergy {
-    /// Adhesion number Ad = γ d ρp / μ² (spec §2), needs a fluid.
+    /// Adhesion number Ad = γ d ρp / μ² (model §2), needs a fluid.
     AdhesionNumber(f64),
     /// γ in J/m².
     Gamma(f64),
@@ -249,7 +249,7 @@ impl Default for Solids {
     }
 }
 
-/// Solid–wall DEM contact against the wall planes (spec §4).
+/// Solid–wall DEM contact against the wall planes (model §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WallContact {
@@ -271,7 +271,7 @@ impl Default for WallContact {
     }
 }
 
-/// SPH kernel (spec §3).
+/// SPH kernel (model §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Kernel {
     /// Lucy quartic, the reference.
@@ -332,7 +332,7 @@ pub enum WallDensity {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WallVelocity {
     /// The wall velocity itself (as LAMMPS walls): the effective no-slip plane then
-    /// lies about one spacing beyond the wall (measured: partial slip, spec §6).
+    /// lies about one spacing beyond the wall (measured: partial slip, model §6).
     Prescribed,
     /// Adami et al. (2012): 2 v_wall − ṽ, ṽ the Shepard average of the neighbouring fluid
     /// velocity, which puts the no-slip plane on the wall plane.
@@ -346,7 +346,7 @@ pub enum TopWallParticles {
     /// velocity is the rate of change of its position, as the continuity equation assumes,
     /// and the two walls are the same boundary, each in its own frame.
     Translating,
-    /// They stay where they were built while carrying U (spec §3 and the LAMMPS cell): the
+    /// They stay where they were built while carrying U (model §3 and the LAMMPS cell): the
     /// fluid next to the top wall slides over a static lattice, and plane Couette flow loses
     /// its top–bottom symmetry (README "Choices").
     Frozen,
@@ -375,11 +375,11 @@ pub struct Sph {
     /// Normalise the Morris viscous term by its discrete second moment, so that the effective
     /// viscosity equals μ/ρ on the lattice (the plain form gives 0.93 μ/ρ at h/Δx = 2.34).
     pub viscosity_correction: bool,
-    /// Optional short-range fluid–solid repulsion for fast flows (spec §5): a linear spring
+    /// Optional short-range fluid–solid repulsion for fast flows (model §5): a linear spring
     /// that keeps fluid particle centres out of the primaries (see `Derived::repulsion`).
     pub solid_repulsion: bool,
     /// δ of the Molteni–Colagrossi density diffusion in the continuity equation (0 = off, the
-    /// plain continuity of spec §3, the default):
+    /// plain continuity of model §3, the default):
     /// dρ_i/dt += δ (h/2) c0 Σ_fluid j 2 (ρ_j − ρ_i)(−r W′)/(r² + ε h²) V_j, h the support.
     pub density_diffusion: f64,
 }
@@ -406,7 +406,7 @@ impl Default for Sph {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Dem {
-    /// DEM step as a fraction of the contact time t_c (spec §6).
+    /// DEM step as a fraction of the contact time t_c (model §6).
     pub contact_step_fraction: f64,
     /// Impact speed used in the Hertz contact time, m/s; `None` = the wall speed U, at least 1e-2 m/s.
     pub impact_velocity: Option<f64>,
@@ -460,7 +460,7 @@ pub struct Time {
     /// DEM sub-cycling.
     pub dem_substeps: Substeps,
     /// Acoustic CFL number C of dt ≤ C h/(c0 + |v|max), h the kernel support. The spec's 0.25 is
-    /// measured unstable on the reference cell (LAMMPS, spec §6); 0.125 is the default.
+    /// measured unstable on the reference cell (LAMMPS, model §6); 0.125 is the default.
     pub acoustic_cfl: f64,
     /// Viscous number C of dt ≤ C h²/ν, h the kernel support. The spec's 0.125 is for a
     /// smoothing length; with the support it is measured unstable (so is 0.05): 0.03 is the default.

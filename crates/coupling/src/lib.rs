@@ -3,7 +3,7 @@
 //! The stepper. A [`World`] holds the state of a run (particles, time, the active modules'
 //! state) and composes only the modules its scene needs: a DEM-only scene has no SPH fields,
 //! a scene without solids has no contact code on its path. [`World::step`] advances one outer
-//! step (DEM sub-cycled inside it, spec physics.md §6) and guards stability: NaN, a primary
+//! step (DEM sub-cycled inside it, model §6) and guards stability: NaN, a primary
 //! leaving the channel, a broken neighbour search each stop the run with a [`StepError`] that
 //! names the step, the particle and the quantity. Where the SPH sums take two passes (the
 //! vector lanes), the fluid pass runs on one core while the DEM sub-steps run on the other.

@@ -5,7 +5,7 @@
 //! ```text
 //! first half:   v_est = v + Δt a       v += a Δt/2      x += v Δt      ρ += (dρ/dt) Δt/2
 //! forces:       a, dρ/dt ← SPH sums at the new positions, with the fluid's v_est, the walls'
-//!               velocity and the solids' DEM velocity (spec §6: a solid's SPH velocity is
+//!               velocity and the solids' DEM velocity (model §6: a solid's SPH velocity is
 //!               its real velocity)
 //! second half:  v += a Δt/2            ρ += (dρ/dt) Δt/2
 //! ```
@@ -16,7 +16,7 @@
 //! translate with it along the periodic x (x += U Δt; `sph.top_wall_particles: Translating`,
 //! the default): the wall at rest and the moving one are then the same boundary, each in its
 //! own frame, and plane Couette flow keeps its symmetry (see the README "Choices"). `Frozen`
-//! keeps them where they were built (spec §3). Wall and solid densities follow the continuity
+//! keeps them where they were built (model §3). Wall and solid densities follow the continuity
 //! equation, or are Shepard-extrapolated from the fluid (`sph.wall_density`).
 //!
 //! With translating walls the pair list is rebuilt by the shear-aware test of

@@ -1,4 +1,4 @@
-//! SPH wall boundary choices (spec §6) through the real stepper: the frozen-wall slip of the
+//! SPH wall boundary choices (model §6) through the real stepper: the frozen-wall slip of the
 //! LAMMPS cell against extrapolated no-slip walls, and the viscous step bound. The
 //! verification cases of the spec (1–5) live in `floc-verify`.
 
@@ -7,7 +7,7 @@ use floc_core::{ParticleKind, Scene};
 use floc_coupling::World;
 
 const H: f64 = 1e-4;
-/// The reference gap and spacing (spec §1), for the checks at the reference resolution.
+/// The reference gap and spacing (model §1), for the checks at the reference resolution.
 const H_REF: f64 = 2e-4;
 const SC_REF: f64 = 1.11e-5;
 const NU: f64 = 1e-6;
@@ -53,7 +53,7 @@ fn run_to(w: &mut World, t: f64) {
 
 #[test]
 fn frozen_walls_slip_and_extrapolated_walls_do_not() {
-    // The measured LAMMPS behaviour (spec §6): with the wall velocity prescribed on the frozen
+    // The measured LAMMPS behaviour (model §6): with the wall velocity prescribed on the frozen
     // particles, the no-slip plane lies beyond the wall and the interior shear rate is below U/H.
     let u = 1.5 * 1e-3 / (1000.0 * H);
     let slope = |wall_velocity| {

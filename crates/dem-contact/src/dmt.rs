@@ -1,4 +1,4 @@
-//! Derjaguin–Muller–Toporov adhesive normal contact (spec physics.md §4).
+//! Derjaguin–Muller–Toporov adhesive normal contact (model §4).
 //!
 //! ```text
 //! F = (4/3) E R^½ δ^{3/2} − 4πγR        a = √(R δ)

@@ -1,4 +1,4 @@
-//! Hertz elastic normal contact (spec physics.md §4).
+//! Hertz elastic normal contact (model §4).
 //!
 //! ```text
 //! F = (4/3) E R^½ δ^{3/2}        a = √(R δ)

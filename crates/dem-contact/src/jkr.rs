@@ -1,4 +1,4 @@
-//! Johnson–Kendall–Roberts adhesive normal contact (spec physics.md §4).
+//! Johnson–Kendall–Roberts adhesive normal contact (model §4).
 //!
 //! ```text
 //! δ = a²/R − 2 √(π γ a / E)
@@ -26,7 +26,7 @@
 //! A_c = (3/2)^{2/3}), where the tensile force is the pull-off force 3πγR; beyond δ_c it
 //! breaks. This is the force-controlled pull-off point of Johnson (and LAMMPS's `jkr`); under
 //! pure displacement control the branch would extend to Δ = −(3/4)·4^{1/3} (A = 4^{−1/3}),
-//! which floc does not use (spec §4).
+//! which floc does not use (model §4).
 
 use std::f64::consts::PI;
 

@@ -1,5 +1,5 @@
 //! The contact law of a pair type: normal model with hysteresis, viscoelastic damping,
-//! Mindlin tangential friction with history, optional rolling resistance (spec §4).
+//! Mindlin tangential friction with history, optional rolling resistance (model §4).
 //!
 //! Notation: R = R_i R_j/(R_i + R_j), m = m_i m_j/(m_i + m_j), δ = R_i + R_j − |r_ij|,
 //! n = r_ij/|r_ij| (from i to j), E and G effective moduli (Pa), γ surface energy (J/m²).

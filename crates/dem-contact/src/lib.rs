@@ -1,6 +1,6 @@
 //! # floc-dem-contact
 //!
-//! DEM contact mechanics between solid spheres (spec physics.md §4), usable on its own:
+//! DEM contact mechanics between solid spheres (model §4), usable on its own:
 //! - normal laws, one file each: [`hertz`], [`dmt`], [`jkr`] (closed-form contact radius,
 //!   hysteresis, pull-off);
 //! - [`ContactLaw`]: the normal law with viscoelastic damping, Mindlin tangential friction with

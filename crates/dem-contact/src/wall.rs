@@ -1,4 +1,4 @@
-//! Solid–wall contact against the wall planes (spec §4), with parry3d-f64 shapes as the wall
+//! Solid–wall contact against the wall planes (model §4), with parry3d-f64 shapes as the wall
 //! geometry: each wall is a `HalfSpace` (its outward normal pointing into the channel) placed
 //! by a pose, and a primary is a `Ball`. The contact law is the sphere–sphere one with the
 //! wall as an infinitely large, infinitely heavy partner (R = R_i, m = m_i), moving with the

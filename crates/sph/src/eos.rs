@@ -1,4 +1,4 @@
-//! Tait equation of state (spec physics.md §3), exponent 7.
+//! Tait equation of state (model §3), exponent 7.
 //!
 //! ```text
 //! p = (c0² ρ0 / 7) [ (ρ/ρ0)⁷ − 1 ]          c = c0 (ρ/ρ0)³  (local sound speed, √(dp/dρ))

@@ -1,4 +1,4 @@
-//! SPH pair sums (spec physics.md §3): continuity density rate, pressure force with Monaghan
+//! SPH pair sums (model §3): continuity density rate, pressure force with Monaghan
 //! artificial viscosity, Morris laminar viscosity; summation density and Shepard-extrapolated
 //! boundary density as options.
 //!
@@ -22,7 +22,7 @@
 //!
 //! Every pair force is added to i and subtracted from j, so momentum is conserved pair by pair.
 //! Pairs interact only when at least one of them is fluid: wall–wall, wall–solid and
-//! solid–solid pairs have no SPH interaction (solids meet through DEM only, spec §5).
+//! solid–solid pairs have no SPH interaction (solids meet through DEM only, model §5).
 
 use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind, SimBox};
@@ -36,7 +36,7 @@ mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 
-/// Regularisation ε of the 1/r² terms (spec §3).
+/// Regularisation ε of the 1/r² terms (model §3).
 pub const EPSILON: f64 = 0.01;
 
 /// Fluid properties and SPH options entering the pair sums.

@@ -1,4 +1,4 @@
-//! SPH kernels with compact support h (spec physics.md §3), 3-D normalisation, behind a
+//! SPH kernels with compact support h (model §3), 3-D normalisation, behind a
 //! small trait. q = r/h.
 //!
 //! ```text

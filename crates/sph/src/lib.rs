@@ -1,6 +1,6 @@
 //! # floc-sph
 //!
-//! Weakly compressible SPH for the liquid (spec physics.md §3), usable on its own:
+//! Weakly compressible SPH for the liquid (model §3), usable on its own:
 //! - [`kernel`]: the [`Kernel`] trait with [`Lucy`] (the reference) and [`WendlandC2`];
 //! - [`eos`]: the Tait equation of state;
 //! - [`pairs`]: the SPH pairs of a neighbour list, split by kind once per build;

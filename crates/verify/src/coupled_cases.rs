@@ -1,4 +1,4 @@
-//! Coupled cases 10–12 in the reference cell (spec §1): momentum against the wall impulse, a
+//! Coupled cases 10–12 in the reference cell (model §1): momentum against the wall impulse, a
 //! lone primary in Couette flow, and a doublet carried together by the shear.
 //!
 //! The ladder here is the sound speed: the cheap rung uses c0 = 10 U (Ma = 0.1), the full

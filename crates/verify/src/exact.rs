@@ -1,4 +1,4 @@
-//! Exact solutions the cases compare against (spec verification.md).
+//! Exact solutions the cases compare against (docs/verification.md).
 
 use std::f64::consts::PI;
 

@@ -1,4 +1,4 @@
-//! The stability table (spec verification.md cases 13–15): stiff and extreme settings and
+//! The stability table (verification cases 13–15): stiff and extreme settings and
 //! degenerate scenes, each with the outcome floc must give — a bounded run (with the step and
 //! sub-steps it chose) or a refusal whose message names the problem. Nothing may end in NaN or
 //! a panic: a panic is caught and reported as a failure of the row.
@@ -25,7 +25,7 @@ pub enum Expect {
     /// Refused, with a message containing this.
     Refused(&'static str),
     /// Warned with a message containing `warning`, then either bounded by `max_speed` or
-    /// stopped by a guard with its message (spec case 14: "warned, still bounded or refused
+    /// stopped by a guard with its message (verification case 14: "warned, still bounded or refused
     /// with a clear message").
     WarnedThenBoundedOrStopped {
         /// Speed bound, m/s.
