@@ -205,6 +205,9 @@ struct FluidPeaks {
     max_mach: f64,
     max_density_deviation: f64,
     max_mean_density_drift: f64,
+    /// Whether the mean density's drift beyond Ma² was warned of.
+    #[serde(default)]
+    drift_warned: bool,
 }
 
 impl FluidPeaks {
@@ -213,6 +216,27 @@ impl FluidPeaks {
         self.max_density_deviation = self.max_density_deviation.max(f.max_density_deviation);
         self.max_mean_density_drift = self.max_mean_density_drift.max(f.mean_density_deviation.abs());
     }
+}
+
+/// How far the mean fluid density may sit from ρ0 without any drift of the liquid's mass
+/// (dimensionless): twice the offset of a sheared lattice's kernel sum
+/// (`floc_sph::lattice`, the density the continuity equation follows once shear has slid
+/// the layers past each other: −1.7e-3 in the reference cell), plus Ma², the density of the
+/// dynamic pressure ρ0 U² through the equation of state (δρ/ρ0 = p/(ρ0 c0²)). A sheared
+/// cell has no mean pressure of its own beyond that. Infinite without a moving wall.
+fn density_error_scale(world: &World) -> f64 {
+    let (Some(ma), Some(sph)) = (world.derived.mach, world.sph.as_ref()) else {
+        return f64::INFINITY;
+    };
+    let u = world.derived.top_velocity.abs();
+    if ma <= 0.0 || u <= 0.0 {
+        return f64::INFINITY;
+    }
+    let Some(grid) = world.derived.lattice else {
+        return f64::INFINITY;
+    };
+    let lattice = sph.sheared_lattice_density_offset(grid.spacing);
+    2.0 * lattice.abs() + ma * ma
 }
 
 /// Checkpoint file layout.
@@ -534,6 +558,7 @@ fn drive(
         u if u > 0.0 => MIN_STEADY_STRAINS * scene.domain.size[1] / u,
         _ => 0.0,
     };
+    let drift_bound = density_error_scale(&world);
     let start = Instant::now();
     let mut progress = Progress::new(total_steps, world.step_count());
     let mut failure = None;
@@ -550,6 +575,13 @@ fn drive(
             state.series.record(&last, &mut ts)?;
             if let Some(f) = &last.fluid {
                 state.fluid_peaks.record(f);
+                if f.mean_density_deviation.abs() > drift_bound && !state.fluid_peaks.drift_warned {
+                    eprintln!(
+                        "warning: step {step}: the mean fluid density is {:+.3e} ρ0 off ρ0, beyond the {drift_bound:.3e} that the sheared lattice and the dynamic pressure explain: the liquid's mass is drifting",
+                        f.mean_density_deviation,
+                    );
+                    state.fluid_peaks.drift_warned = true;
+                }
                 if f.max_mach > 0.1 && !state.mach_warned {
                     eprintln!(
                         "warning: step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
@@ -660,6 +692,9 @@ fn drive(
             "max_mach": state.fluid_peaks.max_mach,
             "max_density_deviation": state.fluid_peaks.max_density_deviation,
             "max_mean_density_drift": state.fluid_peaks.max_mean_density_drift,
+            // How far the mean density may sit from ρ0 without a drift of the liquid's mass
+            // (the sheared lattice's offset, twice, plus Ma²); null without a moving wall.
+            "mean_density_bound": Some(density_error_scale(&world)).filter(|b| b.is_finite()),
         })),
         "dem_coasted_fraction": world.dem.as_ref().map(|dem| dem.coasted_fraction()),
         // Builds of the SPH pair list (this run or its last resumed part): each costs about

@@ -212,16 +212,19 @@ struct FluidPeaks {
     max_mach: f64,
     max_density_deviation: f64,
     max_mean_density_drift: f64,
+    /// The drift the sheared lattice and the dynamic pressure explain (model §6).
+    #[serde(default)]
+    mean_density_bound: Option<f64>,
 }
 
 /// One row per case of the grid that has a summary: what it cost and how far the fluid
 /// strayed from incompressibility (`cases.csv` and the cases table of index.md).
 fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
     let mut csv = String::from(
-        "case,status,steps,dt_s,dem_substeps,max_mach,max_density_deviation,max_mean_density_drift,wall_time_s,n_star,steady\n",
+        "case,status,steps,dt_s,dem_substeps,max_mach,max_density_deviation,max_mean_density_drift,mean_density_bound,wall_time_s,n_star,steady\n",
     );
     let mut md = String::from(
-        "\n## Cases\n\n| case | status | steps | Δt (s) | DEM sub-steps | largest Mach | largest \\|ρ/ρ0 − 1\\| | largest \\|mean ρ/ρ0 − 1\\| | wall time (s) | n* | steady |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Cases\n\n| case | status | steps | Δt (s) | DEM sub-steps | largest Mach | largest \\|ρ/ρ0 − 1\\| | largest \\|mean ρ/ρ0 − 1\\| | its bound | wall time (s) | n* | steady |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or_else(|| "–".to_string(), f);
     for c in grid.cases() {
@@ -236,6 +239,7 @@ fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
             opt(peaks.map(|p| p.max_mach), &|v| format!("{v:.3}")),
             opt(peaks.map(|p| p.max_density_deviation), &|v| format!("{v:.2e}")),
             opt(peaks.map(|p| p.max_mean_density_drift), &|v| format!("{v:.2e}")),
+            opt(peaks.and_then(|p| p.mean_density_bound), &|v| format!("{v:.2e}")),
             opt(s.wall_time_s, &|v| format!("{v:.0}")),
             opt(s.n_star, &|v| format!("{v:.4}")),
             s.steady.map_or("–".into(), |v| v.to_string()),

@@ -51,8 +51,8 @@ type DriftItem<'a> = (usize, ((&'a mut DVec3, &'a mut DVec3), &'a mut DVec3));
 /// half-step density (the LAMMPS `fix sph` scheme) makes the pressure lag the motion by Δt/2,
 /// which pumps energy into every acoustic mode: the amplification per step is
 /// 1 + (ωΔt)²/4, and only the physical viscosity, which damps a mode of wavenumber k at
-/// ν k²/2, holds it back, so the scheme is stable only while c0² Δt ≲ 2ν (measured:
-/// docs/model.md, "Time integration"). The Adams–Bashforth extrapolation is second order in
+/// ν k²/2, holds it back, so the scheme is stable only while c0² Δt ≲ 2ν (5–6ν on the
+/// lattice; model §6). The Adams–Bashforth extrapolation is second order in
 /// Δt and adds no energy to a mode with ωΔt below about 0.75, whatever the viscosity. The
 /// density integrated is unchanged: the trapezoidal rule over the step.
 #[inline(always)]
@@ -206,6 +206,15 @@ impl SphModule {
     /// asked for a rebuild of the pair list).
     pub fn fluid_passes(&self) -> (u64, u64) {
         self.fluid_passes
+    }
+
+    /// The offset of the kernel sum of this fluid's lattice once shear has slid its layers
+    /// (see [`floc_sph::lattice::sheared_lattice_density_offset`]), for lattice `spacing` (m).
+    pub fn sheared_lattice_density_offset(&self, spacing: [f64; 3]) -> f64 {
+        match self.kernel {
+            AnyKernel::Lucy(k) => floc_sph::lattice::sheared_lattice_density_offset(&k, spacing),
+            AnyKernel::Wendland(k) => floc_sph::lattice::sheared_lattice_density_offset(&k, spacing),
+        }
     }
 
     /// Kernel support h, m.

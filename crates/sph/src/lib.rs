@@ -3,6 +3,7 @@
 //! Weakly compressible SPH for the liquid (model §3), usable on its own:
 //! - [`kernel`]: the [`Kernel`] trait with [`Lucy`] (the reference) and [`WendlandC2`];
 //! - [`eos`]: the Tait equation of state;
+//! - [`lattice`]: the density offset of a fluid lattice whose layers shear has slid;
 //! - [`pairs`]: the SPH pairs of a neighbour list, split by kind once per build;
 //! - [`forces`]: the continuity density rate, pressure forces with Monaghan artificial
 //!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density;
@@ -34,6 +35,7 @@
 pub mod eos;
 pub mod forces;
 pub mod kernel;
+pub mod lattice;
 pub mod pairs;
 
 pub use eos::{tait_pressure, tait_sound_speed};
