@@ -454,22 +454,12 @@ pub(crate) fn grid_couette_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
                   c0 = 10 U stopped at steps 2 028 and 900."
             .into();
         for &re in &grid {
-            let scene = Scene {
-                walls: Some(Walls {
-                    layers: None,
-                    top: TopWall::Reynolds(re),
-                }),
-                solids: None,
-                sph: Sph {
-                    sound_speed: c0,
-                    ..Sph::default()
-                },
-                time: Time {
-                    end: End::Steps(u64::MAX),
-                    ..Time::default()
-                },
-                ..Scene::default()
-            };
+            // The sheared reference cell of cases 10–12, without solids and from rest.
+            let mut scene = crate::coupled_cases::sheared("couette-grid", re, Solids::default(), c0);
+            scene.solids = None;
+            if let Some(f) = scene.fluid.as_mut() {
+                f.initial = InitialFlow::Rest;
+            }
             let (r, s) = timed(|| -> Result<_, CaseError> {
                 let mut w = World::new(&scene)?;
                 let f = scene.fluid.as_ref().expect("the reference cell has a fluid");
