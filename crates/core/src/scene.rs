@@ -459,10 +459,10 @@ pub struct Time {
     pub dt: TimeStep,
     /// DEM sub-cycling.
     pub dem_substeps: Substeps,
-    /// Acoustic CFL number C of dt ≤ C h/(c0 + |v|max), h the kernel support. The spec's 0.25 is
-    /// measured unstable on the reference cell (LAMMPS, model §6); 0.125 is the default.
+    /// Acoustic CFL number C of dt ≤ C h/(c0 + |v|max), h the kernel support; 0.125 is the
+    /// default (0.25 was measured unstable with the half-step density of LAMMPS, model §6).
     pub acoustic_cfl: f64,
-    /// Viscous number C of dt ≤ C h²/ν, h the kernel support. The spec's 0.125 is for a
+    /// Viscous number C of dt ≤ C h²/ν, h the kernel support. The usual 0.125 is for a
     /// smoothing length; with the support it is measured unstable (so is 0.05): 0.03 is the default.
     pub viscous_cfl: f64,
     /// Body-force number of dt ≤ C √(h/|a|).
