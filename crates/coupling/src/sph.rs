@@ -1,13 +1,15 @@
 //! The SPH path: the liquid and its walls, and the solids as moving boundary particles.
 //!
-//! Integration (kick–drift–kick, as LAMMPS `fix sph`), outer step Δt:
+//! Integration (kick–drift–kick as LAMMPS `fix sph`, with the density the sums see
+//! extrapolated rather than taken at the half step), outer step Δt:
 //!
 //! ```text
-//! first half:   v_est = v + Δt a       v += a Δt/2      x += v Δt      ρ += (dρ/dt) Δt/2
-//! forces:       a, dρ/dt ← SPH sums at the new positions, with the fluid's v_est, the walls'
-//!               velocity and the solids' DEM velocity (model §6: a solid's SPH velocity is
-//!               its real velocity)
-//! second half:  v += a Δt/2            ρ += (dρ/dt) Δt/2
+//! first half:   v_est = v + Δt a       v += a Δt/2      x += v Δt
+//!               ρ* = ρ + Δt (3/2 dρ/dt − 1/2 (dρ/dt)_before)   (see density_predictor)
+//! forces:       a, dρ/dt ← SPH sums at the new positions and ρ*, with the fluid's v_est, the
+//!               walls' velocity and the solids' DEM velocity (model §6: a solid's SPH
+//!               velocity is its real velocity)
+//! second half:  v += a Δt/2            ρ ← ρ + (Δt/2) (dρ/dt + new dρ/dt)
 //! ```
 //!
 //! v_est, the velocity extrapolated to the end of the step, is the common WCSPH choice for the
@@ -36,7 +38,7 @@ use floc_sph::{
 };
 use rayon::prelude::*;
 
-/// One particle's (index, ((v_est, v), x), ρ) in the first half of the step.
+/// One particle's (index, ((v_est, v), x)) in the first half of the step.
 type DriftItem<'a> = (usize, ((&'a mut DVec3, &'a mut DVec3), &'a mut DVec3));
 
 /// The densities of a step from t to t + Δt, from ρ(t) = `rho`, its rate ρ̇(t) = `rate`
