@@ -66,10 +66,35 @@ enum Command {
         #[arg(long, hide = true)]
         stop_after: Option<u64>,
     },
-    /// Continue the run in DIR from its checkpoint.json (bit for bit as if unbroken).
+    /// Continue the run in DIR from its checkpoint.json (bit for bit as if unbroken), or
+    /// extend a finished one with --until / --steps.
+    #[command(
+        long_about = "Continue the run in DIR from its checkpoint.json, bit for bit as if it had \
+never stopped: an interrupted (exit 130) or killed run goes on to its end.\n\n\
+With --until T or --steps N the run goes on to that new end instead, also a finished one: \
+`floc run` writes a checkpoint at a run's end when the scene sets output.checkpoint_interval, \
+so `floc run` to T1 then `floc resume DIR --until T2` gives the same timeseries.csv, summary \
+(but its wall time) and snapshots as one `floc run` to T2, and the same profile.csv when \
+T2 >= 1.25 T1 (it averages the last fifth of the planned run). A run without \
+output.checkpoint_interval writes no checkpoint (a few MB in the reference cell), so it cannot \
+be extended. The new end must not be before the checkpoint's time or step (exit 2). An \
+extended run no longer stops at a steady state (--until-steady), and its scene.ron records \
+the new time.end."
+    )]
     Resume {
         /// The run folder.
         dir: PathBuf,
+        /// Extend the run to this simulated time, s (its step count as `time.end=Time(T)`).
+        #[arg(
+            long,
+            value_name = "T",
+            conflicts_with = "steps",
+            allow_negative_numbers = true
+        )]
+        until: Option<f64>,
+        /// Extend the run to this total step count (as `time.end=Steps(N)`).
+        #[arg(long, value_name = "N")]
+        steps: Option<u64>,
         /// Threads for the step.
         #[arg(long)]
         threads: Option<usize>,
@@ -189,9 +214,16 @@ fn main() {
         }),
         Command::Resume {
             dir,
+            until,
+            steps,
             threads,
             stop_after,
-        } => in_pool(threads, || run::resume(&dir, stop_after, run::command_line())),
+        } => {
+            let end = until.map(run::NewEnd::Until).or(steps.map(run::NewEnd::Steps));
+            in_pool(threads, || {
+                run::resume(&dir, end, stop_after, run::command_line())
+            })
+        }
         Command::Analyse {
             dump,
             frame,

@@ -9,7 +9,10 @@
 //! - `profile.csv` (with a fluid): the fluid x-velocity across the channel;
 //! - `snapshots/` when `output.snapshot_interval` is set: LAMMPS dumps and/or VTK files;
 //! - `checkpoint.json` when `output.checkpoint_interval` is set: the whole state, from which
-//!   `floc resume DIR` continues bit for bit (written atomically; the previous one is replaced).
+//!   `floc resume DIR` continues bit for bit (written atomically; the previous one is replaced),
+//!   at those times and at the run's end, so that `floc resume DIR --until T` extends a
+//!   finished run (a run without checkpoints writes none at its end either: a sweep of many
+//!   cases should not keep a few MB each that nobody asked for); also when interrupted.
 //!
 //! A folder that already holds another run's outputs is refused unless `--force`, which
 //! removes floc's own files there (and nothing else) before the run starts.
@@ -377,11 +380,7 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     for w in &world.derived.warnings {
         eprintln!("warning: {w}");
     }
-    let dt = world.dt();
-    let total_steps = match scene.time.end {
-        End::Steps(n) => n,
-        End::Time(t) => ((t / dt) - 1e-9).ceil().max(1.0) as u64,
-    };
+    let total_steps = steps_of(&scene.time.end, world.dt());
     let mut state = RunState {
         total_steps,
         until_steady: opts.until_steady || scene.time.until_steady,
@@ -405,33 +404,118 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     floc_coupling::with_pool_awake(|| drive(world, state, first, out, ts, snapshots, opts.stop_after, None))
 }
 
-/// `floc resume DIR`: continues the run in `dir` from its checkpoint.
-pub fn resume(dir: &Path, stop_after: Option<u64>, command_line: String) -> Result<()> {
+/// A new end for a resumed run (`floc resume DIR --until T` / `--steps N`).
+#[derive(Clone, Copy, Debug)]
+pub enum NewEnd {
+    /// `--until T`: the simulated time, s.
+    Until(f64),
+    /// `--steps N`: the total step count.
+    Steps(u64),
+}
+
+/// The total step count of a run that ends at `end` with time step `dt` (as `floc run`
+/// counts it for `time.end`).
+fn steps_of(end: &End, dt: f64) -> u64 {
+    match *end {
+        End::Steps(n) => n,
+        End::Time(t) => ((t / dt) - 1e-9).ceil().max(1.0) as u64,
+    }
+}
+
+/// `floc resume DIR`: continues the run in `dir` from its checkpoint, to its own end or to
+/// `new_end`.
+pub fn resume(
+    dir: &Path,
+    new_end: Option<NewEnd>,
+    stop_after: Option<u64>,
+    command_line: String,
+) -> Result<()> {
     crate::signal::install();
     let path = dir.join("checkpoint.json");
     let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read checkpoint {}", path.display()))
+        .with_context(|| {
+            format!(
+                "cannot read checkpoint {} (a run writes one with output.checkpoint_interval \
+                 set, at those times and at its end, or when interrupted)",
+                path.display()
+            )
+        })
         .input()?;
-    let cp = parse_checkpoint(&text)
+    let mut cp = parse_checkpoint(&text)
         .with_context(|| format!("checkpoint {}", path.display()))
         .input()?;
-    let world = World::from_state(cp.world)
+    let mut world = World::from_state(cp.world)
         .with_context(|| format!("cannot resume from {}", path.display()))
         .input()?;
     let step = world.step_count();
-    // Drop the samples written after the checkpoint (a killed run may have written some).
+    let dt = world.dt();
+    if let Some(end) = new_end {
+        let (flag, total, bound) = match end {
+            NewEnd::Until(t) => {
+                // As the number was most likely typed: the shorter of 0.02 and 2e-2.
+                let (plain, sci) = (format!("{t}"), format!("{t:e}"));
+                let t_text = if sci.len() < plain.len() { sci } else { plain };
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(anyhow!("--until {t_text}: must be a finite time > 0 s")).input();
+                }
+                (
+                    format!("--until {t_text}"),
+                    steps_of(&End::Time(t), dt),
+                    format!("{:.9e} s", world.time()),
+                )
+            }
+            NewEnd::Steps(n) => (format!("--steps {n}"), n, format!("{step} steps")),
+        };
+        if total < step {
+            return Err(anyhow!(
+                "{flag}: before the checkpoint in {}, at t = {:.9e} s (step {step}); the run \
+                 continues from there, so the new end must be at least {bound}",
+                dir.display(),
+                world.time()
+            ))
+            .input();
+        }
+        // The run goes on to the new end: no steady state stops it before.
+        cp.run.total_steps = total;
+        cp.run.until_steady = false;
+        world.scene.time.until_steady = false;
+        world.scene.time.end = match end {
+            NewEnd::Until(t) => End::Time(t),
+            NewEnd::Steps(n) => End::Steps(n),
+        };
+        // The profile is of the last fifth of the planned run: one that now starts after the
+        // checkpoint has no samples yet.
+        if (0.8 * total as f64) as u64 > step {
+            let p = &cp.run.profile;
+            cp.run.profile = Profile::new(p.bins.len(), p.height);
+        }
+        std::fs::write(dir.join("scene.ron"), world.scene.to_ron()).context("cannot write scene.ron")?;
+    }
+    let sample_every = ((world.scene.output.sample_interval / dt).round() as u64).max(1);
+    // Drop the samples written after the checkpoint (a killed run may have written some), and
+    // the end's own sample when the checkpoint is of a finished run's end off the sampling
+    // grid: the run samples its end again if it still ends there.
     let ts_path = dir.join("timeseries.csv");
     let old =
         std::fs::read_to_string(&ts_path).with_context(|| format!("cannot read {}", ts_path.display()))?;
     let mut kept = String::new();
     for (k, line) in old.lines().enumerate() {
         let row_step = line.split(',').nth(1).and_then(|v| v.parse::<u64>().ok());
-        if k == 0 || row_step.is_some_and(|s| s <= step) {
+        let on_grid = |s: u64| s < step || s.is_multiple_of(sample_every);
+        if k == 0 || row_step.is_some_and(|s| s <= step && on_grid(s)) {
             kept.push_str(line);
             kept.push('\n');
         }
     }
     std::fs::write(&ts_path, kept)?;
+    // Likewise the end's own snapshot off the snapshot grid.
+    if let Some(k) = every(world.scene.output.snapshot_interval, dt) {
+        if !step.is_multiple_of(k) {
+            for name in [format!("dump.{step:09}.lammpstrj"), format!("snap.{step:09}.vtp")] {
+                let _ = std::fs::remove_file(dir.join("snapshots").join(name));
+            }
+        }
+    }
     let ts = BufWriter::new(std::fs::OpenOptions::new().append(true).open(&ts_path)?);
     let snapshots = Snapshots::new_if(&world.scene, dir)?.map(|s| s.with_frames(cp.run.frames.clone()));
     eprintln!(
@@ -558,9 +642,15 @@ fn drive(
         u if u > 0.0 => MIN_STEADY_STRAINS * scene.domain.size[1] / u,
         _ => 0.0,
     };
-    let drift_bound = density_error_scale(&world);
+    let watch = Watch {
+        drift_bound: density_error_scale(&world),
+        profile_from,
+        min_steady_time,
+    };
     let start = Instant::now();
     let mut progress = Progress::new(total_steps, world.step_count());
+    // The step of the last checkpoint written (or resumed from).
+    let mut checkpointed = world.step_count();
     let mut failure = None;
     let mut interrupted = false;
     let mut steady: Option<Steady> = None;
@@ -570,35 +660,11 @@ fn drive(
             break;
         }
         let step = world.step_count();
-        if step.is_multiple_of(sample_every) || step == total_steps {
-            last = world.sample();
-            state.series.record(&last, &mut ts)?;
-            if let Some(f) = &last.fluid {
-                state.fluid_peaks.record(f);
-                if f.mean_density_deviation.abs() > drift_bound && !state.fluid_peaks.drift_warned {
-                    eprintln!(
-                        "warning: step {step}: the mean fluid density is {:+.3e} ρ0 off ρ0, beyond the {drift_bound:.3e} that the sheared lattice and the dynamic pressure explain: the liquid's mass is drifting",
-                        f.mean_density_deviation,
-                    );
-                    state.fluid_peaks.drift_warned = true;
-                }
-                if f.max_mach > 0.1 && !state.mach_warned {
-                    eprintln!(
-                        "warning: step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
-                        f.max_mach
-                    );
-                    state.mach_warned = true;
-                }
-            }
-            if world.sph.is_some() && step >= profile_from {
-                state.profile.add(&world);
-            }
-            if state.until_steady && world.time() >= min_steady_time {
-                steady = state.series.steady();
-            }
+        if step.is_multiple_of(sample_every) {
+            last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady)?;
         }
         if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
-            if step.is_multiple_of(k) || step == total_steps {
+            if step.is_multiple_of(k) {
                 s.write(&world)?;
             }
         }
@@ -609,6 +675,7 @@ fn drive(
                     failure = Some(bad);
                     break;
                 }
+                checkpointed = step;
             }
         }
         if crate::signal::requested() {
@@ -632,6 +699,27 @@ fn drive(
         }
     }
     progress.finish();
+    if failure.is_none() && !interrupted {
+        let step = world.step_count();
+        // The end's checkpoint, from which `floc resume DIR --until T` extends the run: the
+        // state before the end's own sample and snapshot below, which a longer run does not
+        // have (`resume` drops them again).
+        if checkpoint_every.is_some() && checkpointed != step {
+            let wall = state.wall_before + start.elapsed().as_secs_f64();
+            failure = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)?;
+        }
+        // The end, off the sampling and snapshot grids, still gets its sample and snapshot.
+        if failure.is_none() && step == total_steps {
+            if !step.is_multiple_of(sample_every) {
+                last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady)?;
+            }
+            if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
+                if !step.is_multiple_of(k) {
+                    s.write(&world)?;
+                }
+            }
+        }
+    }
     ts.flush()?;
     if world.sph.is_some() {
         if state.profile.bins.iter().all(|b| b.1 == 0) {
@@ -761,6 +849,55 @@ fn drive(
             Ok(())
         }
     }
+}
+
+/// What a sample is checked against.
+struct Watch {
+    /// The mean fluid density's bound (see [`density_error_scale`]).
+    drift_bound: f64,
+    /// The first step whose samples enter the velocity profile.
+    profile_from: u64,
+    /// The time before which no steady state is declared.
+    min_steady_time: f64,
+}
+
+/// Samples the world now: a row of `timeseries.csv`, the series, the fluid's peaks and
+/// warnings, the profile and (with `until_steady`) the steady state.
+fn take_sample(
+    world: &World,
+    state: &mut RunState,
+    ts: &mut BufWriter<File>,
+    watch: &Watch,
+    steady: &mut Option<Steady>,
+) -> Result<Sample> {
+    let step = world.step_count();
+    let drift_bound = watch.drift_bound;
+    let last = world.sample();
+    state.series.record(&last, ts)?;
+    if let Some(f) = &last.fluid {
+        state.fluid_peaks.record(f);
+        if f.mean_density_deviation.abs() > drift_bound && !state.fluid_peaks.drift_warned {
+            eprintln!(
+                "warning: step {step}: the mean fluid density is {:+.3e} ρ0 off ρ0, beyond the {drift_bound:.3e} that the sheared lattice and the dynamic pressure explain: the liquid's mass is drifting",
+                f.mean_density_deviation,
+            );
+            state.fluid_peaks.drift_warned = true;
+        }
+        if f.max_mach > 0.1 && !state.mach_warned {
+            eprintln!(
+                "warning: step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
+                f.max_mach
+            );
+            state.mach_warned = true;
+        }
+    }
+    if world.sph.is_some() && step >= watch.profile_from {
+        state.profile.add(world);
+    }
+    if state.until_steady && world.time() >= watch.min_steady_time {
+        *steady = state.series.steady();
+    }
+    Ok(last)
 }
 
 /// Writes `checkpoint.json` of the world and the run state (`wall`: the run's wall time so

@@ -351,3 +351,81 @@ fn a_resumed_runs_wall_time_counts_the_parts_before_it() {
         "{wall} s in all, but {wall_before} s before the break"
     );
 }
+
+#[test]
+fn a_finished_run_extended_by_resume_until_or_steps_equals_the_longer_run() {
+    let (a, b, c) = (tmp("long"), tmp("extended-steps"), tmp("extended-until"));
+    let end = |n: u64| format!("time.end=Steps({n})");
+    let long = end(300);
+    let (ok, err) = floc(&run_args(a.to_str().unwrap(), &["--set", &long]));
+    assert!(ok, "{err}");
+    let dt = full_summary(&a)["dt_s"].as_f64().unwrap();
+    let every = (3e-5 / dt).round() as u64;
+    assert!(every >= 2, "{every} steps between samples");
+    // The short run ends off its sampling grid: its end's own sample is not in the longer run.
+    let short = 2 * every + every / 2;
+    assert!(!short.is_multiple_of(every) && short < 300);
+    let short_end = end(short);
+    for d in [&b, &c] {
+        let (ok, err) = floc(&run_args(d.to_str().unwrap(), &["--set", &short_end]));
+        assert!(ok, "{err}");
+        // A finished run checkpoints its end.
+        let cp: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("checkpoint.json")).unwrap()).unwrap();
+        assert_eq!(cp["world"]["step"], short);
+    }
+    let ts = |d: &Path| std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+    assert_ne!(ts(&a), ts(&b), "the short run is shorter");
+    // A new end before the checkpoint is refused, naming the flag, the value and the bound.
+    let (code, err) = floc_code(&["resume", b.to_str().unwrap(), "--steps", "10"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--steps 10") && err.contains(&format!("at least {short} steps")),
+        "{err}"
+    );
+    let (code, err) = floc_code(&["resume", b.to_str().unwrap(), "--until", "1e-9"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--until 1e-9") && err.contains("at least"), "{err}");
+    let (code, err) = floc_code(&["resume", b.to_str().unwrap(), "--until", "-1"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--until -1: must be a finite time > 0 s"), "{err}");
+    // Refusals leave the run as it was.
+    assert_eq!(full_summary(&b)["steps"], short);
+    let (ok, err) = floc(&["resume", b.to_str().unwrap(), "--steps", "300"]);
+    assert!(ok, "{err}");
+    // 299.5 steps' time is counted up to 300 steps, as `time.end=Time(..)` would be.
+    let until = format!("{:e}", 299.5 * dt);
+    let (ok, err) = floc(&["resume", c.to_str().unwrap(), "--until", &until]);
+    assert!(ok, "{err}");
+    for d in [&b, &c] {
+        assert_eq!(ts(&a), ts(d), "timeseries of {} differs", d.display());
+        assert_eq!(summary(&a), summary(d), "summary of {}", d.display());
+        for name in ["profile.csv", "snapshots.pvd"] {
+            assert_eq!(
+                std::fs::read_to_string(a.join(name)).unwrap(),
+                std::fs::read_to_string(d.join(name)).unwrap(),
+                "{name} of {}",
+                d.display()
+            );
+        }
+        let names = |d: &Path| {
+            let mut v: Vec<_> = std::fs::read_dir(d.join("snapshots"))
+                .unwrap()
+                .map(|e| e.unwrap().file_name())
+                .collect();
+            v.sort();
+            v
+        };
+        assert_eq!(names(&a), names(d), "snapshots of {}", d.display());
+        for name in names(&a) {
+            let (x, y) = (
+                std::fs::read(a.join("snapshots").join(&name)).unwrap(),
+                std::fs::read(d.join("snapshots").join(&name)).unwrap(),
+            );
+            assert!(x == y, "snapshot {name:?} of {} differs", d.display());
+        }
+    }
+    // scene.ron records the new end.
+    let scene = std::fs::read_to_string(b.join("scene.ron")).unwrap();
+    assert!(scene.contains("Steps(300)"), "{scene}");
+}
