@@ -1,32 +1,92 @@
-//! `floc analyse DUMP`: aggregates of a LAMMPS dump.
+//! `floc analyse DUMP...`: aggregates of LAMMPS dumps (one frame's report, or with `--csv`
+//! one row per frame of every dump).
 
-use std::path::Path;
+use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use floc_analysis::{contacts_by_distance, find_aggregates, summarize, Aggregate, Summary};
 use serde_json::json;
 
-use crate::dump::{read_dump, solid_atoms};
+use crate::dump::{read_dump, read_dump_file, solid_atoms, Frame};
 
-pub fn run(path: &Path, frame: Option<usize>, tolerance: f64, types: &[u32], json_out: bool) -> Result<()> {
-    if !(tolerance.is_finite() && (0.0..1.0).contains(&tolerance)) {
-        bail!("--tolerance = {tolerance}: must lie in [0, 1)");
+/// What `floc analyse` is asked.
+pub struct AnalyseOptions<'a> {
+    /// `--frame`: one frame of a single dump (default the last).
+    pub frame: Option<usize>,
+    /// `--tolerance`.
+    pub tolerance: f64,
+    /// `--type`.
+    pub types: &'a [u32],
+    /// `--json`.
+    pub json: bool,
+    /// `--csv`: one row per frame of every dump.
+    pub csv: bool,
+}
+
+/// The files named by `args`, in order: a name with `*` or `?` in its last component is a
+/// pattern over the files of its folder (one level), expanded in name order.
+pub fn expand(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for a in args {
+        let name = a
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if !name.contains(['*', '?']) {
+            files.push(a.clone());
+            continue;
+        }
+        let dir = match a.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if dir.to_string_lossy().contains(['*', '?']) {
+            bail!(
+                "dump pattern {}: only the file name may hold `*` or `?`, not the folder",
+                a.display()
+            );
+        }
+        let mut found: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .with_context(|| format!("dump pattern {}: cannot list {}", a.display(), dir.display()))?
+            .flatten()
+            .filter(|e| e.path().is_file())
+            .filter(|e| matches(name.as_bytes(), e.file_name().to_string_lossy().as_bytes()))
+            .map(|e| dir.join(e.file_name()))
+            .collect();
+        if found.is_empty() {
+            bail!("dump pattern {}: no file matches it", a.display());
+        }
+        found.sort();
+        files.extend(found);
     }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read dump {}", path.display()))?;
-    let frames = read_dump(&text).with_context(|| format!("in {}", path.display()))?;
-    let k = frame.unwrap_or(frames.len() - 1);
-    let Some(f) = frames.get(k) else {
-        bail!(
-            "--frame = {k}: the dump has {} frames (0 to {})",
-            frames.len(),
-            frames.len() - 1
-        );
-    };
+    Ok(files)
+}
+
+/// Whether `name` matches the shell pattern `pat` (`*` any run of characters, `?` one).
+fn matches(pat: &[u8], name: &[u8]) -> bool {
+    match (pat.first(), name.first()) {
+        (None, None) => true,
+        (Some(b'*'), _) => matches(&pat[1..], name) || (!name.is_empty() && matches(pat, &name[1..])),
+        (Some(b'?'), Some(_)) => matches(&pat[1..], &name[1..]),
+        (Some(p), Some(n)) if p == n => matches(&pat[1..], &name[1..]),
+        _ => false,
+    }
+}
+
+/// The aggregates of one frame.
+struct Measured {
+    summary: Summary,
+    aggs: Vec<Aggregate>,
+    ids: Vec<f64>,
+    diameter: f64,
+    contacts: usize,
+}
+
+fn measure(f: &Frame, types: &[u32], tolerance: f64) -> Result<Measured> {
     let atoms = solid_atoms(f, types)?;
     if atoms.is_empty() {
         bail!(
-            "frame {k} has no primaries (atoms with radius > 0{})",
+            "no primaries (atoms with radius > 0{})",
             if types.is_empty() {
                 ""
             } else {
@@ -52,17 +112,93 @@ pub fn run(path: &Path, frame: Option<usize>, tolerance: f64, types: &[u32], jso
     let aggs = find_aggregates(&f.sim_box, &x, &r, &m, &contacts);
     let diameter = 2.0 * r.iter().sum::<f64>() / r.len() as f64;
     let summary = summarize(&aggs, diameter);
-    if json_out {
+    Ok(Measured {
+        summary,
+        aggs,
+        ids,
+        diameter,
+        contacts: contacts.len(),
+    })
+}
+
+pub fn run(args: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
+    let tolerance = opts.tolerance;
+    if !(tolerance.is_finite() && (0.0..1.0).contains(&tolerance)) {
+        bail!("--tolerance = {tolerance}: must lie in [0, 1)");
+    }
+    let files = expand(args)?;
+    if opts.csv {
+        return csv(&files, opts);
+    }
+    let [path] = &files[..] else {
+        bail!(
+            "{} dumps given ({}): --csv measures every frame of several, the report is of one \
+             dump's frame",
+            files.len(),
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    };
+    let text = read_dump_file(path)?;
+    let frames = read_dump(&text).with_context(|| format!("in {}", path.display()))?;
+    let k = opts.frame.unwrap_or(frames.len() - 1);
+    let Some(f) = frames.get(k) else {
+        bail!(
+            "--frame = {k}: the dump has {} frames (0 to {})",
+            frames.len(),
+            frames.len() - 1
+        );
+    };
+    let m = measure(f, opts.types, tolerance).with_context(|| format!("frame {k}"))?;
+    if opts.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&report_json(f.timestep, &summary, &aggs, &ids, diameter))?
+            serde_json::to_string_pretty(&report_json(f.timestep, &m.summary, &m.aggs, &m.ids, m.diameter))?
         );
     } else {
         print!(
             "{}",
-            report_text(f.timestep, &summary, &aggs, diameter, contacts.len())
+            report_text(f.timestep, &m.summary, &m.aggs, m.diameter, m.contacts)
         );
     }
+    Ok(())
+}
+
+/// `--csv`: one row per frame of every file, in order: the time (`ITEM: TIME`; the time step
+/// when a frame has none), then n_mean, n_star, rg_star, aggregates, largest.
+fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
+    if opts.frame.is_some() {
+        bail!("--frame with --csv: --csv measures every frame");
+    }
+    if opts.json {
+        bail!("--json with --csv: choose one");
+    }
+    let mut frames = Vec::new();
+    for path in files {
+        let text = read_dump_file(path)?;
+        let fs = read_dump(&text).with_context(|| format!("in {}", path.display()))?;
+        frames.extend(fs.into_iter().enumerate().map(|(k, f)| (path, k, f)));
+    }
+    let timed = frames.iter().all(|(_, _, f)| f.time.is_some());
+    let mut out = String::from(if timed { "time" } else { "timestep" });
+    out.push_str(",n_mean,n_star,rg_star,aggregates,largest\n");
+    for (path, k, f) in &frames {
+        let m = measure(f, opts.types, opts.tolerance)
+            .with_context(|| format!("{} frame {k} (timestep {})", path.display(), f.timestep))?;
+        let s = &m.summary;
+        let at = match f.time {
+            Some(t) if timed => format!("{t:e}"),
+            _ => f.timestep.to_string(),
+        };
+        out.push_str(&format!(
+            "{at},{},{:e},{},{},{}\n",
+            s.n_mean, s.n_star, s.rg_star, s.aggregates, s.largest
+        ));
+    }
+    print!("{out}");
     Ok(())
 }
 

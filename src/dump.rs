@@ -2,19 +2,52 @@
 //!
 //! A frame is `ITEM: TIMESTEP`, `ITEM: NUMBER OF ATOMS`, `ITEM: BOX BOUNDS` with the boundary
 //! flags (`pp` periodic, `ff`/`fs`/`fm`/`ss`/`sm` bounded) and one `lo hi` line per axis, then
-//! `ITEM: ATOMS` with the column names. Positions come from `x y z`, unwrapped `xu yu zu` or
+//! `ITEM: ATOMS` with the column names. Before `ITEM: TIMESTEP` a frame may have what LAMMPS
+//! writes with `dump_modify units yes time yes`: `ITEM: UNITS` (its style, ignored) and
+//! `ITEM: TIME` (the simulated time). Positions come from `x y z`, unwrapped `xu yu zu` or
 //! scaled `xs ys zs`; sizes from `radius` or `diameter`; `mass`, `id`, `type` are optional.
+//! Other columns may hold words (`element`): they are ignored. A file whose name ends in
+//! `.gz` is read through gzip ([`read_dump_file`]).
 
 use std::collections::HashMap;
 
+use std::io::Read;
+use std::path::Path;
+
 use anyhow::{bail, Context, Result};
 use floc_core::{DVec3, SimBox};
+
+/// The columns read as numbers; any other column may hold words.
+const NUMERIC: [&str; 14] = [
+    "id", "type", "x", "y", "z", "xu", "yu", "zu", "xs", "ys", "zs", "radius", "diameter", "mass",
+];
+
+/// The text of a dump file, through gzip when its name ends in `.gz`.
+pub fn read_dump_file(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read dump {}", path.display()))?;
+    if path.extension().is_some_and(|e| e == "gz") {
+        let mut text = String::new();
+        flate2::read::MultiGzDecoder::new(&bytes[..])
+            .read_to_string(&mut text)
+            .with_context(|| format!("cannot unzip dump {} (gzip)", path.display()))?;
+        Ok(text)
+    } else {
+        String::from_utf8(bytes).with_context(|| {
+            format!(
+                "dump {} is not text (a gzipped dump needs a name ending in .gz)",
+                path.display()
+            )
+        })
+    }
+}
 
 /// One frame of a dump.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
     /// Time step of the frame.
     pub timestep: u64,
+    /// Simulated time of the frame (`ITEM: TIME`), if the dump has it.
+    pub time: Option<f64>,
     /// Box and periodicity.
     pub sim_box: SimBox,
     /// Column names, in file order.
@@ -102,6 +135,27 @@ pub fn read_dump(text: &str) -> Result<Vec<Frame>> {
         if line.is_empty() {
             continue;
         }
+        let mut line = (k, line);
+        let mut time = None;
+        // What LAMMPS may write before the time step: its units and the time.
+        loop {
+            match line.1 {
+                "ITEM: UNITS" => {
+                    next("the unit style")?;
+                }
+                "ITEM: TIME" => {
+                    let (k, t) = next("the time")?;
+                    let v: f64 = t.parse().with_context(|| format!("line {k}: time `{t}`"))?;
+                    if !v.is_finite() {
+                        bail!("line {k}: time `{t}` is not a finite number");
+                    }
+                    time = Some(v);
+                }
+                _ => break,
+            }
+            line = next("ITEM: TIMESTEP")?;
+        }
+        let (k, line) = line;
         if line != "ITEM: TIMESTEP" {
             bail!("line {k}: expected `ITEM: TIMESTEP`, found `{line}`");
         }
@@ -153,12 +207,19 @@ pub fn read_dump(text: &str) -> Result<Vec<Frame>> {
             .split_whitespace()
             .map(str::to_string)
             .collect();
+        let numeric: Vec<bool> = columns.iter().map(|c| NUMERIC.contains(&c.as_str())).collect();
         let mut rows = Vec::with_capacity(n);
         for _ in 0..n {
             let (k, line) = next("an atom line")?;
             let v: Vec<f64> = line
                 .split_whitespace()
-                .map(|t| t.parse::<f64>())
+                .enumerate()
+                .map(|(c, t)| match t.parse::<f64>() {
+                    Ok(v) => Ok(v),
+                    // A word in a column not read as numbers (`element`): ignored.
+                    Err(_) if !numeric.get(c).copied().unwrap_or(true) => Ok(f64::NAN),
+                    Err(e) => Err(e),
+                })
                 .collect::<Result<_, _>>()
                 .with_context(|| format!("line {k}: atom values `{line}`"))?;
             if v.len() != columns.len() {
@@ -168,6 +229,7 @@ pub fn read_dump(text: &str) -> Result<Vec<Frame>> {
         }
         frames.push(Frame {
             timestep,
+            time,
             sim_box: SimBox::new(DVec3::from_array(lo), DVec3::from_array(hi), periodic),
             columns,
             rows,

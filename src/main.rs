@@ -139,15 +139,22 @@ the new time.end."
         #[arg(long)]
         json: bool,
     },
-    /// Measure the aggregates in a LAMMPS dump (ours or anyone's with x y z and radius or
-    /// diameter; periodicity from its BOX BOUNDS flags). Contacts by distance.
+    /// Measure the aggregates in LAMMPS dumps (ours or anyone's with x y z and radius or
+    /// diameter; periodicity from its BOX BOUNDS flags; ITEM: UNITS / TIME and word columns
+    /// such as `element` as LAMMPS writes them; `.gz` files gunzipped). Contacts by distance.
     #[command(alias = "analyze")]
     Analyse {
-        /// The dump file (`dump custom` text).
-        dump: PathBuf,
-        /// Frame to analyse, counted from 0; default the last.
+        /// The dump files (`dump custom` text, or gzipped as `.gz`), or patterns with `*` and
+        /// `?` in the file name (quote them: `'snapshots/dump.*.lammpstrj'`).
+        #[arg(required = true)]
+        dumps: Vec<PathBuf>,
+        /// Frame to analyse, counted from 0; default the last (one dump, without --csv).
         #[arg(long)]
         frame: Option<usize>,
+        /// One CSV row per frame of every dump, in order: time (the timestep when a frame has
+        /// no ITEM: TIME), n_mean, n_star, rg_star, aggregates, largest.
+        #[arg(long, conflicts_with_all = ["frame", "json"])]
+        csv: bool,
         /// Spheres touch when their centres are at most (R_i + R_j)(1 + tolerance) apart.
         #[arg(long, default_value_t = floc_analysis::DEFAULT_CONTACT_TOLERANCE)]
         tolerance: f64,
@@ -225,12 +232,23 @@ fn main() {
             })
         }
         Command::Analyse {
-            dump,
+            dumps,
             frame,
+            csv,
             tolerance,
             types,
             json,
-        } => analyse::run(&dump, frame, tolerance, &types, json).input(),
+        } => analyse::run(
+            &dumps,
+            &analyse::AnalyseOptions {
+                frame,
+                tolerance,
+                types: &types,
+                json,
+                csv,
+            },
+        )
+        .input(),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -40,7 +40,8 @@ fn aggregate_ids(world: &World) -> Vec<usize> {
     ids
 }
 
-/// The LAMMPS `dump custom` text of the world now (one frame).
+/// The LAMMPS `dump custom` text of the world now (one frame), with the time before the time
+/// step as LAMMPS writes it (`ITEM: TIME`, `dump_modify time yes`).
 pub fn lammps_dump(world: &World) -> String {
     let p = &world.particles;
     let b = &world.derived.sim_box;
@@ -49,7 +50,8 @@ pub fn lammps_dump(world: &World) -> String {
     let mut s = String::with_capacity(120 * p.len() + 256);
     let _ = writeln!(
         s,
-        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}",
+        "ITEM: TIME\n{:.16e}\nITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}",
+        world.time(),
         world.step_count(),
         p.len()
     );

@@ -84,3 +84,131 @@ fn analyse_reports_bad_dumps_by_line() {
     let (ok, _, err) = floc(&["analyse", &write("chain2.dump", DUMP), "--frame", "3"]);
     assert!(!ok && err.contains("--frame"), "{err}");
 }
+
+/// The chain frame as LAMMPS itself writes it with `dump_modify units yes time yes` and an
+/// `element` column (words), then a second frame in which the chain has broken up.
+fn lammps_layout() -> String {
+    let first = DUMP
+        .replace(
+            "ITEM: TIMESTEP\n",
+            "ITEM: UNITS\nsi\nITEM: TIME\n0.0010000000000000000208\nITEM: TIMESTEP\n",
+        )
+        .replace("id type x y z diameter", "id type element x y z diameter")
+        .lines()
+        .map(|l| match l.split_once(' ') {
+            Some((id, rest)) if id.parse::<u32>().is_ok() && !rest.contains('.') => l.to_string(),
+            Some((id, rest)) if id.parse::<u32>().is_ok() => {
+                let (ty, xyz) = rest.split_once(' ').unwrap();
+                format!("{id} {ty} {} {xyz}", if ty == "1" { "H" } else { "Si" })
+            }
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    let apart = DUMP
+        .replace("ITEM: TIMESTEP\n1000", "ITEM: TIME\n0.002\nITEM: TIMESTEP\n2000")
+        .replace("id type x y z diameter", "id type element x y z diameter")
+        .replace("3 4 7.2e-5", "3 4 Si 7.2e-5")
+        .replace("4 4 3.0e-6 5.0e-5", "4 4 Si 3.0e-6 1.0e-4")
+        .replace("5 4 9.0e-6 5.0e-5 3.0e-5", "5 4 Si 9.0e-6 5.0e-5 6.0e-5")
+        .replace("6 4 4.0e-5", "6 4 Si 4.0e-5")
+        .replace("1 1 1.0e-5", "1 1 H 1.0e-5")
+        .replace("2 1 1.1e-5", "2 1 H 1.1e-5");
+    first + &apart
+}
+
+/// The `--csv` rows of `floc analyse ARGS --csv`, parsed.
+fn csv_rows(args: &[&str]) -> (String, Vec<Vec<f64>>) {
+    let mut a = vec!["analyse"];
+    a.extend_from_slice(args);
+    a.push("--csv");
+    let (ok, out, err) = floc(&a);
+    assert!(ok, "{err}");
+    let mut lines = out.lines();
+    let header = lines.next().unwrap().to_string();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn analyse_reads_lammps_own_layout_with_units_time_and_an_element_column() {
+    let text = lammps_layout();
+    assert!(text.contains("ITEM: UNITS\nsi\nITEM: TIME\n") && text.contains(" Si 7.2e-5"));
+    let p = write("lammps.dump", &text);
+    let (ok, out, err) = floc(&["analyse", &p, "--json", "--frame", "0"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (v["timestep"].clone(), v["aggregates"].clone()),
+        (1000.into(), 2.into())
+    );
+    let (header, rows) = csv_rows(&[&p]);
+    assert_eq!(header, "time,n_mean,n_star,rg_star,aggregates,largest");
+    let want = 2.0 * (8.0f64 / 12.0).sqrt() / 2.0;
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0][0], 1e-3);
+    assert_eq!(&rows[0][1..3], &[2.0, 0.5]);
+    assert!((rows[0][3] - want).abs() < 1e-9, "{:?}", rows[0]);
+    assert_eq!(&rows[0][4..], &[2.0, 3.0]);
+    assert_eq!(rows[1], vec![2e-3, 1.0, 0.25, 0.0, 4.0, 1.0]);
+    // A word in a column read as numbers is still an error, naming the line.
+    let bad = write("lammps-bad.dump", &text.replacen(" Si 7.2e-5", " Si Si", 1));
+    let (ok, _, err) = floc(&["analyse", &bad]);
+    assert!(
+        !ok && err.contains("line 16") && err.contains("atom values"),
+        "{err}"
+    );
+}
+
+#[test]
+fn analyse_reads_gzipped_dumps_and_several_files_or_a_pattern_in_order() {
+    use std::io::Write;
+    let dir = std::env::temp_dir().join(format!("floc-analyse-many-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = lammps_layout();
+    let at = text.find("ITEM: TIME\n0.002").unwrap();
+    // Frame 1000 gzipped, frame 2000 plain and without its time, and a file the pattern skips.
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(&text.as_bytes()[..at]).unwrap();
+    std::fs::write(dir.join("dump.000001000.lammpstrj.gz"), gz.finish().unwrap()).unwrap();
+    let second = text[at..].replace("ITEM: TIME\n0.002\n", "");
+    std::fs::write(dir.join("dump.000002000.lammpstrj"), &second).unwrap();
+    std::fs::write(dir.join("notes.txt"), "not a dump").unwrap();
+    let gz_path = dir.join("dump.000001000.lammpstrj.gz");
+    let (ok, out, err) = floc(&["analyse", gz_path.to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (v["timestep"].clone(), v["largest"].clone()),
+        (1000.into(), 3.into())
+    );
+    // One frame has no time: the rows are by timestep.
+    let pattern = dir.join("dump.*");
+    let (header, rows) = csv_rows(&[pattern.to_str().unwrap()]);
+    assert_eq!(header, "timestep,n_mean,n_star,rg_star,aggregates,largest");
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), [1000.0, 2000.0]);
+    assert_eq!(rows[1], vec![2000.0, 1.0, 0.25, 0.0, 4.0, 1.0]);
+    // Files named one by one keep their order.
+    let (_, rows) = csv_rows(&[
+        dir.join("dump.000002000.lammpstrj").to_str().unwrap(),
+        gz_path.to_str().unwrap(),
+    ]);
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), [2000.0, 1000.0]);
+    // Without --csv, one dump only; a pattern matching nothing is named.
+    let (ok, _, err) = floc(&["analyse", pattern.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("2 dumps given") && err.contains("--csv"),
+        "{err}"
+    );
+    let none = dir.join("snap.*.vtp");
+    let (ok, _, err) = floc(&["analyse", none.to_str().unwrap(), "--csv"]);
+    assert!(!ok && err.contains("no file matches"), "{err}");
+    // A plain dump named .gz is refused as not gzip.
+    std::fs::write(dir.join("plain.gz"), &second).unwrap();
+    let (ok, _, err) = floc(&["analyse", dir.join("plain.gz").to_str().unwrap()]);
+    assert!(!ok && err.contains("cannot unzip"), "{err}");
+}

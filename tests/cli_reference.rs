@@ -36,6 +36,11 @@ fn the_reference_scene_runs_ten_thousand_steps_and_its_dump_reads_back() {
     let dump = out.join("snapshots").join("dump.000010000.lammpstrj");
     let text = std::fs::read_to_string(&dump).unwrap();
     let lines: Vec<&str> = text.lines().collect();
+    // `ITEM: TIME` first, as LAMMPS writes it, then the frame as before.
+    assert_eq!(lines[0], "ITEM: TIME");
+    let t: f64 = lines[1].parse().unwrap();
+    assert_eq!(t, s["sim_time_s"].as_f64().unwrap());
+    let lines = &lines[2..];
     assert_eq!(lines[1], "10000");
     assert_eq!(lines[3], "1333");
     assert_eq!(lines[8], "ITEM: ATOMS id type x y z vx vy vz radius aggregate");

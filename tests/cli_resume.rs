@@ -122,6 +122,15 @@ fn the_dump_reads_back_with_its_columns_and_counts() {
     let dump = a.join("snapshots").join("dump.000000100.lammpstrj");
     let text = std::fs::read_to_string(&dump).unwrap();
     let lines: Vec<&str> = text.lines().collect();
+    // The time first, as LAMMPS writes it with `dump_modify time yes`.
+    assert_eq!(lines[0], "ITEM: TIME");
+    let dt = full_summary(&a)["dt_s"].as_f64().unwrap();
+    let t: f64 = lines[1].parse().unwrap();
+    assert!(
+        (t - 100.0 * dt).abs() < 1e-9 * t,
+        "{t} s after 100 steps of {dt} s"
+    );
+    let lines = &lines[2..];
     assert_eq!(lines[0], "ITEM: TIMESTEP");
     assert_eq!(lines[1], "100");
     assert_eq!(
