@@ -158,20 +158,37 @@ pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
+/// Points the generic `sans-serif` (which fontdb maps to Arial) at the first sans face
+/// installed, or else at any face there is; an SVG with text and no font at all to draw it in
+/// is an error, instead of a PNG whose labels are silently missing.
+fn choose_sans_serif(db: &mut resvg::usvg::fontdb::Database, svg: &str) -> Result<()> {
+    let installed = |name: &str| db.faces().any(|f| f.families.iter().any(|(n, _)| n == name));
+    let family = ["DejaVu Sans", "Liberation Sans", "Noto Sans", "Arial"]
+        .into_iter()
+        .find(|n| installed(n))
+        .map(str::to_string)
+        .or_else(|| {
+            db.faces()
+                .find_map(|f| f.families.first().map(|(n, _)| n.clone()))
+        });
+    match family {
+        Some(name) => db.set_sans_serif_family(name),
+        None if svg.contains("<text") => anyhow::bail!(
+            "no font is installed to draw the picture's text in (fontdb found none among the \
+             system fonts): install one, e.g. `apt-get install fonts-dejavu-core`, and run again"
+        ),
+        None => {}
+    }
+    Ok(())
+}
+
 /// Rasterises `svg` to a PNG at `path` (twice the SVG's pixel size).
 pub fn write_png(svg: &str, path: &Path) -> Result<()> {
     use resvg::{tiny_skia, usvg};
     let mut opt = usvg::Options::default();
     let db = opt.fontdb_mut();
     db.load_system_fonts();
-    // fontdb maps the generic `sans-serif` to Arial; take the first sans face installed.
-    let installed = |name: &str| db.faces().any(|f| f.families.iter().any(|(n, _)| n == name));
-    if let Some(name) = ["DejaVu Sans", "Liberation Sans", "Noto Sans", "Arial"]
-        .into_iter()
-        .find(|n| installed(n))
-    {
-        db.set_sans_serif_family(name);
-    }
+    choose_sans_serif(db, svg).with_context(|| format!("{}", path.display()))?;
     let tree = usvg::Tree::from_str(svg, &opt)
         .with_context(|| format!("{}: the SVG does not parse", path.display()))?;
     let size = tree.size().to_int_size();
@@ -188,6 +205,31 @@ pub fn write_png(svg: &str, path: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn without_any_font_a_picture_with_text_is_refused_and_one_without_text_is_not() {
+        let mut empty = resvg::usvg::fontdb::Database::new();
+        let svg = loglog_svg("test", "x", "y", &[], None);
+        let e = choose_sans_serif(&mut empty, &svg).unwrap_err();
+        assert!(
+            e.to_string().contains("no font is installed") && e.to_string().contains("fonts-dejavu-core"),
+            "{e}"
+        );
+        let plain = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"4\" height=\"4\"><rect width=\"4\" height=\"4\"/></svg>";
+        choose_sans_serif(&mut empty, plain).unwrap();
+        // With the system's fonts, `sans-serif` names an installed face.
+        let mut db = resvg::usvg::fontdb::Database::new();
+        db.load_system_fonts();
+        choose_sans_serif(&mut db, &svg).unwrap();
+        let query = resvg::usvg::fontdb::Query {
+            families: &[resvg::usvg::fontdb::Family::SansSerif],
+            ..Default::default()
+        };
+        assert!(
+            db.query(&query).is_some(),
+            "no sans-serif face after choosing one"
+        );
+    }
 
     #[test]
     fn a_plot_renders_to_a_png_with_ink_where_the_points_are() {

@@ -815,6 +815,8 @@ fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<MapCell>]) -> Str
         top + ch * res.len() as f64 + 60.0,
     );
     let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n");
+    // An SVG without a background is transparent, and so is its PNG: white, as on paper.
+    let _ = writeln!(s, "<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>");
     let _ = writeln!(s, "<text x=\"{}\" y=\"25\" font-size=\"15\" text-anchor=\"middle\">{title}: agglomeration regimes</text>", w / 2.0);
     for (i, re) in res.iter().enumerate() {
         let y = top + ch * i as f64;
@@ -1247,10 +1249,18 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
             let v: Vec<f64> = row.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
             assert!(v.windows(2).all(|w| w[0] < w[1]), "{row}");
         }
-        assert_eq!(
-            &std::fs::read(out.join("tables/jkr-a4.2-map.png")).unwrap()[1..4],
-            b"PNG"
-        );
+        let png = std::fs::read(out.join("tables/jkr-a4.2-map.png")).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        // An opaque white background, not a transparent one: the corners are white.
+        let pix = resvg::tiny_skia::Pixmap::decode_png(&png).unwrap();
+        for (x, y) in [(0, 0), (pix.width() - 1, pix.height() - 1)] {
+            let p = pix.pixel(x, y).unwrap();
+            assert_eq!(
+                (p.red(), p.green(), p.blue(), p.alpha()),
+                (255, 255, 255, 255),
+                "pixel ({x}, {y})"
+            );
+        }
         assert!(std::fs::read_to_string(out.join("tables/jkr-a4.2-map.svg"))
             .unwrap()
             .contains("<svg"));
