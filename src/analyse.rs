@@ -194,7 +194,7 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
             _ => f.timestep.to_string(),
         };
         out.push_str(&format!(
-            "{at},{},{:e},{},{},{}\n",
+            "{at},{},{:e},{:e},{},{}\n",
             s.n_mean, s.n_star, s.rg_star, s.aggregates, s.largest
         ));
     }
