@@ -3,15 +3,12 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
+mod common;
+
+/// Runs `floc`: (success, stderr).
 fn floc(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
-        .args(args)
-        .output()
-        .expect("floc runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let (ok, _, err) = common::floc(args);
+    (ok, err)
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -210,14 +207,8 @@ fn a_run_killed_mid_way_leaves_readable_outputs() {
 
 /// Runs `floc` and returns its exit code and stderr.
 fn floc_code(args: &[&str]) -> (Option<i32>, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_floc"))
-        .args(args)
-        .output()
-        .expect("floc runs");
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let (code, _, err) = common::floc_code(args);
+    (code, err)
 }
 
 #[test]
