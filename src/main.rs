@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use floc_core::{Derived, Scene};
+use floc_core::{Derived, Scene, Settings};
 
 use crate::exit::Input;
 
@@ -49,6 +49,11 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "runs/latest")]
         out: PathBuf,
+        /// Named settings applied over the file and the --set overrides: `reference` (the
+        /// reference study's setup as literally as floc runs it) or `floc` (floc's defaults);
+        /// see docs/model.md §9.
+        #[arg(long, value_name = "NAME", value_parser = ["floc", "reference"])]
+        settings: Option<String>,
         /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
@@ -132,6 +137,11 @@ the new time.end."
     Check {
         /// Scene file (RON). Without one, the embedded reference shear cell.
         scene: Option<PathBuf>,
+        /// Named settings applied over the file and the --set overrides: `reference` (the
+        /// reference study's setup as literally as floc runs it) or `floc` (floc's defaults);
+        /// see docs/model.md §9.
+        #[arg(long, value_name = "NAME", value_parser = ["floc", "reference"])]
+        settings: Option<String>,
         /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
@@ -170,7 +180,12 @@ the new time.end."
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Check { scene, set, json } => check(scene.as_deref(), &set, json),
+        Command::Check {
+            scene,
+            settings,
+            set,
+            json,
+        } => check(scene.as_deref(), settings.as_deref(), &set, json),
         Command::Contact {
             model,
             radius,
@@ -199,12 +214,13 @@ fn main() {
         Command::Run {
             scene,
             out,
+            settings,
             set,
             until_steady,
             threads,
             force,
             stop_after,
-        } => load_scene_text(scene.as_deref(), &set).and_then(|(s, text)| {
+        } => load_scene_text(scene.as_deref(), settings.as_deref(), &set).and_then(|(s, text)| {
             let provenance = run::Provenance::new(scene.as_deref().zip(text.as_deref()));
             in_pool(threads, || {
                 run::run(
@@ -275,14 +291,18 @@ fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> Result<T> + Se
         .install(job)
 }
 
-/// Loads a scene file (or the embedded default) and applies `--set` overrides; any error is
-/// bad input.
-fn load_scene(path: Option<&Path>, overrides: &[String]) -> Result<Scene> {
-    load_scene_text(path, overrides).map(|(scene, _)| scene)
+/// Loads a scene file (or the embedded default), applies `--settings` and then the `--set`
+/// overrides; any error is bad input.
+fn load_scene(path: Option<&Path>, settings: Option<&str>, overrides: &[String]) -> Result<Scene> {
+    load_scene_text(path, settings, overrides).map(|(scene, _)| scene)
 }
 
 /// [`load_scene`], also returning the scene file's text.
-fn load_scene_text(path: Option<&Path>, overrides: &[String]) -> Result<(Scene, Option<String>)> {
+fn load_scene_text(
+    path: Option<&Path>,
+    settings: Option<&str>,
+    overrides: &[String],
+) -> Result<(Scene, Option<String>)> {
     let read = || -> Result<(Scene, Option<String>)> {
         let (mut scene, text) = match path {
             Some(p) => {
@@ -296,13 +316,31 @@ fn load_scene_text(path: Option<&Path>, overrides: &[String]) -> Result<(Scene, 
         for o in overrides {
             scene = scene.with_override(o)?;
         }
+        // After the overrides, since the bundle depends on them (the reference modulus on the
+        // wall speed); an override of a key the bundle fixes would be lost, so it is refused.
+        if let Some(name) = settings {
+            let settings = Settings::from_name(name)?;
+            if let Some((o, key)) = overrides.iter().find_map(|o| {
+                let path = o.split('=').next().unwrap_or("").trim();
+                floc_core::settings::fixed_keys(settings)
+                    .iter()
+                    .find(|k| k.starts_with(path) || path.starts_with(**k))
+                    .map(|k| (o, k))
+            }) {
+                anyhow::bail!(
+                    "--set {o}: `{key}` is fixed by --settings {name} (docs/model.md §9); \
+                     drop the --set, or use --settings floc to vary it"
+                );
+            }
+            scene = floc_core::settings::apply(&scene, settings)?;
+        }
         Ok((scene, text))
     };
     read().input()
 }
 
-fn check(path: Option<&Path>, overrides: &[String], json: bool) -> Result<()> {
-    let scene = load_scene(path, overrides)?;
+fn check(path: Option<&Path>, settings: Option<&str>, overrides: &[String], json: bool) -> Result<()> {
+    let scene = load_scene(path, settings, overrides)?;
     let d = scene.validate().input()?;
     if json {
         println!("{}", serde_json::to_string_pretty(&d)?);
@@ -321,7 +359,7 @@ fn describe(scene: &Scene, d: &Derived) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let b = &d.bounds;
-    let _ = writeln!(s, "scene: {}", scene.name);
+    let _ = writeln!(s, "scene: {} (settings: {})", scene.name, scene.settings.name());
     let _ = writeln!(s, "dimensionless groups:");
     let _ = writeln!(s, "  Re   = {}", opt(d.re, |v| format!("{v:.3}")));
     let _ = writeln!(s, "  Ad   = {}", opt(d.ad, |v| format!("{v:.3e}")));

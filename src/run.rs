@@ -753,6 +753,7 @@ fn drive(
         "error": failure,
         "scene": scene.name,
         "seed": scene.seed,
+        "settings": scene.settings.name(),
         "steps": steps,
         "sim_time_s": world.time(),
         "wall_time_s": wall,

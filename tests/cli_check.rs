@@ -54,3 +54,34 @@ fn check_json_is_machine_readable() {
     assert_eq!(v["counts"]["total"], 1333);
     assert_eq!(v["binding"], "acoustic");
 }
+
+#[test]
+fn check_settings_reference_applies_the_bundle_after_the_overrides_and_refuses_its_keys() {
+    // After --set: the reference modulus follows the wall speed the override gives.
+    let (ok, out, err) = floc(&[
+        "check",
+        "--settings",
+        "reference",
+        "--set",
+        "walls.top=Reynolds(150.0)",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let d: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(d["wall_impact_overlap"].as_f64().unwrap() <= 0.5, "{out}");
+    let (ok, out, _) = floc(&["check", "--settings", "reference"]);
+    assert!(ok);
+    assert!(out.contains("settings: reference"), "{out}");
+    let (code, _, err) = common::floc_code(&[
+        "check",
+        "--settings",
+        "reference",
+        "--set",
+        "solids.young_modulus=1e4",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("`solids.young_modulus` is fixed by --settings reference"),
+        "{err}"
+    );
+}

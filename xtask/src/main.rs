@@ -78,6 +78,9 @@ struct GridArgs {
     /// Solid fractions α in per cent, e.g. `--alpha 1.2,4.2`.
     #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = number_list)]
     alpha: Option<Listed<f64>>,
+    /// Named settings: floc, reference, e.g. `--settings floc,reference` (docs/model.md §9).
+    #[arg(long, value_name = "LIST", value_parser = settings_list)]
+    settings: Option<Listed<String>>,
     /// Adhesion models: jkr, dmt, hertz, e.g. `--model jkr,dmt`.
     #[arg(long, value_name = "LIST", value_parser = model_list)]
     model: Option<Listed<String>>,
@@ -160,6 +163,27 @@ fn number_list(v: &str) -> Result<Listed<f64>, String> {
     })
 }
 
+fn settings_list(v: &str) -> Result<Listed<String>, String> {
+    let values: Vec<String> = v
+        .split(',')
+        .map(|m| m.trim().to_lowercase())
+        .filter(|m| !m.is_empty())
+        .collect();
+    if values.is_empty() {
+        return Err("the list is empty".into());
+    }
+    if let Some(m) = values
+        .iter()
+        .find(|m| !matches!(m.as_str(), "floc" | "reference"))
+    {
+        return Err(format!("unknown settings `{m}` (floc or reference)"));
+    }
+    Ok(Listed {
+        raw: v.to_string(),
+        values,
+    })
+}
+
 fn model_list(v: &str) -> Result<Listed<String>, String> {
     let values: Vec<String> = v
         .split(',')
@@ -231,6 +255,9 @@ impl GridArgs {
         if let Some(l) = &self.model {
             grid.model = l.values.clone();
         }
+        if let Some(l) = &self.settings {
+            grid.settings = l.values.clone();
+        }
         if let Some(k) = self.seeds {
             grid.seeds = k;
         }
@@ -249,6 +276,7 @@ impl GridArgs {
             ("--ad", self.ad.as_ref().map(|l| l.raw.clone())),
             ("--alpha", self.alpha.as_ref().map(|l| l.raw.clone())),
             ("--model", self.model.as_ref().map(|l| l.raw.clone())),
+            ("--settings", self.settings.as_ref().map(|l| l.raw.clone())),
             ("--seeds", self.seeds.map(|k| k.to_string())),
             ("--time", self.time.map(|t| t.to_string())),
         ] {

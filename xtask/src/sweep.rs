@@ -19,6 +19,8 @@ use serde::Deserialize;
 /// One case of the grid.
 #[derive(Clone, Debug)]
 pub struct Case {
+    /// `floc` or `reference` (docs/model.md §9).
+    pub settings: String,
     pub model: String,
     pub alpha: f64,
     pub re: f64,
@@ -29,8 +31,13 @@ pub struct Case {
 impl Case {
     pub fn name(&self) -> String {
         format!(
-            "{}-a{}-re{}-ad{:e}-s{}",
-            self.model, self.alpha, self.re, self.ad, self.seed
+            "{}{}-a{}-re{}-ad{:e}-s{}",
+            settings_prefix(&self.settings),
+            self.model,
+            self.alpha,
+            self.re,
+            self.ad,
+            self.seed
         )
     }
 
@@ -39,9 +46,21 @@ impl Case {
     }
 }
 
+/// The prefix of case names and table files of a settings bundle: none for floc's own, so
+/// that a floc sweep keeps its names.
+pub fn settings_prefix(settings: &str) -> &'static str {
+    if settings == "reference" {
+        "ref-"
+    } else {
+        ""
+    }
+}
+
 /// Sweep settings.
 #[derive(Clone, Debug)]
 pub struct Grid {
+    /// Named settings, `floc` and/or `reference` (docs/model.md §9).
+    pub settings: Vec<String>,
     pub re: Vec<f64>,
     pub ad: Vec<f64>,
     pub alpha: Vec<f64>,
@@ -58,6 +77,7 @@ impl Grid {
         match name {
             // Reduced grid, 0.2 s per case: a few minutes on 2 cores.
             "quick" => Ok(Grid {
+                settings: vec!["floc".into()],
                 re: vec![1.5, 15.0],
                 ad: vec![6e-5, 6e-4, 6e-3],
                 alpha: vec![4.2],
@@ -68,6 +88,7 @@ impl Grid {
             }),
             // The reference study's grid, each case until steady, 20 s at most.
             "paper" => Ok(Grid {
+                settings: vec!["floc".into()],
                 re: vec![1.5, 5.0, 15.0, 50.0, 150.0],
                 ad: vec![6e-5, 2e-4, 6e-4, 2e-3, 6e-3],
                 alpha: vec![1.2, 2.4, 4.2],
@@ -92,6 +113,16 @@ impl Grid {
         if self.model.is_empty() {
             bail!("--model: the list is empty");
         }
+        if self.settings.is_empty() {
+            bail!("--settings: the list is empty");
+        }
+        if let Some(m) = self
+            .settings
+            .iter()
+            .find(|m| !matches!(m.as_str(), "floc" | "reference"))
+        {
+            bail!("--settings: unknown settings `{m}` (floc or reference)");
+        }
         if let Some(m) = self
             .model
             .iter()
@@ -110,18 +141,21 @@ impl Grid {
 
     pub fn cases(&self) -> Vec<Case> {
         let mut v = Vec::new();
-        for model in &self.model {
-            for &alpha in &self.alpha {
-                for &re in &self.re {
-                    for &ad in &self.ad {
-                        for seed in 1..=self.seeds {
-                            v.push(Case {
-                                model: model.clone(),
-                                alpha,
-                                re,
-                                ad,
-                                seed,
-                            });
+        for settings in &self.settings {
+            for model in &self.model {
+                for &alpha in &self.alpha {
+                    for &re in &self.re {
+                        for &ad in &self.ad {
+                            for seed in 1..=self.seeds {
+                                v.push(Case {
+                                    settings: settings.clone(),
+                                    model: model.clone(),
+                                    alpha,
+                                    re,
+                                    ad,
+                                    seed,
+                                });
+                            }
                         }
                     }
                 }
@@ -137,8 +171,21 @@ fn scene_text(c: &Case, g: &Grid) -> String {
         "dmt" => "Dmt",
         _ => "Hertz",
     };
+    let (settings, sph, solids_extra) = if c.settings == "reference" {
+        (
+            "    // The reference study's setup as literally as floc runs it (docs/model.md §9).\n    settings: Reference,\n",
+            "    sph: (sound_speed: Fixed(1.0), top_wall_particles: Frozen, wall_velocity: Prescribed),\n".to_string(),
+            format!(", young_modulus: {:e}", reference_young_modulus(c)),
+        )
+    } else {
+        (
+            "",
+            "    // c0 = 10 U_max keeps Ma = 0.1 at every Re (the reference c0 = 1 m/s gives Ma 0.75 at Re 150).\n    sph: (sound_speed: MachFactor(10.0)),\n".to_string(),
+            String::new(),
+        )
+    };
     format!(
-        "// Sweep case {name}: written by `cargo xtask sweep`; rerun with `floc run` on this file.\n(\n    name: \"{name}\",\n    seed: {seed},\n    walls: Some((top: Reynolds({re:?}))),\n    solids: Some((amount: Count({n}), adhesion: {model}, surface_energy: AdhesionNumber({ad:e}))),\n    // c0 = 10 U_max keeps Ma = 0.1 at every Re (the reference c0 = 1 m/s gives Ma 0.75 at Re 150).\n    sph: (sound_speed: MachFactor(10.0)),\n    time: (end: Time({t:?}), until_steady: {us}),\n    output: (sample_interval: {si:e}, checkpoint_interval: Some({ci:e})),\n)\n",
+        "// Sweep case {name}: written by `cargo xtask sweep`; rerun with `floc run` on this file.\n(\n    name: \"{name}\",\n    seed: {seed},\n{settings}    walls: Some((top: Reynolds({re:?}))),\n    solids: Some((amount: Count({n}), adhesion: {model}, surface_energy: AdhesionNumber({ad:e}){solids_extra})),\n{sph}    time: (end: Time({t:?}), until_steady: {us}),\n    output: (sample_interval: {si:e}, checkpoint_interval: Some({ci:e})),\n)\n",
         name = c.name(),
         seed = 1000 + c.seed,
         re = c.re,
@@ -149,6 +196,20 @@ fn scene_text(c: &Case, g: &Grid) -> String {
         si = g.time / 200.0,
         ci = g.time / 10.0,
     )
+}
+
+/// The solids' Young's modulus the reference settings give case `c` (it depends on the wall
+/// speed, so on Re: docs/model.md §9), from floc-core's own rule.
+fn reference_young_modulus(c: &Case) -> f64 {
+    let mut scene = floc_core::Scene::embedded_default();
+    scene.walls.as_mut().unwrap().top = floc_core::scene::TopWall::Reynolds(c.re);
+    let solids = scene.solids.as_mut().unwrap();
+    solids.amount = floc_core::scene::Amount::Count(c.primaries());
+    floc_core::settings::apply(&scene, floc_core::Settings::Reference)
+        .ok()
+        .and_then(|s| s.solids.map(|s| s.young_modulus))
+        // No decade holds: the case's own validation will say why.
+        .unwrap_or(floc_core::settings::REFERENCE_YOUNG_MODULUS)
 }
 
 /// FNV-1a, 64 bits, of `bytes` (the same hash `floc run` records in summary.json as
@@ -204,6 +265,18 @@ struct CaseSummary {
     steady: Option<bool>,
     #[serde(default)]
     fluid_peaks: Option<FluidPeaks>,
+    /// The window n* is averaged over: the steady window, or the last quarter of an unsteady run.
+    #[serde(default)]
+    steady_window: Option<Window>,
+    #[serde(default)]
+    average_window: Option<Window>,
+}
+
+/// A window of samples in summary.json.
+#[derive(Clone, Copy, Debug, Deserialize)]
+struct Window {
+    start_time_s: f64,
+    end_time_s: f64,
 }
 
 /// The fluid's extremes over a run's samples (summary.json `fluid_peaks`).
@@ -282,6 +355,47 @@ struct Outcome {
     n_star: Option<f64>,
     rg_star: Option<f64>,
     shape: Option<String>,
+    /// Whether the run reached its steady state (else n* is its last quarter's mean).
+    steady: bool,
+    /// Standard errors of n* and R_g* within the run: batch means over its window.
+    n_star_se: Option<f64>,
+    rg_star_se: Option<f64>,
+}
+
+/// Batches of the batch-means standard error.
+const BATCHES: usize = 10;
+
+/// Standard error of the mean of `column` of `dir/timeseries.csv` over `w`, by the method of
+/// batch means: the window's samples in [`BATCHES`] consecutive batches, SE = sd(batch means)
+/// / √BATCHES (successive samples of ⟨n⟩ are correlated, so sd/√samples would understate it).
+fn batch_means_se(dir: &Path, column: &str, w: Window) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).ok()?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next()?.split(',').collect();
+    let (it, iv) = (
+        head.iter().position(|h| *h == "time_s")?,
+        head.iter().position(|h| *h == column)?,
+    );
+    let y: Vec<f64> = lines
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let t: f64 = f.get(it)?.parse().ok()?;
+            (t >= w.start_time_s - 1e-12 && t <= w.end_time_s + 1e-12)
+                .then(|| f.get(iv)?.parse().ok())
+                .flatten()
+        })
+        .collect();
+    let per = y.len() / BATCHES;
+    if per == 0 {
+        return None;
+    }
+    let means: Vec<f64> = y
+        .chunks_exact(per)
+        .take(BATCHES)
+        .map(|b| b.iter().sum::<f64>() / per as f64)
+        .collect();
+    let (_, sd) = mean_sd(&means);
+    Some(sd / (BATCHES as f64).sqrt())
 }
 
 /// Where a case folder stands against the scene the grid gives it.
@@ -340,11 +454,17 @@ fn case_state(dir: &Path, scene: &str) -> CaseState {
             Some(h) if h != want => CaseState::Stale(format!(
                 "its summary.json is of another scene (hash {h}, not {want})"
             )),
-            _ if s.status == "ok" => CaseState::Ok(Outcome {
-                n_star: s.n_star,
-                rg_star: s.rg_star,
-                shape: s.shape,
-            }),
+            _ if s.status == "ok" => {
+                let w = s.steady_window.or(s.average_window);
+                CaseState::Ok(Outcome {
+                    n_star: s.n_star,
+                    rg_star: s.rg_star,
+                    shape: s.shape,
+                    steady: s.steady.unwrap_or(false),
+                    n_star_se: w.and_then(|w| batch_means_se(dir, "n_star", w)),
+                    rg_star_se: w.and_then(|w| batch_means_se(dir, "rg_star", w)),
+                })
+            }
             _ if s.status == "interrupted" && has("checkpoint.json") => CaseState::Interrupted,
             _ => CaseState::Failed(
                 s.error
@@ -633,153 +753,128 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Upper bound of n* of the low regime (exclusive) and of the intermediate one (inclusive).
+const LOW_BELOW: f64 = 0.015;
+const HIGH_ABOVE: f64 = 0.1;
+
 fn regime(n_star: f64) -> &'static str {
-    if n_star < 0.015 {
+    if n_star < LOW_BELOW {
         "low"
-    } else if n_star <= 0.1 {
+    } else if n_star <= HIGH_ABOVE {
         "intermediate"
     } else {
         "high"
     }
 }
 
-fn mean_std(v: &[f64]) -> (f64, f64) {
+/// Mean and population standard deviation.
+fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
 }
 
-/// Writes the tables and maps of every α and model from the case folders under `out`, and
-/// returns the failed cases (name, error), which index.md lists. A case folder of another
-/// scene than the grid's counts as not run.
+/// A cell's estimate of one quantity over its seeds.
+#[derive(Clone, Copy, Debug)]
+struct Estimate {
+    mean: f64,
+    /// Standard error: over seeds (sample sd/√k) with two or more, else the one run's batch
+    /// means; `None` when neither is known.
+    se: Option<f64>,
+    seeds: usize,
+}
+
+impl Estimate {
+    fn of(values: &[f64], within: &[Option<f64>]) -> Option<Estimate> {
+        let k = values.len();
+        if k == 0 {
+            return None;
+        }
+        let mean = values.iter().sum::<f64>() / k as f64;
+        let se = if k >= 2 {
+            let var = values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+            Some((var / k as f64).sqrt())
+        } else {
+            within.first().copied().flatten()
+        };
+        Some(Estimate { mean, se, seeds: k })
+    }
+
+    /// Whether mean ± 2 SE reaches across a regime threshold of n*.
+    fn regime_uncertain(&self) -> bool {
+        let Some(se) = self.se else { return false };
+        let (lo, hi) = (self.mean - 2.0 * se, self.mean + 2.0 * se);
+        [LOW_BELOW, HIGH_ABOVE].iter().any(|&t| lo < t && hi >= t)
+    }
+
+    fn cell(&self) -> String {
+        match self.se {
+            Some(se) => format!("{:.3e} ± {se:.1e}", self.mean),
+            None => format!("{:.3e}", self.mean),
+        }
+    }
+}
+
+/// The most frequent entry (the first of equals).
+fn most_common(v: &[String]) -> Option<String> {
+    let mut best: Option<(&String, usize)> = None;
+    for x in v {
+        let c = v.iter().filter(|y| *y == x).count();
+        if best.is_none_or(|(_, bc)| c > bc) {
+            best = Some((x, c));
+        }
+    }
+    best.map(|(x, _)| x.clone())
+}
+
+/// Table and file tag of one settings × model × α map.
+fn tag(settings: &str, model: &str, alpha: f64) -> String {
+    format!("{}{model}-a{alpha}", settings_prefix(settings))
+}
+
+/// Writes the tables and maps of every settings, α and model from the case folders under
+/// `out`, and returns the failed cases (name, error), which index.md lists. A case folder of
+/// another scene than the grid's counts as not run.
 pub fn report(grid: &Grid, out: &Path) -> Result<Vec<(String, String)>> {
     let mut failed: Vec<(String, String)> = Vec::new();
     let tables = out.join("tables");
     std::fs::create_dir_all(&tables)?;
-    let mut index = String::from("# Sweep results\n\nRe rows from high to low, Ad columns from low to high (the reference study's orientation).\n\n");
+    let mut index = String::from("# Sweep results\n\nRe rows from high to low, Ad columns from low to high (the reference study's orientation). Each value is the mean over seeds ± its standard error (over seeds with two or more, else batch means within the one run); a regime is uncertain (?) when mean ± 2 SE crosses a threshold (n* 0.015 or 0.1), and † marks a cell with a run that ended before its steady state.\n\n");
     let mut res: Vec<f64> = grid.re.clone();
     res.sort_by(|a, b| b.total_cmp(a));
     let mut ads: Vec<f64> = grid.ad.clone();
     ads.sort_by(|a, b| a.total_cmp(b));
-    for model in &grid.model {
-        for &alpha in &grid.alpha {
-            let tag = format!("{model}-a{alpha}");
-            // (re index, ad index) → outcomes over seeds, and the number of failed seeds
-            let mut cells: BTreeMap<(usize, usize), Vec<Outcome>> = BTreeMap::new();
-            let mut errors: BTreeMap<(usize, usize), usize> = BTreeMap::new();
-            for (i, &re) in res.iter().enumerate() {
-                for (j, &ad) in ads.iter().enumerate() {
-                    for seed in 1..=grid.seeds {
-                        let c = Case {
-                            model: model.clone(),
-                            alpha,
-                            re,
-                            ad,
-                            seed,
-                        };
-                        match case_state(&out.join("cases").join(c.name()), &scene_text(&c, grid)) {
-                            CaseState::Ok(o) => cells.entry((i, j)).or_default().push(o),
-                            CaseState::Failed(e) => {
-                                *errors.entry((i, j)).or_default() += 1;
-                                failed.push((c.name(), e));
-                            }
-                            _ => {}
-                        }
-                    }
-                }
+    for settings in &grid.settings {
+        for model in &grid.model {
+            for &alpha in &grid.alpha {
+                let tag = tag(settings, model, alpha);
+                let (md, regimes) = map_tables(grid, out, settings, model, alpha, &res, &ads, &mut failed)?;
+                std::fs::write(tables.join(format!("{tag}.md")), &md)?;
+                let title = format!("{model}, α = {alpha} %, settings {settings}");
+                let svg = map_svg(&title, &res, &ads, &regimes);
+                std::fs::write(tables.join(format!("{tag}-map.svg")), &svg)?;
+                crate::picture::write_png(&svg, &tables.join(format!("{tag}-map.png")))?;
+                let _ = writeln!(index, "- [{model}, α = {alpha} %, settings {settings}](tables/{tag}.md): map [PNG](tables/{tag}-map.png) [SVG](tables/{tag}-map.svg), CSV: [n*](tables/{tag}-n_star.csv), [R_g*](tables/{tag}-rg_star.csv), [regime and shape](tables/{tag}-regime.csv)");
             }
-            let value = |i: usize, j: usize, f: &dyn Fn(&Outcome) -> Option<f64>| -> Option<(f64, f64)> {
-                let v: Vec<f64> = cells.get(&(i, j))?.iter().filter_map(f).collect();
-                (!v.is_empty()).then(|| mean_std(&v))
-            };
-            let mut md = format!(
-                "# {model}, α = {alpha} % ({} primaries)\n\n![regime map]({tag}-map.png) ([SVG]({tag}-map.svg))\n\n",
-                (157.0 * alpha / 4.2_f64).round()
-            );
-            for (qname, f) in [
-                (
-                    "n*",
-                    &(|o: &Outcome| o.n_star) as &dyn Fn(&Outcome) -> Option<f64>,
-                ),
-                ("R_g*", &|o: &Outcome| o.rg_star),
-            ] {
-                let mut csv = String::from("re");
-                let _ = write!(md, "## {qname}\n\n| Re \\ Ad |");
-                for ad in &ads {
-                    let _ = write!(csv, ",{ad:e}");
-                    let _ = write!(md, " {ad:e} |");
+        }
+    }
+    if grid.settings.len() > 1 {
+        index.push_str("\n## The settings side by side\n\n|  |");
+        for st in &grid.settings {
+            let _ = write!(index, " settings {st} |");
+        }
+        index.push_str("\n|---|");
+        index.push_str(&"---|".repeat(grid.settings.len()));
+        index.push('\n');
+        for model in &grid.model {
+            for &alpha in &grid.alpha {
+                let _ = write!(index, "| {model}, α = {alpha} % |");
+                for st in &grid.settings {
+                    let t = tag(st, model, alpha);
+                    let _ = write!(index, " ![{t}](tables/{t}-map.png) |");
                 }
-                csv.push('\n');
-                md.push_str("\n|---|");
-                md.push_str(&"---|".repeat(ads.len()));
-                md.push('\n');
-                for (i, re) in res.iter().enumerate() {
-                    let _ = write!(csv, "{re}");
-                    let _ = write!(md, "| {re} |");
-                    for j in 0..ads.len() {
-                        match value(i, j, f) {
-                            Some((m, s)) if grid.seeds > 1 => {
-                                let _ = write!(csv, ",{m:.5e}");
-                                let _ = write!(md, " {m:.3e} ± {s:.1e} |");
-                            }
-                            Some((m, _)) => {
-                                let _ = write!(csv, ",{m:.5e}");
-                                let _ = write!(md, " {m:.3e} |");
-                            }
-                            None => {
-                                csv.push(',');
-                                md.push_str(" – |");
-                            }
-                        }
-                    }
-                    csv.push('\n');
-                    md.push('\n');
-                }
-                md.push('\n');
-                let file = if qname == "n*" { "n_star" } else { "rg_star" };
-                std::fs::write(tables.join(format!("{tag}-{file}.csv")), csv)?;
+                index.push('\n');
             }
-            // Regime and shape tables.
-            let mut csv = String::from("re,ad,n_star,regime,shape,errors\n");
-            md.push_str("## Regime and shape\n\n| Re \\ Ad |");
-            for ad in &ads {
-                let _ = write!(md, " {ad:e} |");
-            }
-            md.push_str("\n|---|");
-            md.push_str(&"---|".repeat(ads.len()));
-            md.push('\n');
-            let mut grid_regimes = vec![vec![None; ads.len()]; res.len()];
-            for (i, re) in res.iter().enumerate() {
-                let _ = write!(md, "| {re} |");
-                for (j, ad) in ads.iter().enumerate() {
-                    let outs = cells.get(&(i, j)).cloned().unwrap_or_default();
-                    let errors = errors.get(&(i, j)).copied().unwrap_or(0);
-                    let shape = outs
-                        .iter()
-                        .filter_map(|o| o.shape.clone())
-                        .next()
-                        .unwrap_or_else(|| "–".into());
-                    match value(i, j, &|o: &Outcome| o.n_star) {
-                        Some((m, _)) => {
-                            let r = regime(m);
-                            grid_regimes[i][j] = Some((r, m, shape.clone()));
-                            let _ = writeln!(csv, "{re},{ad:e},{m:.5e},{r},{shape},{errors}");
-                            let _ = write!(md, " {r}, {shape} |");
-                        }
-                        None => {
-                            let _ = writeln!(csv, "{re},{ad:e},,,,{errors}");
-                            md.push_str(" – |");
-                        }
-                    }
-                }
-                md.push('\n');
-            }
-            std::fs::write(tables.join(format!("{tag}-regime.csv")), csv)?;
-            std::fs::write(tables.join(format!("{tag}.md")), &md)?;
-            let svg = map_svg(&format!("{model}, α = {alpha} %"), &res, &ads, &grid_regimes);
-            std::fs::write(tables.join(format!("{tag}-map.svg")), &svg)?;
-            crate::picture::write_png(&svg, &tables.join(format!("{tag}-map.png")))?;
-            let _ = writeln!(index, "- [{model}, α = {alpha} %](tables/{tag}.md): map [PNG](tables/{tag}-map.png) [SVG](tables/{tag}-map.svg), CSV: [n*](tables/{tag}-n_star.csv), [R_g*](tables/{tag}-rg_star.csv), [regime and shape](tables/{tag}-regime.csv)");
         }
     }
     if !failed.is_empty() {
@@ -803,16 +898,208 @@ pub fn report(grid: &Grid, out: &Path) -> Result<Vec<(String, String)>> {
     Ok(failed)
 }
 
-/// Regime map: log-spaced Ad (x) and Re (y) cells coloured by regime, with n* and the shape,
-/// thick lines where the regime changes between neighbouring cells.
-/// A map cell: regime, n*, shape.
-type MapCell<'a> = Option<(&'a str, f64, String)>;
+/// The tables (markdown page and CSV files) of one settings × model × α, and its map cells.
+#[allow(clippy::too_many_arguments)]
+fn map_tables(
+    grid: &Grid,
+    out: &Path,
+    settings: &str,
+    model: &str,
+    alpha: f64,
+    res: &[f64],
+    ads: &[f64],
+    failed: &mut Vec<(String, String)>,
+) -> Result<(String, Vec<Vec<Option<MapCell>>>)> {
+    let tables = out.join("tables");
+    let tag = tag(settings, model, alpha);
+    // (re index, ad index) → outcomes over seeds, and the number of failed seeds
+    let mut cells: BTreeMap<(usize, usize), Vec<Outcome>> = BTreeMap::new();
+    let mut errors: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    for (i, &re) in res.iter().enumerate() {
+        for (j, &ad) in ads.iter().enumerate() {
+            for seed in 1..=grid.seeds {
+                let c = Case {
+                    settings: settings.to_string(),
+                    model: model.to_string(),
+                    alpha,
+                    re,
+                    ad,
+                    seed,
+                };
+                match case_state(&out.join("cases").join(c.name()), &scene_text(&c, grid)) {
+                    CaseState::Ok(o) => cells.entry((i, j)).or_default().push(o),
+                    CaseState::Failed(e) => {
+                        *errors.entry((i, j)).or_default() += 1;
+                        failed.push((c.name(), e));
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    let estimate = |i: usize, j: usize, n: bool| -> Option<Estimate> {
+        let outs = cells.get(&(i, j))?;
+        let (v, se): (Vec<f64>, Vec<Option<f64>>) = outs
+            .iter()
+            .filter_map(|o| {
+                if n {
+                    o.n_star.map(|v| (v, o.n_star_se))
+                } else {
+                    o.rg_star.map(|v| (v, o.rg_star_se))
+                }
+            })
+            .unzip();
+        Estimate::of(&v, &se)
+    };
+    let unsteady = |i: usize, j: usize| cells.get(&(i, j)).is_some_and(|o| o.iter().any(|o| !o.steady));
+    let mut md = format!(
+        "# {model}, α = {alpha} % ({} primaries), settings {settings}\n\n![regime map]({tag}-map.png) ([SVG]({tag}-map.svg))\n\nMean over seeds ± standard error; † a run ended before its steady state.\n\n",
+        (157.0 * alpha / 4.2_f64).round()
+    );
+    for (qname, file, is_n) in [("n*", "n_star", true), ("R_g*", "rg_star", false)] {
+        let mut csv = String::from("re");
+        let mut se_csv = String::from("re");
+        let _ = write!(md, "## {qname}\n\n| Re \\ Ad |");
+        for ad in ads {
+            let _ = write!(csv, ",{ad:e}");
+            let _ = write!(se_csv, ",{ad:e}");
+            let _ = write!(md, " {ad:e} |");
+        }
+        csv.push('\n');
+        se_csv.push('\n');
+        md.push_str("\n|---|");
+        md.push_str(&"---|".repeat(ads.len()));
+        md.push('\n');
+        for (i, re) in res.iter().enumerate() {
+            let _ = write!(csv, "{re}");
+            let _ = write!(se_csv, "{re}");
+            let _ = write!(md, "| {re} |");
+            for j in 0..ads.len() {
+                match estimate(i, j, is_n) {
+                    Some(e) => {
+                        let _ = write!(csv, ",{:.5e}", e.mean);
+                        let _ = write!(se_csv, ",{}", e.se.map_or(String::new(), |v| format!("{v:.3e}")));
+                        let _ = write!(
+                            md,
+                            " {}{}{} |",
+                            e.cell(),
+                            if e.seeds > 1 {
+                                format!(" ({} seeds)", e.seeds)
+                            } else {
+                                String::new()
+                            },
+                            if unsteady(i, j) { " †" } else { "" }
+                        );
+                    }
+                    None => {
+                        csv.push(',');
+                        se_csv.push(',');
+                        md.push_str(" – |");
+                    }
+                }
+            }
+            csv.push('\n');
+            se_csv.push('\n');
+            md.push('\n');
+        }
+        md.push('\n');
+        std::fs::write(tables.join(format!("{tag}-{file}.csv")), csv)?;
+        std::fs::write(tables.join(format!("{tag}-{file}_se.csv")), se_csv)?;
+    }
+    // Regime and shape tables.
+    let mut csv = String::from("re,ad,n_star,n_star_se,regime,regime_uncertain,steady,shape,seeds,errors\n");
+    md.push_str("## Regime and shape\n\n| Re \\ Ad |");
+    for ad in ads {
+        let _ = write!(md, " {ad:e} |");
+    }
+    md.push_str("\n|---|");
+    md.push_str(&"---|".repeat(ads.len()));
+    md.push('\n');
+    let mut regimes = vec![vec![None; ads.len()]; res.len()];
+    for (i, re) in res.iter().enumerate() {
+        let _ = write!(md, "| {re} |");
+        for (j, ad) in ads.iter().enumerate() {
+            let outs = cells.get(&(i, j)).cloned().unwrap_or_default();
+            let errors = errors.get(&(i, j)).copied().unwrap_or(0);
+            let shapes: Vec<String> = outs.iter().filter_map(|o| o.shape.clone()).collect();
+            let shape = most_common(&shapes).unwrap_or_else(|| "–".into());
+            match estimate(i, j, true) {
+                Some(e) => {
+                    let r = regime(e.mean);
+                    let cell = MapCell {
+                        regime: r,
+                        n_star: e.mean,
+                        shape: shape.clone(),
+                        uncertain: e.regime_uncertain(),
+                        unsteady: unsteady(i, j),
+                    };
+                    let _ = writeln!(
+                        csv,
+                        "{re},{ad:e},{:.5e},{},{r},{},{},{shape},{},{errors}",
+                        e.mean,
+                        e.se.map_or(String::new(), |v| format!("{v:.3e}")),
+                        cell.uncertain,
+                        !cell.unsteady,
+                        e.seeds
+                    );
+                    let _ = write!(
+                        md,
+                        " {r}{}, {shape}{} |",
+                        if cell.uncertain { "?" } else { "" },
+                        if cell.unsteady { " †" } else { "" }
+                    );
+                    regimes[i][j] = Some(cell);
+                }
+                None => {
+                    let _ = writeln!(csv, "{re},{ad:e},,,,,,,0,{errors}");
+                    md.push_str(" – |");
+                }
+            }
+        }
+        md.push('\n');
+    }
+    std::fs::write(tables.join(format!("{tag}-regime.csv")), csv)?;
+    Ok((md, regimes))
+}
 
-fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<MapCell>]) -> String {
+/// A map cell.
+#[derive(Clone, Debug)]
+struct MapCell {
+    regime: &'static str,
+    n_star: f64,
+    shape: String,
+    /// mean ± 2 SE of n* crosses a regime threshold.
+    uncertain: bool,
+    /// A run of the cell ended before its steady state.
+    unsteady: bool,
+}
+
+/// The marker of an aggregate shape, centred at (x, y): a line for threads, a long bar for
+/// cylinders, an ellipse for prolate spheroids, a flat one for oblate, a circle for compact
+/// spheroids, a dot for lone primaries.
+fn shape_marker(shape: &str, x: f64, y: f64) -> String {
+    let style = "fill=\"#444\" stroke=\"#222\"";
+    match shape {
+        "thread" => format!("<path d=\"M{} {y} l6 -5 l6 10 l6 -10 l6 10 l6 -5\" fill=\"none\" stroke=\"#222\" stroke-width=\"2\"/>", x - 15.0),
+        "cylinder" => format!("<rect x=\"{}\" y=\"{}\" width=\"28\" height=\"8\" rx=\"3\" {style}/>", x - 14.0, y - 4.0),
+        "prolate_spheroid" => format!("<ellipse cx=\"{x}\" cy=\"{y}\" rx=\"12\" ry=\"6\" {style}/>"),
+        "oblate_spheroid" => format!("<ellipse cx=\"{x}\" cy=\"{y}\" rx=\"11\" ry=\"3\" {style}/>"),
+        "compact_spheroid" => format!("<circle cx=\"{x}\" cy=\"{y}\" r=\"8\" {style}/>"),
+        "lone_primary" => format!("<circle cx=\"{x}\" cy=\"{y}\" r=\"2.5\" {style}/>"),
+        _ => String::new(),
+    }
+}
+
+/// Regime map as the reference study draws it: Ad (x, log spacing) against Re (y, log
+/// spacing), regime as colour, the shape of the aggregates as a marker, n* in each cell;
+/// thick lines where the regime changes between neighbouring cells, a dashed frame and "?"
+/// where the regime is uncertain, "†" where a run ended before its steady state.
+fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<Option<MapCell>>]) -> String {
     let (cw, ch, left, top) = (130.0, 70.0, 90.0, 50.0);
+    // Wide enough for the title and the legend however few the columns.
     let (w, h) = (
-        left + cw * ads.len() as f64 + 20.0,
-        top + ch * res.len() as f64 + 60.0,
+        (left + cw * ads.len() as f64 + 20.0).max(640.0),
+        top + ch * res.len() as f64 + 90.0,
     );
     let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n");
     // An SVG without a background is transparent, and so is its PNG: white, as on paper.
@@ -836,37 +1123,55 @@ fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<MapCell>]) -> Str
                     top + ch * res.len() as f64 + 20.0
                 );
             }
-            let (fill, label, shape) = match &cells[i][j] {
-                Some((r, n, shape)) => (
-                    match *r {
-                        "low" => "#cfe3f3",
-                        "intermediate" => "#f8e2a0",
-                        _ => "#f2a07b",
-                    },
-                    format!("n* = {n:.3}"),
-                    shape.replace('_', " "),
-                ),
-                None => ("#eeeeee", "not run".into(), String::new()),
+            let cell = cells[i][j].as_ref();
+            let fill = match cell.map(|c| c.regime) {
+                Some("low") => "#cfe3f3",
+                Some("intermediate") => "#f8e2a0",
+                Some(_) => "#f2a07b",
+                None => "#eeeeee",
+            };
+            let dash = if cell.is_some_and(|c| c.uncertain) {
+                " stroke-dasharray=\"6 4\" stroke-width=\"2\""
+            } else {
+                ""
             };
             let _ = writeln!(
                 s,
-                "<rect x=\"{x}\" y=\"{y}\" width=\"{cw}\" height=\"{ch}\" fill=\"{fill}\" stroke=\"#999\"/>"
+                "<rect x=\"{x}\" y=\"{y}\" width=\"{cw}\" height=\"{ch}\" fill=\"{fill}\" stroke=\"#999\"{dash}/>"
             );
-            let _ = writeln!(
-                s,
-                "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{label}</text>",
-                x + cw / 2.0,
-                y + ch / 2.0 - 4.0
-            );
-            let _ = writeln!(
-                s,
-                "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"10\">{shape}</text>",
-                x + cw / 2.0,
-                y + ch / 2.0 + 12.0
-            );
+            match cell {
+                Some(c) => {
+                    let _ = writeln!(
+                        s,
+                        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">n* = {:.3}{}{}</text>",
+                        x + cw / 2.0,
+                        y + 20.0,
+                        c.n_star,
+                        if c.uncertain { " ?" } else { "" },
+                        if c.unsteady { " †" } else { "" }
+                    );
+                    s.push_str(&shape_marker(&c.shape, x + cw / 2.0, y + 38.0));
+                    s.push('\n');
+                    let _ = writeln!(
+                        s,
+                        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"10\">{}</text>",
+                        x + cw / 2.0,
+                        y + ch - 8.0,
+                        c.shape.replace('_', " ")
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        s,
+                        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">not run</text>",
+                        x + cw / 2.0,
+                        y + ch / 2.0 + 4.0
+                    );
+                }
+            }
             // Regime boundaries.
-            let r = cells[i][j].as_ref().map(|c| c.0);
-            if j + 1 < ads.len() && r != cells[i][j + 1].as_ref().map(|c| c.0) {
+            let r = cell.map(|c| c.regime);
+            if j + 1 < ads.len() && r != cells[i][j + 1].as_ref().map(|c| c.regime) {
                 let _ = writeln!(
                     s,
                     "<line x1=\"{0}\" y1=\"{y}\" x2=\"{0}\" y2=\"{1}\" stroke=\"black\" stroke-width=\"3\"/>",
@@ -874,7 +1179,7 @@ fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<MapCell>]) -> Str
                     y + ch
                 );
             }
-            if i + 1 < res.len() && r != cells[i + 1][j].as_ref().map(|c| c.0) {
+            if i + 1 < res.len() && r != cells[i + 1][j].as_ref().map(|c| c.regime) {
                 let _ = writeln!(
                     s,
                     "<line x1=\"{x}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"black\" stroke-width=\"3\"/>",
@@ -888,8 +1193,25 @@ fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<MapCell>]) -> Str
         s,
         "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">adhesion number Ad (log spacing) →</text>",
         left + cw * ads.len() as f64 / 2.0,
-        h - 12.0
+        top + ch * res.len() as f64 + 42.0
     );
+    let _ = writeln!(
+        s,
+        "<text transform=\"translate(16 {}) rotate(-90)\" text-anchor=\"middle\">Reynolds number Re (log spacing) →</text>",
+        top + ch * res.len() as f64 / 2.0
+    );
+    // Legend: regimes and their n* bounds.
+    let ly = h - 22.0;
+    let mut lx = left;
+    for (fill, label) in [
+        ("#cfe3f3", "low, n* &lt; 0.015"),
+        ("#f8e2a0", "intermediate"),
+        ("#f2a07b", "high, n* &gt; 0.1"),
+    ] {
+        let _ = writeln!(s, "<rect x=\"{lx}\" y=\"{}\" width=\"14\" height=\"14\" fill=\"{fill}\" stroke=\"#999\"/><text x=\"{}\" y=\"{}\">{label}</text>", ly - 11.0, lx + 18.0, ly);
+        lx += 130.0;
+    }
+    let _ = writeln!(s, "<text x=\"{lx}\" y=\"{ly}\">? uncertain  † not steady</text>");
     s.push_str("</svg>\n");
     s
 }
@@ -1283,5 +1605,66 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
             let read = |d: &Path| std::fs::read_to_string(d.join("tables").join(file)).unwrap();
             assert_eq!(read(&merged), read(&out), "{file}");
         }
+    }
+
+    #[test]
+    fn every_reference_case_of_the_paper_grid_is_a_valid_reference_scene() {
+        let mut grid = Grid::preset("paper").unwrap();
+        grid.settings = vec!["floc".into(), "reference".into()];
+        let cases = grid.cases();
+        assert_eq!(cases.len(), 2 * 150);
+        for c in cases.iter().filter(|c| c.ad == 6e-3 && c.model == "jkr") {
+            let scene = floc_core::Scene::from_ron(&scene_text(c, &grid)).unwrap();
+            let d = scene.validate().unwrap_or_else(|e| panic!("{}: {e}", c.name()));
+            if c.settings == "reference" {
+                assert!(c.name().starts_with("ref-"));
+                assert_eq!(scene.settings, floc_core::Settings::Reference);
+                assert!(d.wall_impact_overlap.unwrap() <= 0.5, "{}", c.name());
+            } else {
+                assert_eq!(scene.settings, floc_core::Settings::Floc);
+                assert!((d.mach.unwrap() - 0.1).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn a_cell_estimate_takes_its_error_from_the_seeds_or_the_one_run_and_flags_a_crossed_threshold() {
+        // Two seeds: the sample standard deviation over √2.
+        let e = Estimate::of(&[0.010, 0.014], &[Some(1e-4), Some(1e-4)]).unwrap();
+        assert!((e.mean - 0.012).abs() < 1e-15);
+        assert!((e.se.unwrap() - 0.002).abs() < 1e-12);
+        // 0.012 ± 0.004 reaches past 0.015: the regime is uncertain.
+        assert!(e.regime_uncertain());
+        // One seed: its batch-means error; 0.05 ± 0.002 is surely intermediate.
+        let e = Estimate::of(&[0.05], &[Some(0.002)]).unwrap();
+        assert_eq!(e.se, Some(0.002));
+        assert!(!e.regime_uncertain());
+        assert!(Estimate::of(&[0.099], &[Some(0.001)]).unwrap().regime_uncertain());
+        assert!(Estimate::of(&[], &[]).is_none());
+    }
+
+    #[test]
+    fn batch_means_see_the_correlation_that_sd_over_root_samples_hides() {
+        // A window of 100 samples that sits at 1 for its first half and 3 for its second: the
+        // ten batch means are 1 (five) and 3 (five), sd 1, SE 1/√10; sd/√samples would be 0.1.
+        let dir = std::env::temp_dir().join(format!("floc-batch-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut csv = String::from("time_s,n_star\n");
+        for k in 0..120 {
+            let v = if k < 70 { 1.0 } else { 3.0 };
+            csv.push_str(&format!("{},{v}\n", k as f64));
+        }
+        std::fs::write(dir.join("timeseries.csv"), csv).unwrap();
+        let se = batch_means_se(
+            &dir,
+            "n_star",
+            Window {
+                start_time_s: 20.0,
+                end_time_s: 119.0,
+            },
+        )
+        .unwrap();
+        assert!((se - 1.0 / 10f64.sqrt()).abs() < 1e-12, "{se}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

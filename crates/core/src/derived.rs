@@ -94,6 +94,9 @@ pub const REPULSION_OMEGA_DT_MAX: f64 = 1.0;
 /// Everything derived from a valid scene.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Derived {
+    /// Hertz overlap δ/R of a primary striking a wall head-on at the impact speed
+    /// (δ = (15 m v²/(16 E* √R))^(2/5), model §4); `None` without solids or wall contact.
+    pub wall_impact_overlap: Option<f64>,
     /// The whole box, walls included (y from −layers·dy to H + layers·dy when there are walls).
     pub sim_box: SimBox,
     /// Fluid lattice, if there is a fluid.
@@ -205,6 +208,7 @@ impl Scene {
     /// Validates the scene and computes its derived quantities. The error names the key,
     /// the value and the bound.
     pub fn validate(&self) -> Result<Derived, SceneError> {
+        crate::settings::check(self)?;
         derive(self)
     }
 }
@@ -429,6 +433,7 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
     let mut solid_count = 0usize;
     let mut solid_fraction = 0.0;
     let mut contact_time_s = None;
+    let mut wall_impact_overlap = None;
     if let Some(so) = &s.solids {
         let d = positive("solids.diameter", so.diameter)?;
         let rho_p = positive("solids.density", so.density)?;
@@ -597,6 +602,7 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
                 // The wall contact must stop a primary that strikes it at the impact speed
                 // before its centre reaches the wall plane.
                 let overlap = hertz_impact_overlap(m, r, e_wall, v);
+                wall_impact_overlap = Some(overlap / r);
                 if overlap >= r {
                     let e_min = 15.0 * m * v * v / (16.0 * r * r * r);
                     return Err(SceneError::invalid(
@@ -763,6 +769,7 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
     }
 
     Ok(Derived {
+        wall_impact_overlap,
         sim_box,
         lattice,
         wall_layers,

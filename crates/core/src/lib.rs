@@ -27,6 +27,7 @@ pub mod overrides;
 pub mod particles;
 pub mod rng;
 pub mod scene;
+pub mod settings;
 pub mod sim_box;
 pub mod simd;
 
@@ -36,6 +37,7 @@ pub use error::SceneError;
 pub use particles::{Particle, ParticleId, ParticleKind, ParticleStore};
 pub use rng::PortableRng;
 pub use scene::Scene;
+pub use settings::Settings;
 pub use sim_box::{SimBox, WrappedFold};
 
 /// Re-export of the vector type used at every interface.

@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
+pub use crate::settings::Settings;
 
 /// A complete scene. The default is the reference shear cell of model §1
 /// (JKR, Re = 15, Ad = 6e-4, 157 primaries).
@@ -19,6 +20,9 @@ pub struct Scene {
     pub name: String,
     /// Seed of the portable random generator (ChaCha8) used for solid placement.
     pub seed: u64,
+    /// Which bundle of the choices the reference study left open the scene follows
+    /// (`Floc` or `Reference`, model §9); a `Reference` scene must hold that bundle's values.
+    pub settings: Settings,
     /// The box.
     pub domain: Domain,
     /// The liquid; `None` for a dry (DEM-only) scene.
@@ -42,6 +46,7 @@ impl Default for Scene {
         Self {
             name: "shear-cell".into(),
             seed: 4821,
+            settings: Settings::Floc,
             domain: Domain::default(),
             fluid: Some(Fluid::default()),
             walls: Some(Walls::default()),
