@@ -5,6 +5,8 @@
 //! - `verify`: the verification report → docs/verification.md (see verify.rs).
 
 mod picture;
+mod sensitivity;
+mod steady;
 mod sweep;
 mod verify;
 
@@ -40,6 +42,26 @@ enum Task {
     /// failed. `sweep merge` gathers shards run elsewhere.
     #[command(args_conflicts_with_subcommands = true)]
     Sweep(Box<SweepArgs>),
+    /// Replays the steady-state detector on long runs (floc run folders) and sets the n* it
+    /// would report against each run's own spread → docs/steady.md (scripts/steady-long-runs.sh).
+    /// The tables and picture of the sensitivity study (scripts/sensitivity.sh runs it) →
+    /// docs/sensitivity.md.
+    SensitivityReport {
+        /// The study's folder (scripts/sensitivity.sh's OUT_DIR).
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
+        /// The page to write (its prose is kept; the generated part is replaced).
+        #[arg(long, default_value = "docs/sensitivity.md")]
+        out: PathBuf,
+    },
+    SteadyStudy {
+        /// The run folders.
+        #[arg(required = true, value_name = "RUN_DIR")]
+        runs: Vec<PathBuf>,
+        /// The page to write (its prose is kept; the generated table is replaced).
+        #[arg(long, default_value = "docs/steady.md")]
+        out: PathBuf,
+    },
     /// The verification report → docs/verification.md; exits non-zero if a case misses its
     /// tolerance.
     Verify {
@@ -292,6 +314,8 @@ fn main() -> Result<()> {
     match Cli::parse().command {
         Task::Bench { steps, repeat } => bench(steps, repeat),
         Task::Sweep(args) => sweep_cmd(*args),
+        Task::SteadyStudy { runs, out } => steady::study(&runs, &out),
+        Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
         Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case, out),
     }
 }

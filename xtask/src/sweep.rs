@@ -274,9 +274,9 @@ struct CaseSummary {
 
 /// A window of samples in summary.json.
 #[derive(Clone, Copy, Debug, Deserialize)]
-struct Window {
-    start_time_s: f64,
-    end_time_s: f64,
+pub(crate) struct Window {
+    pub start_time_s: f64,
+    pub end_time_s: f64,
 }
 
 /// The fluid's extremes over a run's samples (summary.json `fluid_peaks`).
@@ -368,7 +368,7 @@ const BATCHES: usize = 10;
 /// Standard error of the mean of `column` of `dir/timeseries.csv` over `w`, by the method of
 /// batch means: the window's samples in [`BATCHES`] consecutive batches, SE = sd(batch means)
 /// / √BATCHES (successive samples of ⟨n⟩ are correlated, so sd/√samples would understate it).
-fn batch_means_se(dir: &Path, column: &str, w: Window) -> Option<f64> {
+pub(crate) fn batch_means_se(dir: &Path, column: &str, w: Window) -> Option<f64> {
     let text = std::fs::read_to_string(dir.join("timeseries.csv")).ok()?;
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next()?.split(',').collect();

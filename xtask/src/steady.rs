@@ -1,0 +1,290 @@
+//! `cargo xtask steady-study RUN_DIR... --out docs/steady.md`: does a cell's detected steady
+//! state hold over a long run?
+//!
+//! For each long run (a `floc run` folder: scene.ron, timeseries.csv), the run's ⟨n⟩ series is
+//! replayed as `floc run --until-steady` would have seen it: the detector of floc-analysis is
+//! asked at every sample from 50 shear strains on, and the first yes is where such a run would
+//! have stopped, with its n*. That n* is set against the long run's own spread: the mean and
+//! standard deviation of ⟨n⟩ over the run's second half. Also shown: what a run of fixed length
+//! (100 and 300 strains) reports, the last quarter's mean, as the sweep's `--time` runs do.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use floc_analysis::{detect_steady, SteadyOptions};
+
+/// Shear strains before a steady state may be declared (as `floc run`).
+const MIN_STEADY_STRAINS: f64 = 50.0;
+
+/// One long run: strain of each sample, ⟨n⟩, R_g*.
+struct LongRun {
+    name: String,
+    primaries: f64,
+    strain_rate: f64,
+    strain: Vec<f64>,
+    times: Vec<f64>,
+    n_mean: Vec<f64>,
+    rg_star: Vec<f64>,
+}
+
+fn load(dir: &Path) -> Result<LongRun> {
+    let scene_text = std::fs::read_to_string(dir.join("scene.ron"))
+        .with_context(|| format!("{}: no scene.ron", dir.display()))?;
+    let scene = floc_core::Scene::from_ron(&scene_text)?;
+    let d = scene
+        .validate()
+        .with_context(|| format!("{}: scene.ron", dir.display()))?;
+    let strain_rate = d.top_velocity.abs() / scene.domain.size[1];
+    if strain_rate <= 0.0 {
+        bail!("{}: the top wall is at rest (no shear strain)", dir.display());
+    }
+    let text = std::fs::read_to_string(dir.join("timeseries.csv"))
+        .with_context(|| format!("{}: no timeseries.csv", dir.display()))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        head.iter()
+            .position(|h| *h == name)
+            .with_context(|| format!("{}: timeseries.csv has no {name}", dir.display()))
+    };
+    let (it, inn, irg) = (col("time_s")?, col("n_mean")?, col("rg_star")?);
+    let mut run = LongRun {
+        name: dir.file_name().unwrap_or_default().to_string_lossy().into(),
+        primaries: d.solid_count as f64,
+        strain_rate,
+        strain: vec![],
+        times: vec![],
+        n_mean: vec![],
+        rg_star: vec![],
+    };
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        if let (Some(t), Some(n), Some(rg)) = (num(it), num(inn), num(irg)) {
+            run.times.push(t);
+            run.strain.push(t * strain_rate);
+            run.n_mean.push(n);
+            run.rg_star.push(rg);
+        }
+    }
+    if run.times.len() < 40 {
+        bail!("{}: too few samples ({})", dir.display(), run.times.len());
+    }
+    Ok(run)
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
+}
+
+/// Where `floc run --until-steady` would have stopped: (strains, ⟨n⟩ of the steady window,
+/// strain at which the window starts).
+fn replay(run: &LongRun) -> Option<(f64, f64, f64)> {
+    let opts = SteadyOptions::default();
+    (1..=run.times.len())
+        .filter(|&k| run.strain[k - 1] >= MIN_STEADY_STRAINS)
+        .find_map(|k| {
+            detect_steady(&run.times[..k], &run.n_mean[..k], &opts)
+                .map(|s| (run.strain[k - 1], s.mean, s.start_time * run.strain_rate))
+        })
+}
+
+/// The last quarter's mean of ⟨n⟩ of a run stopped at `strains` (None past the run's end).
+fn stopped_at(run: &LongRun, strains: f64) -> Option<f64> {
+    if *run.strain.last()? < strains * 0.999 {
+        return None;
+    }
+    let k = run.strain.partition_point(|&s| s <= strains);
+    let q = &run.n_mean[k - k / 4..k];
+    Some(mean_sd(q).0)
+}
+
+const COLOURS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
+
+/// ⟨n⟩ (or R_g*) against shear strain for every run, with each run's replayed stop marked.
+fn plot(runs: &[LongRun], stops: &[Option<(f64, f64, f64)>], rg: bool) -> String {
+    let (w, h) = (760.0, 380.0);
+    let (l, r, t, b) = (70.0, 200.0, 36.0, 50.0);
+    let xmax = runs.iter().map(|r| *r.strain.last().unwrap()).fold(0.0, f64::max);
+    let ys = |run: &LongRun| {
+        if rg {
+            run.rg_star.clone()
+        } else {
+            run.n_mean.clone()
+        }
+    };
+    let ymax = runs.iter().flat_map(&ys).fold(0.0, f64::max) * 1.05;
+    let px = |x: f64| l + x / xmax * (w - l - r);
+    let py = |y: f64| h - b - y / ymax * (h - t - b);
+    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n");
+    let what = if rg {
+        "R_g* (mean over aggregates)"
+    } else {
+        "⟨n⟩"
+    };
+    let _ = writeln!(s, "<text x=\"{}\" y=\"22\" font-size=\"14\" text-anchor=\"middle\">{what} against shear strain; ▼ where --until-steady would stop</text>", (w - r + l) / 2.0);
+    let _ = writeln!(
+        s,
+        "<rect x=\"{l}\" y=\"{t}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#333\"/>",
+        w - l - r,
+        h - t - b
+    );
+    for k in 0..=5 {
+        let x = xmax * k as f64 / 5.0;
+        let y = ymax * k as f64 / 5.0;
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{x:.0}</text>",
+            px(x),
+            h - b + 16.0
+        );
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{y:.2}</text>",
+            l - 6.0,
+            py(y) + 4.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">shear strain γ̇ t</text>",
+        (w - r + l) / 2.0,
+        h - 12.0
+    );
+    for (i, run) in runs.iter().enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        let y = ys(run);
+        let mut d = String::new();
+        for (k, (&x, &v)) in run.strain.iter().zip(&y).enumerate() {
+            let _ = write!(d, "{}{:.1} {:.1}", if k == 0 { "M" } else { " L" }, px(x), py(v));
+        }
+        let _ = writeln!(
+            s,
+            "<path d=\"{d}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"1.2\"/>"
+        );
+        if let Some((at, _, _)) = stops[i] {
+            let k = run.strain.partition_point(|&x| x < at).min(run.strain.len() - 1);
+            let (x, yv) = (px(at), py(y[k]));
+            let _ = writeln!(
+                s,
+                "<path d=\"M{} {} l10 0 l-5 9 z\" fill=\"{c}\" stroke=\"#000\" stroke-width=\"0.5\"/>",
+                x - 5.0,
+                yv - 14.0
+            );
+        }
+        let ly = t + 14.0 + 18.0 * i as f64;
+        let _ = writeln!(s, "<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{c}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{}</text>", w - r + 10.0, w - r + 30.0, w - r + 36.0, ly + 4.0, run.name);
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// Runs the study over `dirs` and writes `out` (markdown) with its two pictures beside it.
+pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let runs: Vec<LongRun> = dirs.iter().map(|d| load(d)).collect::<Result<_>>()?;
+    let stops: Vec<_> = runs.iter().map(replay).collect();
+    let stem = out.with_extension("");
+    let stem_name = stem.file_name().unwrap_or_default().to_string_lossy();
+    let pics = out.parent().unwrap_or(Path::new(".")).join(stem_name.as_ref());
+    std::fs::create_dir_all(&pics)?;
+    for (rg, file) in [(false, "n-mean"), (true, "rg-star")] {
+        let svg = plot(&runs, &stops, rg);
+        std::fs::write(pics.join(format!("{file}.svg")), &svg)?;
+        crate::picture::write_png(&svg, &pics.join(format!("{file}.png")))?;
+    }
+    let mut md = String::new();
+    let _ = writeln!(md, "| run | strains run | ⟨n⟩ over the second half (mean ± sd, range) | n* there | --until-steady stops at | its n* | within ± 2 sd? | 100 strains: n* | 300 strains: n* |");
+    md.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    for (run, stop) in runs.iter().zip(&stops) {
+        let end = *run.strain.last().unwrap();
+        let k = run.strain.partition_point(|&s| s < end / 2.0);
+        let half = &run.n_mean[k..];
+        let (m, sd) = mean_sd(half);
+        let (lo, hi) = half
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let ns = |n: f64| format!("{:.4}", n / run.primaries);
+        let (stop_at, stop_n, verdict) = match stop {
+            Some((at, n, from)) => (
+                format!("{at:.0} (window from {from:.0})"),
+                ns(*n),
+                if (n - m).abs() <= 2.0 * sd {
+                    "yes"
+                } else {
+                    "**no**"
+                }
+                .to_string(),
+            ),
+            None => ("never".into(), "–".into(), "–".into()),
+        };
+        let fixed = |st: f64| stopped_at(run, st).map_or("–".into(), ns);
+        let _ = writeln!(
+            md,
+            "| {} | {end:.0} | {m:.2} ± {sd:.2} ({lo:.2}–{hi:.2}) | {} | {stop_at} | {stop_n} | {verdict} | {} | {} |",
+            run.name,
+            ns(m),
+            fixed(100.0),
+            fixed(300.0)
+        );
+    }
+    let table_start = "<!-- steady-study table: generated, do not edit -->";
+    let table_end = "<!-- end of steady-study table -->";
+    let generated = format!("{table_start}\n{md}{table_end}");
+    // The page's prose stays; only the generated table between its markers is replaced.
+    let page = match std::fs::read_to_string(out) {
+        Ok(old) if old.contains(table_start) && old.contains(table_end) => {
+            let a = old.find(table_start).unwrap();
+            let b = old.find(table_end).unwrap() + table_end.len();
+            format!("{}{generated}{}", &old[..a], &old[b..])
+        }
+        _ => format!("# Steady states\n\n{generated}\n\n![⟨n⟩ against strain]({stem_name}/n-mean.png)\n\n![R_g* against strain]({stem_name}/rg-star.png)\n"),
+    };
+    std::fs::write(out, page)?;
+    eprintln!("steady-study: {} runs → {}", runs.len(), out.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn synthetic(f: impl Fn(f64) -> f64) -> LongRun {
+        // One sample a strain, 600 strains, γ̇ = 100/s.
+        let strain: Vec<f64> = (0..=600).map(f64::from).collect();
+        LongRun {
+            name: "synthetic".into(),
+            primaries: 100.0,
+            strain_rate: 100.0,
+            times: strain.iter().map(|s| s / 100.0).collect(),
+            n_mean: strain.iter().map(|&s| f(s)).collect(),
+            rg_star: vec![1.0; strain.len()],
+            strain,
+        }
+    }
+
+    #[test]
+    fn a_ramp_is_never_steady_and_a_plateau_is_found_after_its_ramp() {
+        // A steady ramp: the drift test must refuse it at every length.
+        assert!(replay(&synthetic(|s| 1.0 + 0.01 * s)).is_none());
+        // Ramp to 200 strains, then a noisy plateau at 3 (a deterministic ±0.1 wobble).
+        let run = synthetic(|s| {
+            if s < 200.0 {
+                1.0 + 0.01 * s
+            } else {
+                3.0 + 0.1 * (s * 1.7).sin()
+            }
+        });
+        let (at, n, from) = replay(&run).unwrap();
+        assert!(at > 200.0 && from >= 190.0, "stops at {at}, window from {from}");
+        assert!((n - 3.0).abs() < 0.05, "{n}");
+        // A run stopped at 100 strains reads the ramp: about 1.9, not the plateau's 3.
+        let early = stopped_at(&run, 100.0).unwrap();
+        assert!((early - 1.875).abs() < 0.02, "{early}");
+        assert!(stopped_at(&run, 700.0).is_none());
+    }
+}
