@@ -35,6 +35,8 @@ variants=(
     "c0-5U|--set sph.sound_speed=MachFactor(5.0)"
     "spacing-1.25e-5|--set fluid.spacing=1.25e-5"
     "reference|--settings reference"
+    "dem-step-0.05|--set dem.contact_step_fraction=0.05"
+    "acoustic-cfl-0.25|--set time.acoustic_cfl=0.25"
 )
 
 one() {

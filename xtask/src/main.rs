@@ -110,8 +110,11 @@ struct GridArgs {
     #[arg(long, value_name = "K", value_parser = at_least_one::<u64>)]
     seeds: Option<u64>,
     /// Simulated time per case, s.
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = seconds)]
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = seconds, conflicts_with = "strains")]
     time: Option<f64>,
+    /// Shear strains per case (the same at every Re) instead of a time; `paper` runs 1 000.
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = strains)]
+    strains: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -235,6 +238,14 @@ fn seconds(v: &str) -> Result<f64, String> {
     }
 }
 
+fn strains(v: &str) -> Result<f64, String> {
+    match v.trim().parse::<f64>() {
+        Ok(n) if n.is_finite() && n > 0.0 => Ok(n),
+        Ok(_) => Err(format!("{v} must be > 0")),
+        Err(_) => Err(format!("`{v}` is not a number of shear strains")),
+    }
+}
+
 fn shard(v: &str) -> Result<(usize, usize), String> {
     let (i, n) = v
         .split_once('/')
@@ -285,6 +296,10 @@ impl GridArgs {
         }
         if let Some(t) = self.time {
             grid.time = t;
+            grid.strains = None;
+        }
+        if let Some(n) = self.strains {
+            grid.strains = Some(n);
         }
         grid.validate()?;
         Ok(grid)
@@ -301,6 +316,7 @@ impl GridArgs {
             ("--settings", self.settings.as_ref().map(|l| l.raw.clone())),
             ("--seeds", self.seeds.map(|k| k.to_string())),
             ("--time", self.time.map(|t| t.to_string())),
+            ("--strains", self.strains.map(|t| t.to_string())),
         ] {
             if let Some(raw) = raw {
                 v.extend([flag.to_string(), raw]);

@@ -48,7 +48,7 @@ struct Run {
 }
 
 /// Variants in the order of the script (unknown names after, alphabetically).
-const ORDER: [&str; 15] = [
+const ORDER: [&str; 17] = [
     "base",
     "seed-2",
     "seed-3",
@@ -64,6 +64,8 @@ const ORDER: [&str; 15] = [
     "c0-5U",
     "spacing-1.25e-5",
     "reference",
+    "dem-step-0.05",
+    "acoustic-cfl-0.25",
 ];
 
 /// A cell's finished runs, and its failed ones (variant, status).

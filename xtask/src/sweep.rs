@@ -66,8 +66,10 @@ pub struct Grid {
     pub alpha: Vec<f64>,
     pub model: Vec<String>,
     pub seeds: u64,
-    /// Simulated time per case, s.
+    /// Simulated time per case, s (unless `strains` is given).
     pub time: f64,
+    /// Shear strains γ̇ t per case instead of a time: the same number of strains at every Re.
+    pub strains: Option<f64>,
     /// Stop a case once ⟨n⟩ is steady.
     pub until_steady: bool,
 }
@@ -84,9 +86,11 @@ impl Grid {
                 model: vec!["jkr".into()],
                 seeds: 1,
                 time: 0.2,
+                strains: None,
                 until_steady: false,
             }),
-            // The reference study's grid, each case until steady, 20 s at most.
+            // The reference study's grid, each case until steady, 1 000 shear strains at most
+            // (docs/steady.md: the most adhesive Re 15 cell is steady after about 550).
             "paper" => Ok(Grid {
                 settings: vec!["floc".into()],
                 re: vec![1.5, 5.0, 15.0, 50.0, 150.0],
@@ -95,6 +99,7 @@ impl Grid {
                 model: vec!["jkr".into(), "dmt".into()],
                 seeds: 1,
                 time: 20.0,
+                strains: Some(1000.0),
                 until_steady: true,
             }),
             other => bail!("--preset {other}: unknown (quick or paper)"),
@@ -136,7 +141,26 @@ impl Grid {
         if !self.time.is_finite() || self.time <= 0.0 {
             bail!("--time: {} must be > 0 s", self.time);
         }
+        if let Some(n) = self.strains {
+            if !n.is_finite() || n <= 0.0 {
+                bail!("--strains: {n} must be > 0");
+            }
+        }
         Ok(())
+    }
+
+    /// Simulated time of a case at `re`, s: `time`, or `strains` / γ̇ with γ̇ = U/H =
+    /// Re μ/(ρ H²) in the reference cell.
+    pub fn case_time(&self, re: f64) -> f64 {
+        match self.strains {
+            Some(n) => {
+                let scene = floc_core::Scene::embedded_default();
+                let f = scene.fluid.expect("the reference cell has a fluid");
+                let h = scene.domain.size[1];
+                n / (re * f.viscosity / (f.density * h * h))
+            }
+            None => self.time,
+        }
     }
 
     pub fn cases(&self) -> Vec<Case> {
@@ -191,10 +215,11 @@ fn scene_text(c: &Case, g: &Grid) -> String {
         re = c.re,
         n = c.primaries(),
         ad = c.ad,
-        t = g.time,
+        t = g.case_time(c.re),
         us = g.until_steady,
-        si = g.time / 200.0,
-        ci = g.time / 10.0,
+        // A sample per strain over 1 000 strains; 200 samples a case of a given time.
+        si = g.case_time(c.re) / g.strains.map_or(200.0, |n| n.max(200.0)),
+        ci = g.case_time(c.re) / 10.0,
     )
 }
 
@@ -1666,5 +1691,25 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         .unwrap();
         assert!((se - 1.0 / 10f64.sqrt()).abs() < 1e-12, "{se}");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_strain_count_gives_every_re_the_same_shear_strain() {
+        let mut grid = Grid::preset("paper").unwrap();
+        assert_eq!(grid.strains, Some(1000.0));
+        for c in grid.cases().iter().filter(|c| c.ad == 6e-3 && c.model == "jkr") {
+            let scene = floc_core::Scene::from_ron(&scene_text(c, &grid)).unwrap();
+            let d = scene.validate().unwrap();
+            let floc_core::scene::End::Time(t) = scene.time.end else {
+                panic!("not a time")
+            };
+            let strain = t * d.top_velocity / scene.domain.size[1];
+            assert!((strain - 1000.0).abs() < 1e-6, "{}: {strain}", c.name());
+            assert!(scene.time.until_steady);
+        }
+        // The reference cell: γ̇ = 25 Re per second.
+        assert!((grid.case_time(15.0) - 1000.0 / 375.0).abs() < 1e-12);
+        grid.strains = None;
+        assert_eq!(grid.case_time(15.0), grid.time);
     }
 }
