@@ -7,11 +7,13 @@
 //! tensile branch down to δ_c = −(3π²γ²R/(16E²))^{1/3} and −3πγR, then zero.
 
 use anyhow::{bail, Result};
-use floc_dem_contact::{effective_modulus, ContactLaw, NormalModel};
+use floc_core::scene::{AdhesionModel, Solids, SurfaceEnergy};
+use floc_dem_contact::dmt::dmt_zero_force_overlap;
+use floc_dem_contact::{ContactLaws, NormalModel};
 
 /// Options of `floc contact`.
 pub struct ContactOptions {
-    pub model: NormalModel,
+    pub model: AdhesionModel,
     pub radius: f64,
     pub young: f64,
     pub poisson: f64,
@@ -43,31 +45,33 @@ pub fn curve(o: &ContactOptions) -> Result<String> {
         o.surface_energy >= 0.0,
         "must be ≥ 0 (J/m²)",
     )?;
-    if o.model != NormalModel::Hertz && o.surface_energy == 0.0 {
+    if o.model != AdhesionModel::Hertz && o.surface_energy == 0.0 {
         bail!("--surface-energy is needed (> 0 J/m²) for --model {:?}", o.model);
     }
     if o.points < 2 || o.points > 10_000_000 {
         bail!("--points = {}: must lie in [2, 1e7]", o.points);
     }
-    let law = ContactLaw {
-        model: o.model,
-        e_eff: effective_modulus(o.young, o.poisson, o.young, o.poisson),
-        gamma: o.surface_energy,
-        damping: 0.0,
+    // The pair law of primaries of this material, as a scene's would be (undamped and
+    // frictionless: the curve is quasi-static and normal).
+    let solids = Solids {
+        diameter: 2.0 * o.radius,
+        young_modulus: o.young,
+        poisson_ratio: o.poisson,
+        adhesion: o.model,
+        surface_energy: SurfaceEnergy::Gamma(o.surface_energy),
+        normal_damping: 0.0,
         friction: 0.0,
-        tangential_stiffness: 0.0,
         rolling_friction: 0.0,
-        jkr_reference: None,
+        ..Solids::default()
     };
+    let law = ContactLaws::new(&solids, o.surface_energy, false).pair;
     let r_eff = o.radius / 2.0;
     let reach = law.reach(r_eff);
     // Default maximum overlap: 20 × the adhesive range (JKR: |δ_c|; DMT: the zero-force
-    // overlap (3πγ√R/E)^{2/3}); 1 % of the radius without adhesion.
-    let scale = match o.model {
+    // overlap δ0); 1 % of the radius without adhesion.
+    let scale = match law.model {
         NormalModel::Jkr => reach,
-        NormalModel::Dmt => {
-            (3.0 * std::f64::consts::PI * o.surface_energy * r_eff.sqrt() / law.e_eff).powf(2.0 / 3.0)
-        }
+        NormalModel::Dmt => dmt_zero_force_overlap(law.e_eff, r_eff, o.surface_energy),
         NormalModel::Hertz => 0.0,
     };
     let dmax = o.max_overlap.unwrap_or(if scale > 0.0 {

@@ -181,9 +181,9 @@ fn main() {
             points,
         } => {
             let model = match model.as_str() {
-                "hertz" => floc_dem_contact::NormalModel::Hertz,
-                "dmt" => floc_dem_contact::NormalModel::Dmt,
-                _ => floc_dem_contact::NormalModel::Jkr,
+                "hertz" => floc_core::scene::AdhesionModel::Hertz,
+                "dmt" => floc_core::scene::AdhesionModel::Dmt,
+                _ => floc_core::scene::AdhesionModel::Jkr,
             };
             let opts = contact::ContactOptions {
                 model,

@@ -14,12 +14,9 @@
 //! depend on the thread count.
 
 use floc_analysis::{find_aggregates, summarize, Summary};
-use floc_core::scene::{AdhesionModel, Scene};
+use floc_core::scene::Scene;
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_dem_contact::{
-    effective_modulus, effective_shear_modulus, harmonic, Body, ContactHistory, ContactLaw, ContactState,
-    JkrScale, NormalModel, WallPlane, WALL_BASE,
-};
+use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactLaws, ContactState, WallPlane, WALL_BASE};
 use floc_neighbour::{NeighbourError, PairList, PlaneShear};
 use std::cmp::Ordering;
 
@@ -161,53 +158,16 @@ impl DemModule {
     /// The DEM module of a validated scene with solids, over the built particles.
     pub fn new(scene: &Scene, derived: &Derived, particles: &ParticleStore) -> Result<Self, NeighbourError> {
         let so = scene.solids.as_ref().expect("DEM needs solids");
-        let nu = so.poisson_ratio;
-        let e = so.young_modulus;
-        let model = match so.adhesion {
-            AdhesionModel::Hertz => NormalModel::Hertz,
-            AdhesionModel::Dmt => NormalModel::Dmt,
-            AdhesionModel::Jkr => NormalModel::Jkr,
-        };
-        let g_eff = effective_shear_modulus(e, nu, e, nu);
-        let law = ContactLaw {
-            model,
-            e_eff: effective_modulus(e, nu, e, nu),
-            gamma: derived.surface_energy,
-            damping: so.normal_damping,
-            friction: so.friction,
-            tangential_stiffness: so.tangential_stiffness.unwrap_or(8.0 * g_eff),
-            rolling_friction: so.rolling_friction,
-            jkr_reference: None,
-        };
+        let laws = ContactLaws::new(so, derived.surface_energy, scene.walls.is_some());
+        let law = laws.pair;
         let solids = particles.indices_of(ParticleKind::Solid);
         let rmax = solids.iter().map(|&i| particles.radius[i]).fold(0.0, f64::max);
         let mut walls = Vec::new();
-        if scene.walls.is_some() && so.wall_contact.enabled {
-            let ew = so.wall_contact.young_modulus.unwrap_or(e);
-            let wall_law = ContactLaw {
-                model: if so.wall_contact.adhesion {
-                    model
-                } else {
-                    NormalModel::Hertz
-                },
-                e_eff: effective_modulus(e, nu, ew, nu),
-                tangential_stiffness: so
-                    .tangential_stiffness
-                    .unwrap_or(8.0 * effective_shear_modulus(e, nu, ew, nu)),
-                ..law
-            };
+        if let Some(wall_law) = laws.wall {
             let h = scene.domain.size[1];
             let top = DVec3::new(derived.top_velocity, 0.0, 0.0);
             walls.push(WallPlane::new(DVec3::ZERO, DVec3::Y, DVec3::ZERO, wall_law));
             walls.push(WallPlane::new(DVec3::new(0.0, h, 0.0), -DVec3::Y, top, wall_law));
-        }
-        // Monodisperse primaries share one effective radius: precompute its JKR scales. The
-        // law matches the reference by exact equality, so it must be computed as a pair's
-        // is, harmonic(R, R) = R²/(2R), which differs from R/2 in the last bit for many R
-        // (3 µm among them).
-        let mut law = law;
-        if model == NormalModel::Jkr && law.gamma > 0.0 {
-            law.jkr_reference = Some(JkrScale::new(law.e_eff, harmonic(rmax, rmax), law.gamma));
         }
         let cutoff = 2.0 * rmax + law.reach(rmax / 2.0);
         // Primaries move ~U Δt per step; a skin of half a radius keeps rebuilds to one in

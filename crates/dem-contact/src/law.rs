@@ -16,12 +16,16 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use crate::dmt::{dmt_force, dmt_pull_off_force};
-use crate::hertz::{hertz_contact_radius, hertz_force};
+use std::f64::consts::PI;
+
+use floc_core::scene::AdhesionModel;
+
+use crate::dmt::{dmt_force, dmt_pull_off_force, dmt_zero_force_overlap};
+use crate::hertz::{hertz_contact_radius, hertz_contact_time, hertz_force};
 use crate::history::ContactState;
 use crate::jkr::{
     jkr_critical_overlap, jkr_force_from_radius, jkr_force_from_scaled_root, jkr_length, jkr_pull_off_force,
-    jkr_scaled_radius, jkr_scaled_root_from,
+    jkr_scaled_radius, jkr_scaled_root_from, jkr_zero_force_radius,
 };
 
 /// Normal contact model.
@@ -33,6 +37,17 @@ pub enum NormalModel {
     Dmt,
     /// JKR with hysteresis.
     Jkr,
+}
+
+impl From<AdhesionModel> for NormalModel {
+    /// The normal law a scene's `solids.adhesion` names.
+    fn from(m: AdhesionModel) -> Self {
+        match m {
+            AdhesionModel::Hertz => NormalModel::Hertz,
+            AdhesionModel::Dmt => NormalModel::Dmt,
+            AdhesionModel::Jkr => NormalModel::Jkr,
+        }
+    }
 }
 
 /// Effective modulus E = [(1 − ν_i²)/E_i + (1 − ν_j²)/E_j]⁻¹ (Pa).
@@ -142,6 +157,35 @@ impl ContactLaw {
             NormalModel::Dmt => dmt_pull_off_force(self.gamma, r_eff),
             NormalModel::Jkr => jkr_pull_off_force(self.gamma, r_eff),
         }
+    }
+
+    /// Contact radius a0 (m) at which the elastic normal force vanishes, at effective radius
+    /// `r_eff` (m): JKR a0 = (9πγR²/E)^{1/3}, DMT a0 = √(R δ0) with δ0 = (3πγ√R/E)^{2/3},
+    /// Hertz 0.
+    pub fn zero_force_radius(&self, r_eff: f64) -> f64 {
+        match self.model {
+            NormalModel::Hertz => 0.0,
+            NormalModel::Jkr => jkr_zero_force_radius(self.e_eff, r_eff, self.gamma),
+            NormalModel::Dmt => {
+                hertz_contact_radius(r_eff, dmt_zero_force_overlap(self.e_eff, r_eff, self.gamma))
+            }
+        }
+    }
+
+    /// Duration of a contact (s) of a pair of effective radius `r_eff` (m) and mass `m_eff`
+    /// (kg) meeting at speed `v` (m/s), which the DEM step must resolve (model §6): the
+    /// Hertz impact duration t_c = 2.868 (m²/(R E² v))^{1/5} or, with adhesion, the half
+    /// period π√(m/k) of the normal stiffness k = 2 E a0 at the zero-force contact radius
+    /// a0 ([`zero_force_radius`](Self::zero_force_radius)), whichever is shorter. An
+    /// adhesive pair at rest in contact oscillates about a0, however slowly it met.
+    pub fn contact_time(&self, r_eff: f64, m_eff: f64, v: f64) -> f64 {
+        let hertz = hertz_contact_time(m_eff, r_eff, self.e_eff, v);
+        let a0 = self.zero_force_radius(r_eff);
+        if a0 <= 0.0 {
+            return hertz;
+        }
+        let k = 2.0 * self.e_eff * a0;
+        hertz.min(PI * (m_eff / k).sqrt())
     }
 
     /// Largest separation beyond touching at which a contact can persist (m): −δ_c for JKR,

@@ -7,7 +7,10 @@
 //!   history, optional rolling resistance, torques to the contact plane;
 //! - [`ContactHistory`]: the per-pair state (touch flag, tangential displacement) keyed by
 //!   stable particle ids, so it survives neighbour-list rebuilds, wraps and reordering;
-//! - [`WallPlane`]: solid–wall contact against wall planes given as parry3d-f64 shapes.
+//! - [`WallPlane`]: solid–wall contact against wall planes given as parry3d-f64 shapes;
+//! - [`ContactLaws`]: the laws of a scene's primaries (between them, and against the walls),
+//!   the one builder of a [`ContactLaw`] from a scene; [`ContactLaw::contact_time`] is the
+//!   duration the DEM step must resolve.
 //!
 //! It owns contact laws and contact history. It must not integrate in time, own particle
 //! storage, search neighbours or know about SPH.
@@ -31,10 +34,12 @@ pub mod hertz;
 pub mod history;
 pub mod jkr;
 pub mod law;
+pub mod scene;
 pub mod wall;
 
 pub use history::{ContactHistory, ContactState, PairKey, WALL_BASE};
 pub use law::{
     effective_modulus, effective_shear_modulus, harmonic, Body, ContactLaw, JkrScale, NormalModel, PairForces,
 };
+pub use scene::ContactLaws;
 pub use wall::WallPlane;
