@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use floc_core::{Derived, Scene};
+use floc_coupling::StepPlan;
 
 use crate::exit::Input;
 
@@ -303,11 +304,23 @@ fn load_scene_text(path: Option<&Path>, overrides: &[String]) -> Result<(Scene, 
 
 fn check(path: Option<&Path>, overrides: &[String], json: bool) -> Result<()> {
     let scene = load_scene(path, overrides)?;
-    let d = scene.validate().input()?;
+    let (d, plan) = floc_coupling::validate(&scene).input()?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&d)?);
+        /// The scene's derived quantities and its step, as one object.
+        #[derive(serde::Serialize)]
+        struct Checked<'a> {
+            #[serde(flatten)]
+            derived: &'a Derived,
+            #[serde(flatten)]
+            step: &'a StepPlan,
+        }
+        let checked = Checked {
+            derived: &d,
+            step: &plan,
+        };
+        println!("{}", serde_json::to_string_pretty(&checked)?);
     } else {
-        print!("{}", describe(&scene, &d));
+        print!("{}", describe(&scene, &d, &plan));
     }
     Ok(())
 }
@@ -317,10 +330,10 @@ fn opt(v: Option<f64>, fmt: impl Fn(f64) -> String) -> String {
 }
 
 /// Human-readable report of a validated scene.
-fn describe(scene: &Scene, d: &Derived) -> String {
+fn describe(scene: &Scene, d: &Derived, plan: &StepPlan) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let b = &d.bounds;
+    let b = &plan.bounds;
     let _ = writeln!(s, "scene: {}", scene.name);
     let _ = writeln!(s, "dimensionless groups:");
     let _ = writeln!(s, "  Re   = {}", opt(d.re, |v| format!("{v:.3}")));
@@ -377,8 +390,8 @@ fn describe(scene: &Scene, d: &Derived) -> String {
             b.contact_time.unwrap_or(0.0)
         ))
     );
-    let _ = writeln!(s, "  dt = {:.4e} s, bound by: {}", d.dt, d.binding);
-    let _ = writeln!(s, "  DEM sub-steps per step = {}", d.dem_substeps);
+    let _ = writeln!(s, "  dt = {:.4e} s, bound by: {}", plan.dt, plan.binding);
+    let _ = writeln!(s, "  DEM sub-steps per step = {}", plan.dem_substeps);
     let _ = writeln!(s, "active modules:");
     for m in &d.modules {
         let _ = writeln!(s, "  - {m}");

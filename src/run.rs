@@ -773,8 +773,8 @@ fn drive(
         "ad": d.ad,
         "mach": d.mach,
         "dt_s": dt,
-        "dt_binding": d.binding,
-        "dem_substeps": d.dem_substeps,
+        "dt_binding": world.step_plan.binding,
+        "dem_substeps": world.step_plan.dem_substeps,
         // The fluid's extremes over every sample of the run.
         "fluid_peaks": world.sph.as_ref().map(|_| json!({
             "max_mach": state.fluid_peaks.max_mach,

@@ -4,7 +4,8 @@
 //! - [`ParticleStore`]: all particles as a struct of arrays, with stable ids;
 //! - [`SimBox`]: the box, periodic along any subset of axes, with wrap and minimum image;
 //! - [`Scene`]: the scene model (serde + RON, unknown keys rejected) with documented defaults;
-//! - [`Derived`]: validation and derived quantities (Re, Ad, Mach, counts, time-step bounds);
+//! - [`Derived`]: validation and derived quantities (Re, Ad, Mach, lattice, counts; the time
+//!   step is `floc-coupling`'s, whose bounds are SPH and contact physics);
 //! - [`build_particles`]: the fluid lattice, wall layers and seeded solid placement;
 //! - [`SceneError`]: errors that name the key, the value and the bound.
 //!
@@ -31,7 +32,7 @@ pub mod sim_box;
 pub mod simd;
 
 pub use builder::build_particles;
-pub use derived::{Counts, Derived, Lattice, Repulsion, StepBounds, REPULSION_OMEGA_DT_MAX};
+pub use derived::{Counts, Derived, Lattice};
 pub use error::SceneError;
 pub use particles::{Particle, ParticleId, ParticleKind, ParticleStore};
 pub use rng::PortableRng;

@@ -52,10 +52,6 @@ fn reference_cell_derived_quantities() {
         (882, 294, 157, 1333)
     );
     assert_eq!(d.wall_layers, 3);
-    // Acoustic bound 0.125 h/(c0 + U) binds the SPH step.
-    assert_eq!(d.binding, "acoustic");
-    assert!((d.dt - 0.125 * 2.6e-5 / 1.075).abs() < 1e-18);
-    assert!(d.dem_substeps > 1, "stiff JKR contacts are sub-cycled");
     assert!(d.warnings.is_empty());
 }
 
@@ -144,24 +140,6 @@ fn lattice_tiles_the_periodic_box_exactly() {
 }
 
 #[test]
-fn time_step_above_a_bound_is_refused_with_the_bound() {
-    let mut s = Scene::default();
-    s.time.dt = TimeStep::Fixed(1e-5);
-    let e = s.validate().unwrap_err();
-    assert_eq!(key_of(&e), "time.dt");
-    assert!(e.to_string().contains("acoustic bound"), "{e}");
-    s.time.check_bounds = false;
-    let d = s.validate().unwrap();
-    assert!(d.warnings.iter().any(|w| w.contains("acoustic")));
-
-    // A DEM-only scene cannot sub-cycle, so the contact bound applies to the step itself.
-    let mut s = dry_box(3e-5, Amount::Count(10));
-    s.time.dt = TimeStep::Fixed(1e-3);
-    let e = s.validate().unwrap_err();
-    assert!(e.to_string().contains("contact bound"), "{e}");
-}
-
-#[test]
 fn mach_above_a_tenth_is_warned() {
     let mut s = Scene::default();
     s.walls.as_mut().unwrap().top = TopWall::Reynolds(150.0);
@@ -243,56 +221,4 @@ fn every_scene_key_is_documented() {
     assert!(keys.len() > 40, "{keys:?}");
     let missing: Vec<_> = keys.iter().filter(|k| !doc.contains(&format!("`{k}`"))).collect();
     assert!(missing.is_empty(), "docs/scenes.md lacks {missing:?}");
-}
-
-#[test]
-fn a_wall_contact_too_soft_to_stop_a_primary_is_refused_with_its_numbers() {
-    // Re 150 (U = 0.75 m/s) with E = 1e3 Pa: a primary striking a wall at U would overlap it
-    // by 1.7 R (δ ∝ (v²/E)^{2/5}); refused, naming the key, the overlap and the modulus that
-    // would hold. E = 1e5 Pa holds it at 0.27 R (a warning beyond 0.2 R).
-    let scene = |re: f64, e: f64| {
-        let mut s = Scene::default();
-        s.walls.as_mut().unwrap().top = TopWall::Reynolds(re);
-        s.solids.as_mut().unwrap().young_modulus = e;
-        s
-    };
-    let err = scene(150.0, 1e3).validate().unwrap_err();
-    assert_eq!(key_of(&err), "solids.wall_contact.young_modulus");
-    let text = err.to_string();
-    assert!(
-        text.contains("beyond its radius") && text.contains("at least"),
-        "{text}"
-    );
-    let stiff = scene(150.0, 1e5).validate().unwrap();
-    assert!(
-        stiff.warnings.iter().any(|w| w.contains("overlaps it by 0.27")),
-        "{:?}",
-        stiff.warnings
-    );
-    // The overlap depends on v²/E only: Re 15 with E = 1e3 Pa is Re 150 with E = 1e5 Pa.
-    let slow = scene(15.0, 1e3).validate().unwrap();
-    assert!(
-        slow.warnings.iter().any(|w| w.contains("overlaps it by 0.27")),
-        "{:?}",
-        slow.warnings
-    );
-}
-
-#[test]
-fn the_hertz_impact_overlap_takes_the_whole_kinetic_energy() {
-    // ∫0^δ (4/3) E* √R x^{3/2} dx = (8/15) E* √R δ^{5/2} = ½ m v², by the midpoint rule.
-    let (m, r, e, v) = (1.13e-13, 3e-6, 5.6e4, 0.75);
-    let delta = floc_core::derived::hertz_impact_overlap(m, r, e, v);
-    let n = 100_000;
-    let work: f64 = (0..n)
-        .map(|k| {
-            let x = (k as f64 + 0.5) * delta / n as f64;
-            4.0 / 3.0 * e * r.sqrt() * x.powf(1.5) * delta / n as f64
-        })
-        .sum();
-    let kinetic = 0.5 * m * v * v;
-    assert!(
-        (work / kinetic - 1.0).abs() < 1e-6,
-        "work {work:e} J against {kinetic:e} J"
-    );
 }

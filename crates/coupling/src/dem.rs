@@ -20,6 +20,8 @@ use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactLaws, ContactSta
 use floc_neighbour::{NeighbourError, PairList, PlaneShear};
 use std::cmp::Ordering;
 
+use crate::step_plan::StepPlan;
+
 /// Listed pairs from which the contact loop splits its rows among the rayon pool, and
 /// sub-stepped primaries from which their kicks and drifts run on it. Below, a parallel
 /// loop costs more than it saves (measured: a dispersed 2 512-primary cell with a few hundred
@@ -155,8 +157,14 @@ fn solids_spin(p: &ParticleStore, n: usize) -> Vec<DVec3> {
 }
 
 impl DemModule {
-    /// The DEM module of a validated scene with solids, over the built particles.
-    pub fn new(scene: &Scene, derived: &Derived, particles: &ParticleStore) -> Result<Self, NeighbourError> {
+    /// The DEM module of a validated scene with solids, stepped as `plan` says, over the built
+    /// particles.
+    pub fn new(
+        scene: &Scene,
+        derived: &Derived,
+        plan: &StepPlan,
+        particles: &ParticleStore,
+    ) -> Result<Self, NeighbourError> {
         let so = scene.solids.as_ref().expect("DEM needs solids");
         let laws = ContactLaws::new(so, derived.surface_energy, scene.walls.is_some());
         let law = laws.pair;
@@ -182,7 +190,7 @@ impl DemModule {
             None => Vec::new(),
         };
         let n = solids.len();
-        let substeps = derived.dem_substeps.max(1);
+        let substeps = plan.dem_substeps.max(1);
         let shear = crate::sph::channel_shear(scene, derived);
         let mut dem = DemModule {
             solids,
@@ -217,7 +225,7 @@ impl DemModule {
             outer_steps: 0,
             contiguous: None,
             rotation: scene.dem.rotation,
-            substep: derived.dt / substeps as f64,
+            substep: plan.dt / substeps as f64,
             substeps,
             positions: Vec::with_capacity(n),
         };

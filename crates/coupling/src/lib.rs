@@ -8,6 +8,9 @@
 //! names the step, the particle and the quantity. Where the SPH sums take two passes (the
 //! vector lanes), the fluid pass runs on one core while the DEM sub-steps run on the other.
 //!
+//! [`StepPlan`] picks the outer step and the DEM sub-steps of a scene from the bounds the
+//! SPH and contact crates give; [`validate`] checks a scene whole (what it says, and the step).
+//!
 //! It owns the time loop and the composition of modules. It must not implement pair physics
 //! (that is `floc-sph` and `floc-dem-contact`), nor write files or talk to a terminal (the
 //! `floc` application does, by sampling the world between steps).
@@ -26,10 +29,12 @@
 mod checkpoint;
 mod dem;
 mod sph;
+mod step_plan;
 mod world;
 
 pub use checkpoint::{DemState, SphState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
 pub use dem::{DemModule, DemSample, PARALLEL_MIN as DEM_PARALLEL_MIN};
 pub use floc_sph::with_pool_awake;
 pub use sph::{density_predictor, FluidFirst, SphModule};
+pub use step_plan::{validate, Repulsion, StepBounds, StepPlan};
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

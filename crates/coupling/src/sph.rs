@@ -38,6 +38,8 @@ use floc_sph::{
 };
 use rayon::prelude::*;
 
+use crate::step_plan::StepPlan;
+
 /// One particle's (index, ((v_est, v), x)) in the first half of the step.
 type DriftItem<'a> = (usize, ((&'a mut DVec3, &'a mut DVec3), &'a mut DVec3));
 
@@ -128,7 +130,12 @@ pub struct SphModule {
 
 impl SphModule {
     /// The SPH module of a validated scene with a fluid; evaluates the initial forces.
-    pub fn new(scene: &Scene, derived: &Derived, p: &mut ParticleStore) -> Result<Self, NeighbourError> {
+    pub fn new(
+        scene: &Scene,
+        derived: &Derived,
+        plan: &StepPlan,
+        p: &mut ParticleStore,
+    ) -> Result<Self, NeighbourError> {
         let f = scene.fluid.as_ref().expect("SPH needs a fluid");
         let h = derived.support.expect("a fluid has a support");
         let (viscosity, beta) = match scene.sph.viscosity {
@@ -150,7 +157,7 @@ impl SphModule {
                 viscosity,
                 beta,
                 density_diffusion: scene.sph.density_diffusion,
-                repulsion: derived.repulsion.map(|r| SolidRepulsion {
+                repulsion: plan.repulsion.map(|r| SolidRepulsion {
                     stiffness: r.stiffness,
                     range: r.range,
                 }),

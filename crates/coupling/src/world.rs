@@ -6,6 +6,7 @@ use thiserror::Error;
 
 use crate::dem::{DemModule, DemSample};
 use crate::sph::SphModule;
+use crate::step_plan::StepPlan;
 
 /// Why a world cannot be set up.
 #[derive(Debug, Error)]
@@ -125,6 +126,8 @@ pub struct World {
     pub scene: Scene,
     /// Its derived quantities.
     pub derived: Derived,
+    /// Its time step.
+    pub step_plan: StepPlan,
     /// All particles.
     pub particles: ParticleStore,
     /// The DEM module, when the scene has primaries.
@@ -161,20 +164,21 @@ fn kick_solids(dem: &DemModule, sph: &SphModule, p: &mut ParticleStore, h: f64, 
 impl World {
     /// Validates the scene, builds its particles and the modules it needs.
     pub fn new(scene: &Scene) -> Result<World, WorldError> {
-        let derived = scene.validate()?;
+        let (derived, step_plan) = crate::validate(scene)?;
         let mut particles = build_particles(scene, &derived)?;
         let sph = match scene.fluid {
-            Some(_) => Some(SphModule::new(scene, &derived, &mut particles)?),
+            Some(_) => Some(SphModule::new(scene, &derived, &step_plan, &mut particles)?),
             None => None,
         };
         let dem = if particles.count(ParticleKind::Solid) > 0 {
-            Some(DemModule::new(scene, &derived, &particles)?)
+            Some(DemModule::new(scene, &derived, &step_plan, &particles)?)
         } else {
             None
         };
         Ok(World {
             scene: scene.clone(),
             derived,
+            step_plan,
             particles,
             dem,
             sph,
@@ -188,7 +192,7 @@ impl World {
     /// Sets the step counter (and the time) of a restored world.
     pub(crate) fn set_step(&mut self, step: u64) {
         self.step = step;
-        self.time = step as f64 * self.derived.dt;
+        self.time = step as f64 * self.step_plan.dt;
     }
 
     pub(crate) fn set_wall_impulse(&mut self, j: DVec3) {
@@ -207,7 +211,7 @@ impl World {
 
     /// Outer time step, s.
     pub fn dt(&self) -> f64 {
-        self.derived.dt
+        self.step_plan.dt
     }
 
     /// Advances one outer step, as a two-level (RESPA) velocity Verlet:
@@ -233,7 +237,7 @@ impl World {
     pub fn step(&mut self) -> Result<(), StepError> {
         let step = self.step + 1;
         let b = self.derived.sim_box;
-        let dt = self.derived.dt;
+        let dt = self.step_plan.dt;
         if let Some(sph) = &mut self.sph {
             self.wall_impulse += sph.wall_force() * (-0.5 * dt);
             sph.first_half(&b, &mut self.particles, dt);
@@ -292,7 +296,7 @@ impl World {
             self.wall_impulse += sph.wall_force() * (-0.5 * dt);
         }
         self.step = step;
-        self.time = step as f64 * self.derived.dt;
+        self.time = step as f64 * self.step_plan.dt;
         self.guard()
     }
 

@@ -54,7 +54,7 @@ fn momentum_is_conserved_and_energy_bounded_from_soft_to_stiff() {
         eprintln!(
             "E = {e:e} Pa: dt = {:.3e} s ({}), KE {e0:.3e} → {:.3e} J, collided {collided}",
             w.dt(),
-            w.derived.binding,
+            w.step_plan.binding,
             s.kinetic_energy
         );
         assert!(

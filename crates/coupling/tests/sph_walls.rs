@@ -94,7 +94,7 @@ fn the_viscous_bound_is_stable_when_it_binds() {
     );
     scene.time.end = End::Steps(5000);
     let mut w = World::new(&scene).unwrap();
-    assert_eq!(w.derived.binding, "viscous");
+    assert_eq!(w.step_plan.binding, "viscous");
     for _ in 0..5000 {
         w.step().unwrap();
     }

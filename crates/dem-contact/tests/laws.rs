@@ -300,3 +300,22 @@ proptest! {
             "{scaled} vs {direct} at s {s}");
     }
 }
+
+#[test]
+fn the_hertz_impact_overlap_takes_the_whole_kinetic_energy() {
+    // ∫0^δ (4/3) E* √R x^{3/2} dx = (8/15) E* √R δ^{5/2} = ½ m v², by the midpoint rule.
+    let (m, r, e, v): (f64, f64, f64, f64) = (1.13e-13, 3e-6, 5.6e4, 0.75);
+    let delta = floc_dem_contact::hertz::hertz_impact_overlap(m, r, e, v);
+    let n = 100_000;
+    let work: f64 = (0..n)
+        .map(|k| {
+            let x = (k as f64 + 0.5) * delta / n as f64;
+            4.0 / 3.0 * e * r.sqrt() * x.powf(1.5) * delta / n as f64
+        })
+        .sum();
+    let kinetic = 0.5 * m * v * v;
+    assert!(
+        (work / kinetic - 1.0).abs() < 1e-6,
+        "work {work:e} J against {kinetic:e} J"
+    );
+}

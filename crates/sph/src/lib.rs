@@ -12,6 +12,8 @@
 //!   with the scalar loop to round-off; there the rates take two passes, the fluid rows
 //!   ([`rates_fluid_pass`], which reads nothing of the solids) and then the solid rows
 //!   ([`rates_solid_pass`]), so that a caller can move the solids in between;
+//! - [`step_bounds`]: the acoustic, viscous and body-force bounds of the time step, and the
+//!   fluid–solid repulsion's stiffness and ω Δt;
 //! - [`with_pool_awake`] (re-exported from `floc-neighbour`): a worker of the rayon pool kept
 //!   awake through a run, which lets a small cell's pair sums run in two halves at the same
 //!   time.
@@ -37,6 +39,7 @@ pub mod forces;
 pub mod kernel;
 pub mod lattice;
 pub mod pairs;
+pub mod step_bounds;
 
 pub use eos::{tait_pressure, tait_sound_speed};
 pub use floc_neighbour::{join_if_awake, pool_awake, with_pool_awake};
@@ -47,3 +50,6 @@ pub use forces::{
 };
 pub use kernel::{Kernel, Lucy, WendlandC2};
 pub use pairs::SphPairs;
+pub use step_bounds::{
+    acoustic_step_bound, body_force_step_bound, viscous_step_bound, REPULSION_OMEGA_DT_MAX,
+};

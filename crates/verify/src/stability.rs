@@ -107,10 +107,6 @@ impl StabilityRow {
 /// Runs `scene` for `steps` steps (or records its refusal).
 fn run(scene: &Scene, steps: u64) -> Outcome {
     let attempt = catch_unwind(AssertUnwindSafe(|| -> Outcome {
-        let derived = match scene.validate() {
-            Ok(d) => d,
-            Err(e) => return Outcome::Refused(e.to_string()),
-        };
         let mut w = match World::new(scene) {
             Ok(w) => w,
             Err(e) => return Outcome::Refused(e.to_string()),
@@ -126,12 +122,12 @@ fn run(scene: &Scene, steps: u64) -> Outcome {
             }
         }
         Outcome::Bounded {
-            dt: derived.dt,
-            binding: derived.binding.to_string(),
-            substeps: derived.dem_substeps,
+            dt: w.step_plan.dt,
+            binding: w.step_plan.binding.clone(),
+            substeps: w.step_plan.dem_substeps,
             steps,
             max_speed: vmax,
-            warnings: derived.warnings.clone(),
+            warnings: w.derived.warnings.clone(),
         }
     }));
     attempt.unwrap_or_else(|p| {
@@ -312,7 +308,7 @@ pub fn stability_table(quick: bool) -> Vec<StabilityRow> {
                     so.surface_energy = SurfaceEnergy::AdhesionNumber(ad);
                 });
                 let u = u_ref * re / 15.0;
-                let dt = scene.validate().map_or(f64::NAN, |d| d.dt);
+                let dt = floc_coupling::validate(&scene).map_or(f64::NAN, |(_, p)| p.dt);
                 let strains = (100.0 * scene.domain.size[1] / u / dt).round() as u64;
                 let n = if quick { 2000 } else { strains };
                 rows.push((
