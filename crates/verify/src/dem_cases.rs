@@ -507,7 +507,7 @@ fn rolling(fraction: f64) -> Result<(f64, f64, f64, f64), CaseError> {
     // DMT wall adhesion loads the contact; start at the equilibrium overlap, where the Hertz
     // force balances the pull-off 4πγR: δ_eq = (3πγ√R/E)^{2/3}, lever l = R − δ_eq.
     let e_wall = effective_modulus(E, NU, E, NU);
-    let delta_eq = (3.0 * PI * gamma * r.sqrt() / e_wall).powf(2.0 / 3.0);
+    let delta_eq = floc_dem_contact::dmt::dmt_zero_force_overlap(e_wall, r, gamma);
     let l = r - delta_eq;
     let scene = Scene {
         name: "slide".into(),
