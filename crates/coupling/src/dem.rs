@@ -17,18 +17,12 @@ use floc_analysis::{find_aggregates, summarize, Summary};
 use floc_core::scene::Scene;
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactLaws, ContactState, WallPlane, WALL_BASE};
-use floc_neighbour::{NeighbourError, PairList, PlaneShear};
+use floc_neighbour::{NeighbourError, PairList, PlaneShear, DEM_PARALLEL_MIN};
 use std::cmp::Ordering;
 
 use crate::step_plan::StepPlan;
 
-/// Listed pairs from which the contact loop splits its rows among the rayon pool, and
-/// sub-stepped primaries from which their kicks and drifts run on it. Below, a parallel
-/// loop costs more than it saves (measured: a dispersed 2 512-primary cell with a few hundred
-/// listed pairs took 20 % longer in its DEM on two threads than on one).
-pub const PARALLEL_MIN: usize = 1024;
-
-/// Number of row chunks of the contact loop from [`PARALLEL_MIN`] pairs on.
+/// Number of row chunks of the contact loop from [`DEM_PARALLEL_MIN`] pairs on.
 const CHUNKS: usize = 8;
 
 /// One contact's share for one primary: (index into `solids`, force N, torque N·m).
@@ -320,7 +314,7 @@ impl DemModule {
                 mass: p.mass[i],
             }
         };
-        // Pair contacts, in row chunks on the rayon pool from PARALLEL_MIN pairs.
+        // Pair contacts, in row chunks on the rayon pool from DEM_PARALLEL_MIN pairs.
         let rows = pairs.rows();
         let slot = pairs.len();
         let ctx = ContactRows {
@@ -332,7 +326,7 @@ impl DemModule {
             dt,
         };
         let pair_slots = &mut history.slots_mut()[..slot];
-        if slot < PARALLEL_MIN {
+        if slot < DEM_PARALLEL_MIN {
             // Row by row in list order, the empty ones skipped.
             for &r in listed_rows.iter() {
                 let r = r as usize;
@@ -646,7 +640,9 @@ impl DemModule {
             }
         };
         match self.contiguous.clone() {
-            Some(range) if self.stepped.len() == self.solids.len() && self.solids.len() >= PARALLEL_MIN => {
+            Some(range)
+                if self.stepped.len() == self.solids.len() && self.solids.len() >= DEM_PARALLEL_MIN =>
+            {
                 p.velocity[range.clone()]
                     .par_iter_mut()
                     .zip(p.angular_velocity[range.clone()].par_iter_mut())

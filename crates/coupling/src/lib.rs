@@ -33,7 +33,7 @@ mod step_plan;
 mod world;
 
 pub use checkpoint::{DemState, SphState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
-pub use dem::{DemModule, DemSample, PARALLEL_MIN as DEM_PARALLEL_MIN};
+pub use dem::{DemModule, DemSample};
 pub use floc_sph::with_pool_awake;
 pub use sph::{density_predictor, FluidFirst, SphModule};
 pub use step_plan::{validate, Repulsion, StepBounds, StepPlan};

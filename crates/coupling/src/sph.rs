@@ -30,11 +30,11 @@ use floc_core::scene::{
     DensityMethod, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity, WallVelocity,
 };
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_neighbour::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear};
+use floc_neighbour::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear, PARALLEL_MIN};
 use floc_sph::{
     compute_rates, extrapolate_boundary_of, rates_fluid_pass, rates_in_two_passes, rates_solid_pass,
     summation_density, viscous_moment, Boundary, Kernel, Lucy, SolidRepulsion, SphInput, SphPairs, SphParams,
-    SphScratch, WendlandC2, PARALLEL_MIN,
+    SphScratch, WendlandC2,
 };
 use rayon::prelude::*;
 

@@ -315,7 +315,7 @@ impl World {
         if self.all_pass_guards() {
             return Ok(());
         }
-        if n >= floc_sph::PARALLEL_MIN {
+        if n >= floc_neighbour::PARALLEL_MIN {
             match (0..n)
                 .into_par_iter()
                 .find_first(|&i| self.guard_particle(i).is_err())
@@ -335,7 +335,7 @@ impl World {
     fn all_pass_guards(&self) -> bool {
         use rayon::prelude::*;
         let n = self.particles.len();
-        if n >= floc_sph::PARALLEL_MIN {
+        if n >= floc_neighbour::PARALLEL_MIN {
             // Pieces of 8 192 on the pool: every piece is scanned, in any order.
             let pieces = n.div_ceil(8192);
             (0..pieces)

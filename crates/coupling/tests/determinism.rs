@@ -41,7 +41,7 @@ fn a_large_coupled_cell_is_the_same_on_one_and_two_threads() {
     let p = &one.particles;
     let dem = one.dem.as_ref().unwrap();
     assert!(
-        p.len() > 20_000 && dem.pairs.len() >= floc_coupling::DEM_PARALLEL_MIN,
+        p.len() > 20_000 && dem.pairs.len() >= floc_neighbour::DEM_PARALLEL_MIN,
         "{} listed DEM pairs",
         dem.pairs.len()
     );
@@ -81,7 +81,7 @@ fn the_reference_cell_is_the_same_on_one_and_two_threads() {
     let (one, two) = (run_awake(1), run_awake(2));
     let n = one.particles.len();
     assert!(
-        (floc_sph::SPLIT_MIN..floc_sph::PARALLEL_MIN).contains(&n),
+        (floc_neighbour::SPLIT_MIN..floc_neighbour::PARALLEL_MIN).contains(&n),
         "{n} particles"
     );
     assert_eq!(one.particles.position, two.particles.position);
@@ -121,7 +121,7 @@ fn the_fluid_pass_run_while_the_solids_move_equals_the_pass_after_them() {
     let after = run_awake(2, false);
     let sph = after.sph.as_ref().unwrap();
     assert!(
-        after.particles.len() >= floc_sph::PARALLEL_MIN && sph.pairs.builds() >= 3,
+        after.particles.len() >= floc_neighbour::PARALLEL_MIN && sph.pairs.builds() >= 3,
         "{} particles, {} list builds",
         after.particles.len(),
         sph.pairs.builds()

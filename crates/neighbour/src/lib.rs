@@ -16,8 +16,8 @@
 //! same, pair for pair and in order.
 //!
 //! It owns no physics and must not touch particle data other than positions. It also holds
-//! [`awake`], the worker kept awake for the small cells' two-way splits, which every crate
-//! above uses.
+//! [`parallel`], which every crate above uses: the size thresholds of floc's parallel loops
+//! and the worker kept awake for the small cells' two-way splits.
 //!
 //! ```
 //! use floc_core::{DVec3, SimBox};
@@ -30,12 +30,14 @@
 //! assert_eq!(pairs, vec![(0, 1)]); // across the periodic face, 0.1 apart
 //! ```
 
-pub mod awake;
 mod cell_list;
 mod pair_list;
+pub mod parallel;
 
-pub use awake::{join_as_caller, join_if_awake, pool_awake, with_pool_awake};
 pub use cell_list::CellList;
-pub use pair_list::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear, PARALLEL_MIN};
+pub use pair_list::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear};
+pub use parallel::{
+    join_as_caller, join_if_awake, pool_awake, with_pool_awake, DEM_PARALLEL_MIN, PARALLEL_MIN, SPLIT_MIN,
+};
 
 pub use floc_core::SimBox;

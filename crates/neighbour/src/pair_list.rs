@@ -5,6 +5,7 @@ use floc_core::{DVec3, SimBox};
 use thiserror::Error;
 
 use crate::cell_list::CellList;
+use crate::parallel::{PARALLEL_MIN, SPLIT_MIN};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
@@ -50,14 +51,6 @@ pub enum NeighbourError {
         skin: f64,
     },
 }
-
-/// Particle count from which a build scans its slabs on the rayon pool.
-pub const PARALLEL_MIN: usize = 4096;
-
-/// Particle count from which a build below [`PARALLEL_MIN`] scans its cells in two pieces at
-/// the same time, with a worker awake (see [`crate::awake`]): the reference cell's 1 333
-/// particles took 1.0 ms a build, a tenth of its time on two threads from rest.
-pub const SPLIT_MIN: usize = 512;
 
 /// Cells of the full reach and a 3 × 3 × 3 stencil. (Half-reach cells with a 5 × 5 × 5
 /// stencil scan 42 % less space but measured slower at SPH densities: more, emptier cells.)
@@ -563,7 +556,7 @@ impl PairList {
         // threads.
         let x_rows = dims[1] * dims[2];
         // Small lists from SPLIT_MIN particles scan in two pieces at the same time when a
-        // worker is awake (see `crate::awake`); the same list either way.
+        // worker is awake (see `crate::parallel`); the same list either way.
         let split = n >= SPLIT_MIN && x_rows >= 2 && crate::pool_awake();
         let slabs = if n >= PARALLEL_MIN {
             x_rows.min(PIECES)

@@ -27,6 +27,13 @@
 use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind, SimBox};
 
+// The size thresholds of the sums (see `floc_neighbour::parallel`): from PARALLEL_MIN
+// particles [`compute_rates`] runs its rows in chunks on the rayon pool; below, from
+// SPLIT_MIN, it splits the rows of a cell with a single z chunk (one too short, or too small,
+// for [`SphPairs::chunk_start`]'s chunks) into two halves, each adding into an accumulator
+// of its own, then added first half first.
+use floc_neighbour::parallel::{PARALLEL_MIN, SPLIT_MIN};
+
 use crate::eos::{tait_pressure, tait_sound_speed};
 use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
@@ -268,17 +275,6 @@ struct Acc {
     /// Torque of the fluid on a solid, N·m.
     torque: DVec3,
 }
-
-/// Particle count from which [`compute_rates`] runs its rows in chunks on the rayon pool.
-pub const PARALLEL_MIN: usize = 4096;
-
-/// Particle count from which [`compute_rates`] splits the rows of a cell with a single z
-/// chunk (one too short, or too small, for [`SphPairs::chunk_start`]'s chunks) into two
-/// halves that run at the same time (with a worker awake, see [`floc_neighbour::awake`]), each adding
-/// into an accumulator of its own; the two are then added, first half first. The split
-/// follows the configuration, never the thread count, so one thread gives the same sums.
-/// Below, the rows run as one.
-pub const SPLIT_MIN: usize = 512;
 
 /// Where the pair loops add their sums: the output arrays, written through raw pointers so
 /// that chunks of rows can add into them from several threads at once.
@@ -1473,7 +1469,7 @@ fn wall_velocity_sums<K: Kernel>(
 /// [`extrapolate_wall_velocity`]; the same results as those two one after the other.
 ///
 /// With the density, from [`SPLIT_MIN`] particles, with a worker awake (see
-/// [`floc_neighbour::awake`]), they run on two threads: one takes the density rows up to
+/// [`floc_neighbour::parallel`]), they run on two threads: one takes the density rows up to
 /// where its listed fluid neighbours are half of both extrapolations', the other the rest and
 /// the walls' velocity (the solids' density cost the reference cell 2.8 times the walls'
 /// velocity).

@@ -46,7 +46,7 @@ pub use floc_neighbour::{join_if_awake, pool_awake, with_pool_awake};
 pub use forces::{
     compute_rates, extrapolate_boundary, extrapolate_boundary_density, extrapolate_boundary_of,
     extrapolate_wall_velocity, rates_fluid_pass, rates_in_two_passes, rates_solid_pass, summation_density,
-    viscous_moment, Boundary, SolidRepulsion, SphInput, SphParams, SphScratch, PARALLEL_MIN, SPLIT_MIN,
+    viscous_moment, Boundary, SolidRepulsion, SphInput, SphParams, SphScratch,
 };
 pub use kernel::{Kernel, Lucy, WendlandC2};
 pub use pairs::SphPairs;

@@ -79,7 +79,7 @@ pub struct SphPairs {
     pub boundary_fluid: Runs,
     /// Rows by chunk of z: chunk c holds rows `chunk_start[c]..chunk_start[c + 1]`, the fluid
     /// particles whose z at the list's build lies in the c-th of equal parts of the box
-    /// length. Large systems (from [`crate::forces::PARALLEL_MIN`] particles) have an even
+    /// length. Large systems (from [`floc_neighbour::PARALLEL_MIN`] particles) have an even
     /// number of chunks, each at least twice the list's reach long, so that chunks of the same
     /// parity lie more than 2 reach apart: no particle is within reach of two of them, and
     /// loops that write both particles of a pair can run those chunks at the same time (also
@@ -183,7 +183,7 @@ impl SphPairs {
             return;
         }
         let n = kind.len();
-        let parallel = n >= crate::forces::PARALLEL_MIN;
+        let parallel = n >= floc_neighbour::PARALLEL_MIN;
         // Rows by chunk of z (see `chunk_start`), each chunk in list order.
         let chunks = if parallel {
             row_chunk_count(sim_box.lengths().z, list.reach())

@@ -1,19 +1,44 @@
-//! One worker of the rayon pool kept awake through a run of steps.
+//! When floc's work runs on the rayon pool: the size thresholds of its parallel loops, and
+//! one worker of the pool kept awake through a run of steps. It lives here, the lowest crate
+//! that runs work on the pool, for every crate above (`floc-sph`, `floc-coupling`).
 //!
-//! A step of a small cell alternates serial parts (tens of µs) with parallel ones. Between
-//! them the other workers fall asleep, and waking one costs tens of µs on a virtual machine:
-//! measured on the reference cell, 63 µs a step spent waiting for the second half of the
-//! pair sums to start, as long as that half took. [`with_pool_awake`] parks one worker in a
-//! loop that runs whatever work the pool has and spins otherwise, so parallel parts start
-//! at once. It burns that core while the run is serial.
+//! **Thresholds.** Below its threshold a loop runs on the calling thread, where handing
+//! out the work would cost more than it saves. A threshold compares a size of the system
+//! (particles, listed pairs), never the thread count, so the way a loop is split, and with it
+//! every sum, is the same on any number of threads.
 //!
-//! The small cell's two-way splits (the SPH pair sums and extrapolations of `floc-sph`, the
-//! pair list builds here) run their parts at the same time only inside it ([`pool_awake`]),
-//! one after the other elsewhere: split the same way, they give the same results either way
-//! (without a worker awake, running them at the same time made a 700-particle case 40 %
-//! slower on two threads).
+//! | threshold | counts | runs on the pool from there |
+//! |---|---|---|
+//! | [`PARALLEL_MIN`] | particles | pair-list builds and rebuild tests, the SPH sums (chunks of rows), boundary extrapolations, the SPH module's per-particle loops |
+//! | [`SPLIT_MIN`] | particles | below [`PARALLEL_MIN`]: the small system's two-way splits (pair-list scan, SPH sums, extrapolation), at the same time only with a worker awake |
+//! | [`DEM_PARALLEL_MIN`] | listed pairs, sub-stepped primaries | the DEM contact loop (in row chunks), the sub-steps' kicks and drifts |
 //!
-//! It lives here, the lowest crate that runs work on the pool, for every crate above.
+//! **The worker kept awake.** A step of a small cell alternates short serial parts with
+//! parallel ones. Between them the other workers fall asleep, and waking one costs about as
+//! long as a small parallel part takes. [`with_pool_awake`] parks one worker in a loop that
+//! runs whatever work the pool has and spins otherwise, so parallel parts start at once. It
+//! burns that core while the run is serial.
+//!
+//! The small cell's two-way splits (from [`SPLIT_MIN`] particles) run their parts at the same
+//! time only inside it ([`pool_awake`]), one after the other elsewhere: split the same way,
+//! they give the same results either way, and without a worker awake the two parts at the
+//! same time would wait for the sleeping one.
+
+/// Particle count from which the pair-list builds and rebuild tests, the SPH sums, the
+/// boundary extrapolations and the SPH module's per-particle loops run on the rayon pool.
+pub const PARALLEL_MIN: usize = 4096;
+
+/// Particle count from which a system below [`PARALLEL_MIN`] splits the pair-list scan, the
+/// SPH sums (a cell of a single z chunk) and the boundary extrapolation in two halves that
+/// run at the same time when [`pool_awake`], each adding into its own accumulator; the
+/// halves are then combined in order, so one thread gives the same result. Below, each runs
+/// as one.
+pub const SPLIT_MIN: usize = 512;
+
+/// Listed DEM pairs from which the contact loop runs its rows in chunks on the rayon pool,
+/// and sub-stepped primaries from which their kicks and drifts run on it. A dispersed
+/// suspension lists few pairs for many primaries, so its DEM stays serial.
+pub const DEM_PARALLEL_MIN: usize = 1024;
 
 use std::cell::Cell;
 
