@@ -260,8 +260,7 @@ fn main() {
 /// Runs `job` on a thread pool of `threads` threads (`--threads`; default: all cores). The
 /// job itself runs on a pool thread, so that its parallel loops start without handing work
 /// across threads: the DEM sub-steps alone make hundreds of such calls per step, and from a
-/// thread outside the pool each one wakes a worker and puts the caller to sleep (measured:
-/// 10 % of a 16× cell's time on one thread in the kernel's scheduler).
+/// thread outside the pool each one wakes a worker and puts the caller to sleep.
 fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> Result<T> + Send) -> Result<T> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {

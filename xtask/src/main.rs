@@ -441,10 +441,22 @@ fn bench(steps: u64, repeat: usize) -> Result<()> {
          LAMMPS 2025 (SPH + GRANULAR, serial) runs the reference cell at about 1.7e6 particle-steps/s on this kind of machine.\n\n{table}",
         verify::machine()
     );
-    std::fs::write(root().join("docs/bench.md"), &doc)?;
+    let path = root().join("docs/bench.md");
+    let kept = std::fs::read_to_string(&path).unwrap_or_default();
+    std::fs::write(&path, doc + kept_sections(&kept))?;
     println!("{table}");
     let _ = std::fs::remove_dir_all(&out);
     Ok(())
+}
+
+/// The heading from which docs/bench.md is written by hand: `cargo xtask bench` rewrites the
+/// table above it and keeps it and what follows.
+const BENCH_KEPT_HEADING: &str = "\n## Measurements behind design choices\n";
+
+/// The hand-written part of docs/bench.md `text` (from [`BENCH_KEPT_HEADING`] on), empty if
+/// it has none.
+fn kept_sections(text: &str) -> &str {
+    text.find(BENCH_KEPT_HEADING).map_or("", |i| &text[i..])
 }
 
 #[cfg(test)]
@@ -638,5 +650,20 @@ mod tests {
         // The cited version is the workspace's.
         let version = format!("\nversion: {}\n", env!("CARGO_PKG_VERSION"));
         assert!(cff.starts_with("cff-version: 1.2.0") && cff.contains(&version));
+    }
+
+    #[test]
+    fn bench_keeps_the_hand_written_sections_of_its_page() {
+        let page = "# floc benchmark\n\n| table |\n\n## Measurements behind design choices\n\nkept\n";
+        assert_eq!(
+            kept_sections(page),
+            "\n## Measurements behind design choices\n\nkept\n"
+        );
+        assert_eq!(kept_sections("# floc benchmark\n| table |\n"), "");
+        let ours = std::fs::read_to_string(root().join("docs/bench.md")).unwrap();
+        assert!(
+            !kept_sections(&ours).is_empty(),
+            "docs/bench.md lost its kept section"
+        );
     }
 }

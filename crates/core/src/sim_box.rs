@@ -47,8 +47,8 @@ impl SimBox {
 
     /// Wraps a position into `[lo, hi)` along the periodic axes; other axes are untouched.
     /// A position exactly on the upper face maps to the lower face. Always inlined: called
-    /// out of line, its result came back through memory and the caller's wide reload of it
-    /// stalled (measured in the DEM sub-steps).
+    /// out of line, its result comes back through memory and the caller's wide reload of it
+    /// stalls (in the DEM sub-steps, which wrap every primary every sub-step).
     #[inline(always)]
     pub fn wrap(&self, p: DVec3) -> DVec3 {
         let mut out = p.to_array();

@@ -54,8 +54,7 @@ pub struct DemModule {
     pub pairs: PairList,
     /// The Couette flow of a moving top wall, which the pair list's rebuild test allows for:
     /// primaries carried by it stay neighbours for about U/(γ̇ reach) times longer than they
-    /// stay within half the skin of where they were (measured: the reference cell rebuilt its
-    /// list every 3 steps with the half-skin test alone).
+    /// stay within half the skin of where they were.
     shear: Option<PlaneShear>,
     /// Time since the pair list was built, s.
     pub(crate) pair_age: f64,
@@ -555,8 +554,7 @@ impl DemModule {
     /// test if every primary's path to the end of the step (at its velocity now) fits it, else
     /// the flow's. If neither fits, rebuilds the list now, before anything moved, rather than
     /// during the sub-steps, where a rebuild brings every coasting primary back to them for
-    /// the rest of the step (measured: a quarter of the reference cell's steps did so with
-    /// the half-skin test alone, doubling the primary-sub-steps).
+    /// the rest of the step.
     fn keep_or_rebuild_list(&mut self, b: &SimBox, p: &ParticleStore) -> Result<(), NeighbourError> {
         let t = self.substeps as f64 * self.substep;
         let n = self.solids.len();

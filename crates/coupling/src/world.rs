@@ -231,9 +231,8 @@ impl World {
     /// runs while the solids take their DEM sub-steps (one core each, the second joining
     /// the fluid pass when the sub-steps end) unless the fluid and walls alone ask for a
     /// rebuild of the pair list; should the solids ask for one, the sums are redone after
-    /// them. Either way the sums are those of the pass after the sub-steps, bit for bit
-    /// (measured: the 16× cell's DEM sub-steps, 0.9 ms of a 6 ms step on two threads, had run
-    /// on one core while the other waited).
+    /// them. Either way the sums are those of the pass after the sub-steps, bit for bit.
+    /// (Otherwise the DEM sub-steps, serial, would leave the second core waiting.)
     pub fn step(&mut self) -> Result<(), StepError> {
         let step = self.step + 1;
         let b = self.derived.sim_box;
@@ -330,7 +329,7 @@ impl World {
 
     /// Whether every particle passes the guards of [`guard_particle`](Self::guard_particle):
     /// the same conditions, tested without branching out at the first failure, so that the
-    /// scan runs in vector lanes (it took 2.7 % of a fluid-only step particle by particle).
+    /// scan runs in vector lanes.
     /// Only when some particle fails does `guard` look for the first one.
     fn all_pass_guards(&self) -> bool {
         use rayon::prelude::*;

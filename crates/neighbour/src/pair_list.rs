@@ -53,7 +53,7 @@ pub enum NeighbourError {
 }
 
 /// Cells of the full reach and a 3 × 3 × 3 stencil. (Half-reach cells with a 5 × 5 × 5
-/// stencil scan 42 % less space but measured slower at SPH densities: more, emptier cells.)
+/// stencil scan less space, but in more and emptier cells: slower at SPH densities.)
 const STENCIL: usize = 1;
 
 /// Most pieces of a parallel build (each a run of x-rows of cells).

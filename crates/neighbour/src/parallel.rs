@@ -66,8 +66,8 @@ pub fn join_if_awake(a: impl FnOnce() + Send, b: impl FnOnce() + Send) {
 
 /// `rayon::join(a, b)`, with `b` seeing [`pool_awake`] as the caller sees it, on whichever
 /// thread runs it: a worker that takes `b` would otherwise see false, and run the two-way
-/// splits inside `b` one after the other (measured: the reference cell's SPH fluid pass, run
-/// by the awake worker while the caller took the DEM sub-steps, made a step 115 µs slower).
+/// splits inside `b` one after the other (the SPH fluid pass that runs beside the DEM
+/// sub-steps is such a `b`).
 pub fn join_as_caller<RA: Send, RB: Send>(
     a: impl FnOnce() -> RA + Send,
     b: impl FnOnce() -> RB + Send,
@@ -118,9 +118,7 @@ pub fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
                 }
                 idle = idle.wrapping_add(1);
                 // Now and then the core goes to whatever else the machine runs (other runs
-                // at once, say), which gets it at once rather than after a time slice
-                // (measured: two reference-cell runs of two threads each at once took 3.65 s
-                // per 3 000 steps without this, 1.80 s with it, as two one-thread runs).
+                // at once, say), which gets it at once rather than after a time slice.
                 if idle.is_multiple_of(256) {
                     std::thread::yield_now();
                 } else {

@@ -259,9 +259,8 @@ impl Hot {
 }
 
 /// What the pair loops add into a particle, in one cache line of its own: two threads then
-/// never write one line (measured: the solids' torques in arrays of their own, which
-/// neighbouring solids share lines of, made the pair sums of the 16× coupled cell 21 %
-/// slower on two threads than their sum on one; 5 % without rotation).
+/// never write one line (the solids' torques in arrays of their own, whose lines
+/// neighbouring solids share, made two threads slower than one).
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 struct Acc {
@@ -369,10 +368,8 @@ pub struct SphScratch {
 }
 
 /// One row chunk's scratch of the pair loop, on cache lines of its own: the gather writes
-/// its count every row. With two chunks' scratch side by side on one line, the two halves of
-/// a split cell (see [`SPLIT_MIN`]) ran 48 % and 50 % slower at the same time than one after
-/// the other; on lines of their own, 17 % and 37 % (the rest is the data each step moves
-/// between the cores' caches).
+/// its count every row, and two chunks' scratch side by side on one line would slow the two
+/// halves of a split cell (see [`SPLIT_MIN`]) that run at the same time.
 #[derive(Clone, Debug, Default)]
 #[repr(align(128))]
 struct ChunkScratch((Vec<Near>, Lanes), Vec<(u32, f64)>);
@@ -1471,7 +1468,7 @@ fn wall_velocity_sums<K: Kernel>(
 /// With the density, from [`SPLIT_MIN`] particles, with a worker awake (see
 /// [`floc_neighbour::parallel`]), they run on two threads: one takes the density rows up to
 /// where its listed fluid neighbours are half of both extrapolations', the other the rest and
-/// the walls' velocity (the solids' density cost the reference cell 2.8 times the walls'
+/// the walls' velocity (the density rows, the solids' among them, cost more than the walls'
 /// velocity).
 pub fn extrapolate_boundary<K: Kernel>(
     kernel: &K,

@@ -154,9 +154,9 @@ impl SphPairs {
 
     /// The first row of the second of two runs of rows that cost the pair sums about as much
     /// each. The cost of rows is modelled as 4 per fluid neighbour, 5 per wall or solid
-    /// neighbour and 160 per row: fitted (to 0.3 %) to the time of the two halves of the
-    /// reference cell split at its middle row and at half its listed neighbours. Either
-    /// split left one half 27 % (middle row) or 15 % (neighbours) dearer than the other.
+    /// neighbour and 160 per row, fitted to the timed halves of the reference cell split at
+    /// its middle row and at half its listed neighbours (either of which left one half
+    /// dearer than the other).
     ///
     /// `with_solids`: whether the rows' solid neighbours count (not when the solid rows run
     /// from the solid side, halved between the halves).

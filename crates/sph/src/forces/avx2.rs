@@ -2,8 +2,8 @@
 //! for x86-64 CPUs with AVX2 and FMA but without AVX-512F (AMD Zen 1–3 among them; found at
 //! run time, see [`floc_core::simd::avx2_enabled`]): fluid–fluid, fluid–wall, and fluid–solid
 //! from the solid side. They are the terms of the AVX-512 lanes ([`super::avx512`], whose
-//! module documentation gives them), in half as many lanes. On the machine measured (AMD
-//! EPYC, Zen 3) the scalar loop took 78 % of the fluid-only reference cell's step.
+//! module documentation gives them), in half as many lanes: the scalar loop is most of a
+//! fluid step's time.
 //!
 //! Per block of four neighbours:
 //!
@@ -378,7 +378,7 @@ fn check_row(hot: &[Hot], i: usize, near: &NearLanes, padded: usize, sums: &Sums
 
 /// Checks that the first `padded` lanes of `near` come from its last gather (which sized
 /// every array for them) and that their indices, which that gather checked, are below `n`:
-/// in O(1), where scanning the indices again took 4 % of a fluid-only SPH evaluation.
+/// in O(1), rather than scanning the indices again.
 fn check_lanes(near: &NearLanes, padded: usize, n: usize) {
     assert!(padded <= near.padded && near.below <= n);
     assert!(padded <= near.j.len() && padded <= near.r2.len());

@@ -1,22 +1,20 @@
 //! The pair terms of [`super::accumulate_rows`] and the boundary extrapolations' Shepard sums
 //! ([`shepard_density`], [`shepard_velocity`]) eight neighbours at a time, in AVX-512
-//! registers (x86-64 with AVX-512F, found at run time; other CPUs take the scalar loop). The
-//! Shepard sums in lanes took the coupled reference cell's SPH evaluation from 378 to 345 µs.
+//! registers (x86-64 with AVX-512F, found at run time; other CPUs take the scalar loop).
 //!
 //! The terms are those of the scalar loop, with fused multiply-adds where a product is added
 //! (one rounding fewer) and the fluid pairs' common factor q = −r dW/dr / (r² + ε h²) taken
 //! once: each pair's share agrees with the scalar loop's to an ulp or two, and the sums onto
 //! the row's particle i are kept per lane and added at the end of the row, so the totals
 //! differ from the scalar loop's in the last bits. A rotating solid's force keeps the scalar
-//! loop's roundings (its torque is a difference of nearly parallel products). The fused
-//! form, the sign flips as logic operations and the diffusion terms left out when off took
-//! the fluid-only reference cell's SPH evaluation from 245 to 233 µs. Per block of eight
+//! loop's roundings (its torque is a difference of nearly parallel products). Sign flips are
+//! logic operations, and the diffusion terms are left out when off. Per block of eight
 //! neighbours:
 //!
 //! ```text
 //! load    their separations (NearLanes, found by NearLanes::gather from loaded positions),
 //!         their packed lines (super::Hot: v, m, p/ρ², m/ρ, ρ, M), transposed to one register
-//!         per quantity (24 shuffles; gathers are slower on the machines measured)
+//!         per quantity (24 shuffles, which are faster than gathers)
 //! compute the pair terms of the module documentation, in lanes
 //! store   the neighbours' shares transposed back to one line each (super::Acc), added in place
 //! ```
@@ -314,13 +312,11 @@ impl Positions for [PaddedPosition] {
 }
 
 /// The positions of the eight particles `js`, one register per axis: two particles' (x, y, z) per register and a 4 × 8
-/// transpose (7 shuffles). Three gathers measured 4 ns each here, 12 ns a block, and took as
-/// long as the loads with this transpose; on the CPUs whose gathers the 2023 microcode
-/// slowed (Gather Data Sampling), they take longer.
+/// transpose (7 shuffles). Three gathers would take as long at best, and longer on the CPUs
+/// whose gathers the 2023 microcode slowed (Gather Data Sampling).
 ///
 /// Padded positions take an aligned load and a broadcast into the upper half (a load and a
 /// blend, no shuffle); packed ones two masked loads, whose masks cost a move each.
-/// Measured on the fluid-only reference cell's SPH evaluation: 250 → 244 µs.
 ///
 /// # Safety
 /// The CPU must have AVX-512F; `base` must be the [`Positions::base`] of more particles than
@@ -776,8 +772,7 @@ pub(super) struct SolidSums {
 /// viscous moment) and returns the solid's own.
 ///
 /// A fluid row meets a few solids, a solid some fifty fluid particles: from the solid side
-/// the lanes are fuller and the rows five times fewer (coupled reference cell's SPH
-/// evaluation: 345 → 312 µs).
+/// the lanes are fuller and the rows five times fewer.
 ///
 /// The lanes' separations are x_s − x_f, the scalar loop's x_f − x_s reversed: the gradient
 /// and the velocity difference both change sign, so v_fs · ∇W does not, and every term below
