@@ -76,8 +76,10 @@ pub fn jkr_scaled_radius(d: f64) -> f64 {
     0.5 * (w + inner.sqrt())
 }
 
-/// JKR contact radius a (m) at overlap `delta` (m), in closed form (the real root of the
-/// quartic on the stable branch). Valid for δ ≥ δ_c.
+/// JKR contact radius a (m) at overlap `delta` (m) of a pair of effective modulus `e_eff`
+/// (Pa), radius `r_eff` (m) and surface energy `gamma` (J/m²): the root on the stable branch
+/// of δ = a²/R − 2√(πγa/E), in closed form (ℓ A(Δ) of the module documentation). Valid for
+/// δ ≥ δ_c; Hertz's √(R δ) for γ = 0.
 ///
 /// ```
 /// use floc_dem_contact::jkr::*;
