@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use floc_core::{Derived, Scene, Settings};
+use floc_coupling::StepPlan;
 
 use crate::exit::Input;
 
@@ -196,9 +197,9 @@ fn main() {
             points,
         } => {
             let model = match model.as_str() {
-                "hertz" => floc_dem_contact::NormalModel::Hertz,
-                "dmt" => floc_dem_contact::NormalModel::Dmt,
-                _ => floc_dem_contact::NormalModel::Jkr,
+                "hertz" => floc_core::scene::AdhesionModel::Hertz,
+                "dmt" => floc_core::scene::AdhesionModel::Dmt,
+                _ => floc_core::scene::AdhesionModel::Jkr,
             };
             let opts = contact::ContactOptions {
                 model,
@@ -275,8 +276,7 @@ fn main() {
 /// Runs `job` on a thread pool of `threads` threads (`--threads`; default: all cores). The
 /// job itself runs on a pool thread, so that its parallel loops start without handing work
 /// across threads: the DEM sub-steps alone make hundreds of such calls per step, and from a
-/// thread outside the pool each one wakes a worker and puts the caller to sleep (measured:
-/// 10 % of a 16× cell's time on one thread in the kernel's scheduler).
+/// thread outside the pool each one wakes a worker and puts the caller to sleep.
 fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> Result<T> + Send) -> Result<T> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -332,7 +332,7 @@ fn load_scene_text(
                      drop the --set, or use --settings floc to vary it"
                 );
             }
-            scene = floc_core::settings::apply(&scene, settings)?;
+            scene = floc_coupling::settings::apply(&scene, settings)?;
         }
         Ok((scene, text))
     };
@@ -341,11 +341,23 @@ fn load_scene_text(
 
 fn check(path: Option<&Path>, settings: Option<&str>, overrides: &[String], json: bool) -> Result<()> {
     let scene = load_scene(path, settings, overrides)?;
-    let d = scene.validate().input()?;
+    let (d, plan) = floc_coupling::validate(&scene).input()?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&d)?);
+        /// The scene's derived quantities and its step, as one object.
+        #[derive(serde::Serialize)]
+        struct Checked<'a> {
+            #[serde(flatten)]
+            derived: &'a Derived,
+            #[serde(flatten)]
+            step: &'a StepPlan,
+        }
+        let checked = Checked {
+            derived: &d,
+            step: &plan,
+        };
+        println!("{}", serde_json::to_string_pretty(&checked)?);
     } else {
-        print!("{}", describe(&scene, &d));
+        print!("{}", describe(&scene, &d, &plan));
     }
     Ok(())
 }
@@ -355,10 +367,10 @@ fn opt(v: Option<f64>, fmt: impl Fn(f64) -> String) -> String {
 }
 
 /// Human-readable report of a validated scene.
-fn describe(scene: &Scene, d: &Derived) -> String {
+fn describe(scene: &Scene, d: &Derived, plan: &StepPlan) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let b = &d.bounds;
+    let b = &plan.bounds;
     let _ = writeln!(s, "scene: {} (settings: {})", scene.name, scene.settings.name());
     let _ = writeln!(s, "dimensionless groups:");
     let _ = writeln!(s, "  Re   = {}", opt(d.re, |v| format!("{v:.3}")));
@@ -415,8 +427,8 @@ fn describe(scene: &Scene, d: &Derived) -> String {
             b.contact_time.unwrap_or(0.0)
         ))
     );
-    let _ = writeln!(s, "  dt = {:.4e} s, bound by: {}", d.dt, d.binding);
-    let _ = writeln!(s, "  DEM sub-steps per step = {}", d.dem_substeps);
+    let _ = writeln!(s, "  dt = {:.4e} s, bound by: {}", plan.dt, plan.binding);
+    let _ = writeln!(s, "  DEM sub-steps per step = {}", plan.dem_substeps);
     let _ = writeln!(s, "active modules:");
     for m in &d.modules {
         let _ = writeln!(s, "  - {m}");

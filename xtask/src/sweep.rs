@@ -230,7 +230,7 @@ fn reference_young_modulus(c: &Case) -> f64 {
     scene.walls.as_mut().unwrap().top = floc_core::scene::TopWall::Reynolds(c.re);
     let solids = scene.solids.as_mut().unwrap();
     solids.amount = floc_core::scene::Amount::Count(c.primaries());
-    floc_core::settings::apply(&scene, floc_core::Settings::Reference)
+    floc_coupling::settings::apply(&scene, floc_core::Settings::Reference)
         .ok()
         .and_then(|s| s.solids.map(|s| s.young_modulus))
         // No decade holds: the case's own validation will say why.
@@ -1640,11 +1640,11 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         assert_eq!(cases.len(), 2 * 150);
         for c in cases.iter().filter(|c| c.ad == 6e-3 && c.model == "jkr") {
             let scene = floc_core::Scene::from_ron(&scene_text(c, &grid)).unwrap();
-            let d = scene.validate().unwrap_or_else(|e| panic!("{}: {e}", c.name()));
+            let (d, plan) = floc_coupling::validate(&scene).unwrap_or_else(|e| panic!("{}: {e}", c.name()));
             if c.settings == "reference" {
                 assert!(c.name().starts_with("ref-"));
                 assert_eq!(scene.settings, floc_core::Settings::Reference);
-                assert!(d.wall_impact_overlap.unwrap() <= 0.5, "{}", c.name());
+                assert!(plan.wall_impact_overlap.unwrap() <= 0.5, "{}", c.name());
             } else {
                 assert_eq!(scene.settings, floc_core::Settings::Floc);
                 assert!((d.mach.unwrap() - 0.1).abs() < 1e-9);

@@ -14,22 +14,15 @@
 //! depend on the thread count.
 
 use floc_analysis::{find_aggregates, summarize, Summary};
-use floc_core::scene::{AdhesionModel, Scene};
+use floc_core::scene::Scene;
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_dem_contact::{
-    effective_modulus, effective_shear_modulus, harmonic, Body, ContactHistory, ContactLaw, ContactState,
-    JkrScale, NormalModel, WallPlane, WALL_BASE,
-};
-use floc_neighbour::{NeighbourError, PairList, PlaneShear};
+use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactLaws, ContactState, WallPlane, WALL_BASE};
+use floc_neighbour::{NeighbourError, PairList, PlaneShear, DEM_PARALLEL_MIN};
 use std::cmp::Ordering;
 
-/// Listed pairs from which the contact loop splits its rows among the rayon pool, and
-/// sub-stepped primaries from which their kicks and drifts run on it. Below, a parallel
-/// loop costs more than it saves (measured: a dispersed 2 512-primary cell with a few hundred
-/// listed pairs took 20 % longer in its DEM on two threads than on one).
-pub const PARALLEL_MIN: usize = 1024;
+use crate::step_plan::StepPlan;
 
-/// Number of row chunks of the contact loop from [`PARALLEL_MIN`] pairs on.
+/// Number of row chunks of the contact loop from [`DEM_PARALLEL_MIN`] pairs on.
 const CHUNKS: usize = 8;
 
 /// One contact's share for one primary: (index into `solids`, force N, torque N·m).
@@ -61,8 +54,7 @@ pub struct DemModule {
     pub pairs: PairList,
     /// The Couette flow of a moving top wall, which the pair list's rebuild test allows for:
     /// primaries carried by it stay neighbours for about U/(γ̇ reach) times longer than they
-    /// stay within half the skin of where they were (measured: the reference cell rebuilt its
-    /// list every 3 steps with the half-skin test alone).
+    /// stay within half the skin of where they were.
     shear: Option<PlaneShear>,
     /// Time since the pair list was built, s.
     pub(crate) pair_age: f64,
@@ -158,56 +150,25 @@ fn solids_spin(p: &ParticleStore, n: usize) -> Vec<DVec3> {
 }
 
 impl DemModule {
-    /// The DEM module of a validated scene with solids, over the built particles.
-    pub fn new(scene: &Scene, derived: &Derived, particles: &ParticleStore) -> Result<Self, NeighbourError> {
+    /// The DEM module of a validated scene with solids, stepped as `plan` says, over the built
+    /// particles.
+    pub fn new(
+        scene: &Scene,
+        derived: &Derived,
+        plan: &StepPlan,
+        particles: &ParticleStore,
+    ) -> Result<Self, NeighbourError> {
         let so = scene.solids.as_ref().expect("DEM needs solids");
-        let nu = so.poisson_ratio;
-        let e = so.young_modulus;
-        let model = match so.adhesion {
-            AdhesionModel::Hertz => NormalModel::Hertz,
-            AdhesionModel::Dmt => NormalModel::Dmt,
-            AdhesionModel::Jkr => NormalModel::Jkr,
-        };
-        let g_eff = effective_shear_modulus(e, nu, e, nu);
-        let law = ContactLaw {
-            model,
-            e_eff: effective_modulus(e, nu, e, nu),
-            gamma: derived.surface_energy,
-            damping: so.normal_damping,
-            friction: so.friction,
-            tangential_stiffness: so.tangential_stiffness.unwrap_or(8.0 * g_eff),
-            rolling_friction: so.rolling_friction,
-            jkr_reference: None,
-        };
+        let laws = ContactLaws::new(so, derived.surface_energy, scene.walls.is_some());
+        let law = laws.pair;
         let solids = particles.indices_of(ParticleKind::Solid);
         let rmax = solids.iter().map(|&i| particles.radius[i]).fold(0.0, f64::max);
         let mut walls = Vec::new();
-        if scene.walls.is_some() && so.wall_contact.enabled {
-            let ew = so.wall_contact.young_modulus.unwrap_or(e);
-            let wall_law = ContactLaw {
-                model: if so.wall_contact.adhesion {
-                    model
-                } else {
-                    NormalModel::Hertz
-                },
-                e_eff: effective_modulus(e, nu, ew, nu),
-                tangential_stiffness: so
-                    .tangential_stiffness
-                    .unwrap_or(8.0 * effective_shear_modulus(e, nu, ew, nu)),
-                ..law
-            };
+        if let Some(wall_law) = laws.wall {
             let h = scene.domain.size[1];
             let top = DVec3::new(derived.top_velocity, 0.0, 0.0);
             walls.push(WallPlane::new(DVec3::ZERO, DVec3::Y, DVec3::ZERO, wall_law));
             walls.push(WallPlane::new(DVec3::new(0.0, h, 0.0), -DVec3::Y, top, wall_law));
-        }
-        // Monodisperse primaries share one effective radius: precompute its JKR scales. The
-        // law matches the reference by exact equality, so it must be computed as a pair's
-        // is, harmonic(R, R) = R²/(2R), which differs from R/2 in the last bit for many R
-        // (3 µm among them).
-        let mut law = law;
-        if model == NormalModel::Jkr && law.gamma > 0.0 {
-            law.jkr_reference = Some(JkrScale::new(law.e_eff, harmonic(rmax, rmax), law.gamma));
         }
         let cutoff = 2.0 * rmax + law.reach(rmax / 2.0);
         // Primaries move ~U Δt per step; a skin of half a radius keeps rebuilds to one in
@@ -222,7 +183,7 @@ impl DemModule {
             None => Vec::new(),
         };
         let n = solids.len();
-        let substeps = derived.dem_substeps.max(1);
+        let substeps = plan.dem_substeps.max(1);
         let shear = crate::sph::channel_shear(scene, derived);
         let mut dem = DemModule {
             solids,
@@ -257,7 +218,7 @@ impl DemModule {
             outer_steps: 0,
             contiguous: None,
             rotation: scene.dem.rotation,
-            substep: derived.dt / substeps as f64,
+            substep: plan.dt / substeps as f64,
             substeps,
             positions: Vec::with_capacity(n),
         };
@@ -352,7 +313,7 @@ impl DemModule {
                 mass: p.mass[i],
             }
         };
-        // Pair contacts, in row chunks on the rayon pool from PARALLEL_MIN pairs.
+        // Pair contacts, in row chunks on the rayon pool from DEM_PARALLEL_MIN pairs.
         let rows = pairs.rows();
         let slot = pairs.len();
         let ctx = ContactRows {
@@ -364,7 +325,7 @@ impl DemModule {
             dt,
         };
         let pair_slots = &mut history.slots_mut()[..slot];
-        if slot < PARALLEL_MIN {
+        if slot < DEM_PARALLEL_MIN {
             // Row by row in list order, the empty ones skipped.
             for &r in listed_rows.iter() {
                 let r = r as usize;
@@ -593,8 +554,7 @@ impl DemModule {
     /// test if every primary's path to the end of the step (at its velocity now) fits it, else
     /// the flow's. If neither fits, rebuilds the list now, before anything moved, rather than
     /// during the sub-steps, where a rebuild brings every coasting primary back to them for
-    /// the rest of the step (measured: a quarter of the reference cell's steps did so with
-    /// the half-skin test alone, doubling the primary-sub-steps).
+    /// the rest of the step.
     fn keep_or_rebuild_list(&mut self, b: &SimBox, p: &ParticleStore) -> Result<(), NeighbourError> {
         let t = self.substeps as f64 * self.substep;
         let n = self.solids.len();
@@ -678,7 +638,9 @@ impl DemModule {
             }
         };
         match self.contiguous.clone() {
-            Some(range) if self.stepped.len() == self.solids.len() && self.solids.len() >= PARALLEL_MIN => {
+            Some(range)
+                if self.stepped.len() == self.solids.len() && self.solids.len() >= DEM_PARALLEL_MIN =>
+            {
                 p.velocity[range.clone()]
                     .par_iter_mut()
                     .zip(p.angular_velocity[range.clone()].par_iter_mut())

@@ -79,7 +79,7 @@ pub struct SphPairs {
     pub boundary_fluid: Runs,
     /// Rows by chunk of z: chunk c holds rows `chunk_start[c]..chunk_start[c + 1]`, the fluid
     /// particles whose z at the list's build lies in the c-th of equal parts of the box
-    /// length. Large systems (from [`crate::forces::PARALLEL_MIN`] particles) have an even
+    /// length. Large systems (from [`floc_neighbour::PARALLEL_MIN`] particles) have an even
     /// number of chunks, each at least twice the list's reach long, so that chunks of the same
     /// parity lie more than 2 reach apart: no particle is within reach of two of them, and
     /// loops that write both particles of a pair can run those chunks at the same time (also
@@ -154,9 +154,9 @@ impl SphPairs {
 
     /// The first row of the second of two runs of rows that cost the pair sums about as much
     /// each. The cost of rows is modelled as 4 per fluid neighbour, 5 per wall or solid
-    /// neighbour and 160 per row: fitted (to 0.3 %) to the time of the two halves of the
-    /// reference cell split at its middle row and at half its listed neighbours. Either
-    /// split left one half 27 % (middle row) or 15 % (neighbours) dearer than the other.
+    /// neighbour and 160 per row, fitted to the timed halves of the reference cell split at
+    /// its middle row and at half its listed neighbours (either of which left one half
+    /// dearer than the other).
     ///
     /// `with_solids`: whether the rows' solid neighbours count (not when the solid rows run
     /// from the solid side, halved between the halves).
@@ -183,7 +183,7 @@ impl SphPairs {
             return;
         }
         let n = kind.len();
-        let parallel = n >= crate::forces::PARALLEL_MIN;
+        let parallel = n >= floc_neighbour::PARALLEL_MIN;
         // Rows by chunk of z (see `chunk_start`), each chunk in list order.
         let chunks = if parallel {
             row_chunk_count(sim_box.lengths().z, list.reach())
