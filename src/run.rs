@@ -38,6 +38,10 @@ pub const SUMMARY_SCHEMA_VERSION: u32 = 1;
 
 /// Shear strains γ̇ t before a steady state may be declared.
 const MIN_STEADY_STRAINS: f64 = 50.0;
+/// Shear strains a steady window of ⟨n⟩ must span: over a shorter one the drift test cannot
+/// see the slow creep of a dispersed cell's ⟨n⟩ (docs/steady.md: Re 15, Ad 6e-4 was declared
+/// steady at 55 strains with n* 10 % below that of its 1 000-strain run).
+const MIN_STEADY_WINDOW_STRAINS: f64 = 200.0;
 /// Options of one run beyond the scene.
 pub struct RunOptions {
     /// Stop once ⟨n⟩ is steady.
@@ -349,8 +353,8 @@ impl Series {
         Ok(())
     }
 
-    fn steady(&self) -> Option<Steady> {
-        detect_steady(&self.times, &self.n_means, &SteadyOptions::default())
+    fn steady(&self, opts: &SteadyOptions) -> Option<Steady> {
+        detect_steady(&self.times, &self.n_means, opts)
     }
 
     /// Mean and spread over the last quarter of the samples (at least 4 samples in it): the
@@ -642,10 +646,20 @@ fn drive(
         u if u > 0.0 => MIN_STEADY_STRAINS * scene.domain.size[1] / u,
         _ => 0.0,
     };
+    // With primaries the steady window of ⟨n⟩ must span MIN_STEADY_WINDOW_STRAINS; a
+    // fluid-only run watches its mean velocity, which has no slow creep.
+    let steady_options = SteadyOptions {
+        min_window: match world.derived.top_velocity.abs() {
+            u if u > 0.0 && world.dem.is_some() => MIN_STEADY_WINDOW_STRAINS * scene.domain.size[1] / u,
+            _ => 0.0,
+        },
+        ..SteadyOptions::default()
+    };
     let watch = Watch {
         drift_bound: density_error_scale(&world),
         profile_from,
         min_steady_time,
+        steady_options,
     };
     let start = Instant::now();
     let mut progress = Progress::new(total_steps, world.step_count());
@@ -729,7 +743,7 @@ fn drive(
         state.profile.write(&out.join("profile.csv"))?;
     }
     if steady.is_none() && world.time() >= min_steady_time {
-        steady = state.series.steady();
+        steady = state.series.steady(&watch.steady_options);
     }
     let wall = state.wall_before + start.elapsed().as_secs_f64();
     let d = &world.derived;
@@ -860,6 +874,8 @@ struct Watch {
     profile_from: u64,
     /// The time before which no steady state is declared.
     min_steady_time: f64,
+    /// The detector's settings (its shortest window).
+    steady_options: SteadyOptions,
 }
 
 /// Samples the world now: a row of `timeseries.csv`, the series, the fluid's peaks and
@@ -896,7 +912,7 @@ fn take_sample(
         state.profile.add(world);
     }
     if state.until_steady && world.time() >= watch.min_steady_time {
-        *steady = state.series.steady();
+        *steady = state.series.steady(&watch.steady_options);
     }
     Ok(last)
 }

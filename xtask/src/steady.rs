@@ -16,6 +16,8 @@ use floc_analysis::{detect_steady, SteadyOptions};
 
 /// Shear strains before a steady state may be declared (as `floc run`).
 const MIN_STEADY_STRAINS: f64 = 50.0;
+/// Shortest steady window of `floc run` since this study, in strains (before it: none).
+const MIN_WINDOW_STRAINS: f64 = 200.0;
 
 /// One long run: strain of each sample, ⟨n⟩, R_g*.
 struct LongRun {
@@ -80,10 +82,13 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
 }
 
-/// Where `floc run --until-steady` would have stopped: (strains, ⟨n⟩ of the steady window,
-/// strain at which the window starts).
-fn replay(run: &LongRun) -> Option<(f64, f64, f64)> {
-    let opts = SteadyOptions::default();
+/// Where `floc run --until-steady` would have stopped with a shortest steady window of
+/// `min_window` strains: (strains, ⟨n⟩ of the steady window, strain at which it starts).
+fn replay(run: &LongRun, min_window: f64) -> Option<(f64, f64, f64)> {
+    let opts = SteadyOptions {
+        min_window: min_window / run.strain_rate,
+        ..SteadyOptions::default()
+    };
     (1..=run.times.len())
         .filter(|&k| run.strain[k - 1] >= MIN_STEADY_STRAINS)
         .find_map(|k| {
@@ -185,7 +190,8 @@ fn plot(runs: &[LongRun], stops: &[Option<(f64, f64, f64)>], rg: bool) -> String
 /// Runs the study over `dirs` and writes `out` (markdown) with its two pictures beside it.
 pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let runs: Vec<LongRun> = dirs.iter().map(|d| load(d)).collect::<Result<_>>()?;
-    let stops: Vec<_> = runs.iter().map(replay).collect();
+    let stops: Vec<_> = runs.iter().map(|r| replay(r, MIN_WINDOW_STRAINS)).collect();
+    let stops_before: Vec<_> = runs.iter().map(|r| replay(r, 0.0)).collect();
     let stem = out.with_extension("");
     let stem_name = stem.file_name().unwrap_or_default().to_string_lossy();
     let pics = out.parent().unwrap_or(Path::new(".")).join(stem_name.as_ref());
@@ -196,9 +202,9 @@ pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
         crate::picture::write_png(&svg, &pics.join(format!("{file}.png")))?;
     }
     let mut md = String::new();
-    let _ = writeln!(md, "| run | strains run | ⟨n⟩ over the second half (mean ± sd, range) | n* there | --until-steady stops at | its n* | within ± 2 sd? | 100 strains: n* | 300 strains: n* |");
-    md.push_str("|---|---|---|---|---|---|---|---|---|\n");
-    for (run, stop) in runs.iter().zip(&stops) {
+    let _ = writeln!(md, "| run | strains run | ⟨n⟩ over the second half (mean ± sd, range) | n* there | stops at, no shortest window (before) | its n* | within ± 2 sd? | stops at, window ≥ {MIN_WINDOW_STRAINS:.0} strains (now) | its n* | within ± 2 sd? | 100 strains: n* | 300 strains: n* |");
+    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for ((run, stop), before) in runs.iter().zip(&stops).zip(&stops_before) {
         let end = *run.strain.last().unwrap();
         let k = run.strain.partition_point(|&s| s < end / 2.0);
         let half = &run.n_mean[k..];
@@ -209,25 +215,26 @@ pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
                 (a.min(v), b.max(v))
             });
         let ns = |n: f64| format!("{:.4}", n / run.primaries);
-        let (stop_at, stop_n, verdict) = match stop {
-            Some((at, n, from)) => (
-                format!("{at:.0} (window from {from:.0})"),
+        let judge = |stop: &Option<(f64, f64, f64)>| match stop {
+            Some((at, n, from)) => format!(
+                "{at:.0} (window from {from:.0}) | {} | {}",
                 ns(*n),
                 if (n - m).abs() <= 2.0 * sd {
                     "yes"
                 } else {
                     "**no**"
                 }
-                .to_string(),
             ),
-            None => ("never".into(), "–".into(), "–".into()),
+            None => format!("not by {end:.0} | – | –"),
         };
         let fixed = |st: f64| stopped_at(run, st).map_or("–".into(), ns);
         let _ = writeln!(
             md,
-            "| {} | {end:.0} | {m:.2} ± {sd:.2} ({lo:.2}–{hi:.2}) | {} | {stop_at} | {stop_n} | {verdict} | {} | {} |",
+            "| {} | {end:.0} | {m:.2} ± {sd:.2} ({lo:.2}–{hi:.2}) | {} | {} | {} | {} | {} |",
             run.name,
             ns(m),
+            judge(before),
+            judge(stop),
             fixed(100.0),
             fixed(300.0)
         );
@@ -270,7 +277,7 @@ mod tests {
     #[test]
     fn a_ramp_is_never_steady_and_a_plateau_is_found_after_its_ramp() {
         // A steady ramp: the drift test must refuse it at every length.
-        assert!(replay(&synthetic(|s| 1.0 + 0.01 * s)).is_none());
+        assert!(replay(&synthetic(|s| 1.0 + 0.01 * s), 0.0).is_none());
         // Ramp to 200 strains, then a noisy plateau at 3 (a deterministic ±0.1 wobble).
         let run = synthetic(|s| {
             if s < 200.0 {
@@ -279,9 +286,15 @@ mod tests {
                 3.0 + 0.1 * (s * 1.7).sin()
             }
         });
-        let (at, n, from) = replay(&run).unwrap();
+        let (at, n, from) = replay(&run, 0.0).unwrap();
         assert!(at > 200.0 && from >= 190.0, "stops at {at}, window from {from}");
         assert!((n - 3.0).abs() < 0.05, "{n}");
+        // A shortest window of 200 strains: not before 200 strains of plateau.
+        let (at, _, from) = replay(&run, 200.0).unwrap();
+        assert!(
+            at - from >= 200.0 && at >= 390.0,
+            "stops at {at}, window from {from}"
+        );
         // A run stopped at 100 strains reads the ramp: about 1.9, not the plateau's 3.
         let early = stopped_at(&run, 100.0).unwrap();
         assert!((early - 1.875).abs() < 0.02, "{early}");

@@ -22,6 +22,10 @@ pub struct SteadyOptions {
     pub drift_sigmas: f64,
     /// Fewest samples before a decision is attempted.
     pub min_samples: usize,
+    /// Shortest steady window, in the units of the times: a window after the truncation that
+    /// spans less is not yet a steady state (a drift test over a short window cannot see a
+    /// slow creep; docs/steady.md). 0 = no minimum.
+    pub min_window: f64,
 }
 
 impl Default for SteadyOptions {
@@ -30,6 +34,7 @@ impl Default for SteadyOptions {
             max_truncation: 0.5,
             drift_sigmas: 1.0,
             min_samples: 20,
+            min_window: 0.0,
         }
     }
 }
@@ -79,6 +84,9 @@ pub fn detect_steady(times: &[f64], values: &[f64], opts: &SteadyOptions) -> Opt
     }
     let d = best.1;
     if d == dmax && dmax > 0 {
+        return None;
+    }
+    if times[n - 1] - times[d] < opts.min_window {
         return None;
     }
     let (t, y) = (&times[d..n], &values[d..n]);
