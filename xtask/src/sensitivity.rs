@@ -125,8 +125,8 @@ fn plot(cells: &[(String, Vec<Run>, f64, f64)]) -> String {
         );
     }
     for (c, (cell, runs, base, sd)) in cells.iter().enumerate() {
-        let x0 = l + panel_w * c as f64 + 10.0;
-        let pw = panel_w - 20.0;
+        let x0 = l + panel_w * c as f64 + 25.0;
+        let pw = panel_w - 50.0;
         let hi = runs
             .iter()
             .map(|r| r.n_star + 2.0 * r.n_se.unwrap_or(0.0))
@@ -192,7 +192,10 @@ pub fn report(dir: &Path, out: &Path) -> Result<()> {
         .filter(|e| e.path().is_dir())
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
-    cell_names.sort();
+    // The script's order (the cheap cell first), others after by name.
+    const CELLS: [&str; 3] = ["re15-ad6e-4", "re15-ad6e-3", "re1.5-ad6e-3"];
+    let rank = |n: &str| CELLS.iter().position(|c| *c == n).unwrap_or(CELLS.len());
+    cell_names.sort_by(|a, b| rank(a).cmp(&rank(b)).then(a.cmp(b)));
     for cell in cell_names {
         let (runs, failed) = read_cell(&dir.join(&cell))?;
         let seeds: Vec<f64> = runs
