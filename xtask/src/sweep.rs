@@ -16,6 +16,15 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use serde::Deserialize;
 
+/// The shear rate γ̇ = U/H = Re μ/(ρ H²) of the reference cell at `re`, 1/s (25 Re with its
+/// water and H = 0.2 mm).
+pub fn shear_rate(re: f64) -> f64 {
+    let scene = floc_core::Scene::embedded_default();
+    let f = scene.fluid.expect("the reference cell has a fluid");
+    let h = scene.domain.size[1];
+    re * f.viscosity / (f.density * h * h)
+}
+
 /// One case of the grid.
 #[derive(Clone, Debug)]
 pub struct Case {
@@ -153,12 +162,7 @@ impl Grid {
     /// Re μ/(ρ H²) in the reference cell.
     pub fn case_time(&self, re: f64) -> f64 {
         match self.strains {
-            Some(n) => {
-                let scene = floc_core::Scene::embedded_default();
-                let f = scene.fluid.expect("the reference cell has a fluid");
-                let h = scene.domain.size[1];
-                n / (re * f.viscosity / (f.density * h * h))
-            }
+            Some(n) => n / shear_rate(re),
             None => self.time,
         }
     }
@@ -189,7 +193,7 @@ impl Grid {
     }
 }
 
-fn scene_text(c: &Case, g: &Grid) -> String {
+pub(crate) fn scene_text(c: &Case, g: &Grid) -> String {
     let model = match c.model.as_str() {
         "jkr" => "Jkr",
         "dmt" => "Dmt",
@@ -249,7 +253,7 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 /// A case's identity: the FNV-1a 64 hash of its whole scene text, 16 hex digits.
-fn scene_hash(text: &str) -> String {
+pub(crate) fn scene_hash(text: &str) -> String {
     format!("{:016x}", fnv1a64(text.as_bytes()))
 }
 
@@ -376,7 +380,7 @@ fn read_summary(dir: &Path) -> Option<Result<CaseSummary, String>> {
 
 /// Result of a finished case.
 #[derive(Clone, Debug, Default)]
-struct Outcome {
+pub(crate) struct Outcome {
     n_star: Option<f64>,
     rg_star: Option<f64>,
     shape: Option<String>,
@@ -425,7 +429,7 @@ pub(crate) fn batch_means_se(dir: &Path, column: &str, w: Window) -> Option<f64>
 
 /// Where a case folder stands against the scene the grid gives it.
 #[derive(Clone, Debug)]
-enum CaseState {
+pub(crate) enum CaseState {
     /// No outputs.
     NotRun,
     /// Outputs of another scene (the reason says which difference).
@@ -457,7 +461,7 @@ fn first_difference(old: &str, new: &str) -> String {
 }
 
 /// The state of case folder `dir`, whose scene should be `scene` (the text the grid writes).
-fn case_state(dir: &Path, scene: &str) -> CaseState {
+pub(crate) fn case_state(dir: &Path, scene: &str) -> CaseState {
     let want = scene_hash(scene);
     let has = |f: &str| dir.join(f).exists();
     match std::fs::read_to_string(dir.join("scene-in.ron")) {
@@ -763,7 +767,7 @@ pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
     fail_if_any(&failed, out)
 }
 
-fn copy_dir(from: &Path, to: &Path) -> Result<()> {
+pub(crate) fn copy_dir(from: &Path, to: &Path) -> Result<()> {
     std::fs::create_dir_all(to)?;
     for entry in std::fs::read_dir(from)? {
         let entry = entry?;

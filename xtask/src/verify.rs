@@ -80,7 +80,7 @@ pub fn machine() -> String {
 }
 
 /// UTC date and time now, `YYYY-MM-DD HH:MM` (civil-from-days, Hinnant's algorithm).
-fn utc_now() -> String {
+pub fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs()) as i64;
@@ -101,7 +101,7 @@ fn utc_now() -> String {
     )
 }
 
-fn git_commit(root: &Path) -> String {
+pub fn git_commit(root: &Path) -> String {
     std::process::Command::new("git")
         .args(["rev-parse", "--short", "HEAD"])
         .current_dir(root)
