@@ -684,6 +684,24 @@ mod tests {
     }
 
     #[test]
+    fn each_bench_finds_its_section_of_the_bench_page() {
+        let page = std::fs::read_to_string(root().join("docs/bench.md")).unwrap();
+        let steps = bench_strains::section(&page, BENCH_START, BENCH_END).expect("bench's markers");
+        let strains = bench_strains::section(&page, bench_strains::START, bench_strains::END)
+            .expect("bench strains' markers");
+        assert!(steps.contains("| reference cell (157 JKR primaries) |"));
+        assert!(strains.contains("| Re 1.5, Ad 6e-3 |"));
+        // Rewriting one section keeps the other and the prose between them.
+        let again = bench_strains::splice(
+            &page,
+            BENCH_START,
+            BENCH_END,
+            &format!("{BENCH_START}\nx\n{BENCH_END}"),
+        );
+        assert!(again.contains(strains) && again.contains("`--base FLOC`") && !again.contains(steps));
+    }
+
+    #[test]
     fn equals_and_space_forms_give_the_same_grid() {
         let a = sweep_args(&["sweep", "--re=1.5,15", "--ad=6e-5", "--time=0.004"]);
         let b = sweep_args(&["sweep", "--re", "1.5,15", "--ad", "6e-5", "--time", "0.004"]);
