@@ -1226,7 +1226,7 @@ fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<Option<MapCell>>]
     );
     let _ = writeln!(
         s,
-        "<text transform=\"translate(16 {}) rotate(-90)\" text-anchor=\"middle\">Reynolds number Re (log spacing) →</text>",
+        "<text transform=\"translate(16 {}) rotate(-90)\" text-anchor=\"middle\">Re (log spacing) →</text>",
         top + ch * res.len() as f64 / 2.0
     );
     // Legend: regimes and their n* bounds.
