@@ -7,6 +7,7 @@
 //! new, base, new, ...) and the table gives the ratio new / base. The table goes to the
 //! terminal and to docs/bench.md, between its markers.
 
+pub use crate::page::{section, splice};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -421,22 +422,6 @@ fn states_table(states: &[(String, State)]) -> String {
         );
     }
     md
-}
-
-/// `page` with `generated` (markers included) in place of the text between `start` and
-/// `end`, or added at its end when it has no such markers.
-pub fn splice(page: &str, start: &str, end: &str, generated: &str) -> String {
-    match (page.find(start), page.find(end)) {
-        (Some(a), Some(b)) if b > a => format!("{}{generated}{}", &page[..a], &page[b + end.len()..]),
-        _ => format!("{}\n\n{generated}\n", page.trim_end()),
-    }
-}
-
-/// The text between and with the markers `start` and `end` of `page`, if it has them.
-pub fn section<'a>(page: &'a str, start: &str, end: &str) -> Option<&'a str> {
-    let a = page.find(start)?;
-    let b = page[a..].find(end)? + a;
-    Some(&page[a..b + end.len()])
 }
 
 /// What the run was told.

@@ -6,6 +6,7 @@
 //! - `verify`: the verification report → docs/verification.md (see verify.rs).
 
 mod bench_strains;
+mod page;
 mod picture;
 mod sensitivity;
 mod steady;
@@ -220,7 +221,8 @@ fn number_list(v: &str) -> Result<Listed<f64>, String> {
     })
 }
 
-fn settings_list(v: &str) -> Result<Listed<String>, String> {
+/// A comma-separated list of `what` (lower-cased), each one of `allowed`.
+fn word_list(v: &str, allowed: &[&str], what: &str) -> Result<Listed<String>, String> {
     let values: Vec<String> = v
         .split(',')
         .map(|m| m.trim().to_lowercase())
@@ -229,11 +231,8 @@ fn settings_list(v: &str) -> Result<Listed<String>, String> {
     if values.is_empty() {
         return Err("the list is empty".into());
     }
-    if let Some(m) = values
-        .iter()
-        .find(|m| !matches!(m.as_str(), "floc" | "reference"))
-    {
-        return Err(format!("unknown settings `{m}` (floc or reference)"));
+    if let Some(m) = values.iter().find(|m| !allowed.contains(&m.as_str())) {
+        return Err(format!("unknown {what} `{m}` ({})", allowed.join(", ")));
     }
     Ok(Listed {
         raw: v.to_string(),
@@ -241,25 +240,12 @@ fn settings_list(v: &str) -> Result<Listed<String>, String> {
     })
 }
 
+fn settings_list(v: &str) -> Result<Listed<String>, String> {
+    word_list(v, &["floc", "reference"], "settings")
+}
+
 fn model_list(v: &str) -> Result<Listed<String>, String> {
-    let values: Vec<String> = v
-        .split(',')
-        .map(|m| m.trim().to_lowercase())
-        .filter(|m| !m.is_empty())
-        .collect();
-    if values.is_empty() {
-        return Err("the list is empty".into());
-    }
-    if let Some(m) = values
-        .iter()
-        .find(|m| !matches!(m.as_str(), "jkr" | "dmt" | "hertz"))
-    {
-        return Err(format!("unknown model `{m}` (jkr, dmt or hertz)"));
-    }
-    Ok(Listed {
-        raw: v.to_string(),
-        values,
-    })
+    word_list(v, &["jkr", "dmt", "hertz"], "model")
 }
 
 fn seconds(v: &str) -> Result<f64, String> {

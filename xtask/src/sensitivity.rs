@@ -268,14 +268,8 @@ pub fn report(dir: &Path, out: &Path) -> Result<()> {
     let end = "<!-- end of sensitivity tables -->";
     let generated =
         format!("{start}\n![n* of every variant]({stem}/n-star.png) ([SVG]({stem}/n-star.svg))\n\n{md}{end}");
-    let page = match std::fs::read_to_string(out) {
-        Ok(old) if old.contains(start) && old.contains(end) => {
-            let a = old.find(start).unwrap();
-            let b = old.find(end).unwrap() + end.len();
-            format!("{}{generated}{}", &old[..a], &old[b..])
-        }
-        _ => format!("# Sensitivity\n\n{generated}\n"),
-    };
+    let old = std::fs::read_to_string(out).unwrap_or_else(|_| "# Sensitivity\n".into());
+    let page = crate::page::splice(&old, start, end, &generated);
     std::fs::write(out, page)?;
     eprintln!("sensitivity-report: {} cells → {}", cells.len(), out.display());
     Ok(())

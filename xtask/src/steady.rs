@@ -243,14 +243,10 @@ pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let table_end = "<!-- end of steady-study table -->";
     let generated = format!("{table_start}\n{md}{table_end}");
     // The page's prose stays; only the generated table between its markers is replaced.
-    let page = match std::fs::read_to_string(out) {
-        Ok(old) if old.contains(table_start) && old.contains(table_end) => {
-            let a = old.find(table_start).unwrap();
-            let b = old.find(table_end).unwrap() + table_end.len();
-            format!("{}{generated}{}", &old[..a], &old[b..])
-        }
-        _ => format!("# Steady states\n\n{generated}\n\n![⟨n⟩ against strain]({stem_name}/n-mean.png)\n\n![R_g* against strain]({stem_name}/rg-star.png)\n"),
-    };
+    let old = std::fs::read_to_string(out).unwrap_or_else(|_| {
+        format!("# Steady states\n\n![⟨n⟩ against strain]({stem_name}/n-mean.png)\n\n![R_g* against strain]({stem_name}/rg-star.png)\n")
+    });
+    let page = crate::page::splice(&old, table_start, table_end, &generated);
     std::fs::write(out, page)?;
     eprintln!("steady-study: {} runs → {}", runs.len(), out.display());
     Ok(())
