@@ -7,18 +7,20 @@
 //!   top-wall particles, extrapolated wall velocity, c0 = 10 U where a sweep sets it,
 //!   E = 1e5 Pa). Any key may then be changed.
 //! - [`Settings::Reference`]: the study's setup as literally as floc runs it: frozen top-wall
-//!   particles carrying U, the wall velocity prescribed, c0 = 1 m/s, and the softest solid
-//!   the LAMMPS reference cell resolves with its step, E = 1e3 Pa. A scene labelled
+//!   particles carrying U, the wall velocity prescribed, c0 = 1 m/s, and a solid as soft as
+//!   the LAMMPS reference cell's, E = 1e3 Pa, which the study's step can sample. A scene labelled
 //!   `Reference` must hold these values; `floc_coupling::settings` applies and checks the
 //!   bundle (its modulus depends on the step's wall-impact check, which lives there).
 //!
-//! The reference solids: E = 1e3 Pa is the LAMMPS reference cell's value, whose contact time
-//! (about 1e-3 s) spans some 160 of the study's 5.7e-6 s steps, so that step resolves it without
-//! sub-steps. But a primary striking a wall at the wall speed U overlaps it by
-//! δ = (15 m U²/(16 E* √R))^(2/5), and with E = 1e3 Pa that passes half a radius at Re 50 and
-//! the whole radius at Re 150, where the wall could no longer keep primaries in the channel (a
-//! stiffer wall alone cannot help: E* of a soft solid on a rigid wall is only twice that on
-//! itself). So the reference E is the softest of 1e3, 1e4, 1e5 Pa that holds δ ≤ R/2:
+//! The reference solids: the study stepped its contacts with its SPH step, 5.7e-6 s, and no
+//! sub-steps, which samples a contact at all only if the solid is soft: E = 1e3 Pa (the LAMMPS
+//! reference cell's value) gives a Hertz–JKR contact time of about 3e-5 s in the reference cell,
+//! five of those steps, where E = 1e5 Pa (4.5e-6 s) would pass within one. floc still resolves
+//! the contact with its own sub-steps (six a step at Re 15). But a primary striking a wall at
+//! the wall speed U overlaps it by δ = (15 m U²/(16 E* √R))^(2/5), and with E = 1e3 Pa that
+//! passes half a radius at Re 50 and the whole radius at Re 150, where the wall could no longer
+//! keep primaries in the channel (a stiffer wall alone cannot help: E* of a soft solid on a
+//! rigid wall is only twice that on itself). So the reference E is the softest of 1e3, 1e4, 1e5 Pa that holds δ ≤ R/2:
 //! 1e3 Pa up to Re 15, 1e4 Pa at Re 50, 1e5 Pa at Re 150 in the reference cell.
 
 use serde::{Deserialize, Serialize};
