@@ -2,8 +2,8 @@
 //! sensitivity study that `scripts/sensitivity.sh` runs into DIR/<cell>/<variant>/.
 //!
 //! For each cell, every variant's n* and R_g* (the run's steady window, or its last quarter)
-//! with the batch-means standard error of that window, and its shift from the base in units of
-//! the seed noise: the standard deviation of n* over the cell's seeds (base, seed-2, seed-3).
+//! with the batch-means standard error of that window, and its shift from the mean over the
+//! cell's seeds (base, seed-2, seed-3) in units of their standard deviation, the seed noise.
 //! A shift beyond 2 seed standard deviations is marked as moving n* beyond seed noise.
 
 use std::fmt::Write as _;
@@ -114,7 +114,7 @@ fn plot(cells: &[(String, Vec<Run>, f64, f64)]) -> String {
     let w = l + panel_w * cells.len() as f64 + 30.0;
     let h = t + row_h * rows as f64 + 50.0;
     let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n");
-    let _ = writeln!(s, "<text x=\"{}\" y=\"20\" font-size=\"14\" text-anchor=\"middle\">n* of each variant (± 2 SE); grey band: base ± 2 seed sd</text>", w / 2.0);
+    let _ = writeln!(s, "<text x=\"{}\" y=\"20\" font-size=\"14\" text-anchor=\"middle\">n* of each variant (± 2 SE); grey band: the seeds' mean ± 2 sd</text>", w / 2.0);
     for (k, name) in ORDER.iter().enumerate() {
         let y = t + row_h * (k as f64 + 0.5);
         let _ = writeln!(
@@ -203,8 +203,11 @@ pub fn report(dir: &Path, out: &Path) -> Result<()> {
             .filter(|r| matches!(r.variant.as_str(), "base" | "seed-2" | "seed-3"))
             .map(|r| r.n_star)
             .collect();
-        let base = runs.iter().find(|r| r.variant == "base").map(|r| r.n_star);
-        let Some(base) = base else { continue };
+        if !runs.iter().any(|r| r.variant == "base") {
+            continue;
+        }
+        // The reference value: the mean over the seeds run (the base and its two reseeds).
+        let base = seeds.iter().sum::<f64>() / seeds.len() as f64;
         let sd = if seeds.len() >= 2 {
             let m = seeds.iter().sum::<f64>() / seeds.len() as f64;
             (seeds.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (seeds.len() - 1) as f64).sqrt()
@@ -213,7 +216,7 @@ pub fn report(dir: &Path, out: &Path) -> Result<()> {
         };
         let _ = writeln!(
             md,
-            "### {cell}\n\nSeed noise: n* sd over {} seeds = {}.\n",
+            "### {cell}\n\nSeeds: n* = {base:.4} (mean), sd over {} seeds = {}; shifts below are from that mean.\n",
             seeds.len(),
             if sd.is_finite() {
                 format!("{sd:.2e}")
@@ -221,7 +224,7 @@ pub fn report(dir: &Path, out: &Path) -> Result<()> {
                 "– (fewer than two seeds run)".into()
             }
         );
-        md.push_str("| variant | n* ± SE | shift from base | in seed sd | beyond seed noise? | R_g* | steady | strains | DEM sub-steps | wall time (s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+        md.push_str("| variant | n* ± SE | shift from the seeds' mean | in seed sd | beyond seed noise? | R_g* | steady | strains | DEM sub-steps | wall time (s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
         for r in &runs {
             let shift = r.n_star - base;
             let in_sd = shift / sd;
