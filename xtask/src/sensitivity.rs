@@ -12,7 +12,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use serde::Deserialize;
 
-use crate::sweep::{batch_means_se, Window};
+use crate::sweep::{batch_means_se, sample_sd, shear_rate, Window};
 
 #[derive(Deserialize)]
 struct Summary {
@@ -94,10 +94,10 @@ fn read_cell(dir: &Path) -> Result<CellRuns> {
                 runs.push(Run {
                     variant: name,
                     n_star: n,
-                    n_se: w.and_then(|w| batch_means_se(&d, "n_star", w)),
+                    n_se: w.and_then(|w| batch_means_se(&d, &["n_star"], w)[0]),
                     rg_star: rg,
                     steady: s.steady,
-                    strains: s.sim_time_s.unwrap_or(0.0) * s.re.unwrap_or(0.0) * 25.0,
+                    strains: s.sim_time_s.unwrap_or(0.0) * s.re.map_or(0.0, shear_rate),
                     wall_s: s.wall_time_s.unwrap_or(0.0),
                     substeps: s.dem_substeps.unwrap_or(0),
                 });
@@ -208,12 +208,7 @@ pub fn report(dir: &Path, out: &Path) -> Result<()> {
         }
         // The reference value: the mean over the seeds run (the base and its two reseeds).
         let base = seeds.iter().sum::<f64>() / seeds.len() as f64;
-        let sd = if seeds.len() >= 2 {
-            let m = seeds.iter().sum::<f64>() / seeds.len() as f64;
-            (seeds.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (seeds.len() - 1) as f64).sqrt()
-        } else {
-            f64::NAN
-        };
+        let sd = sample_sd(&seeds).unwrap_or(f64::NAN);
         let _ = writeln!(
             md,
             "### {cell}\n\nSeeds: n* = {base:.4} (mean), sd over {} seeds = {}; shifts below are from that mean.\n",

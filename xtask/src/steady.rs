@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use floc_analysis::{detect_steady, SteadyOptions};
 
+use crate::sweep::mean_sd;
+
 /// Shear strains before a steady state may be declared (as `floc run`).
 const MIN_STEADY_STRAINS: f64 = 50.0;
 /// Shortest steady window of `floc run` since this study, in strains (before it: none).
@@ -74,12 +76,6 @@ fn load(dir: &Path) -> Result<LongRun> {
         bail!("{}: too few samples ({})", dir.display(), run.times.len());
     }
     Ok(run)
-}
-
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
 }
 
 /// Where `floc run --until-steady` would have stopped with a shortest steady window of

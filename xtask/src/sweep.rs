@@ -386,34 +386,62 @@ pub(crate) struct Outcome {
     shape: Option<String>,
     /// Whether the run reached its steady state (else n* is its last quarter's mean).
     steady: bool,
-    /// Standard errors of n* and R_g* within the run: batch means over its window.
+    /// The window n* and R_g* are averaged over (steady, or the last quarter).
+    window: Option<Window>,
+    /// Standard errors of n* and R_g* within the run, batch means over `window`: filled by
+    /// [`Outcome::with_errors`] where the tables need them, not by [`case_state`].
     n_star_se: Option<f64>,
     rg_star_se: Option<f64>,
+}
+
+impl Outcome {
+    /// The outcome with its within-run errors, from one read of `dir/timeseries.csv`.
+    fn with_errors(mut self, dir: &Path) -> Outcome {
+        if let Some(w) = self.window {
+            if let [n, rg] = batch_means_se(dir, &["n_star", "rg_star"], w)[..] {
+                (self.n_star_se, self.rg_star_se) = (n, rg);
+            }
+        }
+        self
+    }
 }
 
 /// Batches of the batch-means standard error.
 const BATCHES: usize = 10;
 
-/// Standard error of the mean of `column` of `dir/timeseries.csv` over `w`, by the method of
-/// batch means: the window's samples in [`BATCHES`] consecutive batches, SE = sd(batch means)
-/// / √BATCHES (successive samples of ⟨n⟩ are correlated, so sd/√samples would understate it).
-pub(crate) fn batch_means_se(dir: &Path, column: &str, w: Window) -> Option<f64> {
-    let text = std::fs::read_to_string(dir.join("timeseries.csv")).ok()?;
+/// Standard errors of the means of `columns` of `dir/timeseries.csv` over `w` (one per
+/// column, `None` where it is missing or the window too short), by the method of batch means:
+/// the window's samples in [`BATCHES`] consecutive batches, SE = sd(batch means) / √BATCHES
+/// (successive samples of ⟨n⟩ are correlated, so sd/√samples would understate it).
+pub(crate) fn batch_means_se(dir: &Path, columns: &[&str], w: Window) -> Vec<Option<f64>> {
+    let Ok(text) = std::fs::read_to_string(dir.join("timeseries.csv")) else {
+        return vec![None; columns.len()];
+    };
     let mut lines = text.lines();
-    let head: Vec<&str> = lines.next()?.split(',').collect();
-    let (it, iv) = (
-        head.iter().position(|h| *h == "time_s")?,
-        head.iter().position(|h| *h == column)?,
-    );
-    let y: Vec<f64> = lines
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            let t: f64 = f.get(it)?.parse().ok()?;
-            (t >= w.start_time_s - 1e-12 && t <= w.end_time_s + 1e-12)
-                .then(|| f.get(iv)?.parse().ok())
-                .flatten()
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let Some(it) = head.iter().position(|h| *h == "time_s") else {
+        return vec![None; columns.len()];
+    };
+    let rows: Vec<Vec<&str>> = lines
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        .filter(|f| {
+            f.get(it)
+                .and_then(|t| t.parse::<f64>().ok())
+                .is_some_and(|t| t >= w.start_time_s - 1e-12 && t <= w.end_time_s + 1e-12)
         })
         .collect();
+    columns
+        .iter()
+        .map(|c| {
+            let iv = head.iter().position(|h| h == c)?;
+            let y: Vec<f64> = rows.iter().filter_map(|f| f.get(iv)?.parse().ok()).collect();
+            batch_means_of(&y)
+        })
+        .collect()
+}
+
+/// The batch-means standard error of the mean of `y` (see [`batch_means_se`]).
+fn batch_means_of(y: &[f64]) -> Option<f64> {
     let per = y.len() / BATCHES;
     if per == 0 {
         return None;
@@ -483,17 +511,14 @@ pub(crate) fn case_state(dir: &Path, scene: &str) -> CaseState {
             Some(h) if h != want => CaseState::Stale(format!(
                 "its summary.json is of another scene (hash {h}, not {want})"
             )),
-            _ if s.status == "ok" => {
-                let w = s.steady_window.or(s.average_window);
-                CaseState::Ok(Outcome {
-                    n_star: s.n_star,
-                    rg_star: s.rg_star,
-                    shape: s.shape,
-                    steady: s.steady.unwrap_or(false),
-                    n_star_se: w.and_then(|w| batch_means_se(dir, "n_star", w)),
-                    rg_star_se: w.and_then(|w| batch_means_se(dir, "rg_star", w)),
-                })
-            }
+            _ if s.status == "ok" => CaseState::Ok(Outcome {
+                n_star: s.n_star,
+                rg_star: s.rg_star,
+                shape: s.shape,
+                steady: s.steady.unwrap_or(false),
+                window: s.steady_window.or(s.average_window),
+                ..Outcome::default()
+            }),
             _ if s.status == "interrupted" && has("checkpoint.json") => CaseState::Interrupted,
             _ => CaseState::Failed(
                 s.error
@@ -797,10 +822,20 @@ fn regime(n_star: f64) -> &'static str {
 }
 
 /// Mean and population standard deviation.
-fn mean_sd(v: &[f64]) -> (f64, f64) {
+pub(crate) fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
+}
+
+/// Sample standard deviation (n − 1 in the denominator); `None` below two values.
+pub(crate) fn sample_sd(v: &[f64]) -> Option<f64> {
+    let n = v.len();
+    if n < 2 {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / n as f64;
+    Some((v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt())
 }
 
 /// A cell's estimate of one quantity over its seeds.
@@ -821,8 +856,7 @@ impl Estimate {
         }
         let mean = values.iter().sum::<f64>() / k as f64;
         let se = if k >= 2 {
-            let var = values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
-            Some((var / k as f64).sqrt())
+            sample_sd(values).map(|sd| sd / (k as f64).sqrt())
         } else {
             within.first().copied().flatten()
         };
@@ -955,8 +989,9 @@ fn map_tables(
                     ad,
                     seed,
                 };
-                match case_state(&out.join("cases").join(c.name()), &scene_text(&c, grid)) {
-                    CaseState::Ok(o) => cells.entry((i, j)).or_default().push(o),
+                let dir = out.join("cases").join(c.name());
+                match case_state(&dir, &scene_text(&c, grid)) {
+                    CaseState::Ok(o) => cells.entry((i, j)).or_default().push(o.with_errors(&dir)),
                     CaseState::Failed(e) => {
                         *errors.entry((i, j)).or_default() += 1;
                         failed.push((c.name(), e));
@@ -1686,12 +1721,12 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         std::fs::write(dir.join("timeseries.csv"), csv).unwrap();
         let se = batch_means_se(
             &dir,
-            "n_star",
+            &["n_star"],
             Window {
                 start_time_s: 20.0,
                 end_time_s: 119.0,
             },
-        )
+        )[0]
         .unwrap();
         assert!((se - 1.0 / 10f64.sqrt()).abs() < 1e-12, "{se}");
         let _ = std::fs::remove_dir_all(&dir);
