@@ -68,7 +68,7 @@ enum Task {
         quick: bool,
         /// Only these cases, e.g. `--case 3,6` (13-15: the stability table).
         #[arg(long, value_name = "N,M,..", value_parser = case_list)]
-        case: Option<Vec<String>>,
+        case: Option<Listed<String>>,
         /// Folder of the report.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
@@ -278,7 +278,7 @@ fn shard(v: &str) -> Result<(usize, usize), String> {
     Ok((i, n))
 }
 
-fn case_list(v: &str) -> Result<Vec<String>, String> {
+fn case_list(v: &str) -> Result<Listed<String>, String> {
     let list: Vec<String> = v
         .split(',')
         .map(|s| s.trim().to_string())
@@ -287,7 +287,10 @@ fn case_list(v: &str) -> Result<Vec<String>, String> {
     if list.is_empty() {
         return Err("the list is empty".into());
     }
-    Ok(list)
+    Ok(Listed {
+        raw: v.to_string(),
+        values: list,
+    })
 }
 
 impl GridArgs {
@@ -376,7 +379,7 @@ fn main() -> Result<()> {
         Task::Sweep(args) => sweep_cmd(*args),
         Task::SteadyStudy { runs, out } => steady::study(&runs, &out),
         Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
-        Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case, out),
+        Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case.map(|c| c.values), out),
     }
 }
 
@@ -741,6 +744,18 @@ mod tests {
             panic!()
         };
         assert!(quick && case.is_none() && out == Some(PathBuf::from("target/ci-verify")));
+        // `--case` reads as one list (it once panicked in clap: a Vec parser on a Vec field).
+        let Task::Verify { case, .. } = parse(&["verify", "--case", "6, 8,13"]).unwrap().command else {
+            panic!()
+        };
+        assert_eq!(
+            case.map(|c| c.values),
+            Some(vec!["6".to_string(), "8".into(), "13".into()])
+        );
+        assert!(
+            parse(&["verify", "--case", ","]).is_err(),
+            "an empty list is refused"
+        );
         let grid = ["--re", "1.5,15", "--ad", "6e-5,6e-3", "--time", "0.004"];
         let mut emit = vec!["sweep"];
         emit.extend(grid);
