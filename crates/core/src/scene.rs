@@ -422,7 +422,7 @@ pub struct Dem {
 impl Default for Dem {
     fn default() -> Self {
         Self {
-            contact_step_fraction: 0.02,
+            contact_step_fraction: 0.05,
             impact_velocity: None,
             rotation: true,
         }

@@ -194,8 +194,8 @@ pub(crate) fn hertz_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
                    contact falls as Δt², and the restitution is 1 after it."
         .into();
     let fractions: &[f64] = match mode {
-        Mode::Quick => &[0.02, 0.01, 0.005],
-        Mode::Full => &[0.04, 0.02, 0.01, 0.005, 0.0025],
+        Mode::Quick => &[0.05, 0.02, 0.01, 0.005],
+        Mode::Full => &[0.05, 0.02, 0.01, 0.005, 0.0025],
     };
     for &f in fractions {
         let (imp, s) = timed(|| impact(&pair_scene(AdhesionModel::Hertz, 0.0, 0.0, v, f, 1e-8)));
@@ -342,8 +342,8 @@ pub(crate) fn damping_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
               error bound at Δt = t_c/200."
         .into();
     let fractions: &[f64] = match mode {
-        Mode::Quick => &[0.02, 0.01, 0.005],
-        Mode::Full => &[0.04, 0.02, 0.01, 0.005, 0.0025],
+        Mode::Quick => &[0.05, 0.02, 0.01, 0.005],
+        Mode::Full => &[0.05, 0.02, 0.01, 0.005, 0.0025],
     };
     for &f in fractions {
         let (imp, s) = timed(|| impact(&pair_scene(AdhesionModel::Hertz, 0.0, 1e12, v, f, 1e-8)));
@@ -467,8 +467,8 @@ pub(crate) fn tangential_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
                  not fall with Δt, and no order is expected."
         .into();
     let fractions: &[f64] = match mode {
-        Mode::Quick => &[0.02],
-        Mode::Full => &[0.04, 0.02, 0.01],
+        Mode::Quick => &[0.05],
+        Mode::Full => &[0.05, 0.02, 0.01],
     };
     for &f in fractions {
         let (res, s) = timed(|| rolling(f));
