@@ -101,6 +101,12 @@ the new time.end."
         /// Extend the run to this total step count (as `time.end=Steps(N)`).
         #[arg(long, value_name = "N")]
         steps: Option<u64>,
+        /// Change how the DEM sub-steps the outer step (dem.contact_step_fraction,
+        /// dem.impact_velocity, time.dem_substeps), e.g. `--set
+        /// dem.contact_step_fraction=0.02`; the run is then no longer the same as one that never
+        /// stopped, and its scene.ron records the change.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Threads for the step.
         #[arg(long)]
         threads: Option<usize>,
@@ -240,12 +246,13 @@ fn main() {
             dir,
             until,
             steps,
+            set,
             threads,
             stop_after,
         } => {
             let end = until.map(run::NewEnd::Until).or(steps.map(run::NewEnd::Steps));
             in_pool(threads, || {
-                run::resume(&dir, end, stop_after, run::command_line())
+                run::resume(&dir, end, &set, stop_after, run::command_line())
             })
         }
         Command::Analyse {

@@ -426,11 +426,49 @@ fn steps_of(end: &End, dt: f64) -> u64 {
     }
 }
 
+/// The keys `floc resume --set` may change: how the DEM sub-steps an outer step, which the
+/// checkpointed state does not fix (its contacts' springs carry over to any sub-step).
+pub const RESUME_KEYS: [&str; 3] = [
+    "dem.contact_step_fraction",
+    "dem.impact_velocity",
+    "time.dem_substeps",
+];
+
+/// `scene` with the `--set` overrides of a resumed run: only [`RESUME_KEYS`], and only while
+/// the outer step stays what it was (the step count is the clock of the run).
+fn with_step_overrides(scene: &Scene, sets: &[String]) -> Result<Scene> {
+    let mut new = scene.clone();
+    for o in sets {
+        let key = o.split('=').next().unwrap_or("").trim();
+        if !RESUME_KEYS.contains(&key) {
+            return Err(anyhow!(
+                "--set {o}: a resumed run can change only how the DEM sub-steps its step ({}); \
+                 the checkpoint fixes `{key}`",
+                RESUME_KEYS.join(", ")
+            ));
+        }
+        new = new.with_override(o)?;
+    }
+    let (_, before) = floc_coupling::validate(scene)?;
+    let (_, after) = floc_coupling::validate(&new)?;
+    if after.dt != before.dt {
+        return Err(anyhow!(
+            "--set {}: the outer step would change from {:.6e} s to {:.6e} s (it is bound by the \
+             DEM contact, a scene without fluid); a resumed run keeps its step",
+            sets.join(" --set "),
+            before.dt,
+            after.dt
+        ));
+    }
+    Ok(new)
+}
+
 /// `floc resume DIR`: continues the run in `dir` from its checkpoint, to its own end or to
 /// `new_end`.
 pub fn resume(
     dir: &Path,
     new_end: Option<NewEnd>,
+    sets: &[String],
     stop_after: Option<u64>,
     command_line: String,
 ) -> Result<()> {
@@ -448,6 +486,10 @@ pub fn resume(
     let mut cp = parse_checkpoint(&text)
         .with_context(|| format!("checkpoint {}", path.display()))
         .input()?;
+    let changed = !sets.is_empty();
+    if changed {
+        cp.world.scene = with_step_overrides(&cp.world.scene, sets).input()?;
+    }
     let mut world = World::from_state(cp.world)
         .with_context(|| format!("cannot resume from {}", path.display()))
         .input()?;
@@ -493,6 +535,8 @@ pub fn resume(
             let p = &cp.run.profile;
             cp.run.profile = Profile::new(p.bins.len(), p.height);
         }
+        std::fs::write(dir.join("scene.ron"), world.scene.to_ron()).context("cannot write scene.ron")?;
+    } else if changed {
         std::fs::write(dir.join("scene.ron"), world.scene.to_ron()).context("cannot write scene.ron")?;
     }
     let sample_every = ((world.scene.output.sample_interval / dt).round() as u64).max(1);

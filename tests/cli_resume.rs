@@ -429,3 +429,44 @@ fn a_finished_run_extended_by_resume_until_or_steps_equals_the_longer_run() {
     let scene = std::fs::read_to_string(b.join("scene.ron")).unwrap();
     assert!(scene.contains("Steps(300)"), "{scene}");
 }
+
+#[test]
+fn resume_set_changes_only_how_the_dem_sub_steps() {
+    let (a, b, c) = (tmp("set-unbroken"), tmp("set-same"), tmp("set-finer"));
+    let (ok, err) = floc(&run_args(a.to_str().unwrap(), &["--set", "time.end=Steps(200)"]));
+    assert!(ok, "{err}");
+    for d in [&b, &c] {
+        let (ok, err) = floc(&run_args(d.to_str().unwrap(), &["--set", "time.end=Steps(100)"]));
+        assert!(ok, "{err}");
+    }
+    let base = full_summary(&a)["dem_substeps"].as_u64().unwrap();
+    let fraction = |d: &Path| {
+        let scene = std::fs::read_to_string(d.join("scene.ron")).unwrap();
+        scene.contains("contact_step_fraction: 0.02,")
+    };
+    // A key the state fixes is refused, naming it and the keys that may change; the run is kept.
+    let (code, err) = floc_code(&["resume", b.to_str().unwrap(), "--set", "solids.friction=0.1"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--set solids.friction=0.1") && err.contains("dem.contact_step_fraction"),
+        "{err}"
+    );
+    assert_eq!(full_summary(&b)["steps"], 100);
+    // The scene's own value through --set resumes bit for bit as the unbroken run.
+    let same = "dem.contact_step_fraction=0.05";
+    let (ok, err) = floc(&["resume", b.to_str().unwrap(), "--steps", "200", "--set", same]);
+    assert!(ok, "{err}");
+    let ts = |d: &Path| std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+    assert_eq!(ts(&a), ts(&b));
+    // A finer DEM step: the sub-steps scale as 1 / fraction (to the ceiling), recorded in
+    // scene.ron and summary.json.
+    let finer = "dem.contact_step_fraction=0.02";
+    let (ok, err) = floc(&["resume", c.to_str().unwrap(), "--steps", "200", "--set", finer]);
+    assert!(ok, "{err}");
+    let n = full_summary(&c)["dem_substeps"].as_u64().unwrap();
+    assert!(
+        (n as f64 / base as f64 - 2.5).abs() <= 2.5 / base as f64 + 1e-9,
+        "{n} sub-steps at 0.02 against {base} at 0.05"
+    );
+    assert!(fraction(&c) && !fraction(&a));
+}

@@ -285,7 +285,14 @@ pub fn timing(state: &State, re: f64, after: &Figures, wall_at_end: f64, process
 }
 
 /// Resumes a copy of `state` (in `scratch`, replaced) for `strains` strains with `floc`.
-fn time_once(floc: &Path, state: &State, re: f64, strains: f64, scratch: &Path) -> Result<Timing> {
+fn time_once(
+    floc: &Path,
+    sets: &[String],
+    state: &State,
+    re: f64,
+    strains: f64,
+    scratch: &Path,
+) -> Result<Timing> {
     if scratch.exists() {
         std::fs::remove_dir_all(scratch)?;
     }
@@ -296,6 +303,7 @@ fn time_once(floc: &Path, state: &State, re: f64, strains: f64, scratch: &Path) 
         .arg("resume")
         .arg(scratch)
         .args(["--until", &format!("{until:e}"), "--threads", "1"])
+        .args(sets.iter().flat_map(|o| ["--set", o.as_str()]))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .output()
@@ -430,6 +438,11 @@ pub struct Options {
     pub strains: f64,
     pub base: Option<PathBuf>,
     pub fresh_states: bool,
+    /// `floc resume --set` overrides of the new runs.
+    pub sets: Vec<String>,
+    /// `floc resume --set` overrides of the base runs (the new binary is the base without
+    /// `--base`): one lever timed against its absence from the same states.
+    pub base_sets: Vec<String>,
 }
 
 /// The command as typed, for the page.
@@ -486,6 +499,10 @@ pub fn run(root: &Path, floc: &Path, states: &Path, doc: &Path, o: &Options) -> 
     }
     std::fs::create_dir_all(states)?;
     let new = describe_new(root, floc);
+    let base_bin = o
+        .base
+        .clone()
+        .or_else(|| (!o.base_sets.is_empty()).then(|| floc.to_path_buf()));
     let mut made = Vec::new();
     for &(re, ad) in &CELLS {
         let state = ensure_state(floc, &new, states, &case(re, ad), o.fresh_states)?;
@@ -501,15 +518,14 @@ pub fn run(root: &Path, floc: &Path, states: &Path, doc: &Path, o: &Options) -> 
             new: Vec::new(),
         };
         for round in 1..=o.repeat {
-            let binaries: Vec<(&str, &Path)> = o
-                .base
+            let binaries: Vec<(&str, &Path, &[String])> = base_bin
                 .as_deref()
-                .map(|b| ("base", b))
+                .map(|b| ("base", b, &o.base_sets[..]))
                 .into_iter()
-                .chain([("new", floc)])
+                .chain([("new", floc, &o.sets[..])])
                 .collect();
-            for (which, bin) in binaries {
-                let t = time_once(bin, state, *re, o.strains, &scratch)?;
+            for (which, bin, sets) in binaries {
+                let t = time_once(bin, sets, state, *re, o.strains, &scratch)?;
                 eprintln!(
                     "bench strains: {label}, {which}, run {round}/{}: {} steps, {:.2} strains in {:.2} s ({:.2} s with start-up) → {:.1} s / 100 strains",
                     o.repeat,
@@ -550,13 +566,28 @@ pub fn run(root: &Path, floc: &Path, states: &Path, doc: &Path, o: &Options) -> 
     } else {
         format!("{} runs", o.repeat)
     };
-    let binaries = match &o.base {
+    let with = |sets: &[String]| {
+        if sets.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " with `{}`",
+                sets.iter()
+                    .map(|o| format!("--set {o}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )
+        }
+    };
+    let binaries = match &base_bin {
         Some(b) => format!(
-            "new: {new}; base: {} ({}); base and new in turn, {runs} each",
+            "new: {new}{}; base: {} ({}){}; base and new in turn, {runs} each",
+            with(&o.sets),
             b.display(),
             version(b),
+            with(&o.base_sets),
         ),
-        None => format!("{new}, {runs} a cell"),
+        None => format!("{new}{}, {runs} a cell", with(&o.sets)),
     };
     let generated = format!(
         "{START}\n## Wall time per 100 shear strains, from aggregated states\n\n\

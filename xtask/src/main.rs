@@ -107,6 +107,14 @@ enum BenchTask {
         /// Make the states anew even where they are current.
         #[arg(long)]
         fresh_states: bool,
+        /// `floc resume --set KEY=VALUE` for the new runs (keys that change how the DEM
+        /// sub-steps, e.g. dem.contact_step_fraction).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// `floc resume --set KEY=VALUE` for the base runs; without --base the new binary is
+        /// also the base, so one lever is timed against its absence.
+        #[arg(long = "base-set", value_name = "KEY=VALUE")]
+        base_set: Vec<String>,
     },
 }
 
@@ -356,6 +364,8 @@ fn main() -> Result<()> {
                     strains,
                     base,
                     fresh_states,
+                    set,
+                    base_set,
                 }),
             ..
         }) => {
@@ -372,6 +382,8 @@ fn main() -> Result<()> {
                     strains,
                     base,
                     fresh_states,
+                    sets: set,
+                    base_sets: base_set,
                 },
             )
         }
@@ -647,9 +659,18 @@ mod tests {
             panic!("not a bench")
         };
         assert!(b.task.is_none() && b.steps == 200 && b.repeat == 3);
-        let Task::Bench(b) = parse(&["bench", "strains", "--base", "w/floc-base", "--repeat", "2"])
-            .unwrap()
-            .command
+        let Task::Bench(b) = parse(&[
+            "bench",
+            "strains",
+            "--base",
+            "w/floc-base",
+            "--repeat",
+            "2",
+            "--base-set",
+            "dem.contact_step_fraction=0.02",
+        ])
+        .unwrap()
+        .command
         else {
             panic!("not a bench")
         };
@@ -658,6 +679,8 @@ mod tests {
             strains,
             base,
             fresh_states,
+            set,
+            base_set,
         }) = b.task
         else {
             panic!("not bench strains")
@@ -666,6 +689,7 @@ mod tests {
             (repeat, strains, base, fresh_states),
             (2, 2.0, Some(PathBuf::from("w/floc-base")), false)
         );
+        assert!(set.is_empty() && base_set == ["dem.contact_step_fraction=0.02"]);
         // The step bench's options are not those of `bench strains`.
         assert!(parse(&["bench", "--steps", "10", "strains"]).is_err());
         let e = error(&["bench", "strains", "--strains", "0"]);
