@@ -37,9 +37,11 @@
 pub mod eos;
 pub mod forces;
 pub mod kernel;
+mod lanes;
 pub mod lattice;
 pub mod pairs;
 pub mod step_bounds;
+pub mod terms;
 
 pub use eos::{tait_pressure, tait_sound_speed};
 pub use floc_neighbour::{join_if_awake, pool_awake, with_pool_awake};

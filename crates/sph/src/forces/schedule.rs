@@ -1,0 +1,352 @@
+//! How the rows of the pair sums run, and where they add their sums.
+//!
+//! The invariants everything here rests on:
+//!
+//! 1. **The sums depend on the configuration only, never on the thread count.** The layout of
+//!    the rows ([`Layout`]) is a function of the pair list and the particle count; each row adds
+//!    into the accumulator in one fixed order; the two halves of a split cell add into
+//!    accumulators of their own, the second added into the first at the end, first half first.
+//! 2. **No particle is written by two threads at once.** Chunks of rows
+//!    ([`SphPairs::chunk_start`]) running at the same time lie more than twice the pair list's
+//!    reach apart along z, and a pair joins particles closer than the reach: the even chunks
+//!    run together, then the odd ones. This is what makes the raw-pointer writes of [`Sums`]
+//!    sound; every index they write is bounds-checked.
+//! 3. **One cache line per particle.** What a row reads of a particle (`Hot`) and what it adds
+//!    to one ([`Acc`]) are one aligned 64-byte line each, so that two threads never write one
+//!    line and the lanes load and store whole lines.
+//! 4. **Two passes in a vector unit.** Its fluid rows take fluid–fluid and fluid–wall pairs;
+//!    the solid rows (fluid–solid pairs, from the solid's side) run in a second pass over the
+//!    same layout, so that the fluid pass reads nothing of the solids and a caller may move
+//!    them in between (`rates_fluid_pass`, `rates_solid_pass`). The scalar loop takes every
+//!    pair in the fluid rows, in one pass.
+//!
+//! The size thresholds (see `floc_neighbour::parallel`): from PARALLEL_MIN particles the rows
+//! run in chunks on the rayon pool; below, from SPLIT_MIN, the rows of a cell with a single z
+//! chunk (one too short, or too small, for [`SphPairs::chunk_start`]'s chunks) run in two
+//! halves at the same time (with a worker awake, see `floc_neighbour::join_if_awake`).
+
+use floc_core::simd::Unit;
+use floc_core::{DVec3, ParticleKind};
+use floc_neighbour::parallel::SPLIT_MIN;
+
+use super::rows::{run_rows, Lanes, Near, PairLoop};
+use super::{SphInput, SphParams, SphScratch};
+use crate::kernel::Kernel;
+use crate::pairs::SphPairs;
+
+/// What the pair loops add into a particle, in one cache line of its own: two threads then
+/// never write one line (the solids' torques in arrays of their own, whose lines
+/// neighbouring solids share, made two threads slower than one).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+pub(super) struct Acc {
+    /// Force, N.
+    pub(super) force: DVec3,
+    /// Density rate, kg/(m³·s).
+    pub(super) density_rate: f64,
+    /// A fluid particle's viscous moment M; a solid's spin stiffness d|T|/d|ω| (N·m·s),
+    /// since a solid has no M of its own.
+    pub(super) moment: f64,
+    /// Torque of the fluid on a solid, N·m.
+    pub(super) torque: DVec3,
+}
+
+/// Where the pair loops add their sums: the output arrays, written through raw pointers so
+/// that chunks of rows can add into them from several threads at once.
+///
+/// Safety rests on how the rows are chunked ([`SphPairs::chunk_start`]): the chunks running
+/// at the same time lie more than twice the pair list's reach apart along z, and a pair
+/// joins particles closer than the reach, so no particle is written by two of them. The two
+/// halves of a split cell (see [`SPLIT_MIN`]) write accumulators of their own. Every
+/// index is bounds-checked.
+pub(super) struct Sums {
+    pub(super) n: usize,
+    pub(super) acc: *mut Acc,
+}
+
+// The pointers are only written through at indices no other thread writes (see `Sums`).
+unsafe impl Sync for Sums {}
+
+impl Sums {
+    #[inline(always)]
+    pub(super) fn add(&self, i: usize, f: DVec3, density_rate: f64, moment: f64) {
+        assert!(i < self.n);
+        // SAFETY: in bounds, and no other thread writes particle i (see `Sums`).
+        let a = unsafe { &mut *self.acc.add(i) };
+        a.force += f;
+        a.density_rate += density_rate;
+        a.moment += moment;
+    }
+
+    #[inline(always)]
+    pub(super) fn add_spin(&self, i: usize, torque: DVec3, stiffness: f64) {
+        assert!(i < self.n);
+        // SAFETY: as in `add`.
+        let a = unsafe { &mut *self.acc.add(i) };
+        a.torque += torque;
+        a.moment += stiffness;
+    }
+}
+
+/// The row chunks of [`compute_rates`] as (first row, end), and whether they run in
+/// parallel: those of [`SphPairs::chunk_start`], the even ones at the same time, then the
+/// odd ones. The chunks depend on the configuration only, never on the thread count.
+pub(super) fn row_chunks(pairs: &SphPairs) -> (Vec<RowChunk>, bool) {
+    let bounds: Vec<RowChunk> = pairs
+        .chunk_start
+        .windows(2)
+        .zip(pairs.solid_chunk_start.windows(2))
+        .map(|(w, s)| RowChunk {
+            fluid: w[0] as usize..w[1] as usize,
+            solids: s[0] as usize..s[1] as usize,
+        })
+        .collect();
+    if bounds.len() < 2 {
+        let solids = 0..pairs.solid_rows.len();
+        return (
+            vec![RowChunk {
+                fluid: 0..pairs.rows(),
+                solids,
+            }],
+            false,
+        );
+    }
+    (bounds, true)
+}
+
+/// The rows one run of [`compute_rates`]' pair sums takes: fluid rows, and (in the AVX-512
+/// lanes, which take fluid–solid pairs from the solid side) solid rows of
+/// [`SphPairs::solid_rows`].
+#[derive(Clone, Debug)]
+pub(super) struct RowChunk {
+    pub(super) fluid: std::ops::Range<usize>,
+    pub(super) solids: std::ops::Range<usize>,
+}
+
+/// One row chunk's scratch of the pair loop, on cache lines of its own: the gather writes
+/// its count every row, and two chunks' scratch side by side on one line would slow the two
+/// halves of a split cell (see [`SPLIT_MIN`]) that run at the same time.
+#[derive(Clone, Debug, Default)]
+#[repr(align(128))]
+pub(super) struct ChunkScratch(pub(super) (Vec<Near>, Lanes), pub(super) Vec<(u32, f64)>);
+
+/// Sets every element of `v` to `value`, on the rayon pool when `parallel`.
+pub(super) fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
+    use rayon::prelude::*;
+    if parallel {
+        v.par_iter_mut().for_each(|x| *x = value);
+    } else {
+        v.fill(value);
+    }
+}
+
+/// How the rows of [`compute_rates`] run, from the configuration alone.
+pub(super) enum Layout {
+    /// The chunks of [`SphPairs::chunk_start`], the even ones at the same time, then the
+    /// odd ones (see `row_chunks`).
+    Chunks(Vec<RowChunk>),
+    /// A cell of one chunk from [`SPLIT_MIN`] particles: two halves that run at the same time
+    /// (with a worker awake), each adding into an accumulator of its own; the second is
+    /// added into the first at the end.
+    Halves([RowChunk; 2]),
+    /// Every row in one run.
+    One(RowChunk),
+}
+
+impl Layout {
+    pub(super) fn of(pairs: &SphPairs, n: usize, unit: Unit) -> Layout {
+        let (mut chunks, in_parallel) = row_chunks(pairs);
+        if in_parallel {
+            Layout::Chunks(chunks)
+        } else if n >= SPLIT_MIN && pairs.rows() >= 2 {
+            // The lanes take the solids from their side, half the solid rows in each half.
+            let mid = pairs.balanced_split(unit == Unit::Scalar);
+            let solid_mid = pairs.solid_rows.len() / 2;
+            Layout::Halves([
+                RowChunk {
+                    fluid: 0..mid,
+                    solids: 0..solid_mid,
+                },
+                RowChunk {
+                    fluid: mid..pairs.rows(),
+                    solids: solid_mid..pairs.solid_rows.len(),
+                },
+            ])
+        } else {
+            Layout::One(chunks.remove(0))
+        }
+    }
+}
+
+/// The fluid rows and/or the solid rows (`which`, see `run_rows`) of the layout.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run_layout<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+    scratch: &mut SphScratch,
+    unit: Unit,
+    layout: &Layout,
+    (which, solid_density): ([bool; 2], bool),
+) {
+    let n = input.position.len();
+    let SphScratch {
+        per,
+        acc,
+        second_acc,
+        near,
+        ..
+    } = scratch;
+    let lp = PairLoop {
+        kernel,
+        params,
+        input,
+        pairs,
+        per,
+        solid_density: solid_density.then(|| {
+            kernel
+                .value_polynomial()
+                .expect("the lanes run polynomial kernels only")
+        }),
+    };
+    let sums = Sums {
+        n,
+        acc: acc.as_mut_ptr(),
+    };
+    near.resize_with(near.len().max(2), Default::default);
+    match layout {
+        Layout::Chunks(chunks) => {
+            near.resize_with(near.len().max(chunks.len()), Default::default);
+            run_by_parity(chunks, near, |(rows, ChunkScratch((near, lanes), densities))| {
+                run_rows(&lp, unit, rows, &sums, (near, lanes, densities), which)
+            });
+        }
+        Layout::Halves(halves) => {
+            assert_eq!(second_acc.len(), n, "the second half's sums are sized");
+            let second = Sums {
+                n,
+                acc: second_acc.as_mut_ptr(),
+            };
+            let [ChunkScratch((near_0, lanes_0), dens_0), ChunkScratch((near_1, lanes_1), dens_1)] =
+                &mut near[..2]
+            else {
+                unreachable!("two scratch slots were made above")
+            };
+            crate::join_if_awake(
+                || run_rows(&lp, unit, &halves[0], &sums, (near_0, lanes_0, dens_0), which),
+                || run_rows(&lp, unit, &halves[1], &second, (near_1, lanes_1, dens_1), which),
+            );
+        }
+        Layout::One(rows) => {
+            let ChunkScratch((near, lanes), densities) = &mut near[0];
+            run_rows(&lp, unit, rows, &sums, (near, lanes, densities), which);
+        }
+    }
+}
+
+/// Runs `run` on every chunk with its scratch: the even chunks at the same time, then the
+/// odd ones (see `row_chunks`).
+fn run_by_parity(
+    chunks: &[RowChunk],
+    near: &mut [ChunkScratch],
+    run: impl Fn((&RowChunk, &mut ChunkScratch)) + Sync,
+) {
+    use rayon::prelude::*;
+    for parity in 0..2 {
+        chunks
+            .par_iter()
+            .zip(near.par_iter_mut())
+            .enumerate()
+            .filter(|(k, _)| k % 2 == parity)
+            .for_each(|(_, c)| run(c));
+    }
+}
+
+/// Sizes the accumulators and outputs of `scratch` for `n` particles, the accumulators
+/// (the second half's too, in [`Layout::Halves`]) zero.
+pub(super) fn zero_sums(scratch: &mut SphScratch, n: usize, parallel: bool, layout: &Layout) {
+    scratch.acc.resize(n, Acc::default());
+    scratch.moment.resize(n, 0.0);
+    scratch.torque.resize(n, DVec3::ZERO);
+    scratch.spin_stiffness.resize(n, 0.0);
+    fill(&mut scratch.acc, Acc::default(), parallel);
+    if let Layout::Halves(_) = layout {
+        scratch.second_acc.clear();
+        scratch.second_acc.resize(n, Acc::default());
+    }
+}
+
+/// Out of the packed sums (the second half's added first, in [`Layout::Halves`]).
+/// Particles without a moment of their own (boundary particles, isolated fluid) get 1;
+/// solids have their spin stiffness in its place.
+pub(super) fn unpack_sums(
+    kind: &[ParticleKind],
+    scratch: &mut SphScratch,
+    layout: &Layout,
+    force: &mut [DVec3],
+    density_rate: &mut [f64],
+    parallel: bool,
+) {
+    use rayon::prelude::*;
+    if let Layout::Halves(_) = layout {
+        for (a, b) in scratch.acc.iter_mut().zip(scratch.second_acc.iter()) {
+            a.force += b.force;
+            a.density_rate += b.density_rate;
+            a.moment += b.moment;
+            a.torque += b.torque;
+        }
+    }
+    let n = scratch.acc.len();
+    let (force, density_rate) = (&mut force[..n], &mut density_rate[..n]);
+    let (acc, moment, torque, stiffness) = (
+        &scratch.acc,
+        &mut scratch.moment,
+        &mut scratch.torque,
+        &mut scratch.spin_stiffness,
+    );
+    let unpack = |(a, k, f, d, m, t, st): (
+        &Acc,
+        &ParticleKind,
+        &mut DVec3,
+        &mut f64,
+        &mut f64,
+        &mut DVec3,
+        &mut f64,
+    )| {
+        *f = a.force;
+        *d = a.density_rate;
+        *m = if *k != ParticleKind::Fluid || a.moment <= 0.0 {
+            1.0
+        } else {
+            a.moment
+        };
+        *t = a.torque;
+        *st = if *k == ParticleKind::Solid { a.moment } else { 0.0 };
+    };
+    if parallel {
+        (
+            acc.par_iter(),
+            kind.par_iter(),
+            force.par_iter_mut(),
+            density_rate.par_iter_mut(),
+            moment.par_iter_mut(),
+            torque.par_iter_mut(),
+            stiffness.par_iter_mut(),
+        )
+            .into_par_iter()
+            .for_each(unpack);
+    } else {
+        for i in 0..n {
+            unpack((
+                &acc[i],
+                &kind[i],
+                &mut force[i],
+                &mut density_rate[i],
+                &mut moment[i],
+                &mut torque[i],
+                &mut stiffness[i],
+            ));
+        }
+    }
+}
