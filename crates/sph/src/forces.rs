@@ -309,8 +309,8 @@ pub fn compute_rates<K: Kernel>(
 /// [`rates_solid_pass`]: in a vector unit, whose fluid rows take no solid (see
 /// `accumulate_rows`). The fluid pass then reads nothing of the solids, so a caller may
 /// move them while it runs.
-pub fn rates_in_two_passes<K: Kernel>(kernel: &K, params: &SphParams) -> bool {
-    vector_unit(kernel, params) != Unit::Scalar
+pub fn rates_in_two_passes<K: Kernel>(kernel: &K, _params: &SphParams) -> bool {
+    vector_unit(kernel) != Unit::Scalar
 }
 
 /// The first of [`compute_rates`]' two passes (see [`rates_in_two_passes`], which must
@@ -327,7 +327,7 @@ pub fn rates_fluid_pass<K: Kernel>(
 ) {
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
-    let unit = vector_unit(kernel, params);
+    let unit = vector_unit(kernel);
     assert!(unit != Unit::Scalar, "two passes need lanes");
     scratch.per.compute(params, input, parallel, true);
     let layout = Layout::of(pairs, n, unit);
@@ -369,7 +369,7 @@ pub fn rates_solid_pass<K: Kernel>(
     solid_density: Option<&mut [f64]>,
 ) {
     let n = input.position.len();
-    let unit = vector_unit(kernel, params);
+    let unit = vector_unit(kernel);
     assert!(
         scratch.acc.len() == n && scratch.per.hot.len() == n,
         "the fluid pass first"
@@ -416,12 +416,12 @@ pub fn rates_solid_pass<K: Kernel>(
     );
 }
 
-/// Which unit [`compute_rates`] runs its pair terms in: for kernels of polynomial form and
-/// without artificial viscosity, AVX-512 where [`floc_core::simd::avx512_enabled`], else
-/// AVX2 where [`floc_core::simd::avx2_enabled`]; the scalar loop otherwise. The loops agree
-/// to round-off (a few ulps of the largest term).
-fn vector_unit<K: Kernel>(kernel: &K, params: &SphParams) -> Unit {
-    if params.beta != 0.0 || kernel.derivative_over_r_polynomial().is_none() {
+/// Which unit [`compute_rates`] runs its pair terms in: for kernels of polynomial form,
+/// AVX-512 where [`floc_core::simd::avx512_enabled`], else AVX2 where
+/// [`floc_core::simd::avx2_enabled`]; the scalar loop otherwise. Every term runs in every
+/// unit, and the units agree to round-off (a few ulps of the largest term).
+fn vector_unit<K: Kernel>(kernel: &K) -> Unit {
+    if kernel.derivative_over_r_polynomial().is_none() {
         Unit::Scalar
     } else {
         Unit::of_this_cpu()

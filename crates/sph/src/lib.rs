@@ -5,13 +5,18 @@
 //! - [`eos`]: the Tait equation of state;
 //! - [`lattice`]: the density offset of a fluid lattice whose layers shear has slid;
 //! - [`pairs`]: the SPH pairs of a neighbour list, split by kind once per build;
-//! - [`forces`]: the continuity density rate, pressure forces with Monaghan artificial
-//!   viscosity and Morris laminar viscosity, summation density and Shepard boundary density;
-//!   on CPUs with AVX-512F (found at run time) its pair terms and boundary sums run eight
-//!   neighbours at a time (`forces/avx512.rs`), with AVX2 four (`forces/avx2.rs`), agreeing
-//!   with the scalar loop to round-off; there the rates take two passes, the fluid rows
-//!   ([`rates_fluid_pass`], which reads nothing of the solids) and then the solid rows
-//!   ([`rates_solid_pass`]), so that a caller can move the solids in between;
+//! - [`terms`]: each term of the SPH equations in a file of its own with its equation
+//!   (continuity, δ-SPH density diffusion, pressure, Monaghan artificial viscosity, Morris
+//!   viscosity with its correction, the no-slip of rotating solids, fluid–solid repulsion,
+//!   the kernel in lanes), written once over a lane type: plain `f64`, or four (AVX2) or
+//!   eight (AVX-512) doubles;
+//! - [`forces`]: the sums of those terms over the pairs — the continuity density rate and the
+//!   forces ([`compute_rates`]), summation density and Shepard boundary density; on CPUs with
+//!   AVX-512F (found at run time) the rows run eight neighbours at a time, with AVX2 four,
+//!   every term in every unit, agreeing with the scalar loop to round-off; there the rates
+//!   take two passes, the fluid rows ([`rates_fluid_pass`], which reads nothing of the
+//!   solids) and then the solid rows ([`rates_solid_pass`]), so that a caller can move the
+//!   solids in between (`forces/schedule.rs` states how the rows run);
 //! - [`step_bounds`]: the acoustic, viscous and body-force bounds of the time step, and the
 //!   fluid–solid repulsion's stiffness and ω Δt;
 //! - [`with_pool_awake`] (re-exported from `floc-neighbour`): a worker of the rayon pool kept

@@ -324,13 +324,12 @@ fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
             stiffness: 3.0,
             range: 1.1,
         }),
-        beta: 0.0,
         ..test_params()
     };
     let mut input = SphInput::plain(&b, &kind, &x, &v, &m, &rho);
     input.solid_spin = Some((&radius, &omega));
     let k = Lucy::new(2.3);
-    if vector_unit(&k, &params) == Unit::Scalar {
+    if vector_unit(&k) == Unit::Scalar {
         eprintln!("no AVX-512F or AVX2 on this CPU: the lanes are not used here, nothing to compare");
         return;
     }
@@ -597,16 +596,37 @@ fn vector_lanes_equal_the_scalar_loop_to_round_off() {
         assert!(differ > 0);
     };
     let (lucy, wendland) = (Lucy::new(h), crate::kernel::WendlandC2::new(h));
+    // Every term in the lanes: density diffusion and artificial viscosity each alone and
+    // together, and neither.
+    let variants =
+        [(0.0, 0.1), (0.5, 0.0), (0.5, 0.1), (0.0, 0.0)].map(|(beta, density_diffusion)| SphParams {
+            beta,
+            density_diffusion,
+            ..params
+        });
     for unit in units {
-        check(
-            sums_of(&lucy, &params, &input, &pairs, Unit::Scalar),
-            sums_of(&lucy, &params, &input, &pairs, unit),
-        );
-        check(
-            sums_of(&wendland, &params, &input, &pairs, Unit::Scalar),
-            sums_of(&wendland, &params, &input, &pairs, unit),
-        );
+        for params in &variants {
+            check(
+                sums_of(&lucy, params, &input, &pairs, Unit::Scalar),
+                sums_of(&lucy, params, &input, &pairs, unit),
+            );
+            check(
+                sums_of(&wendland, params, &input, &pairs, Unit::Scalar),
+                sums_of(&wendland, params, &input, &pairs, unit),
+            );
+        }
     }
+    // Each term is larger than the tolerance above: were one left out of the lanes, they
+    // would differ from the scalar loop by more.
+    let of = |params: &SphParams| sums_of(&lucy, params, &input, &pairs, Unit::Scalar);
+    let (with, without) = (of(&variants[2]), [of(&variants[1]), of(&variants[0])]);
+    let fmax = with.iter().map(|a| a.force.length()).fold(0.0, f64::max);
+    let dmax = with.iter().map(|a| a.density_rate.abs()).fold(0.0, f64::max);
+    let largest = |f: &dyn Fn(&Acc, &Acc) -> f64, other: &[Acc]| {
+        with.iter().zip(other).map(|(a, b)| f(a, b)).fold(0.0, f64::max)
+    };
+    assert!(largest(&|a, b| (a.density_rate - b.density_rate).abs(), &without[0]) > 1e-6 * dmax);
+    assert!(largest(&|a, b| (a.force - b.force).length(), &without[1]) > 1e-6 * fmax);
 }
 
 /// The fluid pass, then the solids moved (positions, velocities, densities, spins), then
@@ -615,6 +635,14 @@ fn vector_lanes_equal_the_scalar_loop_to_round_off() {
 /// solids', set what one extrapolation of all boundary particles sets.
 #[test]
 fn two_passes_around_moving_solids_equal_one_evaluation_after_them() {
+    // Without and with artificial viscosity, which reads the solids' sound speeds.
+    for beta in [0.0, 0.5] {
+        two_passes_around_moving_solids(beta);
+    }
+}
+
+/// [`two_passes_around_moving_solids_equal_one_evaluation_after_them`] with factor `beta`.
+fn two_passes_around_moving_solids(beta: f64) {
     let (b, kind, x, v, rho) = lattice_with_solids();
     let pairs = lattice_pairs(&b, &kind, &x);
     let n = x.len();
@@ -622,7 +650,7 @@ fn two_passes_around_moving_solids_equal_one_evaluation_after_them() {
     let m = vec![1000.0; n];
     let (radius, omega) = solid_spins(&kind, &v);
     let params = SphParams {
-        beta: 0.0,
+        beta,
         ..test_params()
     };
     let k = Lucy::new(2.3);

@@ -256,7 +256,7 @@ pub(super) unsafe fn fluid_fluid<I: Isa>(
     sums: &Sums,
 ) -> (DVec3, f64, f64) {
     check_row::<I>(hot, i, near, padded, sums);
-    let artificial = c.neg_beta_h != 0.0;
+    let artificial = c.neg_beta_h < 0.0;
     assert!(!artificial || sound.len() == hot.len());
     // SAFETY (each): as this function's, the row checked.
     unsafe {
@@ -365,7 +365,7 @@ pub(super) unsafe fn fluid_wall<I: Isa>(
 ) -> (DVec3, f64, f64) {
     check_row::<I>(hot, i, near, padded, sums);
     assert!(viscous_velocity.len() == hot.len());
-    let artificial = c.neg_beta_h != 0.0;
+    let artificial = c.neg_beta_h < 0.0;
     assert!(!artificial || sound.len() == hot.len());
     let s = I::splat;
     let hi = &hot[i];
@@ -437,7 +437,7 @@ pub(super) unsafe fn solid_fluid<I: Isa>(
     sums: &Sums,
 ) -> SolidSums {
     check_row::<I>(hot, s, near, padded, sums);
-    let artificial = c.neg_beta_h != 0.0;
+    let artificial = c.neg_beta_h < 0.0;
     assert!(!artificial || sound.len() == hot.len());
     let sp = I::splat;
     let hs = &row.own;
