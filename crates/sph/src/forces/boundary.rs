@@ -410,3 +410,6 @@ pub fn viscous_moment<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPairs,
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -27,10 +27,10 @@
 
 use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind};
-use floc_neighbour::parallel::SPLIT_MIN;
+use floc_neighbour::parallel::{PARALLEL_MIN, SPLIT_MIN};
 
 use super::rows::{run_rows, Lanes, Near, PairLoop};
-use super::{SphInput, SphParams, SphScratch};
+use super::{vector_unit, SphInput, SphParams, SphScratch};
 use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
 
@@ -138,6 +138,166 @@ pub(super) fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool)
     } else {
         v.fill(value);
     }
+}
+
+/// Forces (N) and density rates (kg/(m³·s)) of every particle from the SPH pairs `pairs`
+/// (sorted from a half list over the same particles, cutoff ≥ the kernel support).
+/// Overwrites `force` and `density_rate`. The rows run in the layout of the pairs (chunks
+/// along z, two halves, or one run: `Layout`); the sums then depend on the configuration
+/// only, never on the thread count.
+///
+/// In a vector unit ([`rates_in_two_passes`]), the same as [`rates_fluid_pass`] then
+/// [`rates_solid_pass`] with nothing moved in between.
+pub fn compute_rates<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+    scratch: &mut SphScratch,
+    force: &mut [DVec3],
+    density_rate: &mut [f64],
+) {
+    if rates_in_two_passes(kernel, params) {
+        rates_fluid_pass(kernel, params, input, pairs, scratch);
+        rates_solid_pass(
+            kernel,
+            params,
+            input,
+            pairs,
+            scratch,
+            &[],
+            (force, density_rate),
+            None,
+        );
+        return;
+    }
+    let n = input.position.len();
+    let parallel = n >= PARALLEL_MIN;
+    scratch.per.compute(params, input, parallel, false);
+    let layout = Layout::of(pairs, n, Unit::Scalar);
+    zero_sums(scratch, n, parallel, &layout);
+    run_layout(
+        kernel,
+        params,
+        input,
+        pairs,
+        scratch,
+        Unit::Scalar,
+        &layout,
+        ([true, true], false),
+    );
+    unpack_sums(input.kind, scratch, &layout, force, density_rate, parallel);
+}
+
+/// Whether [`compute_rates`] takes its rows in two passes, [`rates_fluid_pass`] then
+/// [`rates_solid_pass`]: in a vector unit, whose fluid rows take no solid (see
+/// `accumulate_rows`). The fluid pass then reads nothing of the solids, so a caller may
+/// move them while it runs.
+pub fn rates_in_two_passes<K: Kernel>(kernel: &K, _params: &SphParams) -> bool {
+    vector_unit(kernel) != Unit::Scalar
+}
+
+/// The first of [`compute_rates`]' two passes (see [`rates_in_two_passes`], which must
+/// hold): the per-particle factors of every particle, and the sums of every fluid row
+/// (fluid–fluid and fluid–wall pairs) in the layout of the pairs. Reads of the solids
+/// nothing but their indices: their position, velocity and density may change before
+/// [`rates_solid_pass`].
+pub fn rates_fluid_pass<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+    scratch: &mut SphScratch,
+) {
+    let n = input.position.len();
+    let parallel = n >= PARALLEL_MIN;
+    let unit = vector_unit(kernel);
+    assert!(unit != Unit::Scalar, "two passes need lanes");
+    scratch.per.compute(params, input, parallel, true);
+    let layout = Layout::of(pairs, n, unit);
+    zero_sums(scratch, n, parallel, &layout);
+    run_layout(
+        kernel,
+        params,
+        input,
+        pairs,
+        scratch,
+        unit,
+        &layout,
+        ([true, false], false),
+    );
+}
+
+/// The second of [`compute_rates`]' two passes, after [`rates_fluid_pass`] over the same
+/// pairs: the factors of the particles `moved` again (those whose position, velocity or
+/// density changed since), the sums of every solid row (fluid–solid pairs, from the solid
+/// side) in the same layout, and the outputs. With `input` the particles as they are now,
+/// the result equals [`compute_rates`] of them.
+///
+/// With `solid_density` = Some(out), each solid row also takes its solid's density: the
+/// Shepard extrapolation from its fluid neighbours that
+/// [`extrapolate_boundary_of`]`(…, Boundary::Solids)` gives, bit for bit (the same gather,
+/// the same lane sums), computed from the neighbours the row has gathered anyway rather than
+/// in a gather of its own, and written into `out` (by particle; ρ0 for a solid without fluid
+/// neighbours). The solids' densities in `input` are then not read. The result equals
+/// that extrapolation followed by this pass without it.
+#[allow(clippy::too_many_arguments)]
+pub fn rates_solid_pass<K: Kernel>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+    scratch: &mut SphScratch,
+    moved: &[usize],
+    (force, density_rate): (&mut [DVec3], &mut [f64]),
+    solid_density: Option<&mut [f64]>,
+) {
+    let n = input.position.len();
+    let unit = vector_unit(kernel);
+    assert!(
+        scratch.acc.len() == n && scratch.per.hot.len() == n,
+        "the fluid pass first"
+    );
+    assert!(
+        solid_density.as_ref().is_none_or(|out| out.len() == n),
+        "the solids' densities sized"
+    );
+    scratch.per.refresh(params, input, moved, solid_density.is_none());
+    // Every slot's densities are read below, whichever slots this layout uses.
+    for ChunkScratch(_, densities) in &mut scratch.near {
+        densities.clear();
+    }
+    let layout = Layout::of(pairs, n, unit);
+    run_layout(
+        kernel,
+        params,
+        input,
+        pairs,
+        scratch,
+        unit,
+        &layout,
+        ([false, true], solid_density.is_some()),
+    );
+    if let Some(out) = solid_density {
+        for (i, &k) in input.kind.iter().enumerate() {
+            if k == ParticleKind::Solid {
+                out[i] = params.rest_density;
+            }
+        }
+        for ChunkScratch(_, densities) in &scratch.near {
+            for &(s, rho) in densities {
+                out[s as usize] = rho;
+            }
+        }
+    }
+    unpack_sums(
+        input.kind,
+        scratch,
+        &layout,
+        force,
+        density_rate,
+        n >= PARALLEL_MIN,
+    );
 }
 
 /// How the rows of [`compute_rates`] run, from the configuration alone.
@@ -350,3 +510,6 @@ pub(super) fn unpack_sums(
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -27,7 +27,8 @@
 
 use floc_core::DVec3;
 
-use super::{Hot, SolidRepulsion, Sums};
+use super::schedule::Sums;
+use super::{Hot, SolidRepulsion};
 use crate::lanes::{zero, Lane};
 use crate::terms::{
     artificial_viscosity, continuity, density_diffusion, kernel, morris_viscosity, pressure, solid_spin, Pair,
@@ -594,3 +595,6 @@ pub(super) unsafe fn shepard_velocity<I: Isa>(
     }
     glam::DVec4::new(sums[0].sum(), sums[1].sum(), sums[2].sum(), sums[3].sum())
 }
+
+#[cfg(test)]
+mod tests;

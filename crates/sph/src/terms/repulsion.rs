@@ -39,3 +39,24 @@ impl SolidRepulsion {
         (L::splat(self.stiffness) * (L::splat(self.range) - r) / r).keep(on)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_repulsion_is_a_linear_spring_inside_its_range() {
+        let rep = SolidRepulsion {
+            stiffness: 2.0,
+            range: 3.0,
+        };
+        let d = DVec3::new(1.0, 2.0, 2.0); // r = 3: at the range
+        assert_eq!(rep.force(d, d.length_squared()), DVec3::ZERO);
+        let d = DVec3::new(0.0, 0.0, 4.0);
+        assert_eq!(rep.force(d, 16.0), DVec3::ZERO);
+        assert_eq!(rep.force(DVec3::ZERO, 0.0), DVec3::ZERO);
+        let d = DVec3::new(0.6, 0.0, 0.8); // r = 1: k (r0 − r) = 4 N away from the solid
+        let f = rep.force(d, 1.0);
+        assert!((f - d * 4.0).length() < 1e-15, "{f}");
+    }
+}
