@@ -307,35 +307,39 @@ unsafe impl Isa for Avx2 {
         F64x4(unsafe { _mm256_loadu_pd(v.as_ptr().add(b)) })
     }
 
+    type Block = [u32; LANES];
+
     #[inline(always)]
-    unsafe fn gather(v: &[f64], near: &NearLanes, b: usize) -> F64x4 {
-        // SAFETY: the caller's contract: four indices below v.len().
-        F64x4(unsafe {
-            let idx = _mm_loadu_si128(near.j.as_ptr().add(b) as *const __m128i);
-            _mm256_i32gather_pd::<8>(v.as_ptr(), idx)
-        })
+    unsafe fn block(near: &NearLanes, b: usize) -> [u32; LANES] {
+        debug_assert!(b + LANES <= near.j.len());
+        // SAFETY: the caller's contract.
+        unsafe { *(near.j.as_ptr().add(b) as *const [u32; LANES]) }
     }
 
     #[inline(always)]
-    unsafe fn gather_vec3(v: &[DVec3], near: &NearLanes, b: usize) -> [F64x4; 3] {
+    unsafe fn gather(v: &[f64], js: &[u32; LANES]) -> F64x4 {
         // SAFETY: the caller's contract: four indices below v.len().
-        let block: &[u32; LANES] = unsafe { &*(near.j.as_ptr().add(b) as *const [u32; LANES]) };
-        let (x, y, z) = unsafe { load_positions::<[DVec3]>(v.as_ptr() as *const f64, block) };
+        F64x4(unsafe { _mm256_i32gather_pd::<8>(v.as_ptr(), _mm_loadu_si128(js.as_ptr() as *const __m128i)) })
+    }
+
+    #[inline(always)]
+    unsafe fn gather_vec3(v: &[DVec3], js: &[u32; LANES]) -> [F64x4; 3] {
+        // SAFETY: the caller's contract: four indices below v.len().
+        let (x, y, z) = unsafe { load_positions::<[DVec3]>(v.as_ptr() as *const f64, js) };
         [F64x4(x), F64x4(y), F64x4(z)]
     }
 
     #[inline(always)]
-    unsafe fn neighbour_lines(hot: &[Hot], near: &NearLanes, b: usize) -> [F64x4; 8] {
+    unsafe fn neighbour_lines(hot: &[Hot], js: &[u32; LANES]) -> [F64x4; 8] {
         let base = hot.as_ptr() as *const f64;
         // SAFETY: a Hot is one aligned line of 8 doubles, and each j < hot.len() (the caller's
         // contract).
         unsafe {
-            let js: [usize; LANES] = std::array::from_fn(|l| *near.j.get_unchecked(b + l) as usize);
             let (l0, l1, l2, l3) = (
-                base.add(8 * js[0]),
-                base.add(8 * js[1]),
-                base.add(8 * js[2]),
-                base.add(8 * js[3]),
+                base.add(8 * js[0] as usize),
+                base.add(8 * js[1] as usize),
+                base.add(8 * js[2] as usize),
+                base.add(8 * js[3] as usize),
             );
             let [vx, vy, vz, m] = transpose([
                 _mm256_load_pd(l0),
@@ -363,7 +367,7 @@ unsafe impl Isa for Avx2 {
     }
 
     #[inline(always)]
-    unsafe fn add_shares(sums: &Sums, near: &NearLanes, b: usize, [fx, fy, fz, rate, moment]: [F64x4; 5]) {
+    unsafe fn add_shares(sums: &Sums, js: &[u32; LANES], [fx, fy, fz, rate, moment]: [F64x4; 5]) {
         let acc = sums.acc as *mut f64;
         // SAFETY: four doubles into an array of four; j < sums.n (the caller's contract), an
         // Acc is one aligned line of 8 doubles (force, density rate, moment, torque), and no
@@ -373,7 +377,7 @@ unsafe impl Isa for Avx2 {
             let mut moments = [0.0; LANES];
             _mm256_storeu_pd(moments.as_mut_ptr(), moment.0);
             for l in 0..LANES {
-                let line = acc.add(8 * *near.j.get_unchecked(b + l) as usize);
+                let line = acc.add(8 * js[l] as usize);
                 _mm256_store_pd(line, _mm256_add_pd(_mm256_load_pd(line), first[l]));
                 *line.add(4) += moments[l];
             }

@@ -298,32 +298,39 @@ unsafe impl Isa for Avx512 {
         F64x8(unsafe { _mm512_loadu_pd(v.as_ptr().add(b)) })
     }
 
+    type Block = [u32; LANES];
+
     #[inline(always)]
-    unsafe fn gather(v: &[f64], near: &NearLanes, b: usize) -> F64x8 {
+    unsafe fn block(near: &NearLanes, b: usize) -> [u32; LANES] {
+        debug_assert!(b + LANES <= near.j.len());
+        // SAFETY: the caller's contract.
+        unsafe { *(near.j.as_ptr().add(b) as *const [u32; LANES]) }
+    }
+
+    #[inline(always)]
+    unsafe fn gather(v: &[f64], js: &[u32; LANES]) -> F64x8 {
         // SAFETY: the caller's contract: eight indices below v.len().
         F64x8(unsafe {
-            let idx = _mm256_loadu_si256(near.j.as_ptr().add(b) as *const __m256i);
-            _mm512_i32gather_pd::<8>(idx, v.as_ptr())
+            _mm512_i32gather_pd::<8>(_mm256_loadu_si256(js.as_ptr() as *const __m256i), v.as_ptr())
         })
     }
 
     #[inline(always)]
-    unsafe fn gather_vec3(v: &[DVec3], near: &NearLanes, b: usize) -> [F64x8; 3] {
+    unsafe fn gather_vec3(v: &[DVec3], js: &[u32; LANES]) -> [F64x8; 3] {
         // SAFETY: the caller's contract: eight indices below v.len().
-        let block: &[u32; LANES] = unsafe { &*(near.j.as_ptr().add(b) as *const [u32; LANES]) };
-        let (x, y, z) = unsafe { load_positions::<[DVec3]>(v.as_ptr() as *const f64, block) };
+        let (x, y, z) = unsafe { load_positions::<[DVec3]>(v.as_ptr() as *const f64, js) };
         [F64x8(x), F64x8(y), F64x8(z)]
     }
 
     #[inline(always)]
-    unsafe fn neighbour_lines(hot: &[Hot], near: &NearLanes, b: usize) -> [F64x8; 8] {
+    unsafe fn neighbour_lines(hot: &[Hot], js: &[u32; LANES]) -> [F64x8; 8] {
         let base = hot.as_ptr() as *const f64;
         // SAFETY: each j < hot.len() (the caller's contract), and a Hot is one aligned line of
         // 8 doubles.
         unsafe {
             let mut rows = [_mm512_setzero_pd(); 8];
-            for (l, row) in rows.iter_mut().enumerate() {
-                *row = _mm512_load_pd(base.add(LANES * *near.j.get_unchecked(b + l) as usize));
+            for (row, &j) in rows.iter_mut().zip(js) {
+                *row = _mm512_load_pd(base.add(LANES * j as usize));
             }
             let [a, b, c, d, e, f, g, h] = transpose(&rows);
             [
@@ -340,7 +347,7 @@ unsafe impl Isa for Avx512 {
     }
 
     #[inline(always)]
-    unsafe fn add_shares(sums: &Sums, near: &NearLanes, b: usize, [fx, fy, fz, rate, moment]: [F64x8; 5]) {
+    unsafe fn add_shares(sums: &Sums, js: &[u32; LANES], [fx, fy, fz, rate, moment]: [F64x8; 5]) {
         let acc = sums.acc as *mut f64;
         // SAFETY: j < sums.n (the caller's contract), an Acc is one aligned line of 8 doubles,
         // and no other thread writes particle j (see `Sums`). Lanes with the same j (the
@@ -348,8 +355,8 @@ unsafe impl Isa for Avx512 {
         unsafe {
             let zero = _mm512_setzero_pd();
             let shares = transpose(&[fx.0, fy.0, fz.0, rate.0, moment.0, zero, zero, zero]);
-            for (l, share) in shares.iter().enumerate() {
-                let line = acc.add(LANES * *near.j.get_unchecked(b + l) as usize);
+            for (share, &j) in shares.iter().zip(js) {
+                let line = acc.add(LANES * j as usize);
                 _mm512_store_pd(line, _mm512_add_pd(_mm512_load_pd(line), *share));
             }
         }

@@ -156,34 +156,43 @@ pub(super) unsafe trait Isa {
     /// # Safety
     /// `b + LANES ≤ v.len()`.
     unsafe fn load(v: &[f64], b: usize) -> Self::V;
-    /// `v` at the neighbours of the block of `near` at `b`.
+    /// The indices of the neighbours of one block, read once and passed to the loads and
+    /// stores below.
+    type Block: Copy;
+    /// The indices of the block of `near` at `b`.
     ///
     /// # Safety
-    /// Every index of the block below `v.len()`.
-    unsafe fn gather(v: &[f64], near: &NearLanes, b: usize) -> Self::V;
-    /// The vectors `v` at the neighbours of the block, one register per axis.
+    /// `b + LANES ≤ near.j.len()`.
+    unsafe fn block(near: &NearLanes, b: usize) -> Self::Block;
+    /// `v` at the neighbours `js`.
+    ///
+    /// # Safety
+    /// Every index of `js` below `v.len()`.
+    unsafe fn gather(v: &[f64], js: &Self::Block) -> Self::V;
+    /// The vectors `v` at the neighbours `js`, one register per axis.
     ///
     /// # Safety
     /// As [`gather`](Self::gather).
-    unsafe fn gather_vec3(v: &[DVec3], near: &NearLanes, b: usize) -> [Self::V; 3];
+    unsafe fn gather_vec3(v: &[DVec3], js: &Self::Block) -> [Self::V; 3];
     /// The neighbours' packed lines, one register per quantity of [`Hot`] (v_x, v_y, v_z, m,
     /// p/ρ², m/ρ, ρ, M).
     ///
     /// # Safety
     /// As [`gather`](Self::gather), for `hot`.
-    unsafe fn neighbour_lines(hot: &[Hot], near: &NearLanes, b: usize) -> [Self::V; 8];
+    unsafe fn neighbour_lines(hot: &[Hot], js: &Self::Block) -> [Self::V; 8];
     /// Adds the neighbours' shares (force x, y, z, density rate, moment) to their lines of
     /// `sums`, one neighbour after the other (the padding's lanes add zero).
     ///
     /// # Safety
-    /// As `Sums::add` for every index of the block.
-    unsafe fn add_shares(sums: &Sums, near: &NearLanes, b: usize, shares: [Self::V; 5]);
+    /// As `Sums::add` for every index of `js`.
+    unsafe fn add_shares(sums: &Sums, js: &Self::Block, shares: [Self::V; 5]);
     /// The lanes of the block at `b` that hold neighbours (not padding).
     fn real_lanes(near: &NearLanes, b: usize) -> <Self::V as Lane>::Mask;
 }
 
 /// Checks what the rows rely on: a row of `padded` lanes of `near` about particle `i`, all
 /// below `n` = `hot.len()` = `sums.n`.
+#[inline(always)]
 fn check_row<I: Isa>(hot: &[Hot], i: usize, near: &NearLanes, padded: usize, sums: &Sums) {
     let n = hot.len();
     assert!(i < n && sums.n == n);
@@ -193,10 +202,10 @@ fn check_row<I: Isa>(hot: &[Hot], i: usize, near: &NearLanes, padded: usize, sum
 /// Checks that the first `padded` lanes of `near` come from its last gather (which sized
 /// every array for them) and that their indices, which that gather checked, are below `n`:
 /// in O(1), rather than scanning the indices again.
+#[inline(always)]
 fn check_lanes<I: Isa>(near: &NearLanes, padded: usize, n: usize) {
     assert!(padded.is_multiple_of(I::LANES) && padded <= near.padded && near.below <= n);
     assert!(padded <= near.j.len() && padded <= near.r2.len());
-    assert!(padded <= near.dx.len() && padded <= near.dy.len() && padded <= near.dz.len());
 }
 
 /// The [`Pair`]s of the block of `near` at `b` for the row particle moving at `vi`, with its
@@ -303,11 +312,12 @@ unsafe fn fluid_fluid_blocks<I: Isa, const DIFFUSION: bool, const ARTIFICIAL: bo
     let mut own = [zero::<I::V>(); 5];
     for b in (0..padded).step_by(I::LANES) {
         // SAFETY (these calls): b + LANES ≤ padded, and the row was checked.
-        let [vx, vy, vz, m, pr, vol, rho, mom] = unsafe { I::neighbour_lines(hot, near, b) };
+        let js = unsafe { I::block(near, b) };
+        let [vx, vy, vz, m, pr, vol, rho, mom] = unsafe { I::neighbour_lines(hot, &js) };
         let t = unsafe { block_pairs::<I>(c, near, b, &vi, &[vx, vy, vz]) };
         let q = t.q();
         let pi = if ARTIFICIAL {
-            let cj = unsafe { I::gather(sound, near, b) };
+            let cj = unsafe { I::gather(sound, &js) };
             Some(artificial_viscosity::pi(
                 neg_beta_h, ci, cj, rhoi, rho, &t.vij, &t.d, t.inv_reg,
             ))
@@ -337,7 +347,7 @@ unsafe fn fluid_fluid_blocks<I: Isa, const DIFFUSION: bool, const ARTIFICIAL: bo
         own[3] = own[3] + rate_i;
         own[4] = vol.fma(mt, own[4]);
         // SAFETY: the row was checked.
-        unsafe { I::add_shares(sums, near, b, [-f[0], -f[1], -f[2], rate_j, voli * mt]) };
+        unsafe { I::add_shares(sums, &js, [-f[0], -f[1], -f[2], rate_j, voli * mt]) };
     }
     own_sums(&own)
 }
@@ -368,6 +378,34 @@ pub(super) unsafe fn fluid_wall<I: Isa>(
     assert!(viscous_velocity.len() == hot.len());
     let artificial = c.neg_beta_h < 0.0;
     assert!(!artificial || sound.len() == hot.len());
+    // SAFETY (each): as this function's, the row checked.
+    unsafe {
+        if artificial {
+            fluid_wall_blocks::<I, true>(c, viscous_velocity, scale_i, hot, sound, i, near, padded, sums)
+        } else {
+            fluid_wall_blocks::<I, false>(c, viscous_velocity, scale_i, hot, sound, i, near, padded, sums)
+        }
+    }
+}
+
+/// The blocks of [`fluid_wall`], with the artificial viscosity if `ARTIFICIAL`.
+///
+/// # Safety
+/// As [`fluid_wall`], the row checked.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn fluid_wall_blocks<I: Isa, const ARTIFICIAL: bool>(
+    c: &FluidConstants,
+    viscous_velocity: &[DVec3],
+    scale_i: f64,
+    hot: &[Hot],
+    sound: &[f64],
+    i: usize,
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+) -> (DVec3, f64, f64) {
+    let artificial = ARTIFICIAL;
     let s = I::splat;
     let hi = &hot[i];
     let vi = [s(hi.velocity.x), s(hi.velocity.y), s(hi.velocity.z)];
@@ -380,13 +418,14 @@ pub(super) unsafe fn fluid_wall<I: Isa>(
     for b in (0..padded).step_by(I::LANES) {
         // SAFETY (these calls): b + LANES ≤ padded, and the row was checked (its indices
         // below n = viscous_velocity.len() = sound.len()).
-        let [vx, vy, vz, m, pr, vol, rho, _] = unsafe { I::neighbour_lines(hot, near, b) };
+        let js = unsafe { I::block(near, b) };
+        let [vx, vy, vz, m, pr, vol, rho, _] = unsafe { I::neighbour_lines(hot, &js) };
         let t = unsafe { block_pairs::<I>(c, near, b, &vi, &[vx, vy, vz]) };
-        let vw = unsafe { I::gather_vec3(viscous_velocity, near, b) };
+        let vw = unsafe { I::gather_vec3(viscous_velocity, &js) };
         own[3] = own[3] + continuity::rate(m, t.v_dot_grad);
         own[4] = own[4] + vol * morris_viscosity::boundary_moment(t.r_dw, t.r2, t.inv_reg);
         let pi = if artificial {
-            let cj = unsafe { I::gather(sound, near, b) };
+            let cj = unsafe { I::gather(sound, &js) };
             Some(artificial_viscosity::pi(
                 neg_beta_h, ci, cj, rhoi, rho, &t.vij, &t.d, t.inv_reg,
             ))
@@ -405,7 +444,7 @@ pub(super) unsafe fn fluid_wall<I: Isa>(
         }
         let shares = [-f[0], -f[1], -f[2], continuity::rate(mi, t.v_dot_grad), zero()];
         // SAFETY: the row was checked.
-        unsafe { I::add_shares(sums, near, b, shares) };
+        unsafe { I::add_shares(sums, &js, shares) };
     }
     own_sums(&own)
 }
@@ -440,6 +479,32 @@ pub(super) unsafe fn solid_fluid<I: Isa>(
     check_row::<I>(hot, s, near, padded, sums);
     let artificial = c.neg_beta_h < 0.0;
     assert!(!artificial || sound.len() == hot.len());
+    // SAFETY (each): as this function's, the row checked.
+    unsafe {
+        if artificial {
+            solid_fluid_blocks::<I, true>(c, row, hot, sound, near, padded, sums)
+        } else {
+            solid_fluid_blocks::<I, false>(c, row, hot, sound, near, padded, sums)
+        }
+    }
+}
+
+/// The blocks of [`solid_fluid`], with the artificial viscosity if `ARTIFICIAL`.
+///
+/// # Safety
+/// As [`solid_fluid`], the row checked.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn solid_fluid_blocks<I: Isa, const ARTIFICIAL: bool>(
+    c: &FluidConstants,
+    row: &SolidRow,
+    hot: &[Hot],
+    sound: &[f64],
+    near: &NearLanes,
+    padded: usize,
+    sums: &Sums,
+) -> SolidSums {
+    let artificial = ARTIFICIAL;
     let sp = I::splat;
     let hs = &row.own;
     let vs = [sp(hs.velocity.x), sp(hs.velocity.y), sp(hs.velocity.z)];
@@ -457,12 +522,13 @@ pub(super) unsafe fn solid_fluid<I: Isa>(
         // Lanes of real pairs (the others are padding: the solid itself at zero distance).
         let real = I::real_lanes(near, b);
         // SAFETY (these calls): b + LANES ≤ padded, and the row was checked.
-        let [vx, vy, vz, mf, prf, volf, rhof, momf] = unsafe { I::neighbour_lines(hot, near, b) };
+        let js = unsafe { I::block(near, b) };
+        let [vx, vy, vz, mf, prf, volf, rhof, momf] = unsafe { I::neighbour_lines(hot, &js) };
         // t: d = x_s − x_f, ∇ = d dW/dr / r and v_sf = v_s − v_f, all of the scalar loop's
         // reversed; v_sf · ∇ the scalar loop's.
         let t = unsafe { block_pairs::<I>(c, near, b, &vs, &[vx, vy, vz]) };
         let pi = if artificial {
-            let cf = unsafe { I::gather(sound, near, b) };
+            let cf = unsafe { I::gather(sound, &js) };
             Some(artificial_viscosity::pi(
                 neg_beta_h, cf, cs, rhof, rhos, &t.vij, &t.d, t.inv_reg,
             ))
@@ -511,7 +577,7 @@ pub(super) unsafe fn solid_fluid<I: Isa>(
         let mt = morris_viscosity::boundary_moment(t.r_dw, t.r2, t.inv_reg);
         let shares = [-g[0], -g[1], -g[2], continuity::rate(ms, t.v_dot_grad), vols * mt];
         // SAFETY: the row was checked.
-        unsafe { I::add_shares(sums, near, b, shares) };
+        unsafe { I::add_shares(sums, &js, shares) };
     }
     SolidSums {
         force: DVec3::new(own[0].sum(), own[1].sum(), own[2].sum()),
@@ -552,10 +618,11 @@ pub(super) unsafe fn shepard_density<I: Isa>(
     for b in (0..padded).step_by(I::LANES) {
         // SAFETY: b + LANES ≤ padded of checked lanes, every index below mass.len().
         let (w, m, rho) = unsafe {
+            let js = I::block(near, b);
             (
                 kernel_values::<I>(form, near, b),
-                I::gather(mass, near, b),
-                I::gather(density, near, b),
+                I::gather(mass, &js),
+                I::gather(density, &js),
             )
         };
         let mw = m * w;
@@ -583,10 +650,8 @@ pub(super) unsafe fn shepard_velocity<I: Isa>(
     for b in (0..padded).step_by(I::LANES) {
         // SAFETY: as in `shepard_density`.
         let (w, v) = unsafe {
-            (
-                kernel_values::<I>(form, near, b),
-                I::gather_vec3(velocity, near, b),
-            )
+            let js = I::block(near, b);
+            (kernel_values::<I>(form, near, b), I::gather_vec3(velocity, &js))
         };
         for a in 0..3 {
             sums[a] = v[a].fma(w, sums[a]);
