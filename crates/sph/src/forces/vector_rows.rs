@@ -661,5 +661,115 @@ pub(super) unsafe fn shepard_velocity<I: Isa>(
     glam::DVec4::new(sums[0].sum(), sums[1].sum(), sums[2].sum(), sums[3].sum())
 }
 
+/// The entry points of the rows of this module for one unit `$isa`: functions compiled for its
+/// instruction set (`$features`), into which the generic rows and every lane operation are
+/// inlined. Each has the safety contract of the row it runs, and the CPU must have `$features`.
+macro_rules! unit_rows {
+    ($isa:ty, $features:literal) => {
+        /// [`vector_rows::fluid_fluid`] in this unit's lanes.
+        ///
+        /// # Safety
+        /// The CPU must have this unit; as [`vector_rows::fluid_fluid`].
+        #[target_feature(enable = $features)]
+        pub(super) unsafe fn fluid_fluid(
+            c: &FluidConstants,
+            hot: &[Hot],
+            sound: &[f64],
+            i: usize,
+            near: &NearLanes,
+            padded: usize,
+            sums: &Sums,
+        ) -> (DVec3, f64, f64) {
+            // SAFETY: the caller's contract.
+            unsafe { vector_rows::fluid_fluid::<$isa>(c, hot, sound, i, near, padded, sums) }
+        }
+
+        /// [`vector_rows::fluid_wall`] in this unit's lanes.
+        ///
+        /// # Safety
+        /// The CPU must have this unit; as [`vector_rows::fluid_wall`].
+        #[target_feature(enable = $features)]
+        #[allow(clippy::too_many_arguments)]
+        pub(super) unsafe fn fluid_wall(
+            c: &FluidConstants,
+            viscous_velocity: &[DVec3],
+            scale_i: f64,
+            hot: &[Hot],
+            sound: &[f64],
+            i: usize,
+            near: &NearLanes,
+            padded: usize,
+            sums: &Sums,
+        ) -> (DVec3, f64, f64) {
+            // SAFETY: the caller's contract.
+            unsafe {
+                vector_rows::fluid_wall::<$isa>(
+                    c,
+                    viscous_velocity,
+                    scale_i,
+                    hot,
+                    sound,
+                    i,
+                    near,
+                    padded,
+                    sums,
+                )
+            }
+        }
+
+        /// [`vector_rows::solid_fluid`] in this unit's lanes.
+        ///
+        /// # Safety
+        /// The CPU must have this unit; as [`vector_rows::solid_fluid`].
+        #[target_feature(enable = $features)]
+        #[allow(clippy::too_many_arguments)]
+        pub(super) unsafe fn solid_fluid(
+            c: &FluidConstants,
+            row: &SolidRow,
+            hot: &[Hot],
+            sound: &[f64],
+            s: usize,
+            near: &NearLanes,
+            padded: usize,
+            sums: &Sums,
+        ) -> SolidSums {
+            // SAFETY: the caller's contract.
+            unsafe { vector_rows::solid_fluid::<$isa>(c, row, hot, sound, s, near, padded, sums) }
+        }
+
+        /// [`vector_rows::shepard_density`] in this unit's lanes.
+        ///
+        /// # Safety
+        /// The CPU must have this unit; as [`vector_rows::shepard_density`].
+        #[target_feature(enable = $features)]
+        pub(super) unsafe fn shepard_density(
+            form: (f64, f64, f64, u32),
+            mass: &[f64],
+            density: &[f64],
+            near: &NearLanes,
+            padded: usize,
+        ) -> glam::DVec2 {
+            // SAFETY: the caller's contract.
+            unsafe { vector_rows::shepard_density::<$isa>(form, mass, density, near, padded) }
+        }
+
+        /// [`vector_rows::shepard_velocity`] in this unit's lanes.
+        ///
+        /// # Safety
+        /// The CPU must have this unit; as [`vector_rows::shepard_velocity`].
+        #[target_feature(enable = $features)]
+        pub(super) unsafe fn shepard_velocity(
+            form: (f64, f64, f64, u32),
+            velocity: &[DVec3],
+            near: &NearLanes,
+            padded: usize,
+        ) -> glam::DVec4 {
+            // SAFETY: the caller's contract.
+            unsafe { vector_rows::shepard_velocity::<$isa>(form, velocity, near, padded) }
+        }
+    };
+}
+pub(super) use unit_rows;
+
 #[cfg(test)]
 mod tests;
