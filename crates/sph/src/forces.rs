@@ -11,11 +11,11 @@
 //! Each term is in a file of its own under [`crate::terms`], with its equation, written once
 //! for the scalar loop and the vector lanes. Here:
 //!
-//! - this file: the parameters and inputs, the per-particle factors the pair loops read
-//!   ([`Hot`]), and the entry points ([`compute_rates`], [`rates_fluid_pass`],
-//!   [`rates_solid_pass`]);
-//! - `schedule.rs`: how the rows run (layouts, chunks, halves, passes) and the accumulator
-//!   the rows add into, with its invariants;
+//! - this file: the parameters and inputs, and the per-particle factors the pair loops read
+//!   (`Hot`);
+//! - `schedule.rs`: how the rows run — the entry points ([`compute_rates`], and its two
+//!   passes [`rates_fluid_pass`], [`rates_solid_pass`]), layouts, chunks, halves — and the
+//!   accumulator the rows add into, with the invariants all of it rests on;
 //! - `rows.rs`: one row of pairs — the scalar loop, or the lanes of a vector unit;
 //! - `vector_rows.rs`: the rows in lanes, over any instruction set, and `avx2.rs`,
 //!   `avx512.rs`: the lane types and data movement of each (found at run time);

@@ -17,7 +17,7 @@
 //! 4. **Two passes in a vector unit.** Its fluid rows take fluid–fluid and fluid–wall pairs;
 //!    the solid rows (fluid–solid pairs, from the solid's side) run in a second pass over the
 //!    same layout, so that the fluid pass reads nothing of the solids and a caller may move
-//!    them in between (`rates_fluid_pass`, `rates_solid_pass`). The scalar loop takes every
+//!    them in between ([`rates_fluid_pass`], [`rates_solid_pass`]). The scalar loop takes every
 //!    pair in the fluid rows, in one pass.
 //!
 //! The size thresholds (see `floc_neighbour::parallel`): from PARALLEL_MIN particles the rows
@@ -236,7 +236,7 @@ pub fn rates_fluid_pass<K: Kernel>(
 ///
 /// With `solid_density` = Some(out), each solid row also takes its solid's density: the
 /// Shepard extrapolation from its fluid neighbours that
-/// [`extrapolate_boundary_of`]`(…, Boundary::Solids)` gives, bit for bit (the same gather,
+/// [`extrapolate_boundary_of`](crate::extrapolate_boundary_of)`(…, Boundary::Solids)` gives, bit for bit (the same gather,
 /// the same lane sums), computed from the neighbours the row has gathered anyway rather than
 /// in a gather of its own, and written into `out` (by particle; ρ0 for a solid without fluid
 /// neighbours). The solids' densities in `input` are then not read. The result equals

@@ -15,7 +15,7 @@
 //! A boundary particle enters with its viscous velocity: a wall's extrapolated no-slip
 //! velocity, a rotating solid's surface velocity (see [`super::solid_spin`]).
 //!
-//! The fluid–fluid pair takes its terms from q = −r dW/dr/(r² + ε h²) ([`super::Pair::q`]),
+//! The fluid–fluid pair takes its terms from q = −r dW/dr/(r² + ε h²) (`Pair::q`),
 //! the fluid–boundary pair from r dW/dr and 1/(r² + ε h²): the roundings each loop has always
 //! had, so that every path keeps its results bit for bit; the two agree to an ulp.
 
