@@ -89,8 +89,7 @@ impl Unit {
 }
 
 /// The name of the widest vector unit the pair loops use on this CPU, as `summary.json`
-/// reports it: the wall time depends on it, the results only to round-off. Scenes with
-/// artificial viscosity run their pair terms in the scalar loop whatever this says.
+/// reports it: the wall time depends on it, the results only to round-off.
 pub fn unit_name() -> &'static str {
     Unit::of_this_cpu().name()
 }
