@@ -5,7 +5,7 @@ use floc_neighbour::NeighbourError;
 use thiserror::Error;
 
 use crate::dem::{DemModule, DemSample};
-use crate::sph::SphModule;
+use crate::sph::{FluidFirst, SphModule};
 use crate::step_plan::StepPlan;
 
 /// Why a world cannot be set up.
@@ -214,29 +214,46 @@ impl World {
         self.step_plan.dt
     }
 
-    /// Advances one outer step, as a two-level (RESPA) velocity Verlet:
+    /// Advances one outer step, as a two-level (RESPA) velocity Verlet, in four phases and
+    /// the guards:
     ///
     /// ```text
-    /// fluid: SPH first half (kick Δt/2, drift)      solids: kick with their SPH force, Δt/2
-    /// solids: DEM sub-steps (contact forces only, each a velocity Verlet of Δt/n)
-    /// SPH forces at the new positions
-    /// fluid: SPH second half (kick Δt/2)            solids: kick with their new SPH force, Δt/2
+    /// 1 first_half_kick   fluid: kick Δt/2 and drift     solids: kick Δt/2 with their SPH force
+    /// 2 dem_substeps      solids: n velocity Verlets of Δt/n with the contact forces only
+    /// 3 sph_rates         SPH sums at the new positions
+    /// 4 second_half_kick  fluid: kick Δt/2               solids: kick Δt/2 with the new SPH force
+    ///   guard             non-finite values, densities, particles outside the channel
     /// ```
     ///
     /// Fluid and solids receive each fluid–solid pair force with the same weights, so the
-    /// momentum of fluid + solids changes only by the wall impulse. Then the guards.
+    /// momentum of fluid + solids changes only by the wall impulse.
     ///
     /// In vector lanes the SPH sums take two passes (see `floc_sph::rates_in_two_passes`):
     /// the fluid rows, which read nothing of the solids, then the solid rows. The fluid pass
-    /// runs while the solids take their DEM sub-steps (one core each, the second joining
-    /// the fluid pass when the sub-steps end) unless the fluid and walls alone ask for a
-    /// rebuild of the pair list; should the solids ask for one, the sums are redone after
-    /// them. Either way the sums are those of the pass after the sub-steps, bit for bit.
-    /// (Otherwise the DEM sub-steps, serial, would leave the second core waiting.)
+    /// runs alongside phase 2 (one core each, the second joining the fluid pass when the
+    /// sub-steps end; [`fluid_pass_alongside_substeps`](Self::fluid_pass_alongside_substeps))
+    /// unless the fluid and walls alone ask for a rebuild of the pair list; should the solids
+    /// ask for one, the sums are redone in phase 3. Either way the sums are those of a pass
+    /// after the sub-steps, bit for bit (`fluid_pass_while_solids_move` off tests it).
     pub fn step(&mut self) -> Result<(), StepError> {
         let step = self.step + 1;
-        let b = self.derived.sim_box;
-        let dt = self.step_plan.dt;
+        self.first_half_kick();
+        let fluid_first = self.fluid_pass_alongside_substeps();
+        self.dem_substeps(fluid_first)
+            .map_err(|source| StepError::Neighbour { step, source })?;
+        self.sph_rates(fluid_first)
+            .map_err(|source| StepError::Neighbour { step, source })?;
+        self.second_half_kick();
+        self.step = step;
+        self.time = step as f64 * self.step_plan.dt;
+        self.guard()
+    }
+
+    /// Phase 1, the first half of the outer step: the fluid kicks Δt/2 with its SPH rates
+    /// and drifts Δt; the primaries kick Δt/2 with their SPH force and torque (the wall
+    /// impulse of that half kick counted).
+    fn first_half_kick(&mut self) {
+        let (b, dt) = (self.derived.sim_box, self.step_plan.dt);
         if let Some(sph) = &mut self.sph {
             self.wall_impulse += sph.wall_force() * (-0.5 * dt);
             sph.first_half(&b, &mut self.particles, dt);
@@ -244,59 +261,84 @@ impl World {
                 kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
             }
         }
-        // The fluid pass of the SPH sums, which reads nothing of the solids, runs while the
-        // solids take their sub-steps, where it can (see `SphModule::fluid_pass_ready`).
-        let fluid_first = match (&mut self.sph, &self.dem) {
+    }
+
+    /// Whether the fluid pass of the SPH sums, which reads nothing of the solids, runs
+    /// alongside the DEM sub-steps (see [`SphModule::fluid_pass_ready`]): `Some` with what it
+    /// needs to know of the fluid's moves, where it can and `fluid_pass_while_solids_move` is
+    /// on; `None` leaves the whole sum to [`sph_rates`](Self::sph_rates).
+    fn fluid_pass_alongside_substeps(&mut self) -> Option<FluidFirst> {
+        match (&mut self.sph, &self.dem) {
             (Some(sph), Some(_)) if self.fluid_pass_while_solids_move => {
-                sph.fluid_pass_ready(&b, &self.particles)
+                sph.fluid_pass_ready(&self.derived.sim_box, &self.particles)
             }
             _ => None,
+        }
+    }
+
+    /// Phase 2, the DEM sub-steps: the primaries' contact forces, each sub-step a velocity
+    /// Verlet of Δt/n (coasting primaries far from any other move in one drift). With
+    /// `fluid_first`, the fluid pass of the SPH sums runs at the same time on another core
+    /// (the DEM reads neither kinds nor densities, which the fluid pass takes meanwhile).
+    fn dem_substeps(&mut self, fluid_first: Option<FluidFirst>) -> Result<(), NeighbourError> {
+        let b = self.derived.sim_box;
+        let Some(dem) = &mut self.dem else {
+            return Ok(());
         };
+        match (&mut self.sph, fluid_first) {
+            (Some(sph), Some(_)) => {
+                let p = &mut self.particles;
+                let (kind, mut density) = (std::mem::take(&mut p.kind), std::mem::take(&mut p.density));
+                let (substeps, ()) = floc_neighbour::join_as_caller(
+                    || dem.substeps_of_step(&b, p),
+                    || sph.fluid_pass(&b, &kind, &mut density),
+                );
+                (p.kind, p.density) = (kind, density);
+                substeps
+            }
+            _ => dem.substeps_of_step(&b, &mut self.particles),
+        }?;
+        self.wall_impulse += std::mem::take(&mut dem.wall_impulse);
+        Ok(())
+    }
+
+    /// Phase 3, the SPH rates at the new positions: the solid pass after a fluid pass that
+    /// ran alongside the sub-steps, else the whole sum. The fluid sees each primary move
+    /// with its mean velocity over the step, the one its SPH position change was made with
+    /// (see `SphModule::compute`).
+    fn sph_rates(&mut self, fluid_first: Option<FluidFirst>) -> Result<(), NeighbourError> {
+        let b = self.derived.sim_box;
+        let Some(sph) = &mut self.sph else {
+            return Ok(());
+        };
+        let moved = self
+            .dem
+            .as_ref()
+            .map(|d| (&d.solids[..], &d.step_displacement[..], self.step_plan.dt));
+        match fluid_first {
+            Some(departed) => sph.solid_pass(&b, &mut self.particles, moved, departed),
+            None => sph.compute(&b, &mut self.particles, moved),
+        }
+    }
+
+    /// Phase 4, the second half: the fluid kicks Δt/2 with its new rates, the primaries with
+    /// their new SPH force and torque, evaluated with the spin of this moment (kept for the
+    /// next step's first half).
+    fn second_half_kick(&mut self) {
+        let dt = self.step_plan.dt;
+        let Some(sph) = &mut self.sph else {
+            return;
+        };
+        sph.second_half(&mut self.particles, dt);
         if let Some(dem) = &mut self.dem {
-            let substeps = match (&mut self.sph, fluid_first) {
-                (Some(sph), Some(_)) => {
-                    let p = &mut self.particles;
-                    // The DEM reads neither kinds nor densities: the fluid pass takes them.
-                    let (kind, mut density) = (std::mem::take(&mut p.kind), std::mem::take(&mut p.density));
-                    let (substeps, ()) = floc_neighbour::join_as_caller(
-                        || dem.substeps_of_step(&b, p),
-                        || sph.fluid_pass(&b, &kind, &mut density),
-                    );
-                    (p.kind, p.density) = (kind, density);
-                    substeps
-                }
-                _ => dem.substeps_of_step(&b, &mut self.particles),
-            };
-            substeps.map_err(|source| StepError::Neighbour { step, source })?;
-            self.wall_impulse += std::mem::take(&mut dem.wall_impulse);
+            dem.spin_at_evaluation = dem
+                .solids
+                .iter()
+                .map(|&i| self.particles.angular_velocity[i])
+                .collect();
+            kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
         }
-        if let Some(sph) = &mut self.sph {
-            // The fluid sees each primary move with its mean velocity over the step, the one
-            // its SPH position change was made with (see `SphModule::compute`).
-            let moved = self
-                .dem
-                .as_ref()
-                .map(|d| (&d.solids[..], &d.step_displacement[..], dt));
-            match fluid_first {
-                Some(departed) => sph.solid_pass(&b, &mut self.particles, moved, departed),
-                None => sph.compute(&b, &mut self.particles, moved),
-            }
-            .map_err(|source| StepError::Neighbour { step, source })?;
-            sph.second_half(&mut self.particles, dt);
-            if let Some(dem) = &mut self.dem {
-                // The torque just evaluated used the spin of this moment.
-                dem.spin_at_evaluation = dem
-                    .solids
-                    .iter()
-                    .map(|&i| self.particles.angular_velocity[i])
-                    .collect();
-                kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
-            }
-            self.wall_impulse += sph.wall_force() * (-0.5 * dt);
-        }
-        self.step = step;
-        self.time = step as f64 * self.step_plan.dt;
-        self.guard()
+        self.wall_impulse += sph.wall_force() * (-0.5 * dt);
     }
 
     /// Impulse that the walls have given fluid and solids since the start (SPH wall forces
