@@ -6,6 +6,7 @@
 //! - `verify`: the verification report → docs/verification.md (see verify.rs).
 
 mod bench_strains;
+mod maps_page;
 mod page;
 mod picture;
 mod sensitivity;
@@ -40,8 +41,6 @@ enum Task {
     /// failed. `sweep merge` gathers shards run elsewhere.
     #[command(args_conflicts_with_subcommands = true)]
     Sweep(Box<SweepArgs>),
-    /// Replays the steady-state detector on long runs (floc run folders) and sets the n* it
-    /// would report against each run's own spread → docs/steady.md (scripts/steady-long-runs.sh).
     /// The tables and picture of the sensitivity study (scripts/sensitivity.sh runs it) →
     /// docs/sensitivity.md.
     SensitivityReport {
@@ -52,6 +51,18 @@ enum Task {
         #[arg(long, default_value = "docs/sensitivity.md")]
         out: PathBuf,
     },
+    /// A sweep's maps and tables → docs/maps/ and the generated section of docs/maps.md (the
+    /// maps side by side per settings, and the sweep's cost per Re).
+    MapsPage {
+        /// The sweep's folder (its tables/ and cases.csv).
+        #[arg(value_name = "SWEEP_DIR")]
+        sweep: PathBuf,
+        /// The page to write (its prose is kept; the pictures go to the folder of its name).
+        #[arg(long, default_value = "docs/maps.md")]
+        out: PathBuf,
+    },
+    /// Replays the steady-state detector on long runs (floc run folders) and sets the n* it
+    /// would report against each run's own spread → docs/steady.md (scripts/steady-long-runs.sh).
     SteadyStudy {
         /// The run folders.
         #[arg(required = true, value_name = "RUN_DIR")]
@@ -390,6 +401,7 @@ fn main() -> Result<()> {
         Task::Bench(BenchArgs { steps, repeat, .. }) => bench(steps, repeat),
         Task::Sweep(args) => sweep_cmd(*args),
         Task::SteadyStudy { runs, out } => steady::study(&runs, &out),
+        Task::MapsPage { sweep, out } => maps_page::run(&sweep, &out),
         Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
         Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case.map(|c| c.values), out),
     }
