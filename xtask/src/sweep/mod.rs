@@ -1,0 +1,26 @@
+//! `cargo xtask sweep`: Re × Ad × α × adhesion-model grids of shear-cell runs, resumable, in
+//! parallel, with the tables and regime maps of each α and model.
+//!
+//! Every case is a plain scene file `cases/<name>/scene-in.ron` run by `floc run`; a case whose
+//! `summary.json` says `"status": "ok"` is never rerun, and an interrupted one continues from
+//! its checkpoint (`floc resume`, every tenth of the case's time). α is given in the reference study's
+//! per cent (its 4.2 % holds 157 primaries in the reference cell, so N = round(157 α / 4.2)).
+//!
+//! The module's files: `grid` (the cases and their scene text), `state` (a case folder's
+//! summary and state), `run` (running, SLURM, merge), `report` (the tables), `map` (the
+//! regime maps).
+
+mod grid;
+mod map;
+mod report;
+mod run;
+mod state;
+
+// scene_hash: for bench_strains' tests.
+#[cfg(test)]
+pub(crate) use grid::scene_hash;
+pub(crate) use grid::scene_text;
+pub use grid::{shear_rate, Case, Grid};
+pub(crate) use run::copy_dir;
+pub use run::{default_out, emit_slurm, merge, run};
+pub(crate) use state::{batch_means_se, case_state, mean_sd, sample_sd, CaseState, Window};

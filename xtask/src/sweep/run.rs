@@ -1,0 +1,592 @@
+//! Running the grid: the queue of cases (resumed or rerun from scratch), the failure
+//! summary, the SLURM script, and the merge of shard outputs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+
+use super::grid::{scene_text, Case, Grid};
+use super::report::report;
+use super::state::{case_state, CaseState};
+
+/// Runs the grid's cases (slice `shard` = (i, n): every case k with k mod n = i − 1). A case
+/// is its whole scene text: one finished with that scene is kept, one of another scene (an
+/// earlier sweep with other settings into the same folder) is cleared and rerun from
+/// scratch, one with a checkpoint and no final summary continues from it. Fails, after the
+/// tables are written, when any case failed.
+pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usize)) -> Result<()> {
+    grid.validate()?;
+    let cases: Vec<Case> = grid
+        .cases()
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| k % shard.1 == shard.0 - 1)
+        .map(|(_, c)| c)
+        .collect();
+    std::fs::create_dir_all(out.join("cases"))?;
+    let mut todo: Vec<(Case, bool)> = Vec::new();
+    for c in &cases {
+        let dir = out.join("cases").join(c.name());
+        match case_state(&dir, &scene_text(c, grid)) {
+            CaseState::Ok(_) => {}
+            CaseState::Stale(why) => {
+                eprintln!(
+                    "sweep: case {}: {why}; rerunning it from scratch (its old outputs removed)",
+                    c.name()
+                );
+                std::fs::remove_dir_all(&dir)
+                    .with_context(|| format!("cannot clear stale case folder {}", dir.display()))?;
+                todo.push((c.clone(), false));
+            }
+            CaseState::Interrupted => todo.push((c.clone(), true)),
+            CaseState::Failed(_) | CaseState::NotRun => todo.push((c.clone(), false)),
+        }
+    }
+    eprintln!(
+        "sweep: {} cases, {} to run, {jobs} at a time, into {}",
+        cases.len(),
+        todo.len(),
+        out.display()
+    );
+    let queue = Arc::new(Mutex::new(todo.clone()));
+    let done = Arc::new(Mutex::new(0usize));
+    let running = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let start = Instant::now();
+    let total = todo.len();
+    let handles: Vec<_> = (0..jobs.max(1))
+        .map(|_| {
+            let running = running.clone();
+            let (queue, done, floc, out, grid) = (
+                queue.clone(),
+                done.clone(),
+                floc.to_path_buf(),
+                out.to_path_buf(),
+                grid.clone(),
+            );
+            std::thread::spawn(move || loop {
+                let Some((case, resume)) = queue.lock().unwrap().pop() else {
+                    break;
+                };
+                running.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                let dir = out.join("cases").join(case.name());
+                let _ = std::fs::create_dir_all(&dir);
+                let scene = dir.join("scene-in.ron");
+                let mut cmd = Command::new(&floc);
+                if resume {
+                    // An interrupted case (of this very scene) continues from its checkpoint.
+                    cmd.arg("resume").arg(&dir).args(["--threads", "1"]);
+                } else {
+                    let _ = std::fs::write(&scene, scene_text(&case, &grid));
+                    // --force: the folder may hold the outputs of this case's failed run,
+                    // which floc run would otherwise refuse to replace.
+                    cmd.arg("run")
+                        .arg(&scene)
+                        .arg("--out")
+                        .arg(&dir)
+                        .args(["--threads", "1", "--force"]);
+                }
+                let status = cmd
+                    .stderr(
+                        std::fs::File::create(dir.join("stderr.txt"))
+                            .map(std::process::Stdio::from)
+                            .unwrap_or(std::process::Stdio::null()),
+                    )
+                    .stdout(std::process::Stdio::null())
+                    .status();
+                if let Err(e) = &status {
+                    // floc did not start: say why where the case's errors go.
+                    let _ = std::fs::write(
+                        dir.join("stderr.txt"),
+                        format!("cannot start {}: {e}\n", floc.display()),
+                    );
+                }
+                let mut d = done.lock().unwrap();
+                *d += 1;
+                let now_running = running.fetch_sub(1, std::sync::atomic::Ordering::SeqCst) - 1;
+                let elapsed = start.elapsed().as_secs_f64();
+                let eta = elapsed / *d as f64 * (total - *d) as f64;
+                let ok = matches!(status, Ok(s) if s.success());
+                eprintln!(
+                    "sweep: {}/{total} done, {now_running} running, ETA {eta:.0} s (last: {} {})",
+                    *d,
+                    case.name(),
+                    if ok { "ok" } else { "FAILED, see its stderr.txt" }
+                );
+            })
+        })
+        .collect();
+    for h in handles {
+        let _ = h.join();
+    }
+    let failed = report(grid, out)?;
+    fail_if_any(&failed, out)
+}
+
+/// An error naming every failed case (also listed in index.md), or Ok.
+fn fail_if_any(failed: &[(String, String)], out: &Path) -> Result<()> {
+    if failed.is_empty() {
+        return Ok(());
+    }
+    eprintln!("sweep: {} cases FAILED:", failed.len());
+    for (name, e) in failed {
+        eprintln!("  {name}: {e}");
+    }
+    bail!(
+        "{} cases failed (listed above and in {}; each folder's stderr.txt has the details)",
+        failed.len(),
+        out.join("index.md").display()
+    )
+}
+
+/// Quotes `s` for bash (single quotes).
+fn shell_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// `--emit-slurm FILE`: writes a bash script that submits the grid to SLURM as a job array of
+/// `shards` tasks (task I runs `xtask sweep <grid> --shard I/shards` into `OUT/shard-I`, with
+/// `cpus` cases at a time) and a merge job that runs after every task succeeded and writes the
+/// tables and maps into `OUT`. `bash FILE` builds the binaries once on the submit host and
+/// submits; extra sbatch options (partition, account, time) go in `FLOC_SBATCH_OPTS`.
+pub fn emit_slurm(
+    file: &Path,
+    root: &Path,
+    target: &Path,
+    grid_args: &[String],
+    out: &Path,
+    shards: usize,
+    cpus: usize,
+) -> Result<()> {
+    let grid: Vec<String> = grid_args.iter().map(|a| shell_quote(a)).collect();
+    let script = format!(
+        r#"#!/usr/bin/env bash
+# floc sweep on SLURM, written by `cargo xtask sweep --emit-slurm`.
+#   bash THIS_FILE             builds once, then submits {shards} array tasks and a merge job
+#   FLOC_SBATCH_OPTS="--partition=p --time=2:00:00" bash THIS_FILE   adds sbatch options
+# Task I runs shard I/{shards} of the grid into OUT/shard-I (resumable: resubmitting skips
+# finished cases); the merge job, after every task succeeded, writes OUT/index.md, the tables
+# and the maps.
+set -euo pipefail
+REPO={repo}
+TARGET={target}
+OUT={out}
+SHARDS={shards}
+CPUS={cpus}
+GRID=({grid})
+XTASK="$TARGET/release/xtask"
+export FLOC_BIN="$TARGET/release/floc"
+case "${{1:-submit}}" in
+shard)
+    exec "$XTASK" sweep "${{GRID[@]}}" --jobs "$CPUS" --shard "$SLURM_ARRAY_TASK_ID/$SHARDS" --out "$OUT/shard-$SLURM_ARRAY_TASK_ID"
+    ;;
+merge)
+    dirs=()
+    for i in $(seq 1 "$SHARDS"); do dirs+=("$OUT/shard-$i"); done
+    exec "$XTASK" sweep merge "${{GRID[@]}}" --out "$OUT" "${{dirs[@]}}"
+    ;;
+submit)
+    (cd "$REPO" && CARGO_TARGET_DIR="$TARGET" cargo build --release -p xtask -p floc)
+    mkdir -p "$OUT/slurm"
+    read -r -a extra <<< "${{FLOC_SBATCH_OPTS:-}}"
+    array=$(sbatch --parsable "${{extra[@]}}" --job-name=floc-sweep --array="1-$SHARDS"         --cpus-per-task="$CPUS" --output="$OUT/slurm/shard-%a.out" "$0" shard)
+    array=${{array%%;*}}
+    merge=$(sbatch --parsable "${{extra[@]}}" --job-name=floc-merge --dependency="afterok:$array"         --output="$OUT/slurm/merge.out" "$0" merge)
+    echo "submitted job array $array ($SHARDS tasks) and merge job ${{merge%%;*}}; results in $OUT/index.md"
+    ;;
+*)
+    echo "usage: bash $0 [submit|shard|merge]" >&2
+    exit 2
+    ;;
+esac
+"#,
+        repo = shell_quote(&root.display().to_string()),
+        target = shell_quote(&target.display().to_string()),
+        out = shell_quote(&out.display().to_string()),
+        grid = grid.join(" "),
+    );
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(file, script).with_context(|| format!("writing {}", file.display()))?;
+    Ok(())
+}
+
+/// `sweep merge`: gathers the case folders of several shard outputs into `out` and writes the
+/// tables and maps of the grid. A case is taken from the first shard where it finished ok with
+/// the grid's scene, else from the first where it failed with it (so that its error shows);
+/// copies of another scene are never taken. Fails when a case failed or is missing.
+pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
+    grid.validate()?;
+    if shards.is_empty() {
+        bail!("sweep merge: give the shard folders to merge");
+    }
+    std::fs::create_dir_all(out.join("cases"))?;
+    let mut missing = Vec::new();
+    for case in grid.cases() {
+        let scene = scene_text(&case, grid);
+        let target = out.join("cases").join(case.name());
+        if matches!(case_state(&target, &scene), CaseState::Ok(_)) {
+            continue;
+        }
+        let mut failed_copy: Option<PathBuf> = None;
+        let mut ok_copy: Option<PathBuf> = None;
+        for shard in shards {
+            let source = shard.join("cases").join(case.name());
+            match case_state(&source, &scene) {
+                CaseState::Ok(_) => {
+                    ok_copy = Some(source);
+                    break;
+                }
+                CaseState::Failed(_) if failed_copy.is_none() => failed_copy = Some(source),
+                CaseState::Stale(why) => eprintln!("sweep merge: {} not taken: {why}", source.display()),
+                _ => {}
+            }
+        }
+        match ok_copy.or(failed_copy) {
+            Some(source) => {
+                if target.exists() {
+                    std::fs::remove_dir_all(&target)
+                        .with_context(|| format!("cannot clear {}", target.display()))?;
+                }
+                copy_dir(&source, &target)?;
+            }
+            None if matches!(case_state(&target, &scene), CaseState::Failed(_)) => {}
+            None => missing.push((case.name(), "in no shard folder".to_string())),
+        }
+    }
+    let mut failed = report(grid, out)?;
+    failed.extend(missing);
+    fail_if_any(&failed, out)
+}
+
+pub(crate) fn copy_dir(from: &Path, to: &Path) -> Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let dest = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_dir(&entry.path(), &dest)?;
+        } else {
+            std::fs::copy(entry.path(), &dest)
+                .with_context(|| format!("cannot copy {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Default folder of a sweep.
+pub fn default_out() -> PathBuf {
+    PathBuf::from("runs/sweep")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stand-in for `floc run SCENE --out DIR --threads 1 --force` and `floc resume DIR
+    /// --threads 1`: logs each call (`run` or `resume` and the case) and writes a summary
+    /// whose n* grows with Ad (read back from the case name). While `dir/fail-6e-4` exists,
+    /// the cases at Ad = 6e-4 fail as a guard-stopped run does (failed summary, exit 3).
+    fn fake_floc(dir: &Path) -> (PathBuf, PathBuf) {
+        let fake = dir.join("fake-floc.sh");
+        let log = dir.join("calls.log");
+        let script = r#"#!/bin/sh
+if [ "$1" = resume ]; then dir="$2"; else dir="$4"; fi
+echo "$1 $(basename "$dir")" >> 'LOG'
+ad=$(basename "$dir" | sed 's/.*-ad\(.*\)-s[0-9]*$/\1/')
+mkdir -p "$dir"
+if [ -e 'MARKER' ] && [ "$ad" = 6e-4 ]; then
+    echo '{"schema_version":1,"status":"failed","error":"step 12: Solid particle 3 left the channel","n_star":0.5,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}' > "$dir/summary.json"
+    echo 'error: run failed: step 12: Solid particle 3 left the channel' >&2
+    exit 3
+fi
+printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}' "$(awk "BEGIN{print $ad*10}")" > "$dir/summary.json"
+"#;
+        let script = script
+            .replace("LOG", &log.display().to_string())
+            .replace("MARKER", &dir.join("fail-6e-4").display().to_string());
+        std::fs::write(&fake, script).unwrap();
+        Command::new("chmod").arg("+x").arg(&fake).status().unwrap();
+        (fake, log)
+    }
+
+    /// The calls logged by the stand-in, one `run CASE` or `resume CASE` each.
+    fn calls(log: &Path) -> Vec<String> {
+        std::fs::read_to_string(log)
+            .map(|s| s.lines().map(str::to_string).collect())
+            .unwrap_or_default()
+    }
+
+    fn summary_status(dir: &Path) -> String {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        s["status"].as_str().unwrap().to_string()
+    }
+
+    #[test]
+    fn a_case_of_another_scene_is_rerun_from_scratch_and_never_resumed() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-stale-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, log) = fake_floc(&dir);
+        let out = dir.join("sweep");
+        let quick = Grid::preset("quick").unwrap();
+        run(&fake, &quick, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(&log).len(), 6);
+        let case = out.join("cases").join(quick.cases()[0].name());
+        // Leftovers of the first sweep: an old file, and a checkpoint in another case.
+        std::fs::write(case.join("old-output.txt"), "from the 0.2 s sweep").unwrap();
+        let other = out.join("cases").join(quick.cases()[1].name());
+        std::fs::write(other.join("checkpoint.json"), "{}").unwrap();
+        // The same grid again: nothing to do, and the checkpoint beside an ok summary is
+        // not resumed.
+        run(&fake, &quick, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(&log).len(), 6);
+        // Another --time into the same folder: the case names are the same, the scenes not.
+        let longer = Grid {
+            time: 0.4,
+            ..quick.clone()
+        };
+        let state = case_state(&case, &scene_text(&quick.cases()[0], &longer));
+        let CaseState::Stale(why) = state else {
+            panic!("not stale: {state:?}")
+        };
+        assert!(
+            why.contains("Time(0.2)") && why.contains("Time(0.4)"),
+            "the reason names the change: {why}"
+        );
+        run(&fake, &longer, &out, 2, (1, 1)).unwrap();
+        let c = calls(&log);
+        assert_eq!(c.len(), 12, "every case rerun: {c:?}");
+        assert!(
+            c[6..].iter().all(|l| l.starts_with("run ")),
+            "none resumed: {c:?}"
+        );
+        assert!(!case.join("old-output.txt").exists(), "old outputs cleared");
+        assert!(
+            !other.join("checkpoint.json").exists(),
+            "the old checkpoint cleared"
+        );
+        assert!(std::fs::read_to_string(case.join("scene-in.ron"))
+            .unwrap()
+            .contains("end: Time(0.4)"));
+        // --preset paper's until-steady flag alone also makes another scene.
+        let steady = Grid {
+            until_steady: true,
+            ..longer.clone()
+        };
+        assert!(matches!(
+            case_state(&case, &scene_text(&steady.cases()[0], &steady)),
+            CaseState::Stale(_)
+        ));
+        // A case interrupted with a checkpoint of its own scene continues from it.
+        std::fs::remove_file(other.join("summary.json")).unwrap();
+        std::fs::write(other.join("checkpoint.json"), "{}").unwrap();
+        run(&fake, &longer, &out, 2, (1, 1)).unwrap();
+        let c = calls(&log);
+        assert_eq!(&c[12..], [format!("resume {}", quick.cases()[1].name())]);
+        // A summary of another scene (its recorded hash) is stale too.
+        let text = std::fs::read_to_string(case.join("summary.json"))
+            .unwrap()
+            .replace(
+                "\"scene_file_fnv1a64\":null",
+                "\"scene_file_fnv1a64\":\"0123456789abcdef\"",
+            );
+        std::fs::write(case.join("summary.json"), text).unwrap();
+        assert!(matches!(
+            case_state(&case, &scene_text(&longer.cases()[0], &longer)),
+            CaseState::Stale(why) if why.contains("0123456789abcdef")
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn failed_cases_fail_the_sweep_are_listed_and_lose_to_an_ok_copy_in_a_merge() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-fail-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, _) = fake_floc(&dir);
+        let grid = Grid::preset("quick").unwrap();
+        std::fs::write(dir.join("fail-6e-4"), "").unwrap();
+        let bad = dir.join("bad");
+        let e = run(&fake, &grid, &bad, 2, (1, 1)).unwrap_err().to_string();
+        assert!(e.contains("2 cases failed"), "{e}");
+        let index = std::fs::read_to_string(bad.join("index.md")).unwrap();
+        assert!(index.contains("## Failed cases (2"), "{index}");
+        for c in grid.cases().iter().filter(|c| c.ad == 6e-4) {
+            assert!(
+                index.contains(&format!(
+                    "[{}](cases/{}/): step 12: Solid particle 3 left the channel",
+                    c.name(),
+                    c.name()
+                )),
+                "{index}"
+            );
+        }
+        // The failed cases' n* (0.5) is not in the tables.
+        let csv = std::fs::read_to_string(bad.join("tables/jkr-a4.2-n_star.csv")).unwrap();
+        assert!(!csv.contains("5.00000e-1"), "{csv}");
+        assert_eq!(csv.lines().nth(1).unwrap().split(',').nth(2), Some(""), "{csv}");
+        // A case that ends without any summary (floc refused it, or crashed) fails too.
+        let gone = bad.join("cases").join(grid.cases()[0].name());
+        std::fs::remove_file(gone.join("summary.json")).unwrap();
+        std::fs::write(
+            gone.join("stderr.txt"),
+            "error: bad input: solids.diameter = -1: must be > 0\n",
+        )
+        .unwrap();
+        let e = report(&grid, &bad).unwrap();
+        assert!(
+            e.iter()
+                .any(|(n, m)| *n == grid.cases()[0].name() && m.contains("solids.diameter = -1")),
+            "{e:?}"
+        );
+        // Without the fault, the same cases succeed in another shard folder.
+        std::fs::remove_file(dir.join("fail-6e-4")).unwrap();
+        let good = dir.join("good");
+        run(&fake, &grid, &good, 2, (1, 1)).unwrap();
+        // The merge takes the ok copy even from a later folder, and succeeds.
+        let merged = dir.join("merged");
+        merge(&grid, &merged, &[bad.clone(), good.clone()]).unwrap();
+        for c in grid.cases() {
+            assert_eq!(
+                summary_status(&merged.join("cases").join(c.name())),
+                "ok",
+                "{}",
+                c.name()
+            );
+        }
+        // Only failed copies: the merge fails and names them.
+        let only_bad = dir.join("only-bad");
+        std::fs::write(dir.join("fail-6e-4"), "").unwrap();
+        let e = merge(&grid, &only_bad, std::slice::from_ref(&bad))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("3 cases failed"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_slurm_script_is_valid_bash_with_an_array_and_a_dependent_merge() {
+        let dir = std::env::temp_dir().join(format!("floc-slurm-emit-{}", std::process::id()));
+        let file = dir.join("sweep.sbatch");
+        let grid = vec![
+            "--preset".to_string(),
+            "quick".into(),
+            "--re".into(),
+            "1.5,15".into(),
+            "--model".into(),
+            "it's".into(),
+        ];
+        let target = Path::new("/repo dir/target");
+        emit_slurm(
+            &file,
+            Path::new("/repo dir"),
+            target,
+            &grid,
+            Path::new("/out"),
+            3,
+            2,
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        let syntax = Command::new("bash").arg("-n").arg(&file).status().unwrap();
+        assert!(syntax.success(), "bash -n rejects the script:\n{text}");
+        for want in [
+            "SHARDS=3",
+            "CPUS=2",
+            "REPO='/repo dir'",
+            "TARGET='/repo dir/target'",
+            "XTASK=\"$TARGET/release/xtask\"",
+            "GRID=('--preset' 'quick' '--re' '1.5,15' '--model' 'it'\\''s')",
+            "--array=\"1-$SHARDS\"",
+            "--dependency=\"afterok:$array\"",
+            "--shard \"$SLURM_ARRAY_TASK_ID/$SHARDS\"",
+        ] {
+            assert!(text.contains(want), "missing `{want}` in\n{text}");
+        }
+        // An unknown mode is refused.
+        let st = Command::new("bash")
+            .arg(&file)
+            .arg("bogus")
+            .stderr(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert_eq!(st.code(), Some(2));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn finished_cases_are_never_rerun_and_tables_are_written() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, log) = fake_floc(&dir);
+        let grid = Grid::preset("quick").unwrap();
+        let out = dir.join("sweep");
+        let calls = || calls(&log).len();
+        run(&fake, &grid, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(), 6);
+        // Interrupted and restarted: nothing finished is rerun.
+        run(&fake, &grid, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(), 6);
+        // A case without a good summary (killed mid-way) is rerun, alone.
+        std::fs::remove_file(
+            out.join("cases")
+                .join(grid.cases()[0].name())
+                .join("summary.json"),
+        )
+        .unwrap();
+        run(&fake, &grid, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(), 7);
+        let csv = std::fs::read_to_string(out.join("tables/jkr-a4.2-n_star.csv")).unwrap();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows[0], "re,6e-5,6e-4,6e-3");
+        assert!(
+            rows[1].starts_with("15,") && rows[2].starts_with("1.5,"),
+            "Re rows from high to low: {csv}"
+        );
+        // n* grows with Ad along each row (the stand-in's rule, read through the tables).
+        for row in &rows[1..] {
+            let v: Vec<f64> = row.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            assert!(v.windows(2).all(|w| w[0] < w[1]), "{row}");
+        }
+        let png = std::fs::read(out.join("tables/jkr-a4.2-map.png")).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        // An opaque white background, not a transparent one: the corners are white.
+        let pix = resvg::tiny_skia::Pixmap::decode_png(&png).unwrap();
+        for (x, y) in [(0, 0), (pix.width() - 1, pix.height() - 1)] {
+            let p = pix.pixel(x, y).unwrap();
+            assert_eq!(
+                (p.red(), p.green(), p.blue(), p.alpha()),
+                (255, 255, 255, 255),
+                "pixel ({x}, {y})"
+            );
+        }
+        assert!(std::fs::read_to_string(out.join("tables/jkr-a4.2-map.svg"))
+            .unwrap()
+            .contains("<svg"));
+        assert!(out.join("index.md").exists());
+        // Shards split the cases without overlap.
+        let (a, b) = (dir.join("s1"), dir.join("s2"));
+        run(&fake, &grid, &a, 1, (1, 2)).unwrap();
+        run(&fake, &grid, &b, 1, (2, 2)).unwrap();
+        let count = |d: &Path| std::fs::read_dir(d.join("cases")).unwrap().count();
+        assert_eq!(count(&a) + count(&b), 6);
+        // Their merge gives the unsharded sweep's tables.
+        let merged = dir.join("merged");
+        merge(&grid, &merged, &[a.clone(), b.clone()]).unwrap();
+        for file in [
+            "jkr-a4.2-n_star.csv",
+            "jkr-a4.2-rg_star.csv",
+            "jkr-a4.2-regime.csv",
+            "jkr-a4.2.md",
+        ] {
+            let read = |d: &Path| std::fs::read_to_string(d.join("tables").join(file)).unwrap();
+            assert_eq!(read(&merged), read(&out), "{file}");
+        }
+    }
+}

@@ -1,0 +1,344 @@
+//! Where a case folder stands: its summary.json read, its [`CaseState`] against the grid's scene,
+//! its [`Outcome`], and the batch-means errors of its time series.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::grid::scene_hash;
+
+/// The version of summary.json's layout this sweep reads (`schema_version`).
+const SUMMARY_SCHEMA_VERSION: u32 = 1;
+
+/// The fields of a case's summary.json that the sweep reads. Every data field must be present
+/// (null where floc writes null): a renamed or missing field makes the summary unreadable,
+/// with the field's name, and the case counts as failed — never as a case not run. Only the
+/// two fields older flocs did not write may be absent: `schema_version` (then 0, the layout
+/// before versions, whose data fields are those of 1) and `scene_file_fnv1a64` (then the
+/// case's identity is its scene-in.ron alone), so that a finished sweep is not rerun whole.
+#[derive(Debug, Deserialize)]
+pub(super) struct CaseSummary {
+    #[serde(default)]
+    schema_version: u32,
+    pub(super) status: String,
+    #[serde(deserialize_with = "Option::deserialize")]
+    error: Option<String>,
+    #[serde(deserialize_with = "Option::deserialize")]
+    pub(super) n_star: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
+    rg_star: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
+    shape: Option<String>,
+    #[serde(default)]
+    scene_file_fnv1a64: Option<String>,
+    /// Figures of the run for the cases table (absent from older summaries).
+    #[serde(default)]
+    pub(super) steps: Option<u64>,
+    #[serde(default)]
+    pub(super) dt_s: Option<f64>,
+    #[serde(default)]
+    pub(super) dem_substeps: Option<u32>,
+    #[serde(default)]
+    pub(super) wall_time_s: Option<f64>,
+    #[serde(default)]
+    pub(super) steady: Option<bool>,
+    #[serde(default)]
+    pub(super) fluid_peaks: Option<FluidPeaks>,
+    /// The window n* is averaged over: the steady window, or the last quarter of an unsteady run.
+    #[serde(default)]
+    steady_window: Option<Window>,
+    #[serde(default)]
+    average_window: Option<Window>,
+}
+
+/// A window of samples in summary.json.
+#[derive(Clone, Copy, Debug, Deserialize)]
+pub(crate) struct Window {
+    pub start_time_s: f64,
+    pub end_time_s: f64,
+}
+
+/// The fluid's extremes over a run's samples (summary.json `fluid_peaks`).
+#[derive(Clone, Copy, Debug, serde::Deserialize)]
+pub(super) struct FluidPeaks {
+    pub(super) max_mach: f64,
+    pub(super) max_density_deviation: f64,
+    pub(super) max_mean_density_drift: f64,
+    /// The drift the sheared lattice and the dynamic pressure explain (model §6).
+    #[serde(default)]
+    pub(super) mean_density_bound: Option<f64>,
+}
+
+/// Reads `dir/summary.json`: none if there is none.
+pub(super) fn read_summary(dir: &Path) -> Option<Result<CaseSummary, String>> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    Some(
+        serde_json::from_str::<CaseSummary>(&text)
+            .map_err(|e| format!("summary.json unreadable: {e}"))
+            .and_then(|s| {
+                if s.schema_version <= SUMMARY_SCHEMA_VERSION {
+                    Ok(s)
+                } else {
+                    Err(format!(
+                        "summary.json has schema_version {} (this sweep reads {SUMMARY_SCHEMA_VERSION})",
+                        s.schema_version
+                    ))
+                }
+            }),
+    )
+}
+
+/// Result of a finished case.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Outcome {
+    pub(super) n_star: Option<f64>,
+    pub(super) rg_star: Option<f64>,
+    pub(super) shape: Option<String>,
+    /// Whether the run reached its steady state (else n* is its last quarter's mean).
+    pub(super) steady: bool,
+    /// The window n* and R_g* are averaged over (steady, or the last quarter).
+    window: Option<Window>,
+    /// Standard errors of n* and R_g* within the run, batch means over `window`: filled by
+    /// [`Outcome::with_errors`] where the tables need them, not by [`case_state`].
+    pub(super) n_star_se: Option<f64>,
+    pub(super) rg_star_se: Option<f64>,
+}
+
+impl Outcome {
+    /// The outcome with its within-run errors, from one read of `dir/timeseries.csv`.
+    pub(super) fn with_errors(mut self, dir: &Path) -> Outcome {
+        if let Some(w) = self.window {
+            if let [n, rg] = batch_means_se(dir, &["n_star", "rg_star"], w)[..] {
+                (self.n_star_se, self.rg_star_se) = (n, rg);
+            }
+        }
+        self
+    }
+}
+
+/// Batches of the batch-means standard error.
+const BATCHES: usize = 10;
+
+/// Standard errors of the means of `columns` of `dir/timeseries.csv` over `w` (one per
+/// column, `None` where it is missing or the window too short), by the method of batch means:
+/// the window's samples in [`BATCHES`] consecutive batches, SE = sd(batch means) / √BATCHES
+/// (successive samples of ⟨n⟩ are correlated, so sd/√samples would understate it).
+pub(crate) fn batch_means_se(dir: &Path, columns: &[&str], w: Window) -> Vec<Option<f64>> {
+    let Ok(text) = std::fs::read_to_string(dir.join("timeseries.csv")) else {
+        return vec![None; columns.len()];
+    };
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let Some(it) = head.iter().position(|h| *h == "time_s") else {
+        return vec![None; columns.len()];
+    };
+    let rows: Vec<Vec<&str>> = lines
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        .filter(|f| {
+            f.get(it)
+                .and_then(|t| t.parse::<f64>().ok())
+                .is_some_and(|t| t >= w.start_time_s - 1e-12 && t <= w.end_time_s + 1e-12)
+        })
+        .collect();
+    columns
+        .iter()
+        .map(|c| {
+            let iv = head.iter().position(|h| h == c)?;
+            let y: Vec<f64> = rows.iter().filter_map(|f| f.get(iv)?.parse().ok()).collect();
+            batch_means_of(&y)
+        })
+        .collect()
+}
+
+/// The batch-means standard error of the mean of `y` (see [`batch_means_se`]).
+fn batch_means_of(y: &[f64]) -> Option<f64> {
+    let per = y.len() / BATCHES;
+    if per == 0 {
+        return None;
+    }
+    let means: Vec<f64> = y
+        .chunks_exact(per)
+        .take(BATCHES)
+        .map(|b| b.iter().sum::<f64>() / per as f64)
+        .collect();
+    let (_, sd) = mean_sd(&means);
+    Some(sd / (BATCHES as f64).sqrt())
+}
+
+/// Where a case folder stands against the scene the grid gives it.
+#[derive(Clone, Debug)]
+pub(crate) enum CaseState {
+    /// No outputs.
+    NotRun,
+    /// Outputs of another scene (the reason says which difference).
+    Stale(String),
+    /// Finished, of this scene.
+    Ok(Outcome),
+    /// Failed (or unreadable), of this scene: the error.
+    Failed(String),
+    /// Stopped with a checkpoint to continue from.
+    Interrupted,
+}
+
+/// The first line where two texts differ, as "`old` → `new`".
+fn first_difference(old: &str, new: &str) -> String {
+    let (mut a, mut b) = (old.lines(), new.lines());
+    loop {
+        match (a.next(), b.next()) {
+            (Some(x), Some(y)) if x == y => continue,
+            (None, None) => return "the same lines".into(),
+            (x, y) => {
+                return format!(
+                    "`{}` → `{}`",
+                    x.map_or("(end)", str::trim),
+                    y.map_or("(end)", str::trim)
+                )
+            }
+        }
+    }
+}
+
+/// The state of case folder `dir`, whose scene should be `scene` (the text the grid writes).
+pub(crate) fn case_state(dir: &Path, scene: &str) -> CaseState {
+    let want = scene_hash(scene);
+    let has = |f: &str| dir.join(f).exists();
+    match std::fs::read_to_string(dir.join("scene-in.ron")) {
+        Ok(old) if scene_hash(&old) != want => {
+            return CaseState::Stale(format!(
+                "its scene changed ({}, scene hash {} → {want})",
+                first_difference(&old, scene),
+                scene_hash(&old)
+            ))
+        }
+        Ok(_) => {}
+        Err(_) if has("summary.json") || has("checkpoint.json") || has("timeseries.csv") => {
+            return CaseState::Stale("its folder holds outputs but no scene-in.ron".into())
+        }
+        Err(_) => return CaseState::NotRun,
+    }
+    match read_summary(dir) {
+        Some(Ok(s)) => match s.scene_file_fnv1a64 {
+            Some(h) if h != want => CaseState::Stale(format!(
+                "its summary.json is of another scene (hash {h}, not {want})"
+            )),
+            _ if s.status == "ok" => CaseState::Ok(Outcome {
+                n_star: s.n_star,
+                rg_star: s.rg_star,
+                shape: s.shape,
+                steady: s.steady.unwrap_or(false),
+                window: s.steady_window.or(s.average_window),
+                ..Outcome::default()
+            }),
+            _ if s.status == "interrupted" && has("checkpoint.json") => CaseState::Interrupted,
+            _ => CaseState::Failed(
+                s.error
+                    .unwrap_or_else(|| format!("summary.json says \"status\": \"{}\"", s.status)),
+            ),
+        },
+        Some(Err(e)) => CaseState::Failed(e),
+        None if has("checkpoint.json") => CaseState::Interrupted,
+        None => match std::fs::read_to_string(dir.join("stderr.txt")) {
+            // floc ended without a summary: its last words say why.
+            Ok(err) if !err.trim().is_empty() => CaseState::Failed(format!(
+                "no summary.json; stderr.txt ends: {}",
+                err.lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .unwrap_or("")
+                    .trim()
+            )),
+            _ => CaseState::NotRun,
+        },
+    }
+}
+
+/// Mean and population standard deviation.
+pub(crate) fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
+}
+
+/// Sample standard deviation (n − 1 in the denominator); `None` below two values.
+pub(crate) fn sample_sd(v: &[f64]) -> Option<f64> {
+    let n = v.len();
+    if n < 2 {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / n as f64;
+    Some((v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::grid::{scene_text, Grid};
+
+    #[test]
+    fn a_renamed_summary_field_reads_as_a_failure_naming_it() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-schema-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let grid = Grid::preset("quick").unwrap();
+        let scene = scene_text(&grid.cases()[0], &grid);
+        std::fs::write(dir.join("scene-in.ron"), &scene).unwrap();
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"schema_version":1,"status":"ok","error":null,"nstar":0.1,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}"#,
+        )
+        .unwrap();
+        let state = case_state(&dir, &scene);
+        assert!(
+            matches!(&state, CaseState::Failed(e) if e.contains("missing field `n_star`")),
+            "{state:?}"
+        );
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"schema_version":2,"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}"#,
+        )
+        .unwrap();
+        let state = case_state(&dir, &scene);
+        assert!(
+            matches!(&state, CaseState::Failed(e) if e.contains("schema_version 2")),
+            "{state:?}"
+        );
+        // A summary of an older floc (no schema_version, no scene hash) with every data field
+        // still counts: a finished sweep is not rerun whole after an upgrade.
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread"}"#,
+        )
+        .unwrap();
+        let state = case_state(&dir, &scene);
+        assert!(
+            matches!(&state, CaseState::Ok(o) if o.n_star == Some(0.1)),
+            "{state:?}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn batch_means_see_the_correlation_that_sd_over_root_samples_hides() {
+        // A window of 100 samples that sits at 1 for its first half and 3 for its second: the
+        // ten batch means are 1 (five) and 3 (five), sd 1, SE 1/√10; sd/√samples would be 0.1.
+        let dir = std::env::temp_dir().join(format!("floc-batch-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut csv = String::from("time_s,n_star\n");
+        for k in 0..120 {
+            let v = if k < 70 { 1.0 } else { 3.0 };
+            csv.push_str(&format!("{},{v}\n", k as f64));
+        }
+        std::fs::write(dir.join("timeseries.csv"), csv).unwrap();
+        let se = batch_means_se(
+            &dir,
+            &["n_star"],
+            Window {
+                start_time_s: 20.0,
+                end_time_s: 119.0,
+            },
+        )[0]
+        .unwrap();
+        assert!((se - 1.0 / 10f64.sqrt()).abs() < 1e-12, "{se}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
