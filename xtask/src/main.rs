@@ -2,7 +2,7 @@
 //!
 //! - `bench`: wall time and particle-steps per second of the reference cell → docs/bench.md;
 //!   `bench strains`: wall time per 100 shear strains from aggregated states (bench_strains.rs).
-//! - `sweep`: the Re × Ad × α × model agglomeration study (see sweep.rs).
+//! - `sweep`: the Re × Ad × α × model agglomeration study (see sweep/).
 //! - `verify`: the verification report → docs/verification.md (see verify.rs).
 
 mod bench_strains;
