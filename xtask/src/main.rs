@@ -4,6 +4,8 @@
 //!   `bench strains`: wall time per 100 shear strains from aggregated states (bench_strains.rs).
 //! - `sweep`: the Re × Ad × α × model agglomeration study (see sweep/).
 //! - `verify`: the verification report → docs/verification.md (see verify.rs).
+//! - `maps-page`, `steady-study`, `sensitivity-report`: pages of docs/ generated from run
+//!   folders (maps_page.rs, steady.rs, sensitivity.rs).
 
 mod bench_strains;
 mod maps_page;
