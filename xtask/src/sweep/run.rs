@@ -127,18 +127,41 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
 
 /// An error naming every failed case (also listed in index.md), or Ok.
 fn fail_if_any(failed: &[(String, String)], out: &Path) -> Result<()> {
-    if failed.is_empty() {
+    fail_or_missing(failed, &[], out)
+}
+
+/// [`fail_if_any`], with the cases `missing` from every shard said apart from those that failed.
+fn fail_or_missing(failed: &[(String, String)], missing: &[(String, String)], out: &Path) -> Result<()> {
+    if failed.is_empty() && missing.is_empty() {
         return Ok(());
     }
-    eprintln!("sweep: {} cases FAILED:", failed.len());
-    for (name, e) in failed {
-        eprintln!("  {name}: {e}");
+    if !failed.is_empty() {
+        eprintln!("sweep: {} cases FAILED:", failed.len());
+        for (name, e) in failed {
+            eprintln!("  {name}: {e}");
+        }
     }
-    bail!(
-        "{} cases failed (listed above and in {}; each folder's stderr.txt has the details)",
-        failed.len(),
-        out.join("index.md").display()
-    )
+    if !missing.is_empty() {
+        eprintln!("sweep: {} cases NOT RUN (in no shard folder):", missing.len());
+        for (name, _) in missing {
+            eprintln!("  {name}");
+        }
+    }
+    let mut why = Vec::new();
+    if !failed.is_empty() {
+        why.push(format!(
+            "{} cases failed (listed above and in {}; each folder's stderr.txt has the details)",
+            failed.len(),
+            out.join("index.md").display()
+        ));
+    }
+    if !missing.is_empty() {
+        why.push(format!(
+            "{} cases are in no shard folder (not run yet?)",
+            missing.len()
+        ));
+    }
+    bail!("{}", why.join("; "))
 }
 
 /// Quotes `s` for bash (single quotes).
@@ -257,9 +280,8 @@ pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
             None => missing.push((case.name(), "in no shard folder".to_string())),
         }
     }
-    let mut failed = report(grid, out)?;
-    failed.extend(missing);
-    fail_if_any(&failed, out)
+    let failed = report(grid, out)?;
+    fail_or_missing(&failed, &missing, out)
 }
 
 pub(crate) fn copy_dir(from: &Path, to: &Path) -> Result<()> {
@@ -588,5 +610,16 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
             let read = |d: &Path| std::fs::read_to_string(d.join("tables").join(file)).unwrap();
             assert_eq!(read(&merged), read(&out), "{file}");
         }
+        // One shard alone: the tables of its cases are written, and the merge fails naming the
+        // others as not run, not as failed.
+        let half = dir.join("half");
+        let e = merge(&grid, &half, std::slice::from_ref(&a))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("{} cases are in no shard folder", count(&b))) && !e.contains("failed"),
+            "{e}"
+        );
+        assert!(half.join("tables/jkr-a4.2-n_star.csv").exists());
     }
 }
