@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
-use floc_analysis::{detect_steady, Steady, SteadyOptions};
+use floc_analysis::{detect_steady, detect_steady_watching, Steady, SteadyOptions};
 use floc_core::scene::End;
 use floc_core::Scene;
 use floc_coupling::{Sample, World};
@@ -254,7 +254,7 @@ struct CheckpointFile {
 }
 
 const TIMESERIES_HEADER: &str =
-    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s,rho_fluid_mean_rel,rho_fluid_max_dev";
+    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s,rho_fluid_mean_rel,rho_fluid_max_dev,wall_normal_spread";
 
 fn row(s: &Sample) -> String {
     let dem = match &s.dem {
@@ -283,8 +283,9 @@ fn row(s: &Sample) -> String {
             f.max_density_deviation,
         )
     });
+    let spread = s.dem.as_ref().and_then(|d| d.wall_normal_spread).unwrap_or(nan);
     format!(
-        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e},{drho:.6e},{dmax:.6e}",
+        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e},{drho:.6e},{dmax:.6e},{spread:.6e}",
         s.time, s.step
     )
 }
@@ -331,11 +332,17 @@ impl Profile {
 }
 
 /// The series a run watches for its steady state: ⟨n⟩ with primaries, the mean fluid
-/// x-velocity without.
+/// x-velocity without; and, with primaries between walls, their wall-normal spread, which
+/// must have settled too (primaries migrating across the channel are not yet in a steady
+/// state, whatever ⟨n⟩ does; docs/steady.md).
 #[derive(Default, Serialize, Deserialize)]
 struct Series {
     times: Vec<f64>,
     n_means: Vec<f64>,
+    /// Wall-normal spread at each sample; NaN at the samples of a run resumed from a
+    /// checkpoint written before floc recorded it, empty without walls.
+    #[serde(default)]
+    spreads: Vec<f64>,
 }
 
 impl Series {
@@ -346,6 +353,10 @@ impl Series {
         if let Some(d) = &s.dem {
             self.times.push(s.time);
             self.n_means.push(d.summary.n_mean);
+            if let Some(spread) = d.wall_normal_spread {
+                self.spreads.resize(self.times.len() - 1, f64::NAN);
+                self.spreads.push(spread);
+            }
         } else if let Some(f) = &s.fluid {
             self.times.push(s.time);
             self.n_means.push(f.mean_velocity_x);
@@ -354,7 +365,11 @@ impl Series {
     }
 
     fn steady(&self, opts: &SteadyOptions) -> Option<Steady> {
-        detect_steady(&self.times, &self.n_means, opts)
+        if self.spreads.is_empty() {
+            detect_steady(&self.times, &self.n_means, opts)
+        } else {
+            detect_steady_watching(&self.times, &self.n_means, &[&self.spreads], opts)
+        }
     }
 
     /// Mean and spread over the last quarter of the samples (at least 4 samples in it): the
@@ -546,12 +561,23 @@ pub fn resume(
     let ts_path = dir.join("timeseries.csv");
     let old =
         std::fs::read_to_string(&ts_path).with_context(|| format!("cannot read {}", ts_path.display()))?;
+    // A file written before floc recorded its last columns gets them, NaN in the old rows,
+    // so that the rows appended now fit its header.
+    let header = old.lines().next().unwrap_or_default();
+    let missing = match TIMESERIES_HEADER.strip_prefix(header) {
+        Some(rest) if rest.starts_with(',') => rest.matches(',').count(),
+        _ => 0,
+    };
     let mut kept = String::new();
     for (k, line) in old.lines().enumerate() {
         let row_step = line.split(',').nth(1).and_then(|v| v.parse::<u64>().ok());
         let on_grid = |s: u64| s < step || s.is_multiple_of(sample_every);
-        if k == 0 || row_step.is_some_and(|s| s <= step && on_grid(s)) {
+        if k == 0 && missing > 0 {
+            kept.push_str(TIMESERIES_HEADER);
+            kept.push('\n');
+        } else if k == 0 || row_step.is_some_and(|s| s <= step && on_grid(s)) {
             kept.push_str(line);
+            kept.push_str(&",nan".repeat(missing));
             kept.push('\n');
         }
     }
@@ -856,6 +882,9 @@ fn drive(
         "regime": n_star.map(|n| floc_analysis::regime(n).name()),
         "shape": summary.map(|s| s.shape.name()),
         "steady": steady.is_some(),
+        // The primaries' RMS distance from the mid-plane over the channel height at the end
+        // (1/√12 = 0.289 evenly spread; watched for the steady state); null without walls.
+        "wall_normal_spread": last.dem.as_ref().and_then(|d| d.wall_normal_spread),
         "steady_window": steady.map(|s| json!({
             "start_time_s": s.start_time,
             "end_time_s": s.end_time,

@@ -470,3 +470,63 @@ fn resume_set_changes_only_how_the_dem_sub_steps() {
     );
     assert!(fraction(&c) && !fraction(&a));
 }
+
+#[test]
+fn a_run_from_before_the_wall_normal_spread_resumes_with_it_as_nan_before_the_checkpoint() {
+    let (a, b) = (tmp("spread-unbroken"), tmp("spread-old"));
+    let (ok, err) = floc(&run_args(a.to_str().unwrap(), &[]));
+    assert!(ok, "{err}");
+    let (ok, _) = floc(&run_args(b.to_str().unwrap(), &["--stop-after", "350"]));
+    assert!(!ok, "the hook exits like a killed run");
+    // Make b as an older floc wrote it: no spread column, no spread series in the checkpoint.
+    let ts_path = b.join("timeseries.csv");
+    let old: String = std::fs::read_to_string(&ts_path)
+        .unwrap()
+        .lines()
+        .map(|l| format!("{}\n", &l[..l.rfind(',').unwrap()]))
+        .collect();
+    std::fs::write(&ts_path, old).unwrap();
+    let cp_path = b.join("checkpoint.json");
+    let mut cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cp_path).unwrap()).unwrap();
+    let series = cp["run"]["series"].as_object_mut().expect("the run's series");
+    assert!(
+        series.remove("spreads").is_some(),
+        "the checkpoint holds the spreads"
+    );
+    let checkpoint_step = cp["world"]["step"].as_u64().expect("the checkpoint's step");
+    std::fs::write(&cp_path, serde_json::to_string(&cp).unwrap()).unwrap();
+    let (ok, err) = floc(&["resume", b.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let rows = |d: &Path| -> Vec<Vec<String>> {
+        std::fs::read_to_string(d.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let (ra, rb) = (rows(&a), rows(&b));
+    assert_eq!(ra[0], rb[0], "the header has the new column");
+    assert_eq!(ra[0].last().unwrap(), "wall_normal_spread");
+    assert_eq!(ra.len(), rb.len());
+    let mut nan_rows = 0;
+    for (x, y) in ra.iter().zip(&rb).skip(1) {
+        assert_eq!(x.len(), y.len(), "every row has every column");
+        // All but the spread as in the unbroken run; the spread NaN up to the checkpoint, then
+        // the unbroken run's.
+        assert_eq!(x[..x.len() - 1], y[..y.len() - 1]);
+        let spread: f64 = x.last().unwrap().parse().unwrap();
+        assert!((0.0..0.5).contains(&spread), "spread {spread}");
+        if y.last().unwrap() == "nan" {
+            nan_rows += 1;
+            assert!(y[1].parse::<u64>().unwrap() <= checkpoint_step);
+        } else {
+            assert_eq!(x.last(), y.last());
+        }
+    }
+    assert!(
+        nan_rows > 1 && nan_rows < ra.len() - 2,
+        "{nan_rows} NaN rows of {}",
+        ra.len()
+    );
+}

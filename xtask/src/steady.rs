@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use floc_analysis::{detect_steady, SteadyOptions};
+use floc_analysis::{detect_steady, detect_steady_watching, SteadyOptions};
 
 use crate::sweep::mean_sd;
 
@@ -30,6 +30,9 @@ struct LongRun {
     times: Vec<f64>,
     n_mean: Vec<f64>,
     rg_star: Vec<f64>,
+    /// The wall-normal spread of the primaries at each sample; empty for a run made before
+    /// floc recorded it.
+    spread: Vec<f64>,
 }
 
 fn load(dir: &Path) -> Result<LongRun> {
@@ -53,6 +56,7 @@ fn load(dir: &Path) -> Result<LongRun> {
             .with_context(|| format!("{}: timeseries.csv has no {name}", dir.display()))
     };
     let (it, inn, irg) = (col("time_s")?, col("n_mean")?, col("rg_star")?);
+    let ispread = col("wall_normal_spread").ok();
     let mut run = LongRun {
         name: dir.file_name().unwrap_or_default().to_string_lossy().into(),
         primaries: d.solid_count as f64,
@@ -61,6 +65,7 @@ fn load(dir: &Path) -> Result<LongRun> {
         times: vec![],
         n_mean: vec![],
         rg_star: vec![],
+        spread: vec![],
     };
     for l in lines {
         let f: Vec<&str> = l.split(',').collect();
@@ -70,6 +75,9 @@ fn load(dir: &Path) -> Result<LongRun> {
             run.strain.push(t * strain_rate);
             run.n_mean.push(n);
             run.rg_star.push(rg);
+            if let Some(i) = ispread {
+                run.spread.push(num(i).unwrap_or(f64::NAN));
+            }
         }
     }
     if run.times.len() < 40 {
@@ -79,8 +87,10 @@ fn load(dir: &Path) -> Result<LongRun> {
 }
 
 /// Where `floc run --until-steady` would have stopped with a shortest steady window of
-/// `min_window` strains: (strains, ⟨n⟩ of the steady window, strain at which it starts).
-fn replay(run: &LongRun, min_window: f64) -> Option<(f64, f64, f64)> {
+/// `min_window` strains: (strains, ⟨n⟩ of the steady window, strain at which it starts). With
+/// `watch_spread` and a recorded wall-normal spread, that series must be steady too, as floc
+/// run requires today.
+fn replay(run: &LongRun, min_window: f64, watch_spread: bool) -> Option<(f64, f64, f64)> {
     let opts = SteadyOptions {
         min_window: min_window / run.strain_rate,
         ..SteadyOptions::default()
@@ -88,8 +98,12 @@ fn replay(run: &LongRun, min_window: f64) -> Option<(f64, f64, f64)> {
     (1..=run.times.len())
         .filter(|&k| run.strain[k - 1] >= MIN_STEADY_STRAINS)
         .find_map(|k| {
-            detect_steady(&run.times[..k], &run.n_mean[..k], &opts)
-                .map(|s| (run.strain[k - 1], s.mean, s.start_time * run.strain_rate))
+            if watch_spread && !run.spread.is_empty() {
+                detect_steady_watching(&run.times[..k], &run.n_mean[..k], &[&run.spread[..k]], &opts)
+            } else {
+                detect_steady(&run.times[..k], &run.n_mean[..k], &opts)
+            }
+            .map(|s| (run.strain[k - 1], s.mean, s.start_time * run.strain_rate))
         })
 }
 
@@ -186,8 +200,8 @@ fn plot(runs: &[LongRun], stops: &[Option<(f64, f64, f64)>], rg: bool) -> String
 /// Runs the study over `dirs` and writes `out` (markdown) with its two pictures beside it.
 pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let runs: Vec<LongRun> = dirs.iter().map(|d| load(d)).collect::<Result<_>>()?;
-    let stops: Vec<_> = runs.iter().map(|r| replay(r, MIN_WINDOW_STRAINS)).collect();
-    let stops_before: Vec<_> = runs.iter().map(|r| replay(r, 0.0)).collect();
+    let stops: Vec<_> = runs.iter().map(|r| replay(r, MIN_WINDOW_STRAINS, true)).collect();
+    let stops_before: Vec<_> = runs.iter().map(|r| replay(r, 0.0, false)).collect();
     let stem = out.with_extension("");
     let stem_name = stem.file_name().unwrap_or_default().to_string_lossy();
     let pics = out.parent().unwrap_or(Path::new(".")).join(stem_name.as_ref());
@@ -262,6 +276,7 @@ mod tests {
             times: strain.iter().map(|s| s / 100.0).collect(),
             n_mean: strain.iter().map(|&s| f(s)).collect(),
             rg_star: vec![1.0; strain.len()],
+            spread: vec![],
             strain,
         }
     }
@@ -269,7 +284,7 @@ mod tests {
     #[test]
     fn a_ramp_is_never_steady_and_a_plateau_is_found_after_its_ramp() {
         // A steady ramp: the drift test must refuse it at every length.
-        assert!(replay(&synthetic(|s| 1.0 + 0.01 * s), 0.0).is_none());
+        assert!(replay(&synthetic(|s| 1.0 + 0.01 * s), 0.0, false).is_none());
         // Ramp to 200 strains, then a noisy plateau at 3 (a deterministic ±0.1 wobble).
         let run = synthetic(|s| {
             if s < 200.0 {
@@ -278,11 +293,11 @@ mod tests {
                 3.0 + 0.1 * (s * 1.7).sin()
             }
         });
-        let (at, n, from) = replay(&run, 0.0).unwrap();
+        let (at, n, from) = replay(&run, 0.0, false).unwrap();
         assert!(at > 200.0 && from >= 190.0, "stops at {at}, window from {from}");
         assert!((n - 3.0).abs() < 0.05, "{n}");
         // A shortest window of 200 strains: not before 200 strains of plateau.
-        let (at, _, from) = replay(&run, 200.0).unwrap();
+        let (at, _, from) = replay(&run, 200.0, true).unwrap();
         assert!(
             at - from >= 200.0 && at >= 390.0,
             "stops at {at}, window from {from}"
@@ -291,5 +306,25 @@ mod tests {
         let early = stopped_at(&run, 100.0).unwrap();
         assert!((early - 1.875).abs() < 0.02, "{early}");
         assert!(stopped_at(&run, 700.0).is_none());
+    }
+
+    #[test]
+    fn a_recorded_spread_still_migrating_holds_the_stop_back_until_it_settles() {
+        // ⟨n⟩ flat with a ±0.02 wobble from the start; the spread falls from 0.28 towards
+        // 0.15 with a decay length of 50 strains (a deterministic ±0.002 wobble).
+        let mut run = synthetic(|s| 1.2 + 0.02 * (s * 1.3).sin());
+        run.spread = run
+            .strain
+            .iter()
+            .map(|&s| 0.15 + 0.13 * (-s / 50.0).exp() + 0.002 * (s * 2.1).sin())
+            .collect();
+        let (alone, ..) = replay(&run, 200.0, false).unwrap();
+        let (watching, n, from) = replay(&run, 200.0, true).unwrap();
+        // Alone, ⟨n⟩ is steady once its window spans 200 strains; watching the spread, not
+        // before the decay has fallen to the size of the wobble (0.13 e^{-s/50} ≈ 0.002 at
+        // s ≈ 210), and the window then starts where the spread has settled.
+        assert!(alone < 260.0, "{alone}");
+        assert!(watching > alone + 100.0 && from > 200.0, "{watching} from {from}");
+        assert!((n - 1.2).abs() < 0.01, "{n}");
     }
 }

@@ -7,7 +7,9 @@
 //! - per aggregate: size, mass, centre of mass, radius of gyration, gyration-tensor eigenvalues,
 //!   asphericity, acylindricity, relative shape anisotropy and a [`Shape`] class;
 //! - [`summarize`]: ⟨n⟩, n* = ⟨n⟩/N, R_g* = 2⟨R_g⟩/d, count, largest, [`Regime`], fractal dimension;
-//! - [`detect_steady`]: steady state of the ⟨n⟩ time series (MSER truncation plus a drift test).
+//! - [`detect_steady`]: steady state of the ⟨n⟩ time series (MSER truncation plus a drift test);
+//!   [`detect_steady_watching`] also holds other series (the wall-normal spread) to the drift test;
+//! - [`wall_normal_spread`]: how the primaries spread across a channel.
 //!
 //! It depends on `floc-core` alone (for the box) and must not know how the particles were
 //! simulated, nor read or write files.
@@ -29,10 +31,12 @@
 
 mod clusters;
 mod shape;
+mod spread;
 mod steady;
 mod summary;
 
 pub use clusters::{contacts_by_distance, find_aggregates, Aggregate, DEFAULT_CONTACT_TOLERANCE};
 pub use shape::{classify, fractal_dimension, gyration_invariants, Shape, ShapeInvariants};
-pub use steady::{detect_steady, Steady, SteadyOptions};
+pub use spread::wall_normal_spread;
+pub use steady::{detect_steady, detect_steady_watching, Steady, SteadyOptions};
 pub use summary::{regime, summarize, Regime, Summary};

@@ -10,6 +10,10 @@
 //!    ramp that outlasts the transient is never called steady.
 //!
 //! The steady mean and standard deviation are those of the window after d.
+//!
+//! [`detect_steady_watching`] also asks that other series (a cell's wall-normal spread of the
+//! primaries) do not drift across the window found on the first: a cell whose ⟨n⟩ has settled
+//! while its primaries still migrate across the channel is not yet steady.
 
 use serde::Serialize;
 
@@ -86,34 +90,95 @@ pub fn detect_steady(times: &[f64], values: &[f64], opts: &SteadyOptions) -> Opt
     if d == dmax && dmax > 0 {
         return None;
     }
-    if times[n - 1] - times[d] < opts.min_window {
+    window_from(times, values, d, opts)
+}
+
+/// The steady state over the window of `values` from sample `d` to the end, if that window
+/// spans at least `opts.min_window` and does not drift.
+fn window_from(times: &[f64], values: &[f64], d: usize, opts: &SteadyOptions) -> Option<Steady> {
+    let n = values.len().min(times.len());
+    if d + 4 > n || times[n - 1] - times[d] < opts.min_window {
         return None;
     }
     let (t, y) = (&times[d..n], &values[d..n]);
-    let m = y.len() as f64;
-    let (tm, ym) = (t.iter().sum::<f64>() / m, y.iter().sum::<f64>() / m);
-    let sxx: f64 = t.iter().map(|&ti| (ti - tm) * (ti - tm)).sum();
-    let sxy: f64 = t.iter().zip(y).map(|(&ti, &yi)| (ti - tm) * (yi - ym)).sum();
-    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-    let resid = (t
-        .iter()
-        .zip(y)
-        .map(|(&ti, &yi)| (yi - ym - slope * (ti - tm)).powi(2))
-        .sum::<f64>()
-        / m)
-        .sqrt();
-    let std = (y.iter().map(|&yi| (yi - ym).powi(2)).sum::<f64>() / m).sqrt();
-    let drift = slope * (t[t.len() - 1] - t[0]);
-    if drift.abs() > opts.drift_sigmas * resid + 1e-12 * ym.abs() {
+    let fit = WindowFit::of(t, y);
+    if fit.drifts(opts) {
         return None;
     }
     Some(Steady {
         start_index: d,
         start_time: times[d],
         end_time: times[n - 1],
-        mean: ym,
-        std,
+        mean: fit.mean,
+        std: fit.std,
         samples: y.len(),
-        drift,
+        drift: fit.drift,
     })
+}
+
+/// The least-squares line through a window of samples, and the spread about it.
+struct WindowFit {
+    mean: f64,
+    /// Standard deviation about the mean.
+    std: f64,
+    /// Root mean square of the residuals about the line.
+    resid: f64,
+    /// Change of the line across the window.
+    drift: f64,
+}
+
+impl WindowFit {
+    fn of(t: &[f64], y: &[f64]) -> Self {
+        let m = y.len() as f64;
+        let (tm, ym) = (t.iter().sum::<f64>() / m, y.iter().sum::<f64>() / m);
+        let sxx: f64 = t.iter().map(|&ti| (ti - tm) * (ti - tm)).sum();
+        let sxy: f64 = t.iter().zip(y).map(|(&ti, &yi)| (ti - tm) * (yi - ym)).sum();
+        let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        let resid = (t
+            .iter()
+            .zip(y)
+            .map(|(&ti, &yi)| (yi - ym - slope * (ti - tm)).powi(2))
+            .sum::<f64>()
+            / m)
+            .sqrt();
+        let std = (y.iter().map(|&yi| (yi - ym).powi(2)).sum::<f64>() / m).sqrt();
+        Self {
+            mean: ym,
+            std,
+            resid,
+            drift: slope * (t[t.len() - 1] - t[0]),
+        }
+    }
+
+    /// Whether the line changes across the window by more than `drift_sigmas` residual
+    /// standard deviations (NaN drifts).
+    fn drifts(&self, opts: &SteadyOptions) -> bool {
+        let bound = opts.drift_sigmas * self.resid + 1e-12 * self.mean.abs();
+        self.drift.abs() > bound || self.drift.is_nan() || bound.is_nan()
+    }
+}
+
+/// [`detect_steady`] on `values` and on each series of `watched` (sampled at the same
+/// `times`): the state is steady once every one of them is, over the window from the latest of
+/// their steady starts, where `values` must again span `opts.min_window` and not drift. The
+/// mean and spread reported are those of `values` over that window. A watched series is judged
+/// on its samples after its last NaN (a run resumed from before it was recorded has NaN there).
+pub fn detect_steady_watching(
+    times: &[f64],
+    values: &[f64],
+    watched: &[&[f64]],
+    opts: &SteadyOptions,
+) -> Option<Steady> {
+    let n = values.len().min(times.len());
+    let mut start = detect_steady(times, values, opts)?.start_index;
+    for series in watched {
+        let m = series.len().min(n);
+        let known = series[..m]
+            .iter()
+            .rposition(|v| !v.is_finite())
+            .map_or(0, |k| k + 1);
+        let s = detect_steady(&times[known..m], &series[known..m], opts)?;
+        start = start.max(known + s.start_index);
+    }
+    window_from(times, values, start, opts)
 }

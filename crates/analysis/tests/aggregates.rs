@@ -287,3 +287,58 @@ fn a_linear_ramp_is_never_steady() {
     // Too short to judge.
     assert!(detect_steady(&[0.0, 1.0, 2.0], &[1.0, 1.0, 1.0], &SteadyOptions::default()).is_none());
 }
+
+#[test]
+fn a_settled_mean_with_a_migrating_spread_is_not_steady_until_the_spread_settles() {
+    // ⟨n⟩ flat from the start; the wall-normal spread falls as s∞ + Δ e^{−t/τ} (primaries
+    // migrating to the mid-plane), both with noise. Watching the spread, the state is not
+    // steady while the fall across the window exceeds the noise σ (the drift test allows one σ),
+    // and is steady from where the remaining fall Δ e^{−t/τ} is of the order of σ: from about
+    // t* = τ ln(Δ/σ), once the series is long enough that MSER (which cuts at most half) and
+    // the drift test accept that window.
+    let (n, t_end) = (2800, 14.0);
+    let (s_inf, delta, tau, sigma) = (0.15, 0.13, 1.0, 0.005);
+    let times: Vec<f64> = (0..n).map(|k| t_end * k as f64 / (n - 1) as f64).collect();
+    let n_mean: Vec<f64> = noise(11, n, 0.05).iter().map(|e| 1.3 + e).collect();
+    let spread: Vec<f64> = times
+        .iter()
+        .zip(noise(12, n, sigma))
+        .map(|(&t, e)| s_inf + delta * (-t / tau).exp() + e)
+        .collect();
+    let opts = SteadyOptions::default();
+    let t_star = tau * (delta / sigma).ln();
+    let upto = |t: f64| times.iter().take_while(|&&ti| ti <= t).count();
+    // During the migration: ⟨n⟩ alone is steady, with the spread watched it is not.
+    let k = upto(0.6 * t_star);
+    assert!(detect_steady(&times[..k], &n_mean[..k], &opts).is_some());
+    assert!(detect_steady_watching(&times[..k], &n_mean[..k], &[&spread[..k]], &opts).is_none());
+    // At 3.5 t*: steady, with ⟨n⟩ read over the window from where the spread settled. A least-
+    // squares line over a window much longer than τ takes up at least half of an exponential
+    // tail's fall, so a tail the drift test accepts (≤ σ) is at most 2σ where the window starts.
+    let k = upto(3.5 * t_star);
+    let s = detect_steady_watching(&times[..k], &n_mean[..k], &[&spread[..k]], &opts).expect("steady");
+    let rest = delta * (-s.start_time / tau).exp();
+    assert!(
+        rest <= 2.0 * sigma,
+        "start {} (t* {t_star}): {rest} left",
+        s.start_time
+    );
+    assert!(
+        s.start_time > 0.5 * t_star,
+        "start {} vs t* {t_star}",
+        s.start_time
+    );
+    assert!(
+        (s.mean - 1.3).abs() < 3.0 * 0.05 / (s.samples as f64).sqrt(),
+        "mean {}",
+        s.mean
+    );
+    // A spread not yet recorded (NaN, as in a run resumed from before it was) cannot vouch for
+    // the state; recorded from some point on, it is judged from there.
+    let mut unknown = vec![f64::NAN; k];
+    assert!(detect_steady_watching(&times[..k], &n_mean[..k], &[&unknown], &opts).is_none());
+    let half = k / 2;
+    unknown[half..].copy_from_slice(&spread[half..k]);
+    let s = detect_steady_watching(&times[..k], &n_mean[..k], &[&unknown], &opts).expect("steady");
+    assert!(s.start_time >= times[half]);
+}

@@ -13,7 +13,7 @@
 //! Forces on each primary are summed in the fixed order of the pair list, so a run does not
 //! depend on the thread count.
 
-use floc_analysis::{find_aggregates, summarize, Summary};
+use floc_analysis::{find_aggregates, summarize, wall_normal_spread, Summary};
 use floc_core::scene::Scene;
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactLaws, ContactState, WallPlane, WALL_BASE};
@@ -121,6 +121,8 @@ pub struct DemModule {
     pub substep: f64,
     /// Sub-steps per outer step.
     pub substeps: u32,
+    /// Height of the channel between the walls (bottom wall at y = 0), m; None without walls.
+    channel_height: Option<f64>,
     positions: Vec<DVec3>,
 }
 
@@ -137,6 +139,9 @@ pub struct DemSample {
     pub rotational_energy: f64,
     /// Solid–solid contacts.
     pub contacts: usize,
+    /// The primaries' root-mean-square distance from the mid-plane over the channel height
+    /// ([`wall_normal_spread`]); None without walls.
+    pub wall_normal_spread: Option<f64>,
 }
 
 fn solids_spin(p: &ParticleStore, n: usize) -> Vec<DVec3> {
@@ -220,6 +225,7 @@ impl DemModule {
             rotation: scene.dem.rotation,
             substep: plan.dt / substeps as f64,
             substeps,
+            channel_height: scene.walls.as_ref().map(|_| scene.domain.size[1]),
             positions: Vec::with_capacity(n),
         };
         let kick = 0.5 * dem.substep;
@@ -753,6 +759,9 @@ impl DemModule {
             kinetic_energy,
             rotational_energy,
             contacts: contacts.len(),
+            wall_normal_spread: self
+                .channel_height
+                .map(|h| wall_normal_spread(x.iter().map(|x| x.y), h)),
         }
     }
 }
