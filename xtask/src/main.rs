@@ -4,14 +4,15 @@
 //!   `bench strains`: wall time per 100 shear strains from aggregated states (bench_strains.rs).
 //! - `sweep`: the Re × Ad × α × model agglomeration study (see sweep/).
 //! - `verify`: the verification report → docs/verification.md (see verify.rs).
-//! - `maps-page`, `steady-study`, `sensitivity-report`: pages of docs/ generated from run
-//!   folders (maps_page.rs, steady.rs, sensitivity.rs).
+//! - `maps-page`, `steady-study`, `sensitivity-report`, `shapes`: pages of docs/ generated from
+//!   run folders (maps_page.rs, steady.rs, sensitivity.rs, shapes.rs).
 
 mod bench_strains;
 mod maps_page;
 mod page;
 mod picture;
 mod sensitivity;
+mod shapes;
 mod steady;
 mod sweep;
 mod verify;
@@ -71,6 +72,20 @@ enum Task {
         runs: Vec<PathBuf>,
         /// The page to write (its prose is kept; the generated table is replaced).
         #[arg(long, default_value = "docs/steady.md")]
+        out: PathBuf,
+    },
+    /// The shapes of the aggregates of runs with snapshots over their last frames (anisotropy,
+    /// aspect ratio, fractal dimension, contacts per primary, shape classes) and a picture of
+    /// each run's largest aggregate → docs/shapes.md (scripts/shapes.sh runs the cells).
+    Shapes {
+        /// The run folders (each with snapshots/dump.*.lammpstrj).
+        #[arg(required = true, value_name = "RUN_DIR")]
+        runs: Vec<PathBuf>,
+        /// How many of each run's last snapshots to measure.
+        #[arg(long, default_value_t = 8)]
+        frames: usize,
+        /// The page to write (its prose is kept; the generated part is replaced).
+        #[arg(long, default_value = "docs/shapes.md")]
         out: PathBuf,
     },
     /// The verification report → docs/verification.md; exits non-zero if a case misses its
@@ -405,6 +420,7 @@ fn main() -> Result<()> {
         Task::SteadyStudy { runs, out } => steady::study(&runs, &out),
         Task::MapsPage { sweep, out } => maps_page::run(&sweep, &out),
         Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
+        Task::Shapes { runs, frames, out } => shapes::report(&floc_binary()?, &runs, frames, &out),
         Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case.map(|c| c.values), out),
     }
 }
