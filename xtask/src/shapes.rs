@@ -463,7 +463,7 @@ pub fn report(floc: &Path, dirs: &[PathBuf], frames: usize, out: &Path) -> Resul
     let svg = picture(&runs);
     std::fs::write(pics.join("largest.svg"), &svg)?;
     write_png(&svg, &pics.join("largest.png"))?;
-    let mut gen = String::new();
+    let mut gen = format!("{START}\n");
     let _ = writeln!(
         gen,
         "Written by `cargo xtask shapes {} --frames {frames}`: each run's last {frames} snapshots; mean ± standard error over the frames (frames of one run are correlated, so these errors are lower bounds); in bold, the mean over seeds ± its standard error over seeds. κ², √(λ1/λ3) and contacts per primary are averaged over the aggregates of at least {LARGE} primaries, weighted by their primaries.\n",
@@ -474,11 +474,9 @@ pub fn report(floc: &Path, dirs: &[PathBuf], frames: usize, out: &Path) -> Resul
         gen,
         "\n![the largest aggregate of each run's last frame]({stem}/largest.png) ([SVG]({stem}/largest.svg))"
     );
+    gen.push_str(END);
     let page_text =
         std::fs::read_to_string(out).unwrap_or_else(|_| format!("# Aggregate shapes\n\n{START}\n{END}\n"));
-    if page::section(&page_text, START, END).is_none() {
-        bail!("{}: no generated section ({START} … {END})", out.display());
-    }
     std::fs::write(out, page::splice(&page_text, START, END, &gen))?;
     eprintln!(
         "shapes: wrote {} and {}/largest.svg/png",
