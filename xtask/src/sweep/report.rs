@@ -317,10 +317,10 @@ fn map_tables(
 /// strayed from incompressibility (`cases.csv` and the cases table of index.md).
 fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
     let mut csv = String::from(
-        "case,status,steps,dt_s,dem_substeps,max_mach,max_density_deviation,max_mean_density_drift,mean_density_bound,wall_time_s,n_star,steady\n",
+        "case,status,steps,dt_s,dem_substeps,max_mach,max_density_deviation,max_mean_density_drift,mean_density_bound,wall_time_s,n_star,steady,wall_normal_spread\n",
     );
     let mut md = String::from(
-        "\n## Cases\n\n| case | status | steps | Δt (s) | DEM sub-steps | largest Mach | largest \\|ρ/ρ0 − 1\\| | largest \\|mean ρ/ρ0 − 1\\| | its bound | wall time (s) | n* | steady |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Cases\n\n| case | status | steps | Δt (s) | DEM sub-steps | largest Mach | largest \\|ρ/ρ0 − 1\\| | largest \\|mean ρ/ρ0 − 1\\| | its bound | wall time (s) | n* | steady | spread about the mid-plane (0.289 even) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or_else(|| "–".to_string(), f);
     for c in grid.cases() {
@@ -339,6 +339,7 @@ fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
             opt(s.wall_time_s, &|v| format!("{v:.0}")),
             opt(s.n_star, &|v| format!("{v:.4}")),
             s.steady.map_or("–".into(), |v| v.to_string()),
+            opt(s.wall_normal_spread, &|v| format!("{v:.3}")),
         ];
         let _ = writeln!(
             csv,

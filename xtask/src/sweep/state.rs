@@ -42,6 +42,10 @@ pub(super) struct CaseSummary {
     pub(super) wall_time_s: Option<f64>,
     #[serde(default)]
     pub(super) steady: Option<bool>,
+    /// The primaries' RMS distance from the mid-plane over H at the end (absent from older
+    /// summaries, null without walls).
+    #[serde(default)]
+    pub(super) wall_normal_spread: Option<f64>,
     #[serde(default)]
     pub(super) fluid_peaks: Option<FluidPeaks>,
     /// The window n* is averaged over: the steady window, or the last quarter of an unsteady run.
