@@ -3,8 +3,8 @@
 /// Root-mean-square distance of the primaries from the mid-plane, over the channel height:
 /// s = √⟨(y/H − ½)²⟩ (dimensionless), for wall-normal coordinates `ys` (m) in a channel of
 /// height `height` (m) whose bottom wall is at y = 0. Primaries spread evenly over the whole
-/// channel give 1/√12 ≈ 0.289; gathered at the mid-plane, 0 — the inertial migration of
-/// neutrally buoyant spheres towards the mid-plane of Couette flow shows as s falling.
+/// channel give 1/√12 ≈ 0.289; gathered at the mid-plane, 0; all touching the walls, about ½.
+/// Primaries drifting towards the mid-plane show as s falling, towards the walls as s rising.
 /// NaN for no primaries.
 pub fn wall_normal_spread(ys: impl IntoIterator<Item = f64>, height: f64) -> f64 {
     let (mut sum, mut n) = (0.0, 0usize);
