@@ -5,9 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use floc_analysis::{contacts_by_distance, find_aggregates, summarize, Aggregate, Summary};
+use floc_dump::{read_dump, read_dump_file, solid_atoms, Frame};
 use serde_json::json;
-
-use crate::dump::{read_dump, read_dump_file, solid_atoms, Frame};
 
 /// What `floc analyse` is asked.
 pub struct AnalyseOptions<'a> {

@@ -6,7 +6,6 @@
 
 mod analyse;
 mod contact;
-mod dump;
 mod exit;
 mod run;
 mod signal;

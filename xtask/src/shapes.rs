@@ -65,68 +65,30 @@ struct DumpFrame {
     periodic: [bool; 3],
 }
 
-/// Reads the primaries of the first frame of a `dump custom` text file as floc writes it.
+/// Reads the primaries (type 3) of the first frame of a dump as floc writes it.
 fn read_dump(path: &Path) -> Result<DumpFrame> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
-    let (mut len, mut periodic) = ([0.0; 3], [false; 3]);
-    let mut cols: Vec<String> = vec![];
-    while let Some(l) = lines.next() {
-        if let Some(flags) = l.strip_prefix("ITEM: BOX BOUNDS") {
-            let flags: Vec<&str> = flags.split_whitespace().collect();
-            for k in 0..3 {
-                let b: Vec<f64> = lines
-                    .next()
-                    .unwrap_or("")
-                    .split_whitespace()
-                    .filter_map(|v| v.parse().ok())
-                    .collect();
-                if b.len() < 2 {
-                    bail!("{}: BOX BOUNDS line {} unreadable", path.display(), k + 1);
-                }
-                len[k] = b[1] - b[0];
-                periodic[k] = flags.get(k) == Some(&"pp");
-            }
-        } else if let Some(c) = l.strip_prefix("ITEM: ATOMS") {
-            cols = c.split_whitespace().map(String::from).collect();
-            break;
-        }
-    }
-    let col = |name: &str| {
-        cols.iter()
-            .position(|c| c == name)
+    let text = floc_dump::read_dump_file(path)?;
+    let frames = floc_dump::read_dump(&text).with_context(|| format!("dump {}", path.display()))?;
+    let frame = &frames[0];
+    let column = |name: &str| {
+        frame
+            .values(name)
             .with_context(|| format!("{}: no `{name}` column", path.display()))
     };
-    let (iid, itype, ix, ir) = (col("id")?, col("type")?, col("x")?, col("radius")?);
-    let mut primaries = vec![];
-    for l in lines {
-        if l.starts_with("ITEM:") {
-            break;
-        }
-        let f: Vec<&str> = l.split_whitespace().collect();
-        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-        if f.get(itype).and_then(|v| v.parse::<u32>().ok()) != Some(PRIMARY_TYPE) {
-            continue;
-        }
-        match (
-            f.get(iid).and_then(|v| v.parse::<u64>().ok()),
-            num(ix),
-            num(ix + 1),
-            num(ix + 2),
-            num(ir),
-        ) {
-            (Some(id), Some(x), Some(y), Some(z), Some(radius)) => primaries.push(Primary {
-                id,
-                x: [x, y, z],
-                radius,
-            }),
-            _ => bail!("{}: an atom line is unreadable: {l}", path.display()),
-        }
-    }
+    let (ids, types) = (column("id")?, column("type")?);
+    let (x, radii) = (frame.positions()?, frame.radii()?);
+    let primaries = (0..frame.rows.len())
+        .filter(|&i| types[i] == f64::from(PRIMARY_TYPE))
+        .map(|i| Primary {
+            id: ids[i] as u64,
+            x: x[i].to_array(),
+            radius: radii[i],
+        })
+        .collect();
     Ok(DumpFrame {
         primaries,
-        len,
-        periodic,
+        len: frame.sim_box.lengths().to_array(),
+        periodic: frame.sim_box.periodic,
     })
 }
 
