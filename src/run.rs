@@ -72,19 +72,10 @@ impl Provenance {
         Self {
             command_line: command_line(),
             scene_file: scene.map(|(p, _)| p.display().to_string()),
-            scene_file_fnv1a64: scene.map(|(_, text)| format!("{:016x}", fnv1a64(text.as_bytes()))),
+            scene_file_fnv1a64: scene
+                .map(|(_, text)| format!("{:016x}", floc_core::fnv1a64(text.as_bytes()))),
         }
     }
-}
-
-/// FNV-1a, 64 bits: a small stable hash (the same on every platform and version).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 /// This process's command line, each argument quoted for a POSIX shell where it needs it.
@@ -1105,13 +1096,6 @@ impl Progress {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fnv1a64_gives_the_published_test_vectors() {
-        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
-        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
-        assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
-    }
 
     #[test]
     fn only_floc_snapshot_names_count_as_its_own() {

@@ -7,7 +7,8 @@
 //! - [`Derived`]: validation and derived quantities (Re, Ad, Mach, lattice, counts; the time
 //!   step is `floc-coupling`'s, whose bounds are SPH and contact physics);
 //! - [`build_particles`]: the fluid lattice, wall layers and seeded solid placement;
-//! - [`SceneError`]: errors that name the key, the value and the bound.
+//! - [`SceneError`]: errors that name the key, the value and the bound;
+//! - [`fnv1a64`]: the stable hash that names a scene file.
 //!
 //! It must not know about neighbour search, forces, integration, files or terminals: those
 //! belong to the crates above it (`floc-neighbour`, `floc-sph`, `floc-dem-contact`,
@@ -24,6 +25,7 @@
 pub mod builder;
 pub mod derived;
 pub mod error;
+pub mod hash;
 pub mod overrides;
 pub mod particles;
 pub mod rng;
@@ -35,6 +37,7 @@ pub mod simd;
 pub use builder::build_particles;
 pub use derived::{Counts, Derived, Lattice};
 pub use error::SceneError;
+pub use hash::fnv1a64;
 pub use particles::{Particle, ParticleId, ParticleKind, ParticleStore};
 pub use rng::PortableRng;
 pub use scene::Scene;

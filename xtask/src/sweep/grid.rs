@@ -228,20 +228,9 @@ fn reference_young_modulus(c: &Case) -> f64 {
         .unwrap_or(floc_core::settings::REFERENCE_YOUNG_MODULUS)
 }
 
-/// FNV-1a, 64 bits, of `bytes` (the same hash `floc run` records in summary.json as
-/// `scene_file_fnv1a64`).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
 /// A case's identity: the FNV-1a 64 hash of its whole scene text, 16 hex digits.
 pub(crate) fn scene_hash(text: &str) -> String {
-    format!("{:016x}", fnv1a64(text.as_bytes()))
+    format!("{:016x}", floc_core::fnv1a64(text.as_bytes()))
 }
 
 #[cfg(test)]
@@ -249,10 +238,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fnv1a64_gives_the_published_test_vectors() {
-        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
-        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
-        assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+    fn a_case_is_named_by_the_fnv1a64_of_its_scene() {
         assert_eq!(scene_hash("a"), "af63dc4c8601ec8c");
     }
 
