@@ -155,14 +155,17 @@ struct RunShapes {
     diameter: f64,
 }
 
-/// Mean and sample standard deviation of the finite values of `v` (sd 0 for one value, NaN
-/// for none), by the sweep's own `mean_sd` and `sample_sd`.
-fn finite_mean_sd(v: &[f64]) -> (f64, f64) {
+/// Mean and standard error of the finite values of `v` (a NaN is a frame without the value,
+/// such as a fractal dimension with too few aggregates): their sample standard deviation over
+/// the square root of their count, by the sweep's own `mean_sd` and `sample_sd` (error 0 for
+/// one value, NaN for none).
+fn finite_mean_se(v: &[f64]) -> (f64, f64) {
     let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
     if v.is_empty() {
         return (f64::NAN, f64::NAN);
     }
-    (mean_sd(&v).0, sample_sd(&v).unwrap_or(0.0))
+    let sd = sample_sd(&v).unwrap_or(0.0);
+    (mean_sd(&v).0, sd / (v.len() as f64).sqrt())
 }
 
 fn analyse_run(floc: &Path, dir: &Path, frames: usize) -> Result<RunShapes> {
@@ -337,8 +340,7 @@ fn table(runs: &[RunShapes]) -> String {
     );
     md.push_str("|---|---|---|---|---|---|---|---|---|\n");
     let f = |v: &[f64], digits: usize| {
-        let (m, sd) = finite_mean_sd(v);
-        let se = sd / (v.len() as f64).sqrt();
+        let (m, se) = finite_mean_se(v);
         format!("{m:.digits$} ± {se:.digits$}")
     };
     let shares = |c: &[usize; 5]| {
@@ -373,9 +375,9 @@ fn table(runs: &[RunShapes]) -> String {
     }
     for (cell, rs) in cells.iter().filter(|(_, rs)| rs.len() >= 2) {
         let over = |g: &dyn Fn(&RunShapes) -> &[f64], digits: usize| {
-            let means: Vec<f64> = rs.iter().map(|r| finite_mean_sd(g(r)).0).collect();
-            let (m, sd) = finite_mean_sd(&means);
-            format!("{m:.digits$} ± {:.digits$}", sd / (means.len() as f64).sqrt())
+            let means: Vec<f64> = rs.iter().map(|r| finite_mean_se(g(r)).0).collect();
+            let (m, se) = finite_mean_se(&means);
+            format!("{m:.digits$} ± {se:.digits$}")
         };
         let mut share = [0.0; 5];
         for r in rs {
@@ -463,6 +465,15 @@ mod tests {
             hex.push(([2.0 * a.cos(), 2.0 * a.sin(), 0.0], 1.0));
         }
         assert!((contacts_per_primary(&hex) - (6.0 + 6.0 * 3.0) / 7.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn frames_without_a_value_count_in_neither_the_mean_nor_its_error() {
+        // 1 and 3: mean 2, sample sd √2, standard error √2/√2 = 1, whatever NaNs sit beside them.
+        let (m, se) = finite_mean_se(&[1.0, f64::NAN, 3.0, f64::NAN]);
+        assert!((m - 2.0).abs() < 1e-12 && (se - 1.0).abs() < 1e-12);
+        assert_eq!(finite_mean_se(&[4.0, f64::NAN]), (4.0, 0.0));
+        assert!(finite_mean_se(&[f64::NAN]).0.is_nan());
     }
 
     #[test]
