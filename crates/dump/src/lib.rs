@@ -8,6 +8,19 @@
 //! scaled `xs ys zs`; sizes from `radius` or `diameter`; `mass`, `id`, `type` are optional.
 //! Other columns may hold words (`element`): they are ignored. A file whose name ends in
 //! `.gz` is read through gzip ([`read_dump_file`]).
+//!
+//! ```
+//! let text = "ITEM: TIME\n0.5\nITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n2\n\
+//!             ITEM: BOX BOUNDS pp ff pp\n0 10\n0 10\n0 10\n\
+//!             ITEM: ATOMS id type xs ys zs diameter\n1 3 0.1 0.5 0.5 2\n2 3 0.9 0.5 0.5 2\n";
+//! let frames = floc_dump::read_dump(text).unwrap();
+//! let f = &frames[0];
+//! assert_eq!((f.timestep, f.time), (100, Some(0.5)));
+//! assert_eq!(f.sim_box.periodic, [true, false, true]);
+//! // Scaled positions become box coordinates; sizes come as radii.
+//! assert!((f.positions().unwrap()[1].x - 9.0).abs() < 1e-12);
+//! assert_eq!(f.radii().unwrap(), vec![1.0, 1.0]);
+//! ```
 
 use std::collections::HashMap;
 
