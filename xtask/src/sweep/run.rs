@@ -142,9 +142,9 @@ fn fail_or_missing(failed: &[(String, String)], missing: &[(String, String)], ou
         }
     }
     if !missing.is_empty() {
-        eprintln!("sweep: {} cases NOT RUN (in no shard folder):", missing.len());
-        for (name, _) in missing {
-            eprintln!("  {name}");
+        eprintln!("sweep: {} cases NOT FINISHED:", missing.len());
+        for (name, why) in missing {
+            eprintln!("  {name}: {why}");
         }
     }
     let mut why = Vec::new();
@@ -157,7 +157,7 @@ fn fail_or_missing(failed: &[(String, String)], missing: &[(String, String)], ou
     }
     if !missing.is_empty() {
         why.push(format!(
-            "{} cases are in no shard folder (not run yet?)",
+            "{} cases are not finished in any shard folder (listed above)",
             missing.len()
         ));
     }
@@ -256,6 +256,7 @@ pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
         }
         let mut failed_copy: Option<PathBuf> = None;
         let mut ok_copy: Option<PathBuf> = None;
+        let mut interrupted: Option<PathBuf> = None;
         for shard in shards {
             let source = shard.join("cases").join(case.name());
             match case_state(&source, &scene) {
@@ -265,6 +266,7 @@ pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
                 }
                 CaseState::Failed(_) if failed_copy.is_none() => failed_copy = Some(source),
                 CaseState::Stale(why) => eprintln!("sweep merge: {} not taken: {why}", source.display()),
+                CaseState::Interrupted if interrupted.is_none() => interrupted = Some(shard.clone()),
                 _ => {}
             }
         }
@@ -277,7 +279,14 @@ pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
                 copy_dir(&source, &target)?;
             }
             None if matches!(case_state(&target, &scene), CaseState::Failed(_)) => {}
-            None => missing.push((case.name(), "in no shard folder".to_string())),
+            None => missing.push((
+                case.name(),
+                match interrupted {
+                    // Running, or stopped with its checkpoint: its sweep, run again, continues it.
+                    Some(shard) => format!("interrupted or still running in {}", shard.display()),
+                    None => "in no shard folder".to_string(),
+                },
+            )),
         }
     }
     let failed = report(grid, out)?;
@@ -617,9 +626,29 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains(&format!("{} cases are in no shard folder", count(&b))) && !e.contains("failed"),
+            e.contains(&format!("{} cases are not finished", count(&b))) && !e.contains("failed"),
             "{e}"
         );
         assert!(half.join("tables/jkr-a4.2-n_star.csv").exists());
+        // A case stopped with its checkpoint (no summary yet) is not taken, and is not finished.
+        let stopped = std::fs::read_dir(b.join("cases"))
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .path();
+        std::fs::remove_file(stopped.join("summary.json")).unwrap();
+        std::fs::write(stopped.join("checkpoint.json"), "{}").unwrap();
+        let e = merge(&grid, &dir.join("stopped"), &[a.clone(), b.clone()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1 cases are not finished") && !e.contains("failed"),
+            "{e}"
+        );
+        assert!(!dir
+            .join("stopped/cases")
+            .join(stopped.file_name().unwrap())
+            .exists());
     }
 }
