@@ -3,7 +3,8 @@
 //!
 //! Every case is a plain scene file `cases/<name>/scene-in.ron` run by `floc run`; a case whose
 //! `summary.json` says `"status": "ok"` is never rerun, and an interrupted one continues from
-//! its checkpoint (`floc resume`, every tenth of the case's time). α is given in the reference study's
+//! its checkpoint (`floc resume`, every tenth of the case's time). A case runs only under an OS
+//! lock on `.locks/<name>.lock`, so two sweeps into one folder share its cases. α is given in the reference study's
 //! per cent (its 4.2 % holds 157 primaries in the reference cell, so N = round(157 α / 4.2)).
 //!
 //! The module's files: `grid` (the cases and their scene text), `state` (a case folder's

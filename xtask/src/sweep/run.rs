@@ -27,7 +27,7 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
         .map(|(_, c)| c)
         .collect();
     std::fs::create_dir_all(out.join("cases"))?;
-    let mut todo: Vec<(Case, bool)> = Vec::new();
+    let mut todo: Vec<Case> = Vec::new();
     for c in &cases {
         let dir = out.join("cases").join(c.name());
         match case_state(&dir, &scene_text(c, grid)) {
@@ -39,10 +39,9 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                 );
                 std::fs::remove_dir_all(&dir)
                     .with_context(|| format!("cannot clear stale case folder {}", dir.display()))?;
-                todo.push((c.clone(), false));
+                todo.push(c.clone());
             }
-            CaseState::Interrupted => todo.push((c.clone(), true)),
-            CaseState::Failed(_) | CaseState::NotRun => todo.push((c.clone(), false)),
+            CaseState::Interrupted | CaseState::Failed(_) | CaseState::NotRun => todo.push(c.clone()),
         }
     }
     eprintln!(
@@ -67,11 +66,27 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                 grid.clone(),
             );
             std::thread::spawn(move || loop {
-                let Some((case, resume)) = queue.lock().unwrap().pop() else {
+                let Some(case) = queue.lock().unwrap().pop() else {
                     break;
                 };
-                running.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                 let dir = out.join("cases").join(case.name());
+                // Under the case's lock, the case as it is now: another sweep into this folder
+                // may have started or finished it since this one listed it.
+                let lock = claim(&out, &case.name());
+                let now = case_state(&dir, &scene_text(&case, &grid));
+                let theirs = match (&lock, &now) {
+                    (Claim::Theirs, _) => Some("running in another sweep into this folder"),
+                    (_, CaseState::Ok(_)) => Some("finished meanwhile by another sweep"),
+                    _ => None,
+                };
+                if let Some(why) = theirs {
+                    let mut d = done.lock().unwrap();
+                    *d += 1;
+                    eprintln!("sweep: {}/{total} done (left alone: {}, {why})", *d, case.name());
+                    continue;
+                }
+                let resume = matches!(now, CaseState::Interrupted);
+                running.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                 let _ = std::fs::create_dir_all(&dir);
                 let scene = dir.join("scene-in.ron");
                 let mut cmd = Command::new(&floc);
@@ -115,6 +130,7 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                     case.name(),
                     if ok { "ok" } else { "FAILED, see its stderr.txt" }
                 );
+                drop(lock);
             })
         })
         .collect();
@@ -123,6 +139,40 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     }
     let failed = report(grid, out)?;
     fail_if_any(&failed, out)
+}
+
+/// Whose a case is, for a sweep about to run it.
+enum Claim {
+    /// This sweep's: it holds the case's lock (`None` on a file system without file locks,
+    /// where each sweep trusts its own list).
+    Mine {
+        /// The locked file: the lock lasts as long as it is open.
+        _lock: Option<std::fs::File>,
+    },
+    /// Another sweep's, which holds the lock and is running it.
+    Theirs,
+}
+
+/// Claims case `name` of the sweep in `out`: an exclusive OS lock on `out/.locks/NAME.lock`,
+/// held until the case's floc exits and released by the OS however the sweep ends, so that two
+/// sweeps into one folder share its cases instead of running one of them twice at once.
+fn claim(out: &Path, name: &str) -> Claim {
+    let dir = out.join(".locks");
+    let file = std::fs::create_dir_all(&dir).and_then(|_| {
+        std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(dir.join(format!("{name}.lock")))
+    });
+    match file {
+        Ok(f) => match f.try_lock() {
+            Ok(()) => Claim::Mine { _lock: Some(f) },
+            Err(std::fs::TryLockError::WouldBlock) => Claim::Theirs,
+            Err(std::fs::TryLockError::Error(_)) => Claim::Mine { _lock: None },
+        },
+        Err(_) => Claim::Mine { _lock: None },
+    }
 }
 
 /// An error naming every failed case (also listed in index.md), or Ok.
@@ -355,6 +405,38 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         let s: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         s["status"].as_str().unwrap().to_string()
+    }
+
+    #[test]
+    fn two_sweeps_into_one_folder_never_run_a_case_at_once() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-lock-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, log) = fake_floc(&dir);
+        let out = dir.join("sweep");
+        let quick = Grid::preset("quick").unwrap();
+        let busy = quick.cases()[0].name();
+        // Another sweep holds the first case: this one runs the other five and leaves it alone.
+        let other = claim(&out, &busy);
+        assert!(matches!(other, Claim::Mine { _lock: Some(_) }));
+        assert!(matches!(claim(&out, &busy), Claim::Theirs));
+        run(&fake, &quick, &out, 2, (1, 1)).unwrap();
+        let c = calls(&log);
+        assert_eq!(c.len(), 5, "{c:?}");
+        assert!(!c.iter().any(|l| l.ends_with(&busy)), "{c:?}");
+        // Once it lets go (it stopped before writing anything), the next sweep runs it, alone.
+        // A child that another test forks in the same moment may hold the lock a few
+        // microseconds longer (fork copies the descriptor until exec): a retry takes it then.
+        drop(other);
+        for _ in 0..100 {
+            run(&fake, &quick, &out, 2, (1, 1)).unwrap();
+            if calls(&log).len() > 5 {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        assert_eq!(&calls(&log)[5..], [format!("run {busy}")]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
