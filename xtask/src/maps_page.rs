@@ -223,9 +223,7 @@ pub fn run(sweep: &Path, out: &Path) -> Result<()> {
         .saturating_sub(1);
     let cases_per_map = cases_per_re * header.lines().skip(1).filter(|l| !l.trim().is_empty()).count();
     // The maps, each settings in its own column: floc's beside the reference's.
-    let base = |t: &str| t.strip_prefix("ref-").unwrap_or(t).to_string();
-    let mut rows: Vec<String> = tags.iter().map(|t| base(t)).collect();
-    rows.dedup();
+    let rows = map_rows(&tags);
     let has_ref = tags.iter().any(|t| t.starts_with("ref-"));
     let mut maps = String::new();
     if has_ref {
@@ -264,9 +262,35 @@ pub fn run(sweep: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The rows of the page's map table: one per model and α, whichever settings drew its maps
+/// (`jkr-a4.2` for both `jkr-a4.2` and `ref-jkr-a4.2`), each once, sorted.
+fn map_rows(tags: &[String]) -> Vec<String> {
+    let mut rows: Vec<String> = tags
+        .iter()
+        .map(|t| t.strip_prefix("ref-").unwrap_or(t).to_string())
+        .collect();
+    rows.sort();
+    rows.dedup();
+    rows
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_model_has_one_row_beside_its_reference_map() {
+        let tags: Vec<String> = [
+            "dmt-a4.2",
+            "jkr-a4.2",
+            "ref-dmt-a4.2",
+            "ref-jkr-a4.2",
+            "ref-jkr-a1.2",
+        ]
+        .map(String::from)
+        .to_vec();
+        assert_eq!(map_rows(&tags), ["dmt-a4.2", "jkr-a1.2", "jkr-a4.2"]);
+    }
 
     #[test]
     fn case_names_read_back() {
