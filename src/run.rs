@@ -72,8 +72,7 @@ impl Provenance {
         Self {
             command_line: command_line(),
             scene_file: scene.map(|(p, _)| p.display().to_string()),
-            scene_file_fnv1a64: scene
-                .map(|(_, text)| format!("{:016x}", floc_core::fnv1a64(text.as_bytes()))),
+            scene_file_fnv1a64: scene.map(|(_, text)| floc_core::scene_hash(text)),
         }
     }
 }

@@ -11,6 +11,13 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
+/// A scene file's hash as summary.json records it (`scene_file_fnv1a64`) and as a sweep names
+/// a case by it: [`fnv1a64`] of the text, 16 lower-case hex digits. One function for both, so
+/// that a sweep recognises the runs of its own scenes.
+pub fn scene_hash(text: &str) -> String {
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -20,5 +27,6 @@ mod tests {
         assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
         assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
         assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+        assert_eq!(scene_hash("a"), "af63dc4c8601ec8c");
     }
 }

@@ -8,7 +8,7 @@
 //!   step is `floc-coupling`'s, whose bounds are SPH and contact physics);
 //! - [`build_particles`]: the fluid lattice, wall layers and seeded solid placement;
 //! - [`SceneError`]: errors that name the key, the value and the bound;
-//! - [`fnv1a64`]: the stable hash that names a scene file.
+//! - [`fnv1a64`], [`scene_hash`]: the stable hash that names a scene file.
 //!
 //! It must not know about neighbour search, forces, integration, files or terminals: those
 //! belong to the crates above it (`floc-neighbour`, `floc-sph`, `floc-dem-contact`,
@@ -37,7 +37,7 @@ pub mod simd;
 pub use builder::build_particles;
 pub use derived::{Counts, Derived, Lattice};
 pub use error::SceneError;
-pub use hash::fnv1a64;
+pub use hash::{fnv1a64, scene_hash};
 pub use particles::{Particle, ParticleId, ParticleKind, ParticleStore};
 pub use rng::PortableRng;
 pub use scene::Scene;

@@ -228,19 +228,12 @@ fn reference_young_modulus(c: &Case) -> f64 {
         .unwrap_or(floc_core::settings::REFERENCE_YOUNG_MODULUS)
 }
 
-/// A case's identity: the FNV-1a 64 hash of its whole scene text, 16 hex digits.
-pub(crate) fn scene_hash(text: &str) -> String {
-    format!("{:016x}", floc_core::fnv1a64(text.as_bytes()))
-}
+/// A case's identity: the hash of its whole scene text, the one `floc run` records.
+pub(crate) use floc_core::scene_hash;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_case_is_named_by_the_fnv1a64_of_its_scene() {
-        assert_eq!(scene_hash("a"), "af63dc4c8601ec8c");
-    }
 
     #[test]
     fn bad_grids_are_refused_with_the_key() {
