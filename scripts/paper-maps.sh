@@ -5,6 +5,9 @@
 #   bash scripts/paper-maps.sh [OUT_DIR] [JOBS]     (default runs/paper, 2 cases at a time)
 # Every sweep is resumable: run the script again and finished cases are kept, interrupted ones
 # continue from their checkpoints. SETTINGS=floc (or reference) runs only that half.
+# JOBS workers each go through the four sweeps one case at a time: two sweeps into one folder
+# share its cases, so a worker that finds no case left in one sweep starts on the next while
+# the others finish theirs, and no core waits for a sweep's last case.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/paper}
@@ -14,12 +17,22 @@ cargo build --release -p floc -p xtask
 parts=()
 for s in $settings; do
     for m in jkr dmt; do
-        # A failed case makes its sweep exit non-zero; the others still run, the merge says which.
-        target/release/xtask sweep --preset paper --alpha 4.2 --model "$m" --settings "$s" \
-            --jobs "$jobs" --out "$out-$s-$m" || true
         parts+=("$out-$s-$m")
     done
 done
+worker() {
+    for s in $settings; do
+        for m in jkr dmt; do
+            # A failed case makes its sweep exit non-zero; the others still run, the merge says which.
+            target/release/xtask sweep --preset paper --alpha 4.2 --model "$m" --settings "$s" \
+                --jobs 1 --out "$out-$s-$m" || true
+        done
+    done
+}
+for ((w = 1; w <= jobs; w++)); do
+    worker 2>&1 | sed -u "s/^/[worker $w] /" &
+done
+wait
 list=$(echo "$settings" | tr ' ' ',')
 status=0
 target/release/xtask sweep merge --preset paper --alpha 4.2 --model jkr,dmt --settings "$list" \

@@ -137,8 +137,27 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     for h in handles {
         let _ = h.join();
     }
+    // Two sweeps into one folder write its tables one after the other, each from the cases as
+    // they are when it writes: the one that writes last has them all.
+    let _tables = lock_tables(out);
     let failed = report(grid, out)?;
     fail_if_any(&failed, out)
+}
+
+/// Waits for, and holds while the returned file is open, an exclusive OS lock on
+/// `out/.locks/tables.lock`, so that two sweeps into one folder never write its tables at once
+/// (`None` on a file system without file locks).
+fn lock_tables(out: &Path) -> Option<std::fs::File> {
+    let dir = out.join(".locks");
+    std::fs::create_dir_all(&dir).ok()?;
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join("tables.lock"))
+        .ok()?;
+    f.lock().ok()?;
+    Some(f)
 }
 
 /// Whose a case is, for a sweep about to run it.
@@ -436,6 +455,37 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
             std::thread::sleep(std::time::Duration::from_millis(10));
         }
         assert_eq!(&calls(&log)[5..], [format!("run {busy}")]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_sweep_waits_to_write_the_tables_while_another_writes_them() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-tables-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, log) = fake_floc(&dir);
+        let out = dir.join("sweep");
+        let quick = Grid::preset("quick").unwrap();
+        // Another sweep into the folder is writing its tables: this one runs its cases, then
+        // waits for it before writing any.
+        let other = lock_tables(&out).expect("file locks on the temp folder");
+        let sweep = {
+            let (fake, out, quick) = (fake.clone(), out.clone(), quick.clone());
+            std::thread::spawn(move || run(&fake, &quick, &out, 2, (1, 1)))
+        };
+        while calls(&log).len() < 6 {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        assert!(
+            !out.join("index.md").exists(),
+            "tables written under another sweep's lock"
+        );
+        drop(other);
+        sweep.join().unwrap().unwrap();
+        assert!(std::fs::read_to_string(out.join("index.md"))
+            .unwrap()
+            .starts_with("# Sweep results"));
         let _ = std::fs::remove_dir_all(&dir);
     }
 
