@@ -1,5 +1,5 @@
 //! `cargo xtask sensitivity-report DIR --out docs/sensitivity.md`: the table and picture of the
-//! sensitivity study that `scripts/sensitivity.sh` runs into DIR/<cell>/<variant>/.
+//! sensitivity study that `scripts/sensitivity.sh` runs into `DIR/<cell>/<variant>/`.
 //!
 //! For each cell, every variant's n* and R_g* (the run's steady window, or its last quarter)
 //! with the batch-means standard error of that window, and its shift from the mean over the

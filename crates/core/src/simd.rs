@@ -119,10 +119,11 @@ const fn compress_table(width: usize) -> [[i32; 8]; 16] {
     table
 }
 
-/// [`compress_table`] of four doubles (two 32-bit pieces a lane).
+/// The lane-compress permutations of four doubles (two 32-bit pieces a lane), by lane mask:
+/// `compress_table(2)`.
 pub static COMPRESS_4_F64: [[i32; 8]; 16] = compress_table(2);
 
-/// [`compress_table`] of four 32-bit integers.
+/// The lane-compress permutations of four 32-bit integers, by lane mask: `compress_table(1)`.
 pub static COMPRESS_4_U32: [[i32; 8]; 16] = compress_table(1);
 
 #[cfg(test)]

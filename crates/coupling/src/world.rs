@@ -231,7 +231,7 @@ impl World {
     /// In vector lanes the SPH sums take two passes (see `floc_sph::rates_in_two_passes`):
     /// the fluid rows, which read nothing of the solids, then the solid rows. The fluid pass
     /// runs alongside phase 2 (one core each, the second joining the fluid pass when the
-    /// sub-steps end; [`fluid_pass_alongside_substeps`](Self::fluid_pass_alongside_substeps))
+    /// sub-steps end; `fluid_pass_alongside_substeps`)
     /// unless the fluid and walls alone ask for a rebuild of the pair list; should the solids
     /// ask for one, the sums are redone in phase 3. Either way the sums are those of a pass
     /// after the sub-steps, bit for bit (`fluid_pass_while_solids_move` off tests it).
