@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use floc_analysis::{contacts_by_distance, find_aggregates, summarize, Aggregate, Summary};
-use floc_dump::{read_dump, read_dump_file, solid_atoms, Frame};
+use floc_analysis::{Aggregate, Summary};
+use floc_dump::{frame_aggregates, read_dump, read_dump_file};
 use serde_json::json;
 
 /// What `floc analyse` is asked.
@@ -72,54 +72,6 @@ fn matches(pat: &[u8], name: &[u8]) -> bool {
     }
 }
 
-/// The aggregates of one frame.
-struct Measured {
-    summary: Summary,
-    aggs: Vec<Aggregate>,
-    ids: Vec<f64>,
-    diameter: f64,
-    contacts: usize,
-}
-
-fn measure(f: &Frame, types: &[u32], tolerance: f64) -> Result<Measured> {
-    let atoms = solid_atoms(f, types)?;
-    if atoms.is_empty() {
-        bail!(
-            "no primaries (atoms with radius > 0{})",
-            if types.is_empty() {
-                ""
-            } else {
-                " of the given types"
-            }
-        );
-    }
-    let all_x = f.positions()?;
-    let all_r = f.radii()?;
-    let all_m = f.values("mass");
-    let x: Vec<_> = atoms.iter().map(|&i| all_x[i]).collect();
-    let r: Vec<f64> = atoms.iter().map(|&i| all_r[i]).collect();
-    // Without a mass column, equal densities: mass ∝ r³.
-    let m: Vec<f64> = match &all_m {
-        Some(m) => atoms.iter().map(|&i| m[i]).collect(),
-        None => r.iter().map(|r| r * r * r).collect(),
-    };
-    let ids: Vec<f64> = match f.values("id") {
-        Some(id) => atoms.iter().map(|&i| id[i]).collect(),
-        None => atoms.iter().map(|&i| (i + 1) as f64).collect(),
-    };
-    let contacts = contacts_by_distance(&f.sim_box, &x, &r, tolerance);
-    let aggs = find_aggregates(&f.sim_box, &x, &r, &m, &contacts);
-    let diameter = 2.0 * r.iter().sum::<f64>() / r.len() as f64;
-    let summary = summarize(&aggs, diameter);
-    Ok(Measured {
-        summary,
-        aggs,
-        ids,
-        diameter,
-        contacts: contacts.len(),
-    })
-}
-
 pub fn run(args: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     let tolerance = opts.tolerance;
     if !(tolerance.is_finite() && (0.0..1.0).contains(&tolerance)) {
@@ -151,16 +103,22 @@ pub fn run(args: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
             frames.len() - 1
         );
     };
-    let m = measure(f, opts.types, tolerance).with_context(|| format!("frame {k}"))?;
+    let m = frame_aggregates(f, opts.types, tolerance).with_context(|| format!("frame {k}"))?;
     if opts.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&report_json(f.timestep, &m.summary, &m.aggs, &m.ids, m.diameter))?
+            serde_json::to_string_pretty(&report_json(
+                f.timestep,
+                &m.summary,
+                &m.aggregates,
+                &m.ids,
+                m.diameter
+            ))?
         );
     } else {
         print!(
             "{}",
-            report_text(f.timestep, &m.summary, &m.aggs, m.diameter, m.contacts)
+            report_text(f.timestep, &m.summary, &m.aggregates, m.diameter, m.contacts)
         );
     }
     Ok(())
@@ -185,7 +143,7 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     let mut out = String::from(if timed { "time" } else { "timestep" });
     out.push_str(",n_mean,n_star,rg_star,aggregates,largest\n");
     for (path, k, f) in &frames {
-        let m = measure(f, opts.types, opts.tolerance)
+        let m = frame_aggregates(f, opts.types, opts.tolerance)
             .with_context(|| format!("{} frame {k} (timestep {})", path.display(), f.timestep))?;
         let s = &m.summary;
         let at = match f.time {
@@ -201,7 +159,7 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     Ok(())
 }
 
-fn report_json(timestep: u64, s: &Summary, aggs: &[Aggregate], ids: &[f64], d: f64) -> serde_json::Value {
+fn report_json(timestep: u64, s: &Summary, aggs: &[Aggregate], ids: &[u64], d: f64) -> serde_json::Value {
     let list: Vec<_> = aggs
         .iter()
         .map(|a| {
@@ -217,7 +175,7 @@ fn report_json(timestep: u64, s: &Summary, aggs: &[Aggregate], ids: &[f64], d: f
                 "anisotropy": a.invariants.anisotropy,
                 "shape": a.shape.name(),
                 "wraps": a.wraps,
-                "ids": a.members.iter().map(|&i| ids[i] as u64).collect::<Vec<_>>(),
+                "ids": a.members.iter().map(|&i| ids[i]).collect::<Vec<_>>(),
             })
         })
         .collect();

@@ -420,7 +420,7 @@ fn main() -> Result<()> {
         Task::SteadyStudy { runs, out } => steady::study(&runs, &out),
         Task::MapsPage { sweep, out } => maps_page::run(&sweep, &out),
         Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
-        Task::Shapes { runs, frames, out } => shapes::report(&floc_binary()?, &runs, frames, &out),
+        Task::Shapes { runs, frames, out } => shapes::report(&runs, frames, &out),
         Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case.map(|c| c.values), out),
     }
 }

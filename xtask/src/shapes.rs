@@ -2,17 +2,16 @@
 //! aggregates of runs that wrote snapshots (LAMMPS dumps), over each run's last K frames —
 //! anisotropy, aspect ratio, fractal dimension, contacts per primary and the share of primaries
 //! in each shape class — as a table, and the largest aggregate of each run's last frame drawn
-//! in the flow–gradient and flow–vorticity planes. The aggregates come from `floc analyse
-//! --json` (contacts by distance); the positions drawn and the contacts counted are read from
-//! the dumps, unwrapped across the periodic x and z about each aggregate's centre.
+//! in the flow–gradient and flow–vorticity planes. Each dump is read once: its aggregates are
+//! those `floc analyse` reports (`floc_dump::frame_aggregates`, contacts by distance), and the
+//! positions drawn and the contacts counted are unwrapped across the periodic x and z about
+//! each aggregate's centre.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use anyhow::{bail, Context, Result};
-use floc_analysis::DEFAULT_CONTACT_TOLERANCE;
-use serde::Deserialize;
+use floc_analysis::{Aggregate, DEFAULT_CONTACT_TOLERANCE};
 
 use crate::page;
 use crate::picture::{esc, write_png};
@@ -27,28 +26,6 @@ pub const LARGE: usize = 10;
 
 /// The LAMMPS type of the primaries in floc's dumps (1 fluid, 2 wall, 3 primary).
 const PRIMARY_TYPE: u32 = 3;
-
-/// What the table reads of one aggregate of `floc analyse --json`.
-#[derive(Deserialize)]
-struct AggregateJson {
-    size: usize,
-    anisotropy: f64,
-    eigenvalues_m2: [f64; 3],
-    shape: String,
-    ids: Vec<u64>,
-    centre: [f64; 3],
-    wraps: bool,
-}
-
-/// What the table reads of one frame of `floc analyse --json`.
-#[derive(Deserialize)]
-struct FrameJson {
-    n_star: f64,
-    diameter_m: f64,
-    #[serde(deserialize_with = "Option::deserialize")]
-    fractal_dimension: Option<f64>,
-    aggregate_list: Vec<AggregateJson>,
-}
 
 /// One primary of a dump frame.
 #[derive(Clone, Copy)]
@@ -65,11 +42,14 @@ struct DumpFrame {
     periodic: [bool; 3],
 }
 
-/// Reads the primaries (type 3) of the first frame of a dump as floc writes it.
-fn read_dump(path: &Path) -> Result<DumpFrame> {
+/// The aggregates of the first frame of a dump as floc writes it (its primaries are type 3,
+/// in contact by the distance test of `floc analyse`), and the frame's primaries.
+fn read_dump(path: &Path) -> Result<(floc_dump::FrameAggregates, DumpFrame)> {
     let text = floc_dump::read_dump_file(path)?;
     let frames = floc_dump::read_dump(&text).with_context(|| format!("dump {}", path.display()))?;
     let frame = &frames[0];
+    let aggregates = floc_dump::frame_aggregates(frame, &[PRIMARY_TYPE], DEFAULT_CONTACT_TOLERANCE)
+        .with_context(|| format!("dump {}", path.display()))?;
     let column = |name: &str| {
         frame
             .values(name)
@@ -85,11 +65,12 @@ fn read_dump(path: &Path) -> Result<DumpFrame> {
             radius: radii[i],
         })
         .collect();
-    Ok(DumpFrame {
+    let positions = DumpFrame {
         primaries,
         len: frame.sim_box.lengths().to_array(),
         periodic: frame.sim_box.periodic,
-    })
+    };
+    Ok((aggregates, positions))
 }
 
 impl DumpFrame {
@@ -168,7 +149,7 @@ fn finite_mean_se(v: &[f64]) -> (f64, f64) {
     (mean_sd(&v).0, sd / (v.len() as f64).sqrt())
 }
 
-fn analyse_run(floc: &Path, dir: &Path, frames: usize) -> Result<RunShapes> {
+fn analyse_run(dir: &Path, frames: usize) -> Result<RunShapes> {
     let snaps = dir.join("snapshots");
     let mut dumps: Vec<PathBuf> = std::fs::read_dir(&snaps)
         .with_context(|| {
@@ -203,54 +184,42 @@ fn analyse_run(floc: &Path, dir: &Path, frames: usize) -> Result<RunShapes> {
         diameter: 0.0,
     };
     for dump in take {
-        let out = Command::new(floc)
-            .arg("analyse")
-            .arg(dump)
-            .args(["--type", &PRIMARY_TYPE.to_string(), "--json"])
-            .output()
-            .with_context(|| format!("cannot start {}", floc.display()))?;
-        if !out.status.success() {
-            bail!(
-                "floc analyse {}: {}",
-                dump.display(),
-                String::from_utf8_lossy(&out.stderr).trim()
-            );
-        }
-        let frame: FrameJson = serde_json::from_slice(&out.stdout)
-            .with_context(|| format!("floc analyse {}: unreadable JSON", dump.display()))?;
-        let positions = read_dump(dump)?;
-        run.n_star.push(frame.n_star);
-        run.fractal.push(frame.fractal_dimension.unwrap_or(f64::NAN));
-        run.diameter = frame.diameter_m;
-        let large: Vec<&AggregateJson> = frame
-            .aggregate_list
+        let (frame, positions) = read_dump(dump)?;
+        run.n_star.push(frame.summary.n_star);
+        run.fractal
+            .push(frame.summary.fractal_dimension.unwrap_or(f64::NAN));
+        run.diameter = frame.diameter;
+        let ids = |a: &Aggregate| a.members.iter().map(|&i| frame.ids[i]).collect::<Vec<u64>>();
+        let large: Vec<&Aggregate> = frame
+            .aggregates
             .iter()
-            .filter(|a| a.size >= LARGE && !a.wraps)
+            .filter(|a| a.size() >= LARGE && !a.wraps)
             .collect();
-        let weight: f64 = large.iter().map(|a| a.size as f64).sum();
-        let weighted = |f: &dyn Fn(&AggregateJson) -> f64| {
-            large.iter().map(|a| a.size as f64 * f(a)).sum::<f64>() / weight
+        let weight: f64 = large.iter().map(|a| a.size() as f64).sum();
+        let weighted = |f: &dyn Fn(&Aggregate) -> f64| {
+            large.iter().map(|a| a.size() as f64 * f(a)).sum::<f64>() / weight
         };
         run.large.push(large.len() as f64);
-        run.anisotropy.push(weighted(&|a| a.anisotropy));
-        run.aspect
-            .push(weighted(&|a| (a.eigenvalues_m2[0] / a.eigenvalues_m2[2]).sqrt()));
+        run.anisotropy.push(weighted(&|a| a.invariants.anisotropy));
+        run.aspect.push(weighted(&|a| {
+            (a.invariants.eigenvalues[0] / a.invariants.eigenvalues[2]).sqrt()
+        }));
         run.coordination.push(weighted(&|a| {
-            contacts_per_primary(&positions.unwrapped(&a.ids, a.centre))
+            contacts_per_primary(&positions.unwrapped(&ids(a), a.centre.to_array()))
         }));
         for a in &large {
-            if let Some(k) = CLASSES.iter().position(|c| *c == a.shape) {
-                run.class_primaries[k] += a.size;
+            if let Some(k) = CLASSES.iter().position(|c| *c == a.shape.name()) {
+                run.class_primaries[k] += a.size();
             }
         }
         if let Some(biggest) = frame
-            .aggregate_list
+            .aggregates
             .iter()
             .filter(|a| !a.wraps)
-            .max_by_key(|a| a.size)
+            .max_by_key(|a| a.size())
         {
-            run.largest = positions.unwrapped(&biggest.ids, biggest.centre);
-            run.largest_shape = biggest.shape.clone();
+            run.largest = positions.unwrapped(&ids(biggest), biggest.centre.to_array());
+            run.largest_shape = biggest.shape.name().to_string();
         }
     }
     Ok(run)
@@ -412,13 +381,13 @@ fn seedless(name: &str) -> &str {
 
 /// Writes the table and the picture (beside `out`, in the folder of its name) into `out`'s
 /// generated section.
-pub fn report(floc: &Path, dirs: &[PathBuf], frames: usize, out: &Path) -> Result<()> {
+pub fn report(dirs: &[PathBuf], frames: usize, out: &Path) -> Result<()> {
     if frames == 0 {
         bail!("--frames: 0 must be at least 1");
     }
     let runs: Vec<RunShapes> = dirs
         .iter()
-        .map(|d| analyse_run(floc, d, frames))
+        .map(|d| analyse_run(d, frames))
         .collect::<Result<_>>()?;
     let stem = out.file_stem().unwrap_or_default().to_string_lossy().to_string();
     let pics = out.with_file_name(&stem);

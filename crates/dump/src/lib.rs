@@ -1,4 +1,5 @@
-//! LAMMPS `dump custom` text: reading (for `floc analyse`, ours or anyone's).
+//! LAMMPS `dump custom` text: reading (for `floc analyse`, ours or anyone's), and the
+//! aggregates of a frame read ([`frame_aggregates`]).
 //!
 //! A frame is `ITEM: TIMESTEP`, `ITEM: NUMBER OF ATOMS`, `ITEM: BOX BOUNDS` with the boundary
 //! flags (`pp` periodic, `ff`/`fs`/`fm`/`ss`/`sm` bounded) and one `lo hi` line per axis, then
@@ -22,6 +23,8 @@
 //! assert_eq!(f.radii().unwrap(), vec![1.0, 1.0]);
 //! ```
 
+mod aggregates;
+
 use std::collections::HashMap;
 
 use std::io::Read;
@@ -29,6 +32,8 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use floc_core::{DVec3, SimBox};
+
+pub use aggregates::{frame_aggregates, FrameAggregates};
 
 /// The columns read as numbers; any other column may hold words.
 const NUMERIC: [&str; 14] = [
