@@ -148,16 +148,20 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
 /// `out/.locks/tables.lock`, so that two sweeps into one folder never write its tables at once
 /// (`None` on a file system without file locks).
 fn lock_tables(out: &Path) -> Option<std::fs::File> {
+    let f = lock_file(out, "tables").ok()?;
+    f.lock().ok()?;
+    Some(f)
+}
+
+/// Opens (creating it) the lock file `out/.locks/NAME.lock`.
+fn lock_file(out: &Path, name: &str) -> std::io::Result<std::fs::File> {
     let dir = out.join(".locks");
-    std::fs::create_dir_all(&dir).ok()?;
-    let f = std::fs::OpenOptions::new()
+    std::fs::create_dir_all(&dir)?;
+    std::fs::OpenOptions::new()
         .create(true)
         .truncate(false)
         .write(true)
-        .open(dir.join("tables.lock"))
-        .ok()?;
-    f.lock().ok()?;
-    Some(f)
+        .open(dir.join(format!("{name}.lock")))
 }
 
 /// Whose a case is, for a sweep about to run it.
@@ -176,15 +180,7 @@ enum Claim {
 /// held until the case's floc exits and released by the OS however the sweep ends, so that two
 /// sweeps into one folder share its cases instead of running one of them twice at once.
 fn claim(out: &Path, name: &str) -> Claim {
-    let dir = out.join(".locks");
-    let file = std::fs::create_dir_all(&dir).and_then(|_| {
-        std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(dir.join(format!("{name}.lock")))
-    });
-    match file {
+    match lock_file(out, name) {
         Ok(f) => match f.try_lock() {
             Ok(()) => Claim::Mine { _lock: Some(f) },
             Err(std::fs::TryLockError::WouldBlock) => Claim::Theirs,
