@@ -8,10 +8,11 @@
 //! per cent (its 4.2 % holds 157 primaries in the reference cell, so N = round(157 α / 4.2)).
 //!
 //! The module's files: `grid` (the cases and their scene text), `state` (a case folder's
-//! summary and state), `run` (running, SLURM, merge), `report` (the tables), `map` (the
-//! regime maps).
+//! summary and state), `lock` (the OS locks two sweeps into one folder share it by), `run`
+//! (running, SLURM, merge), `report` (the tables), `map` (the regime maps).
 
 mod grid;
+mod lock;
 mod map;
 mod report;
 mod run;

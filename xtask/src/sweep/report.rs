@@ -8,6 +8,7 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::grid::{scene_text, settings_prefix, Case, Grid};
+use super::lock::running_elsewhere;
 use super::map::{map_svg, MapCell};
 use super::state::{case_state, read_summary, sample_sd, CaseState, Outcome};
 
@@ -179,6 +180,12 @@ fn map_tables(
                 let dir = out.join("cases").join(c.name());
                 match case_state(&dir, &scene_text(&c, grid)) {
                     CaseState::Ok(o) => cells.entry((i, j)).or_default().push(o.with_errors(&dir)),
+                    // Just started by another sweep into this folder: no summary yet.
+                    CaseState::Failed(_) if running_elsewhere(out, &c.name()) => eprintln!(
+                        "sweep: {} is running in another sweep into this folder, so these \
+                         tables leave it out (the sweep that finishes last writes them all)",
+                        c.name()
+                    ),
                     CaseState::Failed(e) => {
                         *errors.entry((i, j)).or_default() += 1;
                         failed.push((c.name(), e));

@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 
 use super::grid::{scene_text, Case, Grid};
+use super::lock::{claim, lock_tables, running_elsewhere, Claim};
 use super::report::report;
 use super::state::{case_state, CaseState};
 
@@ -32,6 +33,9 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
         let dir = out.join("cases").join(c.name());
         match case_state(&dir, &scene_text(c, grid)) {
             CaseState::Ok(_) => {}
+            // Another sweep into this folder with another scene is running it: its lock
+            // says so, and the queue below leaves it alone.
+            CaseState::Stale(_) if running_elsewhere(out, &c.name()) => todo.push(c.clone()),
             CaseState::Stale(why) => {
                 eprintln!(
                     "sweep: case {}: {why}; rerunning it from scratch (its old outputs removed)",
@@ -142,52 +146,6 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     let _tables = lock_tables(out);
     let failed = report(grid, out)?;
     fail_if_any(&failed, out)
-}
-
-/// Waits for, and holds while the returned file is open, an exclusive OS lock on
-/// `out/.locks/tables.lock`, so that two sweeps into one folder never write its tables at once
-/// (`None` on a file system without file locks).
-fn lock_tables(out: &Path) -> Option<std::fs::File> {
-    let f = lock_file(out, "tables").ok()?;
-    f.lock().ok()?;
-    Some(f)
-}
-
-/// Opens (creating it) the lock file `out/.locks/NAME.lock`.
-fn lock_file(out: &Path, name: &str) -> std::io::Result<std::fs::File> {
-    let dir = out.join(".locks");
-    std::fs::create_dir_all(&dir)?;
-    std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(dir.join(format!("{name}.lock")))
-}
-
-/// Whose a case is, for a sweep about to run it.
-enum Claim {
-    /// This sweep's: it holds the case's lock (`None` on a file system without file locks,
-    /// where each sweep trusts its own list).
-    Mine {
-        /// The locked file: the lock lasts as long as it is open.
-        _lock: Option<std::fs::File>,
-    },
-    /// Another sweep's, which holds the lock and is running it.
-    Theirs,
-}
-
-/// Claims case `name` of the sweep in `out`: an exclusive OS lock on `out/.locks/NAME.lock`,
-/// held until the case's floc exits and released by the OS however the sweep ends, so that two
-/// sweeps into one folder share its cases instead of running one of them twice at once.
-fn claim(out: &Path, name: &str) -> Claim {
-    match lock_file(out, name) {
-        Ok(f) => match f.try_lock() {
-            Ok(()) => Claim::Mine { _lock: Some(f) },
-            Err(std::fs::TryLockError::WouldBlock) => Claim::Theirs,
-            Err(std::fs::TryLockError::Error(_)) => Claim::Mine { _lock: None },
-        },
-        Err(_) => Claim::Mine { _lock: None },
-    }
 }
 
 /// An error naming every failed case (also listed in index.md), or Ok.
@@ -329,6 +287,10 @@ pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
                     ok_copy = Some(source);
                     break;
                 }
+                // Started in a sweep that is running now: no summary or checkpoint yet.
+                CaseState::Failed(_) | CaseState::NotRun if running_elsewhere(shard, &case.name()) => {
+                    interrupted.get_or_insert_with(|| shard.clone());
+                }
                 CaseState::Failed(_) if failed_copy.is_none() => failed_copy = Some(source),
                 CaseState::Stale(why) => eprintln!("sweep merge: {} not taken: {why}", source.display()),
                 CaseState::Interrupted if interrupted.is_none() => interrupted = Some(shard.clone()),
@@ -451,6 +413,49 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
             std::thread::sleep(std::time::Duration::from_millis(10));
         }
         assert_eq!(&calls(&log)[5..], [format!("run {busy}")]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_case_another_sweep_has_just_started_is_neither_failed_nor_merged() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-started-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, log) = fake_floc(&dir);
+        let out = dir.join("sweep");
+        let quick = Grid::preset("quick").unwrap();
+        let busy = quick.cases()[0].clone();
+        // Another sweep has just started the first case: its folder holds the scene and
+        // floc's first progress line, no summary and no checkpoint yet.
+        let other = claim(&out, &busy.name());
+        assert!(matches!(other, Claim::Mine { _lock: Some(_) }));
+        let case = out.join("cases").join(busy.name());
+        std::fs::create_dir_all(&case).unwrap();
+        std::fs::write(case.join("scene-in.ron"), scene_text(&busy, &quick)).unwrap();
+        std::fs::write(case.join("stderr.txt"), "step 10/1000 (1.0 %), ETA 90 s\n").unwrap();
+        assert!(matches!(
+            case_state(&case, &scene_text(&busy, &quick)),
+            CaseState::Failed(_)
+        ));
+        assert!(running_elsewhere(&out, &busy.name()));
+        // This sweep runs the other five and does not call the running one failed.
+        run(&fake, &quick, &out, 2, (1, 1)).unwrap();
+        assert_eq!(calls(&log).len(), 5);
+        let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+        assert!(!index.contains("Failed cases"), "{index}");
+        // A merge of the folder says where it is running instead of taking a failed copy.
+        let merged = dir.join("merged");
+        let e = merge(&quick, &merged, std::slice::from_ref(&out))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1 cases are not finished") && !e.contains("failed"),
+            "{e}"
+        );
+        assert!(!merged.join("cases").join(busy.name()).exists());
+        // Once that sweep is gone, the folder reads as the failed run it then is.
+        drop(other);
+        assert!(!running_elsewhere(&out, &busy.name()));
         let _ = std::fs::remove_dir_all(&dir);
     }
 
