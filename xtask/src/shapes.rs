@@ -27,17 +27,11 @@ pub const LARGE: usize = 10;
 /// The LAMMPS type of the primaries in floc's dumps (1 fluid, 2 wall, 3 primary).
 const PRIMARY_TYPE: u32 = 3;
 
-/// One primary of a dump frame.
-#[derive(Clone, Copy)]
-struct Primary {
-    id: u64,
-    x: [f64; 3],
-    radius: f64,
-}
-
-/// A dump frame's primaries and its box (edge lengths, periodic flags).
+/// A dump frame's primaries (positions and radii, in the order its aggregates index them) and
+/// its box (edge lengths, periodic flags).
 struct DumpFrame {
-    primaries: Vec<Primary>,
+    x: Vec<[f64; 3]>,
+    radius: Vec<f64>,
     len: [f64; 3],
     periodic: [bool; 3],
 }
@@ -50,43 +44,30 @@ fn read_dump(path: &Path) -> Result<(floc_dump::FrameAggregates, DumpFrame)> {
     let frame = &frames[0];
     let aggregates = floc_dump::frame_aggregates(frame, &[PRIMARY_TYPE], DEFAULT_CONTACT_TOLERANCE)
         .with_context(|| format!("dump {}", path.display()))?;
-    let column = |name: &str| {
-        frame
-            .values(name)
-            .with_context(|| format!("{}: no `{name}` column", path.display()))
-    };
-    let (ids, types) = (column("id")?, column("type")?);
-    let (x, radii) = (frame.positions()?, frame.radii()?);
-    let primaries = (0..frame.rows.len())
-        .filter(|&i| types[i] == f64::from(PRIMARY_TYPE))
-        .map(|i| Primary {
-            id: ids[i] as u64,
-            x: x[i].to_array(),
-            radius: radii[i],
-        })
-        .collect();
-    let positions = DumpFrame {
-        primaries,
+    let primaries = DumpFrame {
+        x: aggregates.positions.iter().map(|p| p.to_array()).collect(),
+        radius: aggregates.radii.clone(),
         len: frame.sim_box.lengths().to_array(),
         periodic: frame.sim_box.periodic,
     };
-    Ok((aggregates, positions))
+    Ok((aggregates, primaries))
 }
 
 impl DumpFrame {
-    /// The positions of `ids` relative to `centre`, each taken at its nearest periodic image.
-    fn unwrapped(&self, ids: &[u64], centre: [f64; 3]) -> Vec<([f64; 3], f64)> {
-        ids.iter()
-            .filter_map(|id| self.primaries.iter().find(|p| p.id == *id))
-            .map(|p| {
+    /// The positions of primaries `members` relative to `centre`, each taken at its nearest
+    /// periodic image, with their radii.
+    fn unwrapped(&self, members: &[usize], centre: [f64; 3]) -> Vec<([f64; 3], f64)> {
+        members
+            .iter()
+            .map(|&i| {
                 let mut d = [0.0; 3];
                 for k in 0..3 {
-                    d[k] = p.x[k] - centre[k];
+                    d[k] = self.x[i][k] - centre[k];
                     if self.periodic[k] {
                         d[k] -= self.len[k] * (d[k] / self.len[k]).round();
                     }
                 }
-                (d, p.radius)
+                (d, self.radius[i])
             })
             .collect()
     }
@@ -189,7 +170,6 @@ fn analyse_run(dir: &Path, frames: usize) -> Result<RunShapes> {
         run.fractal
             .push(frame.summary.fractal_dimension.unwrap_or(f64::NAN));
         run.diameter = frame.diameter;
-        let ids = |a: &Aggregate| a.members.iter().map(|&i| frame.ids[i]).collect::<Vec<u64>>();
         let large: Vec<&Aggregate> = frame
             .aggregates
             .iter()
@@ -205,7 +185,7 @@ fn analyse_run(dir: &Path, frames: usize) -> Result<RunShapes> {
             (a.invariants.eigenvalues[0] / a.invariants.eigenvalues[2]).sqrt()
         }));
         run.coordination.push(weighted(&|a| {
-            contacts_per_primary(&positions.unwrapped(&ids(a), a.centre.to_array()))
+            contacts_per_primary(&positions.unwrapped(&a.members, a.centre.to_array()))
         }));
         for a in &large {
             if let Some(k) = CLASSES.iter().position(|c| *c == a.shape.name()) {
@@ -218,7 +198,7 @@ fn analyse_run(dir: &Path, frames: usize) -> Result<RunShapes> {
             .filter(|a| !a.wraps)
             .max_by_key(|a| a.size())
         {
-            run.largest = positions.unwrapped(&ids(biggest), biggest.centre.to_array());
+            run.largest = positions.unwrapped(&biggest.members, biggest.centre.to_array());
             run.largest_shape = biggest.shape.name().to_string();
         }
     }
@@ -455,22 +435,12 @@ mod tests {
     #[test]
     fn members_across_a_periodic_face_are_drawn_beside_each_other() {
         let frame = DumpFrame {
-            primaries: vec![
-                Primary {
-                    id: 1,
-                    x: [0.5, 5.0, 0.2],
-                    radius: 0.5,
-                },
-                Primary {
-                    id: 2,
-                    x: [9.6, 5.0, 9.9],
-                    radius: 0.5,
-                },
-            ],
+            x: vec![[0.5, 5.0, 0.2], [9.6, 5.0, 9.9]],
+            radius: vec![0.5, 0.5],
             len: [10.0, 10.0, 10.0],
             periodic: [true, false, true],
         };
-        let d = frame.unwrapped(&[1, 2], [0.05, 5.0, 0.05]);
+        let d = frame.unwrapped(&[0, 1], [0.05, 5.0, 0.05]);
         assert!((d[0].0[0] - 0.45).abs() < 1e-12 && (d[1].0[0] + 0.45).abs() < 1e-12);
         assert!((d[0].0[2] - 0.15).abs() < 1e-12 && (d[1].0[2] + 0.15).abs() < 1e-12);
         assert!((contacts_per_primary(&d) - 1.0).abs() < 1e-12);

@@ -3,6 +3,7 @@
 
 use anyhow::{bail, Result};
 use floc_analysis::{contacts_by_distance, find_aggregates, summarize, Aggregate, Summary};
+use floc_core::DVec3;
 
 use crate::{solid_atoms, Frame};
 
@@ -15,6 +16,10 @@ pub struct FrameAggregates {
     /// The dump ids of the primaries, in the order the aggregates index them (1, 2, … for a
     /// dump without an `id` column).
     pub ids: Vec<u64>,
+    /// The primaries' positions, m, in the same order.
+    pub positions: Vec<DVec3>,
+    /// The primaries' radii, m, in the same order.
+    pub radii: Vec<f64>,
     /// Mean primary diameter, m.
     pub diameter: f64,
     /// Number of contacts found.
@@ -67,6 +72,8 @@ pub fn frame_aggregates(frame: &Frame, types: &[u32], tolerance: f64) -> Result<
         summary,
         aggregates,
         ids,
+        positions: x,
+        radii: r,
         diameter,
         contacts: contacts.len(),
     })
