@@ -371,6 +371,16 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         (fake, log)
     }
 
+    /// An empty scratch folder for test `tag` with the stand-in floc in it: (folder, stand-in,
+    /// its call log).
+    fn scratch_with_fake_floc(tag: &str) -> (PathBuf, PathBuf, PathBuf) {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (fake, log) = fake_floc(&dir);
+        (dir, fake, log)
+    }
+
     /// The calls logged by the stand-in, one `run CASE` or `resume CASE` each.
     fn calls(log: &Path) -> Vec<String> {
         std::fs::read_to_string(log)
@@ -386,10 +396,7 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
 
     #[test]
     fn two_sweeps_into_one_folder_never_run_a_case_at_once() {
-        let dir = std::env::temp_dir().join(format!("floc-sweep-lock-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let (fake, log) = fake_floc(&dir);
+        let (dir, fake, log) = scratch_with_fake_floc("lock");
         let out = dir.join("sweep");
         let quick = Grid::preset("quick").unwrap();
         let busy = quick.cases()[0].name();
@@ -418,10 +425,7 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
 
     #[test]
     fn a_case_another_sweep_has_just_started_is_neither_failed_nor_merged() {
-        let dir = std::env::temp_dir().join(format!("floc-sweep-started-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let (fake, log) = fake_floc(&dir);
+        let (dir, fake, log) = scratch_with_fake_floc("started");
         let out = dir.join("sweep");
         let quick = Grid::preset("quick").unwrap();
         let busy = quick.cases()[0].clone();
@@ -461,10 +465,7 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
 
     #[test]
     fn a_sweep_waits_to_write_the_tables_while_another_writes_them() {
-        let dir = std::env::temp_dir().join(format!("floc-sweep-tables-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let (fake, log) = fake_floc(&dir);
+        let (dir, fake, log) = scratch_with_fake_floc("tables");
         let out = dir.join("sweep");
         let quick = Grid::preset("quick").unwrap();
         // Another sweep into the folder is writing its tables: this one runs its cases, then
@@ -492,10 +493,7 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
 
     #[test]
     fn a_case_of_another_scene_is_rerun_from_scratch_and_never_resumed() {
-        let dir = std::env::temp_dir().join(format!("floc-sweep-stale-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let (fake, log) = fake_floc(&dir);
+        let (dir, fake, log) = scratch_with_fake_floc("stale");
         let out = dir.join("sweep");
         let quick = Grid::preset("quick").unwrap();
         run(&fake, &quick, &out, 2, (1, 1)).unwrap();
@@ -569,10 +567,7 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
 
     #[test]
     fn failed_cases_fail_the_sweep_are_listed_and_lose_to_an_ok_copy_in_a_merge() {
-        let dir = std::env::temp_dir().join(format!("floc-sweep-fail-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let (fake, _) = fake_floc(&dir);
+        let (dir, fake, _) = scratch_with_fake_floc("fail");
         let grid = Grid::preset("quick").unwrap();
         std::fs::write(dir.join("fail-6e-4"), "").unwrap();
         let bad = dir.join("bad");
@@ -685,10 +680,7 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
 
     #[test]
     fn finished_cases_are_never_rerun_and_tables_are_written() {
-        let dir = std::env::temp_dir().join(format!("floc-sweep-test-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let (fake, log) = fake_floc(&dir);
+        let (dir, fake, log) = scratch_with_fake_floc("test");
         let grid = Grid::preset("quick").unwrap();
         let out = dir.join("sweep");
         let calls = || calls(&log).len();
