@@ -414,8 +414,8 @@ impl SphModule {
     /// [`compute`](Self::compute) is for after the solids moved).
     pub fn fluid_pass_ready(&mut self, b: &SimBox, p: &ParticleStore) -> Option<FluidFirst> {
         let two_passes = match self.kernel {
-            AnyKernel::Lucy(k) => rates_in_two_passes(&k, &self.params),
-            AnyKernel::Wendland(k) => rates_in_two_passes(&k, &self.params),
+            AnyKernel::Lucy(k) => rates_in_two_passes(&k),
+            AnyKernel::Wendland(k) => rates_in_two_passes(&k),
         };
         let corrected = self.viscosity_correction && self.params.viscosity > 0.0;
         if !self.has_solids

@@ -157,7 +157,7 @@ pub fn compute_rates<K: Kernel>(
     force: &mut [DVec3],
     density_rate: &mut [f64],
 ) {
-    if rates_in_two_passes(kernel, params) {
+    if rates_in_two_passes(kernel) {
         rates_fluid_pass(kernel, params, input, pairs, scratch);
         rates_solid_pass(
             kernel,
@@ -193,7 +193,7 @@ pub fn compute_rates<K: Kernel>(
 /// [`rates_solid_pass`]: in a vector unit, whose fluid rows take no solid (see
 /// `accumulate_rows`). The fluid pass then reads nothing of the solids, so a caller may
 /// move them while it runs.
-pub fn rates_in_two_passes<K: Kernel>(kernel: &K, _params: &SphParams) -> bool {
+pub fn rates_in_two_passes<K: Kernel>(kernel: &K) -> bool {
     vector_unit(kernel) != Unit::Scalar
 }
 

@@ -114,7 +114,7 @@ fn two_passes_around_moving_solids(beta: f64) {
         ..test_params()
     };
     let k = Lucy::new(2.3);
-    if !rates_in_two_passes(&k, &params) {
+    if !rates_in_two_passes(&k) {
         eprintln!("no AVX-512F or AVX2 on this CPU: the rates take one pass here, nothing to compare");
         return;
     }
