@@ -5,6 +5,9 @@
 #   bash scripts/paper-maps.sh [OUT_DIR] [JOBS]     (default runs/paper, 2 cases at a time)
 # Every sweep is resumable: run the script again and finished cases are kept, interrupted ones
 # continue from their checkpoints. SETTINGS=floc (or reference) runs only that half.
+# The published cases' records (docs/maps/cases/, written by maps-page) seed the sweeps' folders
+# first, so a fresh clone runs only the cells the page does not hold yet; a record of another
+# scene (the preset changed) is rerun.
 # JOBS workers each go through the four sweeps one case at a time: two sweeps into one folder
 # share its cases, so a worker that finds no case left in one sweep starts on the next while
 # the others finish theirs, and no core waits for a sweep's last case.
@@ -19,6 +22,23 @@ for s in $settings; do
     for m in jkr dmt; do
         parts+=("$out-$s-$m")
     done
+done
+# Seed each sweep's folder with the published records of its settings and model, where it has
+# no folder of that case yet.
+for record in docs/maps/cases/*/; do
+    [ -d "$record" ] || continue
+    name=$(basename "$record")
+    case $name in
+        ref-*) s=reference rest=${name#ref-} ;;
+        *) s=floc rest=$name ;;
+    esac
+    m=${rest%%-*}
+    case " $settings " in *" $s "*) ;; *) continue ;; esac
+    dest="$out-$s-$m/cases/$name"
+    if [ ! -e "$dest" ]; then
+        mkdir -p "$(dirname "$dest")"
+        cp -r "$record" "$dest"
+    fi
 done
 worker() {
     for s in $settings; do

@@ -55,14 +55,19 @@ enum Task {
         out: PathBuf,
     },
     /// A sweep's maps and tables → docs/maps/ and the generated section of docs/maps.md (the
-    /// maps side by side per settings, and the sweep's cost per Re).
+    /// maps side by side per settings, and the sweep's cost per Re), and its finished cases'
+    /// records → docs/maps/cases/.
     MapsPage {
-        /// The sweep's folder (its tables/ and cases.csv).
+        /// The sweep's folder (its tables/, cases.csv and cases/).
         #[arg(value_name = "SWEEP_DIR")]
         sweep: PathBuf,
         /// The page to write (its prose is kept; the pictures go to the folder of its name).
         #[arg(long, default_value = "docs/maps.md")]
         out: PathBuf,
+        /// Write only the records of the sweep's finished cases, not the maps or the page: to
+        /// add cases to the published set from a sweep that holds only some of the map's.
+        #[arg(long)]
+        records_only: bool,
     },
     /// Replays the steady-state detector on long runs (floc run folders) and sets the n* it
     /// would report against each run's own spread → docs/steady.md (scripts/steady-long-runs.sh).
@@ -418,7 +423,11 @@ fn main() -> Result<()> {
         Task::Bench(BenchArgs { steps, repeat, .. }) => bench(steps, repeat),
         Task::Sweep(args) => sweep_cmd(*args),
         Task::SteadyStudy { runs, out } => steady::study(&runs, &out),
-        Task::MapsPage { sweep, out } => maps_page::run(&sweep, &out),
+        Task::MapsPage {
+            sweep,
+            out,
+            records_only,
+        } => maps_page::run(&sweep, &out, records_only),
         Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
         Task::Shapes { runs, frames, out } => shapes::report(&runs, frames, &out),
         Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case.map(|c| c.values), out),

@@ -3,7 +3,10 @@
 //! the pictures and CSV files beside the page, in `docs/maps/` — and writes the page's
 //! generated section: the maps side by side per settings, and what the sweep cost, per Re:
 //! cases run of the grid's, steps, shear strains and wall time (from SWEEP_DIR/cases.csv).
-//! Case folders (timeseries, checkpoints) stay in the sweep's folder.
+//! Of the case folders, only each finished case's record goes to `docs/maps/cases/` (see
+//! `sweep::write_records`: scene, summary, the averaging window of its time series), so that a
+//! fresh clone can regenerate the page and extend the map; checkpoints and full time series stay
+//! in the sweep's folder.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -171,7 +174,16 @@ fn hours(seconds: f64) -> String {
 }
 
 /// `cargo xtask maps-page`.
-pub fn run(sweep: &Path, out: &Path) -> Result<()> {
+pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
+    let pictures = out.with_extension("");
+    let records = crate::sweep::write_records(sweep, &pictures.join("cases"))?;
+    eprintln!(
+        "maps-page: {records} case records → {}",
+        pictures.join("cases").display()
+    );
+    if records_only {
+        return Ok(());
+    }
     let tables = sweep.join("tables");
     if !tables.is_dir() {
         bail!(
@@ -179,7 +191,6 @@ pub fn run(sweep: &Path, out: &Path) -> Result<()> {
             sweep.display()
         );
     }
-    let pictures = out.with_extension("");
     std::fs::create_dir_all(&pictures)?;
     let mut tags: Vec<String> = Vec::new();
     for entry in std::fs::read_dir(&tables)? {

@@ -9,11 +9,13 @@
 //!
 //! The module's files: `grid` (the cases and their scene text), `state` (a case folder's
 //! summary and state), `lock` (the OS locks two sweeps into one folder share it by), `run`
-//! (running, SLURM, merge), `report` (the tables), `map` (the regime maps).
+//! (running, SLURM, merge), `report` (the tables), `map` (the regime maps), `record` (what a published map keeps of
+//! each case).
 
 mod grid;
 mod lock;
 mod map;
+mod record;
 mod report;
 mod run;
 mod state;
@@ -23,6 +25,7 @@ mod state;
 pub(crate) use grid::scene_hash;
 pub(crate) use grid::scene_text;
 pub use grid::{shear_rate, Case, Grid};
+pub use record::write_records;
 pub(crate) use run::copy_dir;
 pub use run::{default_out, emit_slurm, merge, run};
 pub(crate) use state::{batch_means_se, case_state, mean_sd, sample_sd, CaseState, Window};

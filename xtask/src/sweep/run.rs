@@ -492,6 +492,35 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
     }
 
     #[test]
+    fn a_sweep_seeded_with_records_runs_none_of_them_and_draws_the_same_tables() {
+        let (dir, fake, log) = scratch_with_fake_floc("records");
+        let quick = Grid::preset("quick").unwrap();
+        run(&fake, &quick, &dir.join("first"), 2, (1, 1)).unwrap();
+        assert_eq!(calls(&log).len(), 6);
+        let records = dir.join("records");
+        assert_eq!(
+            super::super::write_records(&dir.join("first"), &records).unwrap(),
+            6
+        );
+        // A fresh folder holding only the records, as scripts/paper-maps.sh seeds it.
+        let second = dir.join("second");
+        copy_dir(&records, &second.join("cases")).unwrap();
+        run(&fake, &quick, &second, 2, (1, 1)).unwrap();
+        assert_eq!(calls(&log).len(), 6, "no case rerun: {:?}", calls(&log));
+        for entry in std::fs::read_dir(dir.join("first/tables")).unwrap() {
+            let file = entry.unwrap().file_name();
+            if file.to_string_lossy().ends_with(".csv") {
+                assert_eq!(
+                    std::fs::read_to_string(dir.join("first/tables").join(&file)).unwrap(),
+                    std::fs::read_to_string(second.join("tables").join(&file)).unwrap(),
+                    "{file:?}"
+                );
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_case_of_another_scene_is_rerun_from_scratch_and_never_resumed() {
         let (dir, fake, log) = scratch_with_fake_floc("stale");
         let out = dir.join("sweep");

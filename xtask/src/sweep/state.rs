@@ -62,6 +62,13 @@ pub(crate) struct Window {
     pub end_time_s: f64,
 }
 
+impl Window {
+    /// Whether sample time `t` (s) is in the window, its ends included (to round-off).
+    pub(crate) fn contains(&self, t: f64) -> bool {
+        t >= self.start_time_s - 1e-12 && t <= self.end_time_s + 1e-12
+    }
+}
+
 /// The fluid's extremes over a run's samples (summary.json `fluid_peaks`).
 #[derive(Clone, Copy, Debug, serde::Deserialize)]
 pub(super) struct FluidPeaks {
@@ -71,6 +78,13 @@ pub(super) struct FluidPeaks {
     /// The drift the sheared lattice and the dynamic pressure explain (model §6).
     #[serde(default)]
     pub(super) mean_density_bound: Option<f64>,
+}
+
+impl CaseSummary {
+    /// The window n* is averaged over: the steady window, or the last quarter of the run.
+    pub(super) fn window(&self) -> Option<Window> {
+        self.steady_window.or(self.average_window)
+    }
 }
 
 /// Reads `dir/summary.json`: none if there is none.
@@ -141,7 +155,7 @@ pub(crate) fn batch_means_se(dir: &Path, columns: &[&str], w: Window) -> Vec<Opt
         .filter(|f| {
             f.get(it)
                 .and_then(|t| t.parse::<f64>().ok())
-                .is_some_and(|t| t >= w.start_time_s - 1e-12 && t <= w.end_time_s + 1e-12)
+                .is_some_and(|t| w.contains(t))
         })
         .collect();
     columns
@@ -226,11 +240,11 @@ pub(crate) fn case_state(dir: &Path, scene: &str) -> CaseState {
                 "its summary.json is of another scene (hash {h}, not {want})"
             )),
             _ if s.status == "ok" => CaseState::Ok(Outcome {
+                window: s.window(),
                 n_star: s.n_star,
                 rg_star: s.rg_star,
                 shape: s.shape,
                 steady: s.steady.unwrap_or(false),
-                window: s.steady_window.or(s.average_window),
                 ..Outcome::default()
             }),
             _ if s.status == "interrupted" && has("checkpoint.json") => CaseState::Interrupted,
