@@ -6,8 +6,8 @@
 # Every sweep is resumable: run the script again and finished cases are kept, interrupted ones
 # continue from their checkpoints. SETTINGS=floc (or reference) runs only that half.
 # The published cases' records (docs/maps/cases/, written by maps-page) seed the sweeps' folders
-# first, so a fresh clone runs only the cells the page does not hold yet; a record of another
-# scene (the preset changed) is rerun.
+# first, so a fresh clone runs only the cells without a record; a record of another scene (the
+# preset changed) is rerun.
 # JOBS workers each go through the four sweeps one case at a time: two sweeps into one folder
 # share its cases, so a worker that finds no case left in one sweep starts on the next while
 # the others finish theirs, and no core waits for a sweep's last case.

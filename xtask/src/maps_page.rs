@@ -176,6 +176,13 @@ fn hours(seconds: f64) -> String {
 /// `cargo xtask maps-page`.
 pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
     let pictures = out.with_extension("");
+    let tables = sweep.join("tables");
+    if !records_only && !tables.is_dir() {
+        bail!(
+            "{}: no tables folder (run `cargo xtask sweep` or `sweep merge` into it first)",
+            sweep.display()
+        );
+    }
     let records = crate::sweep::write_records(sweep, &pictures.join("cases"))?;
     eprintln!(
         "maps-page: {records} case records → {}",
@@ -183,13 +190,6 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
     );
     if records_only {
         return Ok(());
-    }
-    let tables = sweep.join("tables");
-    if !tables.is_dir() {
-        bail!(
-            "{}: no tables folder (run `cargo xtask sweep` or `sweep merge` into it first)",
-            sweep.display()
-        );
     }
     std::fs::create_dir_all(&pictures)?;
     let mut tags: Vec<String> = Vec::new();

@@ -9,8 +9,8 @@
 //!
 //! The module's files: `grid` (the cases and their scene text), `state` (a case folder's
 //! summary and state), `lock` (the OS locks two sweeps into one folder share it by), `run`
-//! (running, SLURM, merge), `report` (the tables), `map` (the regime maps), `record` (what a published map keeps of
-//! each case).
+//! (running, SLURM, merge), `report` (the tables), `map` (the regime maps), `record` (what a
+//! published map keeps of each case).
 
 mod grid;
 mod lock;

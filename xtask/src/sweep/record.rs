@@ -10,7 +10,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::state::{read_summary, Window};
+use super::state::{read_summary, series_in_window, Window};
 
 /// The time-series columns a record keeps (those present in the case's file).
 const KEPT_COLUMNS: [&str; 6] = [
@@ -59,16 +59,19 @@ pub fn write_records(sweep: &Path, to: &Path) -> Result<usize> {
     Ok(written)
 }
 
-/// The rows of `series` (a timeseries.csv) within `window` (all rows without one), in the
-/// [`KEPT_COLUMNS`] it has, the header first. Values are copied as written, digit for digit.
+/// The rows of `series` (a timeseries.csv) within `window` (all rows without one, or without
+/// a `time_s` column), in the [`KEPT_COLUMNS`] it has, the header first. Values are copied as
+/// written, digit for digit.
 fn cut_series(series: &str, window: Option<Window>) -> String {
-    let mut lines = series.lines();
-    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let (head, rows) = match window {
+        Some(w) => series_in_window(series, w),
+        None => (series.lines().next().unwrap_or("").split(',').collect(), None),
+    };
+    let rows = rows.unwrap_or_else(|| series.lines().skip(1).map(|l| l.split(',').collect()).collect());
     let kept: Vec<usize> = KEPT_COLUMNS
         .iter()
         .filter_map(|c| head.iter().position(|h| h == c))
         .collect();
-    let it = head.iter().position(|h| *h == "time_s");
     let pick = |fields: &[&str]| -> String {
         kept.iter()
             .map(|&i| fields.get(i).copied().unwrap_or(""))
@@ -77,19 +80,9 @@ fn cut_series(series: &str, window: Option<Window>) -> String {
     };
     let mut out = pick(&head);
     out.push('\n');
-    for line in lines {
-        let fields: Vec<&str> = line.split(',').collect();
-        let inside = match (window, it) {
-            (Some(w), Some(it)) => fields
-                .get(it)
-                .and_then(|t| t.parse::<f64>().ok())
-                .is_some_and(|t| w.contains(t)),
-            _ => true,
-        };
-        if inside {
-            out.push_str(&pick(&fields));
-            out.push('\n');
-        }
+    for fields in &rows {
+        out.push_str(&pick(fields));
+        out.push('\n');
     }
     out
 }

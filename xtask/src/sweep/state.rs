@@ -145,19 +145,10 @@ pub(crate) fn batch_means_se(dir: &Path, columns: &[&str], w: Window) -> Vec<Opt
     let Ok(text) = std::fs::read_to_string(dir.join("timeseries.csv")) else {
         return vec![None; columns.len()];
     };
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let Some(it) = head.iter().position(|h| *h == "time_s") else {
+    let (head, rows) = series_in_window(&text, w);
+    let Some(rows) = rows else {
         return vec![None; columns.len()];
     };
-    let rows: Vec<Vec<&str>> = lines
-        .map(|l| l.split(',').collect::<Vec<&str>>())
-        .filter(|f| {
-            f.get(it)
-                .and_then(|t| t.parse::<f64>().ok())
-                .is_some_and(|t| w.contains(t))
-        })
-        .collect();
     columns
         .iter()
         .map(|c| {
@@ -166,6 +157,25 @@ pub(crate) fn batch_means_se(dir: &Path, columns: &[&str], w: Window) -> Vec<Opt
             batch_means_of(&y)
         })
         .collect()
+}
+
+/// The header of `series` (a timeseries.csv's text) and its rows whose `time_s` lies in `w`,
+/// each split into its fields; no rows (`None`) without a `time_s` column.
+pub(super) fn series_in_window(series: &str, w: Window) -> (Vec<&str>, Option<Vec<Vec<&str>>>) {
+    let mut lines = series.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let Some(it) = head.iter().position(|h| *h == "time_s") else {
+        return (head, None);
+    };
+    let rows = lines
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        .filter(|f| {
+            f.get(it)
+                .and_then(|t| t.parse::<f64>().ok())
+                .is_some_and(|t| w.contains(t))
+        })
+        .collect();
+    (head, Some(rows))
 }
 
 /// The batch-means standard error of the mean of `y` (see [`batch_means_se`]).
