@@ -202,6 +202,7 @@ fn ensure_state(floc: &Path, made_by: &str, states: &Path, c: &Case, fresh: bool
                 CaseState::Stale(w) => w,
                 CaseState::Failed(e) => format!("the last one failed: {e}"),
                 CaseState::Interrupted | CaseState::Ok(_) => "no checkpoint at its end".into(),
+                CaseState::Running => "another sweep is running it".into(),
             };
             eprintln!(
                 "bench strains: {label}: making its state ({why}): {STATE_STRAINS} strains from rest on one thread into {}",

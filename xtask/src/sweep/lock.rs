@@ -64,8 +64,9 @@ pub(super) fn claim(out: &Path, name: &str) -> Claim {
 
 /// Whether another sweep into `out` is running case `name` now (it holds the case's lock). A
 /// case that another sweep has just started has a folder without a summary or a checkpoint
-/// yet, which would otherwise read as failed. Never true on a file system without locks.
-pub(crate) fn running_elsewhere(out: &Path, name: &str) -> bool {
+/// yet, which would otherwise read as failed ([`super::state::case_state_in`] says so). Never
+/// true on a file system without locks.
+pub(super) fn running_elsewhere(out: &Path, name: &str) -> bool {
     if !out.join(".locks").join(format!("{name}.lock")).exists() {
         return false;
     }

@@ -8,9 +8,8 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::grid::{scene_text, settings_prefix, Case, Grid};
-use super::lock::running_elsewhere;
 use super::map::{map_svg, MapCell};
-use super::state::{case_state, read_summary, sample_sd, CaseState, Outcome};
+use super::state::{case_state_in, read_summary, sample_sd, CaseState, Outcome};
 
 /// Upper bound of n* of the low regime (exclusive) and of the intermediate one (inclusive).
 const LOW_BELOW: f64 = 0.015;
@@ -178,10 +177,9 @@ fn map_tables(
                     seed,
                 };
                 let dir = out.join("cases").join(c.name());
-                match case_state(&dir, &scene_text(&c, grid)) {
+                match case_state_in(out, &c.name(), &scene_text(&c, grid)) {
                     CaseState::Ok(o) => cells.entry((i, j)).or_default().push(o.with_errors(&dir)),
-                    // Just started by another sweep into this folder: no summary yet.
-                    CaseState::Failed(_) if running_elsewhere(out, &c.name()) => eprintln!(
+                    CaseState::Running => eprintln!(
                         "sweep: {} is running in another sweep into this folder, so these \
                          tables leave it out (the sweep that finishes last writes them all)",
                         c.name()

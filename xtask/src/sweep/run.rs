@@ -9,9 +9,9 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 
 use super::grid::{scene_text, Case, Grid};
-use super::lock::{claim, lock_tables, running_elsewhere, Claim};
+use super::lock::{claim, lock_tables, Claim};
 use super::report::report;
-use super::state::{case_state, CaseState};
+use super::state::{case_state, case_state_in, CaseState};
 
 /// Runs the grid's cases (slice `shard` = (i, n): every case k with k mod n = i − 1). A case
 /// is its whole scene text: one finished with that scene is kept, one of another scene (an
@@ -31,11 +31,8 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     let mut todo: Vec<Case> = Vec::new();
     for c in &cases {
         let dir = out.join("cases").join(c.name());
-        match case_state(&dir, &scene_text(c, grid)) {
+        match case_state_in(out, &c.name(), &scene_text(c, grid)) {
             CaseState::Ok(_) => {}
-            // Another sweep into this folder with another scene is running it: its lock
-            // says so, and the queue below leaves it alone.
-            CaseState::Stale(_) if running_elsewhere(out, &c.name()) => todo.push(c.clone()),
             CaseState::Stale(why) => {
                 eprintln!(
                     "sweep: case {}: {why}; rerunning it from scratch (its old outputs removed)",
@@ -45,7 +42,11 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                     .with_context(|| format!("cannot clear stale case folder {}", dir.display()))?;
                 todo.push(c.clone());
             }
-            CaseState::Interrupted | CaseState::Failed(_) | CaseState::NotRun => todo.push(c.clone()),
+            // Running in another sweep into this folder: its lock says so, and the queue
+            // below leaves it alone.
+            CaseState::Interrupted | CaseState::Failed(_) | CaseState::NotRun | CaseState::Running => {
+                todo.push(c.clone())
+            }
         }
     }
     eprintln!(
@@ -282,18 +283,16 @@ pub fn merge(grid: &Grid, out: &Path, shards: &[PathBuf]) -> Result<()> {
         let mut interrupted: Option<PathBuf> = None;
         for shard in shards {
             let source = shard.join("cases").join(case.name());
-            match case_state(&source, &scene) {
+            match case_state_in(shard, &case.name(), &scene) {
                 CaseState::Ok(_) => {
                     ok_copy = Some(source);
                     break;
                 }
-                // Started in a sweep that is running now: no summary or checkpoint yet.
-                CaseState::Failed(_) | CaseState::NotRun if running_elsewhere(shard, &case.name()) => {
-                    interrupted.get_or_insert_with(|| shard.clone());
-                }
                 CaseState::Failed(_) if failed_copy.is_none() => failed_copy = Some(source),
                 CaseState::Stale(why) => eprintln!("sweep merge: {} not taken: {why}", source.display()),
-                CaseState::Interrupted if interrupted.is_none() => interrupted = Some(shard.clone()),
+                CaseState::Interrupted | CaseState::Running if interrupted.is_none() => {
+                    interrupted = Some(shard.clone())
+                }
                 _ => {}
             }
         }
@@ -441,7 +440,10 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
             case_state(&case, &scene_text(&busy, &quick)),
             CaseState::Failed(_)
         ));
-        assert!(running_elsewhere(&out, &busy.name()));
+        assert!(matches!(
+            case_state_in(&out, &busy.name(), &scene_text(&busy, &quick)),
+            CaseState::Running
+        ));
         // This sweep runs the other five and does not call the running one failed.
         run(&fake, &quick, &out, 2, (1, 1)).unwrap();
         assert_eq!(calls(&log).len(), 5);
@@ -459,7 +461,10 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         assert!(!merged.join("cases").join(busy.name()).exists());
         // Once that sweep is gone, the folder reads as the failed run it then is.
         drop(other);
-        assert!(!running_elsewhere(&out, &busy.name()));
+        assert!(matches!(
+            case_state_in(&out, &busy.name(), &scene_text(&busy, &quick)),
+            CaseState::Failed(_)
+        ));
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::grid::scene_hash;
+use super::lock::running_elsewhere;
 
 /// The version of summary.json's layout this sweep reads (`schema_version`).
 const SUMMARY_SCHEMA_VERSION: u32 = 1;
@@ -206,6 +207,10 @@ pub(crate) enum CaseState {
     Failed(String),
     /// Stopped with a checkpoint to continue from.
     Interrupted,
+    /// Started by another sweep into the same folder, which holds its lock and is running it
+    /// now: its folder has no summary or checkpoint yet, and would otherwise read as failed
+    /// (or, of another scene, as stale). Only [`case_state_in`] says so.
+    Running,
 }
 
 /// The first line where two texts differ, as "`old` → `new`".
@@ -277,6 +282,18 @@ pub(crate) fn case_state(dir: &Path, scene: &str) -> CaseState {
             )),
             _ => CaseState::NotRun,
         },
+    }
+}
+
+/// The state of case `name` in the sweep folder `out` (its folder `out/cases/NAME`), whose
+/// scene should be `scene`: [`case_state`], except that a case another sweep into `out` is
+/// running now is [`CaseState::Running`] rather than not run, failed or stale.
+pub(crate) fn case_state_in(out: &Path, name: &str, scene: &str) -> CaseState {
+    match case_state(&out.join("cases").join(name), scene) {
+        CaseState::NotRun | CaseState::Failed(_) | CaseState::Stale(_) if running_elsewhere(out, name) => {
+            CaseState::Running
+        }
+        state => state,
     }
 }
 
