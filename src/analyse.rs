@@ -1,11 +1,13 @@
 //! `floc analyse DUMP...`: aggregates of LAMMPS dumps (one frame's report, or with `--csv`
-//! one row per frame of every dump).
+//! one row per frame of every dump), or of a run's checkpoint.json read as the one frame of
+//! the state it saved.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use floc_analysis::{Aggregate, Summary};
-use floc_dump::{frame_aggregates, read_dump, read_dump_file};
+use floc_analysis::Aggregate;
+use floc_core::SimBox;
+use floc_dump::{frame_aggregates, read_dump, read_dump_file, FrameAggregates};
 use serde_json::json;
 
 /// What `floc analyse` is asked.
@@ -61,6 +63,18 @@ pub fn expand(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The dump text of `path`: a LAMMPS dump file as it is, or a floc checkpoint (a `.json`
+/// file, as `checkpoint.json`) as the dump its saved state would write (`floc run`'s
+/// snapshot layout), so that the final state of a run without snapshots can be measured.
+fn dump_text(path: &Path) -> Result<String> {
+    if path.extension().is_some_and(|e| e == "json") {
+        let world = crate::run::checkpoint_world(path)?;
+        Ok(crate::snapshot::lammps_dump(&world))
+    } else {
+        read_dump_file(path)
+    }
+}
+
 /// Whether `name` matches the shell pattern `pat` (`*` any run of characters, `?` one).
 fn matches(pat: &[u8], name: &[u8]) -> bool {
     match (pat.first(), name.first()) {
@@ -93,7 +107,7 @@ pub fn run(args: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
                 .join(", ")
         );
     };
-    let text = read_dump_file(path)?;
+    let text = dump_text(path)?;
     let frames = read_dump(&text).with_context(|| format!("in {}", path.display()))?;
     let k = opts.frame.unwrap_or(frames.len() - 1);
     let Some(f) = frames.get(k) else {
@@ -107,19 +121,10 @@ pub fn run(args: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     if opts.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&report_json(
-                f.timestep,
-                &m.summary,
-                &m.aggregates,
-                &m.ids,
-                m.diameter
-            ))?
+            serde_json::to_string_pretty(&report_json(f.timestep, &f.sim_box, &m))?
         );
     } else {
-        print!(
-            "{}",
-            report_text(f.timestep, &m.summary, &m.aggregates, m.diameter, m.contacts)
-        );
+        print!("{}", report_text(f.timestep, &f.sim_box, &m));
     }
     Ok(())
 }
@@ -135,7 +140,7 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     }
     let mut frames = Vec::new();
     for path in files {
-        let text = read_dump_file(path)?;
+        let text = dump_text(path)?;
         let fs = read_dump(&text).with_context(|| format!("in {}", path.display()))?;
         frames.extend(fs.into_iter().enumerate().map(|(k, f)| (path, k, f)));
     }
@@ -159,14 +164,32 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     Ok(())
 }
 
-fn report_json(timestep: u64, s: &Summary, aggs: &[Aggregate], ids: &[u64], d: f64) -> serde_json::Value {
-    let list: Vec<_> = aggs
+/// Along each axis of `b` that is not periodic (the wall-normal y of a channel), the lowest and
+/// highest centre of `a`'s members, m; `None` along a periodic axis.
+fn bounded_range(b: &SimBox, m: &FrameAggregates, a: &Aggregate) -> [Option<(f64, f64)>; 3] {
+    std::array::from_fn(|axis| {
+        (!b.periodic[axis]).then(|| {
+            a.members
+                .iter()
+                .map(|&i| m.positions[i].to_array()[axis])
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(x), hi.max(x))
+                })
+        })
+    })
+}
+
+fn report_json(timestep: u64, b: &SimBox, m: &FrameAggregates) -> serde_json::Value {
+    let (s, ids, d) = (&m.summary, &m.ids, m.diameter);
+    let list: Vec<_> = m
+        .aggregates
         .iter()
         .map(|a| {
             json!({
                 "size": a.size(),
                 "mass": a.mass,
                 "centre": a.centre.to_array(),
+                "centre_range_m": bounded_range(b, m, a).map(|r| r.map(|(lo, hi)| [lo, hi])),
                 "radius_of_gyration_m": a.radius_of_gyration,
                 "rg_star": 2.0 * a.radius_of_gyration / d,
                 "eigenvalues_m2": a.invariants.eigenvalues,
@@ -196,26 +219,32 @@ fn report_json(timestep: u64, s: &Summary, aggs: &[Aggregate], ids: &[u64], d: f
     })
 }
 
-fn report_text(timestep: u64, s: &Summary, aggs: &[Aggregate], d: f64, contacts: usize) -> String {
+fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
     use std::fmt::Write;
+    let (s, aggs, d) = (&m.summary, &m.aggregates, m.diameter);
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "timestep {timestep}: {} primaries, {contacts} contacts, d = {d:.4e} m",
-        s.primaries
+        "timestep {timestep}: {} primaries, {} contacts, d = {d:.4e} m",
+        s.primaries, m.contacts
     );
-    let _ = writeln!(
-        out,
+    // The members' lowest and highest centre along each bounded axis: where an aggregate
+    // sits between walls.
+    let bounded: Vec<usize> = (0..3).filter(|&a| !b.periodic[a]).collect();
+    let mut head = format!(
         "{:>5} {:>6} {:>11} {:>8} {:>8} {:<17} wraps",
         "agg", "size", "R_g (m)", "R_g*", "kappa2", "shape"
     );
+    for &a in &bounded {
+        let _ = write!(head, "  {} (m) from–to", ["x", "y", "z"][a]);
+    }
+    let _ = writeln!(out, "{head}");
     let mut order: Vec<usize> = (0..aggs.len()).collect();
     order.sort_by(|&a, &b| aggs[b].size().cmp(&aggs[a].size()).then(a.cmp(&b)));
     for (k, &i) in order.iter().enumerate() {
         let a = &aggs[i];
-        let _ = writeln!(
-            out,
-            "{:>5} {:>6} {:>11.4e} {:>8.4} {:>8.4} {:<17} {}",
+        let mut row = format!(
+            "{:>5} {:>6} {:>11.4e} {:>8.4} {:>8.4} {:<17} {:<5}",
             k,
             a.size(),
             a.radius_of_gyration,
@@ -224,6 +253,13 @@ fn report_text(timestep: u64, s: &Summary, aggs: &[Aggregate], d: f64, contacts:
             a.shape.name(),
             if a.wraps { "yes" } else { "no" }
         );
+        let range = bounded_range(b, m, a);
+        for &axis in &bounded {
+            if let Some((lo, hi)) = range[axis] {
+                let _ = write!(row, "  {lo:.4e}–{hi:.4e}");
+            }
+        }
+        let _ = writeln!(out, "{}", row.trim_end());
     }
     let _ = writeln!(out, "n_mean = {:.4}", s.n_mean);
     let _ = writeln!(out, "n_star = {:.4e}", s.n_star);

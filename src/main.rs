@@ -157,11 +157,14 @@ the new time.end."
     },
     /// Measure the aggregates in LAMMPS dumps (ours or anyone's with x y z and radius or
     /// diameter; periodicity from its BOX BOUNDS flags; ITEM: UNITS / TIME and word columns
-    /// such as `element` as LAMMPS writes them; `.gz` files gunzipped). Contacts by distance.
+    /// such as `element` as LAMMPS writes them; `.gz` files gunzipped), or a run's
+    /// checkpoint.json (any `.json` file) as the frame of the state it saved. Contacts by
+    /// distance; each aggregate's range of centres across the walls.
     #[command(alias = "analyze")]
     Analyse {
-        /// The dump files (`dump custom` text, or gzipped as `.gz`), or patterns with `*` and
-        /// `?` in the file name (quote them: `'snapshots/dump.*.lammpstrj'`).
+        /// The dump files (`dump custom` text, or gzipped as `.gz`; a `.json` file is read as
+        /// a floc checkpoint), or patterns with `*` and `?` in the file name (quote them:
+        /// `'snapshots/dump.*.lammpstrj'`).
         #[arg(required = true)]
         dumps: Vec<PathBuf>,
         /// Frame to analyse, counted from 0; default the last (one dump, without --csv).

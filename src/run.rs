@@ -479,18 +479,7 @@ pub fn resume(
 ) -> Result<()> {
     crate::signal::install();
     let path = dir.join("checkpoint.json");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| {
-            format!(
-                "cannot read checkpoint {} (a run writes one with output.checkpoint_interval \
-                 set, at those times and at its end, or when interrupted)",
-                path.display()
-            )
-        })
-        .input()?;
-    let mut cp = parse_checkpoint(&text)
-        .with_context(|| format!("checkpoint {}", path.display()))
-        .input()?;
+    let mut cp = read_checkpoint(&path).input()?;
     let changed = !sets.is_empty();
     if changed {
         cp.world.scene = with_step_overrides(&cp.world.scene, sets).input()?;
@@ -600,6 +589,25 @@ pub fn resume(
             Some(command_line),
         )
     })
+}
+
+/// Reads the checkpoint file `path` (a run's `checkpoint.json`), saying what is wrong with one
+/// that is missing or cannot be resumed.
+fn read_checkpoint(path: &Path) -> Result<CheckpointFile> {
+    let text = std::fs::read_to_string(path).with_context(|| {
+        format!(
+            "cannot read checkpoint {} (a run writes one with output.checkpoint_interval \
+             set, at those times and at its end, or when interrupted)",
+            path.display()
+        )
+    })?;
+    parse_checkpoint(&text).with_context(|| format!("checkpoint {}", path.display()))
+}
+
+/// The world saved in the checkpoint file `path`, as `floc resume` would continue it.
+pub(crate) fn checkpoint_world(path: &Path) -> Result<World> {
+    let cp = read_checkpoint(path)?;
+    World::from_state(cp.world).with_context(|| format!("checkpoint {}", path.display()))
 }
 
 /// Reads a checkpoint's text, saying what is wrong with one that cannot be resumed: cut

@@ -52,11 +52,25 @@ fn analyse_finds_the_chain_across_the_face_and_the_lone_primary() {
     );
     let list = v["aggregate_list"].as_array().unwrap();
     assert_eq!(list[0]["ids"], serde_json::json!([3, 4, 5]));
+    // Across the walls (y, the one axis that is not periodic) the chain lies at y = 5e-5 and
+    // the lone primary at 1.5e-4; along the periodic x and z there is no range.
+    assert_eq!(
+        list[0]["centre_range_m"],
+        serde_json::json!([null, [5.0e-5, 5.0e-5], null])
+    );
+    assert_eq!(
+        list[1]["centre_range_m"],
+        serde_json::json!([null, [1.5e-4, 1.5e-4], null])
+    );
 
     let (ok, text, _) = floc(&["analyse", &p]);
     assert!(ok);
     assert!(
         text.contains("n_mean = 2.0000") && text.contains("regime = high"),
+        "{text}"
+    );
+    assert!(
+        text.contains("y (m) from–to") && text.contains("5.0000e-5–5.0000e-5"),
         "{text}"
     );
     // Only type 1 atoms: those have diameter 0, so there are no primaries.
@@ -211,4 +225,75 @@ fn analyse_reads_gzipped_dumps_and_several_files_or_a_pattern_in_order() {
     std::fs::write(dir.join("plain.gz"), &second).unwrap();
     let (ok, _, err) = floc(&["analyse", dir.join("plain.gz").to_str().unwrap()]);
     assert!(!ok && err.contains("cannot unzip"), "{err}");
+}
+
+/// A run's checkpoint.json reads as the frame of the state it saved: the same report as the
+/// snapshot dump written at that step, and its primaries' centres lie between the walls, at
+/// least a radius (less a contact's overlap) from each.
+#[test]
+fn analyse_reads_a_checkpoint_as_the_dump_of_the_same_step() {
+    let dir = std::env::temp_dir().join(format!("floc-analyse-{}-checkpoint", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.to_str().unwrap();
+    let (ok, _, err) = floc(&[
+        "run",
+        "--out",
+        out,
+        "--set",
+        "solids.amount=Count(60)",
+        "--set",
+        "solids.surface_energy=AdhesionNumber(6e-2)",
+        "--set",
+        "time.end=Steps(600)",
+        "--set",
+        "output.snapshot_interval=Some(3e-4)",
+        "--set",
+        "output.checkpoint_interval=Some(3e-4)",
+    ]);
+    assert!(ok, "{err}");
+    let checkpoint = dir.join("checkpoint.json");
+    let (ok, from_checkpoint, err) = floc(&["analyse", "--json", checkpoint.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&from_checkpoint).unwrap();
+    let step = v["timestep"].as_u64().unwrap();
+    assert!(step > 0, "{v}");
+    let dump = std::fs::read_dir(dir.join("snapshots"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| {
+            let (_, text, _) = floc(&["analyse", "--json", p.to_str().unwrap()]);
+            serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|d| d["timestep"] == step)
+        })
+        .unwrap_or_else(|| panic!("no snapshot of the checkpoint's step {step}"));
+    let (_, from_dump, _) = floc(&["analyse", "--json", dump.to_str().unwrap()]);
+    assert_eq!(
+        from_checkpoint,
+        from_dump,
+        "checkpoint against {}",
+        dump.display()
+    );
+    assert_eq!(v["primaries"], 60);
+    // The embedded reference cell: H = 200 µm between the walls' faces at y = 0 and H, 6 µm
+    // primaries; a contact's overlap is far below a tenth of a radius.
+    let (h, r) = (2.0e-4, 3.0e-6);
+    for a in v["aggregate_list"].as_array().unwrap() {
+        let range = &a["centre_range_m"];
+        assert!(range[0].is_null() && range[2].is_null(), "{a}");
+        let (lo, hi) = (range[1][0].as_f64().unwrap(), range[1][1].as_f64().unwrap());
+        assert!(0.9 * r <= lo && lo <= hi && hi <= h - 0.9 * r, "{a}");
+        if a["size"] == 1 {
+            // A lone primary's range is its centre (which is a mass-weighted mean: one ulp).
+            assert_eq!(lo, hi);
+            assert!((lo - a["centre"][1].as_f64().unwrap()).abs() <= 1e-15 * lo, "{a}");
+        }
+    }
+    // A checkpoint that is not one is refused, naming the file.
+    let bad = dir.join("not-a-checkpoint.json");
+    std::fs::write(&bad, "{}").unwrap();
+    let (ok, _, err) = floc(&["analyse", bad.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("not-a-checkpoint.json") && err.contains("not a floc checkpoint"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
