@@ -235,21 +235,15 @@ fn analyse_reads_a_checkpoint_as_the_dump_of_the_same_step() {
     let dir = std::env::temp_dir().join(format!("floc-analyse-{}-checkpoint", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.to_str().unwrap();
-    let (ok, _, err) = floc(&[
-        "run",
-        "--out",
-        out,
-        "--set",
-        "solids.amount=Count(60)",
-        "--set",
-        "solids.surface_energy=AdhesionNumber(6e-2)",
-        "--set",
-        "time.end=Steps(600)",
+    let mut args = vec!["run", "--out", out];
+    args.extend_from_slice(&common::STICKY_CELL_600_STEPS);
+    args.extend_from_slice(&[
         "--set",
         "output.snapshot_interval=Some(3e-4)",
         "--set",
         "output.checkpoint_interval=Some(3e-4)",
     ]);
+    let (ok, _, err) = floc(&args);
     assert!(ok, "{err}");
     let checkpoint = dir.join("checkpoint.json");
     let (ok, from_checkpoint, err) = floc(&["analyse", "--json", checkpoint.to_str().unwrap()]);

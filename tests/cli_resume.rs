@@ -17,14 +17,8 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-/// The reference cell with 60 sticky primaries, 600 steps, samples, snapshots and checkpoints.
-const SETTINGS: [&str; 14] = [
-    "--set",
-    "solids.amount=Count(60)",
-    "--set",
-    "solids.surface_energy=AdhesionNumber(6e-2)",
-    "--set",
-    "time.end=Steps(600)",
+/// With [`common::STICKY_CELL_600_STEPS`]: samples, snapshots and checkpoints.
+const OUTPUTS: [&str; 8] = [
     "--set",
     "output.sample_interval=3e-5",
     "--set",
@@ -37,7 +31,8 @@ const SETTINGS: [&str; 14] = [
 
 fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut v = vec!["run", "--out", out];
-    v.extend_from_slice(&SETTINGS);
+    v.extend_from_slice(&common::STICKY_CELL_600_STEPS);
+    v.extend_from_slice(&OUTPUTS);
     v.extend_from_slice(extra);
     v
 }

@@ -35,3 +35,15 @@ pub fn floc_code(args: &[&str]) -> (Option<i32>, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// `--set`s of the embedded reference cell with 60 sticky primaries (Ad 6e-2) for 600 steps:
+/// aggregates that form within a run of a second.
+#[allow(dead_code)]
+pub const STICKY_CELL_600_STEPS: [&str; 6] = [
+    "--set",
+    "solids.amount=Count(60)",
+    "--set",
+    "solids.surface_energy=AdhesionNumber(6e-2)",
+    "--set",
+    "time.end=Steps(600)",
+];
