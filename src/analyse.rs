@@ -230,12 +230,11 @@ fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
     );
     // The members' lowest and highest centre along each bounded axis: where an aggregate
     // sits between walls.
-    let bounded: Vec<usize> = (0..3).filter(|&a| !b.periodic[a]).collect();
     let mut head = format!(
         "{:>5} {:>6} {:>11} {:>8} {:>8} {:<17} wraps",
         "agg", "size", "R_g (m)", "R_g*", "kappa2", "shape"
     );
-    for &a in &bounded {
+    for a in (0..3).filter(|&a| !b.periodic[a]) {
         let _ = write!(head, "  {} (m) from–to", ["x", "y", "z"][a]);
     }
     let _ = writeln!(out, "{head}");
@@ -253,11 +252,9 @@ fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
             a.shape.name(),
             if a.wraps { "yes" } else { "no" }
         );
-        let range = bounded_range(b, m, a);
-        for &axis in &bounded {
-            if let Some((lo, hi)) = range[axis] {
-                let _ = write!(row, "  {lo:.4e}–{hi:.4e}");
-            }
+        // One range per bounded axis, in the order of the header's columns.
+        for (lo, hi) in bounded_range(b, m, a).into_iter().flatten() {
+            let _ = write!(row, "  {lo:.4e}–{hi:.4e}");
         }
         let _ = writeln!(out, "{}", row.trim_end());
     }
