@@ -164,19 +164,44 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     Ok(())
 }
 
-/// Along each axis of `b` that is not periodic (the wall-normal y of a channel), the lowest and
-/// highest centre of `a`'s members, m; `None` along a periodic axis.
-fn bounded_range(b: &SimBox, m: &FrameAggregates, a: &Aggregate) -> [Option<(f64, f64)>; 3] {
+/// Along each axis of `b`, the lowest and highest centre of `a`'s members, m. Across the walls
+/// (a bounded axis, the wall-normal y of a channel) that is the plain range; along a periodic
+/// axis it is the shortest arc of the period that holds every centre (the complement of the
+/// widest gap between neighbouring centres), from `lo` in [b.lo, b.hi) to `hi` = `lo` + the
+/// arc's length, so a `hi` beyond b.hi is an arc through the face. Two aggregates whose arcs
+/// along the spanwise z are disjoint cannot meet while the shear only carries them along x.
+fn centre_range(b: &SimBox, m: &FrameAggregates, a: &Aggregate) -> [(f64, f64); 3] {
     std::array::from_fn(|axis| {
-        (!b.periodic[axis]).then(|| {
-            a.members
-                .iter()
-                .map(|&i| m.positions[i].to_array()[axis])
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-                    (lo.min(x), hi.max(x))
-                })
-        })
+        let xs = a.members.iter().map(|&i| m.positions[i].to_array()[axis]);
+        if b.periodic[axis] {
+            let (lo, len) = (b.lo.to_array()[axis], (b.hi - b.lo).to_array()[axis]);
+            periodic_arc(xs.map(|x| lo + (x - lo).rem_euclid(len)).collect(), len)
+        } else {
+            xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            })
+        }
     })
+}
+
+/// The shortest arc of a period `len` holding every one of `xs` (each within one period):
+/// start at the point after the widest gap (the gap through the face included), end at the
+/// point before it, unwrapped past the face.
+fn periodic_arc(mut xs: Vec<f64>, len: f64) -> (f64, f64) {
+    xs.sort_by(f64::total_cmp);
+    let (first, last) = (xs[0], xs[xs.len() - 1]);
+    // The gap through the face, from the last point round to the first.
+    let (mut gap, mut start) = (first + len - last, 0);
+    for k in 1..xs.len() {
+        if xs[k] - xs[k - 1] > gap {
+            (gap, start) = (xs[k] - xs[k - 1], k);
+        }
+    }
+    if start == 0 {
+        (first, last)
+    } else {
+        (xs[start], xs[start - 1] + len)
+    }
 }
 
 fn report_json(timestep: u64, b: &SimBox, m: &FrameAggregates) -> serde_json::Value {
@@ -189,7 +214,7 @@ fn report_json(timestep: u64, b: &SimBox, m: &FrameAggregates) -> serde_json::Va
                 "size": a.size(),
                 "mass": a.mass,
                 "centre": a.centre.to_array(),
-                "centre_range_m": bounded_range(b, m, a).map(|r| r.map(|(lo, hi)| [lo, hi])),
+                "centre_range_m": centre_range(b, m, a).map(|(lo, hi)| [lo, hi]),
                 "radius_of_gyration_m": a.radius_of_gyration,
                 "rg_star": 2.0 * a.radius_of_gyration / d,
                 "eigenvalues_m2": a.invariants.eigenvalues,
@@ -228,15 +253,16 @@ fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
         "timestep {timestep}: {} primaries, {} contacts, d = {d:.4e} m",
         s.primaries, m.contacts
     );
-    // The members' lowest and highest centre along each bounded axis: where an aggregate
-    // sits between walls.
+    // The members' lowest and highest centre along each axis: where an aggregate sits
+    // between the walls (y), and how far it spans along the periodic x and z.
     let mut head = format!(
         "{:>5} {:>6} {:>11} {:>8} {:>8} {:<17} wraps",
         "agg", "size", "R_g (m)", "R_g*", "kappa2", "shape"
     );
-    for a in (0..3).filter(|&a| !b.periodic[a]) {
-        let _ = write!(head, "  {} (m) from–to", ["x", "y", "z"][a]);
+    for axis in ["x", "y", "z"] {
+        let _ = write!(head, "  {:<21}", format!("{axis} (m) from–to"));
     }
+    let head = head.trim_end();
     let _ = writeln!(out, "{head}");
     let mut order: Vec<usize> = (0..aggs.len()).collect();
     order.sort_by(|&a, &b| aggs[b].size().cmp(&aggs[a].size()).then(a.cmp(&b)));
@@ -252,9 +278,8 @@ fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
             a.shape.name(),
             if a.wraps { "yes" } else { "no" }
         );
-        // One range per bounded axis, in the order of the header's columns.
-        for (lo, hi) in bounded_range(b, m, a).into_iter().flatten() {
-            let _ = write!(row, "  {lo:.4e}–{hi:.4e}");
+        for (lo, hi) in centre_range(b, m, a) {
+            let _ = write!(row, "  {:<21}", format!("{lo:.4e}–{hi:.4e}"));
         }
         let _ = writeln!(out, "{}", row.trim_end());
     }

@@ -159,7 +159,8 @@ the new time.end."
     /// diameter; periodicity from its BOX BOUNDS flags; ITEM: UNITS / TIME and word columns
     /// such as `element` as LAMMPS writes them; `.gz` files gunzipped), or a run's
     /// checkpoint.json (any `.json` file) as the frame of the state it saved. Contacts by
-    /// distance; each aggregate's range of centres across the walls.
+    /// distance; each aggregate's range of centres along each axis (across the walls, and the
+    /// shortest arc of the period along a periodic one).
     #[command(alias = "analyze")]
     Analyse {
         /// The dump files (`dump custom` text, or gzipped as `.gz`; a `.json` file is read as

@@ -52,15 +52,22 @@ fn analyse_finds_the_chain_across_the_face_and_the_lone_primary() {
     );
     let list = v["aggregate_list"].as_array().unwrap();
     assert_eq!(list[0]["ids"], serde_json::json!([3, 4, 5]));
-    // Across the walls (y, the one axis that is not periodic) the chain lies at y = 5e-5 and
-    // the lone primary at 1.5e-4; along the periodic x and z there is no range.
-    assert_eq!(
-        list[0]["centre_range_m"],
-        serde_json::json!([null, [5.0e-5, 5.0e-5], null])
+    // Across the walls (y) the chain lies at y = 5e-5 and the lone primary at 1.5e-4. Along the
+    // periodic x (period 75 µm) the chain's centres 3, 9 and 72 µm are one arc through the
+    // face, from 72 µm to 9 + 75 = 84 µm (the widest gap, 9 to 72 µm, is what it leaves out),
+    // not the 3–72 µm a plain range would give; along z each lies at one z.
+    let close = |v: &serde_json::Value, want: [[f64; 2]; 3]| {
+        (0..3).all(|a| (0..2).all(|e| (v[a][e].as_f64().unwrap() - want[a][e]).abs() < 1e-18))
+    };
+    let chain = &list[0]["centre_range_m"];
+    assert!(
+        close(chain, [[7.2e-5, 8.4e-5], [5.0e-5, 5.0e-5], [3.0e-5, 3.0e-5]]),
+        "{chain}"
     );
-    assert_eq!(
-        list[1]["centre_range_m"],
-        serde_json::json!([null, [1.5e-4, 1.5e-4], null])
+    let lone = &list[1]["centre_range_m"];
+    assert!(
+        close(lone, [[4.0e-5, 4.0e-5], [1.5e-4, 1.5e-4], [4.0e-5, 4.0e-5]]),
+        "{lone}"
     );
 
     let (ok, text, _) = floc(&["analyse", &p]);
@@ -70,7 +77,10 @@ fn analyse_finds_the_chain_across_the_face_and_the_lone_primary() {
         "{text}"
     );
     assert!(
-        text.contains("y (m) from–to") && text.contains("5.0000e-5–5.0000e-5"),
+        text.contains("y (m) from–to")
+            && text.contains("z (m) from–to")
+            && text.contains("7.2000e-5–8.4000e-5")
+            && text.contains("5.0000e-5–5.0000e-5"),
         "{text}"
     );
     // Only type 1 atoms: those have diameter 0, so there are no primaries.
@@ -272,7 +282,12 @@ fn analyse_reads_a_checkpoint_as_the_dump_of_the_same_step() {
     let (h, r) = (2.0e-4, 3.0e-6);
     for a in v["aggregate_list"].as_array().unwrap() {
         let range = &a["centre_range_m"];
-        assert!(range[0].is_null() && range[2].is_null(), "{a}");
+        // Along the periodic x and z (75 µm each) an arc starts inside the box and is shorter
+        // than the period: it leaves out the widest gap between the members' centres.
+        for (axis, period) in [(0, 7.5e-5), (2, 7.5e-5)] {
+            let (lo, hi) = (range[axis][0].as_f64().unwrap(), range[axis][1].as_f64().unwrap());
+            assert!((0.0..period).contains(&lo) && lo <= hi && hi < lo + period, "{a}");
+        }
         let (lo, hi) = (range[1][0].as_f64().unwrap(), range[1][1].as_f64().unwrap());
         assert!(0.9 * r <= lo && lo <= hi && hi <= h - 0.9 * r, "{a}");
         if a["size"] == 1 {
