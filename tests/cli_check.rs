@@ -85,3 +85,29 @@ fn check_settings_reference_applies_the_bundle_after_the_overrides_and_refuses_i
         "{err}"
     );
 }
+
+/// Every scene the repository ships (scenes/ and its folders) is one `floc check` accepts: a
+/// renamed or retyped key breaks a shipped scene here, not in a reader's hands.
+#[test]
+fn every_shipped_scene_passes_check() {
+    fn ron_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                ron_files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "ron") {
+                out.push(p);
+            }
+        }
+    }
+    let mut scenes = Vec::new();
+    ron_files(
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")),
+        &mut scenes,
+    );
+    assert!(scenes.len() >= 10, "{scenes:?}");
+    for s in &scenes {
+        let (ok, out, err) = floc(&["check", s.to_str().unwrap()]);
+        assert!(ok && out.contains("warnings:"), "{}: {err}", s.display());
+    }
+}
