@@ -169,7 +169,8 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
 /// axis it is the shortest arc of the period that holds every centre (the complement of the
 /// widest gap between neighbouring centres), from `lo` in [b.lo, b.hi) to `hi` = `lo` + the
 /// arc's length, so a `hi` beyond b.hi is an arc through the face. Two aggregates whose arcs
-/// along the spanwise z are disjoint cannot meet while the shear only carries them along x.
+/// along the spanwise z are more than a diameter apart cannot meet while the shear only
+/// carries them along x.
 fn centre_range(b: &SimBox, m: &FrameAggregates, a: &Aggregate) -> [(f64, f64); 3] {
     std::array::from_fn(|axis| {
         let xs = a.members.iter().map(|&i| m.positions[i].to_array()[axis]);
