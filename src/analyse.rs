@@ -173,10 +173,10 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
 /// carries them along x.
 fn centre_range(b: &SimBox, m: &FrameAggregates, a: &Aggregate) -> [(f64, f64); 3] {
     std::array::from_fn(|axis| {
-        let xs = a.members.iter().map(|&i| m.positions[i].to_array()[axis]);
+        // Wrapped into the box along the periodic axes (bounded ones are left as they are).
+        let xs = a.members.iter().map(|&i| b.wrap(m.positions[i]).to_array()[axis]);
         if b.periodic[axis] {
-            let (lo, len) = (b.lo.to_array()[axis], (b.hi - b.lo).to_array()[axis]);
-            periodic_arc(xs.map(|x| lo + (x - lo).rem_euclid(len)).collect(), len)
+            periodic_arc(xs.collect(), b.lengths().to_array()[axis])
         } else {
             xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
                 (lo.min(x), hi.max(x))
