@@ -449,6 +449,7 @@ fn sweep_cmd(args: SweepArgs) -> Result<()> {
     let grid = args.grid.grid()?;
     let out = args.out.unwrap_or_else(|| root().join(sweep::default_out()));
     if let Some(file) = args.emit_slurm {
+        grid.validate_scenes()?;
         let n = args
             .shards
             .unwrap_or_else(|| grid.cases().len())

@@ -154,6 +154,14 @@ fn solids_spin(p: &ParticleStore, n: usize) -> Vec<DVec3> {
     s
 }
 
+/// The pair list's cutoff and skin (m) for primaries of largest radius `rmax`: a pair is
+/// listed out to contact, 2 rmax, plus the adhesive reach of `law` (JKR's |δ_c| at the
+/// pair's effective radius rmax/2, zero for Hertz and DMT). Primaries move ~U Δt a step, so
+/// a skin of half a radius keeps rebuilds to one in several sub-steps.
+pub(crate) fn pair_cutoff_and_skin(law: &ContactLaw, rmax: f64) -> (f64, f64) {
+    (2.0 * rmax + law.reach(rmax / 2.0), 0.5 * rmax)
+}
+
 impl DemModule {
     /// The DEM module of a validated scene with solids, stepped as `plan` says, over the built
     /// particles.
@@ -175,10 +183,7 @@ impl DemModule {
             walls.push(WallPlane::new(DVec3::ZERO, DVec3::Y, DVec3::ZERO, wall_law));
             walls.push(WallPlane::new(DVec3::new(0.0, h, 0.0), -DVec3::Y, top, wall_law));
         }
-        let cutoff = 2.0 * rmax + law.reach(rmax / 2.0);
-        // Primaries move ~U Δt per step; a skin of half a radius keeps rebuilds to one in
-        // several sub-steps.
-        let skin = 0.5 * rmax;
+        let (cutoff, skin) = pair_cutoff_and_skin(&law, rmax);
         let inertia = solids
             .iter()
             .map(|&i| 0.4 * particles.mass[i] * particles.radius[i].powi(2))

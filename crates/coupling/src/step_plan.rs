@@ -14,7 +14,7 @@ use floc_core::derived::positive;
 use floc_core::scene::{Scene, Substeps, TimeStep};
 use floc_core::{DVec3, Derived, SceneError};
 use floc_dem_contact::hertz::hertz_impact_overlap;
-use floc_dem_contact::ContactLaws;
+use floc_dem_contact::{ContactLaw, ContactLaws};
 use floc_sph::{
     acoustic_step_bound, body_force_step_bound, viscous_step_bound, SolidRepulsion, REPULSION_OMEGA_DT_MAX,
 };
@@ -158,6 +158,7 @@ fn contact_time(s: &Scene, derived: &mut Derived) -> Result<(Option<f64>, Option
         .dem
         .impact_velocity
         .unwrap_or(derived.top_velocity.abs().max(1.0e-2));
+    pair_reach_fits_box(s, derived, &laws.pair, r)?;
     // Two equal primaries: the effective radius and mass R/2, m/2.
     let mut tc = laws.pair.contact_time(r / 2.0, m / 2.0, v);
     if let Some(wall) = laws.wall {
@@ -190,6 +191,61 @@ fn contact_time(s: &Scene, derived: &mut Derived) -> Result<(Option<f64>, Option
         }
     }
     Ok((Some(tc), impact))
+}
+
+/// Refuses primaries whose pair list (`dem::pair_cutoff_and_skin`: contact at 2r, plus JKR's
+/// |δ_c|, plus a skin of r/2) would reach half a periodic length, where a pair's nearest
+/// image is no longer unique. With JKR adhesion the reach |δ_c| = (3π²γ²R/(16E²))^{1/3}
+/// (R = r/2) grows as γ^{2/3}, so the key is the surface energy and the bound the γ that fits:
+/// γ_max = √(16 E² room³/(3π² R)), room = half the length − 2r − r/2.
+fn pair_reach_fits_box(s: &Scene, derived: &Derived, law: &ContactLaw, r: f64) -> Result<(), SceneError> {
+    let (cutoff, skin) = crate::dem::pair_cutoff_and_skin(law, r);
+    for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+        let half = 0.5 * s.domain.size[a];
+        if !s.domain.periodic[a] || cutoff + skin <= half {
+            continue;
+        }
+        let reach = cutoff - 2.0 * r;
+        let listed = format!(
+            "the DEM pair list reaches {:.3e} m (contact at 2r = {:.3e} m{}, plus a skin of r/2), \
+             beyond half the periodic length along {axis} ({half:.3e} m), where a pair's nearest \
+             image is no longer unique",
+            cutoff + skin,
+            2.0 * r,
+            if reach > 0.0 {
+                format!(", plus the separation |δ_c| = {reach:.3e} m to which a JKR contact holds")
+            } else {
+                String::new()
+            }
+        );
+        let room = half - 2.5 * r;
+        if reach > 0.0 && room > 0.0 {
+            let gamma = law.gamma;
+            let gamma_max =
+                (16.0 * law.e_eff * law.e_eff * room.powi(3) / (3.0 * PI * PI * (r / 2.0))).sqrt();
+            let (value, max) = match derived.ad {
+                Some(ad) => (
+                    format!("{gamma:.3e} J/m² (Ad = {ad:.3e})"),
+                    format!("{gamma_max:.3e} J/m² (Ad = {:.3e})", ad * gamma_max / gamma),
+                ),
+                None => (format!("{gamma:.3e} J/m²"), format!("{gamma_max:.3e} J/m²")),
+            };
+            return Err(SceneError::invalid(
+                "solids.surface_energy",
+                value,
+                format!(
+                    "{listed}; the surface energy must be below {max} at this solids.young_modulus \
+                     (|δ_c| falls as E^(-2/3)), or domain.size longer along {axis}"
+                ),
+            ));
+        }
+        return Err(SceneError::invalid(
+            "solids.diameter",
+            format!("{:e} m", 2.0 * r),
+            format!("{listed}; the diameter must be below {:.3e} m", 0.8 * half),
+        ));
+    }
+    Ok(())
 }
 
 /// Picks the outer step and the DEM sub-steps from the bounds (model §6): the SPH bounds set

@@ -14,12 +14,19 @@ pub enum WorldError {
     /// The scene is invalid.
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// The neighbour search refuses the geometry.
+    /// The neighbour search refuses the geometry. (Not its `source`: the message already
+    /// holds it, and a report of the error chain would print it twice.)
     #[error("neighbour search: {0}")]
-    Neighbour(#[from] NeighbourError),
+    Neighbour(NeighbourError),
     /// A checkpoint that cannot be resumed.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
+}
+
+impl From<NeighbourError> for WorldError {
+    fn from(e: NeighbourError) -> Self {
+        WorldError::Neighbour(e)
+    }
 }
 
 /// Why a step failed. Each names the step, the particle (stable id) and the quantity.
@@ -80,12 +87,12 @@ pub enum StepError {
         y: f64,
     },
     /// The neighbour search failed (a particle escaped to infinity).
-    #[error("step {step}: neighbour search: {source}")]
+    #[error("step {step}: neighbour search: {cause}")]
     Neighbour {
         /// Outer step.
         step: u64,
-        /// The cause.
-        source: NeighbourError,
+        /// The cause (in the message, so not a `source`: the chain would print it twice).
+        cause: NeighbourError,
     },
 }
 
@@ -240,9 +247,9 @@ impl World {
         self.first_half_kick();
         let fluid_first = self.fluid_pass_alongside_substeps();
         self.dem_substeps(fluid_first)
-            .map_err(|source| StepError::Neighbour { step, source })?;
+            .map_err(|cause| StepError::Neighbour { step, cause })?;
         self.sph_rates(fluid_first)
-            .map_err(|source| StepError::Neighbour { step, source })?;
+            .map_err(|cause| StepError::Neighbour { step, cause })?;
         self.second_half_kick();
         self.step = step;
         self.time = step as f64 * self.step_plan.dt;
@@ -575,6 +582,25 @@ mod tests {
             assert!(!bad.all_pass_guards(), "particle {i}: the scan passed");
             let e = bad.guard().unwrap_err().to_string();
             assert!(e.contains(&format!("particle {} ", bad.particles.id[i])), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_neighbour_error_is_told_once() {
+        // The message holds the cause, so the error has no `source`: a report of the chain
+        // (`{:#}` of anyhow, as `floc` prints errors) would print it a second time.
+        let cause = NeighbourError::BadCutoff {
+            cutoff: -1.0,
+            skin: 0.0,
+        };
+        let set_up = WorldError::from(cause.clone());
+        let stepped = StepError::Neighbour {
+            step: 7,
+            cause: cause.clone(),
+        };
+        for e in [&set_up as &dyn std::error::Error, &stepped] {
+            assert!(e.source().is_none(), "{e}");
+            assert_eq!(e.to_string().matches(&cause.to_string()).count(), 1, "{e}");
         }
     }
 }

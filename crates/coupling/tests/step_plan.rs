@@ -123,3 +123,31 @@ fn a_wall_contact_too_soft_to_stop_a_primary_is_refused_with_its_numbers() {
         slow.warnings
     );
 }
+
+#[test]
+fn an_adhesive_reach_beyond_half_the_box_is_refused_at_the_surface_energy_that_fits() {
+    // A JKR contact holds to |δ_c| = (3π²γ²R/(16E²))^{1/3}; the DEM pair list reaches 2r +
+    // |δ_c| + r/2, which must stay within half the periodic length (the nearest image). In a
+    // 30 µm box of 6 µm primaries that leaves |δ_c| ≤ 7.5 µm: γ_max ≈ 0.69 J/m². Just below
+    // it the world builds (its pair list agrees with the bound); just above, the scene is
+    // refused, naming the surface energy and that bound.
+    let side = 30e-6;
+    let so = Solids::default();
+    let (r, e, nu) = (so.diameter / 2.0, so.young_modulus, so.poisson_ratio);
+    let e_pair = effective_modulus(e, nu, e, nu);
+    let room: f64 = side / 2.0 - 2.5 * r;
+    let gamma_max = (16.0 * e_pair * e_pair * room.powi(3) / (3.0 * PI * PI * (r / 2.0))).sqrt();
+    let scene = |gamma: f64| {
+        let mut s = dry_box(side, Amount::Count(2));
+        s.solids.as_mut().unwrap().surface_energy = SurfaceEnergy::Gamma(gamma);
+        s
+    };
+    floc_coupling::World::new(&scene(0.99 * gamma_max)).expect("within the bound");
+    let err = validate(&scene(1.01 * gamma_max)).unwrap_err();
+    assert_eq!(key_of(&err), "solids.surface_energy");
+    let text = err.to_string();
+    assert!(
+        text.contains(&format!("must be below {gamma_max:.3e} J/m²")) && text.contains("along x"),
+        "{text}"
+    );
+}

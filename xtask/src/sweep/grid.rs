@@ -38,8 +38,13 @@ impl Case {
     }
 
     pub fn primaries(&self) -> u32 {
-        (157.0 * self.alpha / 4.2).round() as u32
+        primaries_at(self.alpha)
     }
+}
+
+/// Primaries in the reference cell at solid fraction `alpha` (%): 157 at the study's 4.2 %.
+fn primaries_at(alpha: f64) -> u32 {
+    (157.0 * alpha / 4.2).round() as u32
 }
 
 /// The prefix of case names and table files of a settings bundle: none for floc's own, so
@@ -111,6 +116,14 @@ impl Grid {
                 bail!("{key}: {v} must be > 0");
             }
         }
+        if let Some(a) = self.alpha.iter().find(|&&a| primaries_at(a) < 2) {
+            bail!(
+                "--alpha: {a} % gives {} primaries in the reference cell (157 at 4.2 %); an \
+                 agglomeration case needs at least 2, so α must be at least {} %",
+                primaries_at(*a),
+                (4.2 * 1.5 / 157.0 * 1e4_f64).ceil() / 1e4
+            );
+        }
         if self.model.is_empty() {
             bail!("--model: the list is empty");
         }
@@ -140,6 +153,21 @@ impl Grid {
         if let Some(n) = self.strains {
             if !n.is_finite() || n <= 0.0 {
                 bail!("--strains: {n} must be > 0");
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses the grid if any of its cases' scenes is invalid (as `floc check` would), naming
+    /// the case and the key, before a sweep runs or schedules any. Seeds do not change a
+    /// scene's validity, so one seed a grid point is checked.
+    pub fn validate_scenes(&self) -> Result<()> {
+        for c in self.cases().iter().filter(|c| c.seed == 1) {
+            let text = scene_text(c, self);
+            let scene = floc_core::Scene::from_ron(&text)
+                .map_err(|e| anyhow::anyhow!("case {}: its scene does not parse: {e}", c.name()))?;
+            if let Err(e) = floc_coupling::validate(&scene) {
+                bail!("case {}: {e}", c.name());
             }
         }
         Ok(())
@@ -258,6 +286,25 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("--ad: the list is empty"));
+        let mut g = Grid::preset("quick").unwrap();
+        g.alpha = vec![4.2, 0.02];
+        let e = g.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("--alpha: 0.02 % gives 1 primaries") && e.contains("at least 0.0402 %"),
+            "{e}"
+        );
+        g.alpha = vec![0.0402];
+        g.validate().expect("two primaries");
+        // A grid point whose scene is invalid is refused before anything runs, naming the case
+        // and the key: at Ad 1e5 a JKR contact holds to 63 µm, beyond half the 75 µm box.
+        let mut g = Grid::preset("quick").unwrap();
+        g.validate_scenes().expect("the quick grid's scenes are valid");
+        g.ad = vec![6e-4, 1e5];
+        let e = g.validate_scenes().unwrap_err().to_string();
+        assert!(
+            e.contains("case jkr-a4.2-re1.5-ad1e5-s1") && e.contains("`solids.surface_energy`"),
+            "{e}"
+        );
         assert!(Grid::preset("huge").is_err());
         assert_eq!(Grid::preset("paper").unwrap().cases().len(), 5 * 5 * 3 * 2);
     }

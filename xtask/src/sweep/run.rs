@@ -20,6 +20,7 @@ use super::state::{case_state, case_state_in, CaseState};
 /// tables are written, when any case failed.
 pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usize)) -> Result<()> {
     grid.validate()?;
+    grid.validate_scenes()?;
     let cases: Vec<Case> = grid
         .cases()
         .into_iter()
