@@ -13,6 +13,10 @@
 # the others finish theirs, and no core waits for a sweep's last case.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# The published cells ran with the AVX2 pair loops; on an AVX-512 CPU the default loops add
+# in another order, and a long aggregating run then diverges from the published one (the same
+# spread as another seed: docs/maps.md). FLOC_SIMD=avx2 reproduces them bit for bit.
+export FLOC_SIMD=${FLOC_SIMD:-avx2}
 out=${1:-runs/paper}
 jobs=${2:-2}
 settings=${SETTINGS:-floc reference}
