@@ -208,9 +208,15 @@ fn map_tables(
         Estimate::of(&v, &se)
     };
     let unsteady = |i: usize, j: usize| cells.get(&(i, j)).is_some_and(|o| o.iter().any(|o| !o.steady));
+    let units: Vec<String> = cells
+        .values()
+        .flatten()
+        .map(|o| o.vector_unit.clone().unwrap_or_else(|| "not recorded".into()))
+        .collect();
     let mut md = format!(
-        "# {model}, α = {alpha} % ({} primaries), settings {settings}\n\n![regime map]({tag}-map.png) ([SVG]({tag}-map.svg))\n\nMean over seeds ± standard error; † a run ended before its steady state.\n\n",
-        (157.0 * alpha / 4.2_f64).round()
+        "# {model}, α = {alpha} % ({} primaries), settings {settings}\n\n![regime map]({tag}-map.png) ([SVG]({tag}-map.svg))\n\nMean over seeds ± standard error; † a run ended before its steady state.\n\n{}\n\n",
+        (157.0 * alpha / 4.2_f64).round(),
+        vector_units_line(&units)
     );
     for (qname, file, is_n) in [("n*", "n_star", true), ("R_g*", "rg_star", false)] {
         let mut csv = String::from("re");
@@ -318,14 +324,38 @@ fn map_tables(
     Ok((md, regimes))
 }
 
+/// Which vector units the runs' pair loops used (their summaries' `vector_unit`), as a line
+/// of a map's page: runs on different units agree only to round-off at first, and a long
+/// aggregating run amplifies that like a change of seed, so a reader must see a mix.
+fn vector_units_line(units: &[String]) -> String {
+    let mut count: BTreeMap<&str, usize> = BTreeMap::new();
+    for u in units {
+        *count.entry(u.as_str()).or_default() += 1;
+    }
+    let list: Vec<String> = count.iter().map(|(u, n)| format!("{u} in {n}")).collect();
+    match list.len() {
+        0 => "Pair loops: no run yet.".into(),
+        1 => format!(
+            "Pair loops (summary.json `vector_unit`): {} of the runs.",
+            list[0]
+        ),
+        _ => format!(
+            "Pair loops (summary.json `vector_unit`): {} of the runs. Runs on different vector units \
+             agree only to round-off, which a long aggregating run amplifies as a change of seed \
+             would: these cells are not all the same draw.",
+            list.join(", ")
+        ),
+    }
+}
+
 /// One row per case of the grid that has a summary: what it cost and how far the fluid
 /// strayed from incompressibility (`cases.csv` and the cases table of index.md).
 fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
     let mut csv = String::from(
-        "case,status,steps,dt_s,dem_substeps,max_mach,max_density_deviation,max_mean_density_drift,mean_density_bound,wall_time_s,n_star,steady,wall_normal_spread\n",
+        "case,status,steps,dt_s,dem_substeps,max_mach,max_density_deviation,max_mean_density_drift,mean_density_bound,wall_time_s,n_star,steady,wall_normal_spread,vector_unit\n",
     );
     let mut md = String::from(
-        "\n## Cases\n\n| case | status | steps | Δt (s) | DEM sub-steps | largest Mach | largest \\|ρ/ρ0 − 1\\| | largest \\|mean ρ/ρ0 − 1\\| | its bound | wall time (s) | n* | steady | spread about the mid-plane (0.289 even) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Cases\n\n| case | status | steps | Δt (s) | DEM sub-steps | largest Mach | largest \\|ρ/ρ0 − 1\\| | largest \\|mean ρ/ρ0 − 1\\| | its bound | wall time (s) | n* | steady | spread about the mid-plane (0.289 even) | pair loops |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or_else(|| "–".to_string(), f);
     for c in grid.cases() {
@@ -345,6 +375,7 @@ fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
             opt(s.n_star, &|v| format!("{v:.4}")),
             s.steady.map_or("–".into(), |v| v.to_string()),
             opt(s.wall_normal_spread, &|v| format!("{v:.3}")),
+            s.vector_unit.clone().unwrap_or_else(|| "–".into()),
         ];
         let _ = writeln!(
             csv,
@@ -377,5 +408,20 @@ mod tests {
         assert!(!e.regime_uncertain());
         assert!(Estimate::of(&[0.099], &[Some(0.001)]).unwrap().regime_uncertain());
         assert!(Estimate::of(&[], &[]).is_none());
+    }
+
+    #[test]
+    fn a_map_says_which_vector_units_its_runs_used_and_warns_of_a_mix() {
+        let v = |l: &[&str]| l.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let one = vector_units_line(&v(&["avx2", "avx2"]));
+        assert!(
+            one.contains("avx2 in 2 of the runs") && !one.contains("not all"),
+            "{one}"
+        );
+        let mix = vector_units_line(&v(&["avx2", "avx512", "avx2"]));
+        assert!(
+            mix.contains("avx2 in 2, avx512 in 1") && mix.contains("not all the same draw"),
+            "{mix}"
+        );
     }
 }

@@ -49,6 +49,10 @@ pub(super) struct CaseSummary {
     pub(super) wall_normal_spread: Option<f64>,
     #[serde(default)]
     pub(super) fluid_peaks: Option<FluidPeaks>,
+    /// The vector unit of the run's pair loops (`avx512`, `avx2`, `scalar`; absent from older
+    /// summaries): runs on different units agree to round-off, which a long run amplifies.
+    #[serde(default)]
+    pub(super) vector_unit: Option<String>,
     /// The window n* is averaged over: the steady window, or the last quarter of an unsteady run.
     #[serde(default)]
     steady_window: Option<Window>,
@@ -115,6 +119,8 @@ pub(crate) struct Outcome {
     pub(super) shape: Option<String>,
     /// Whether the run reached its steady state (else n* is its last quarter's mean).
     pub(super) steady: bool,
+    /// The vector unit of its pair loops, where its summary says.
+    pub(super) vector_unit: Option<String>,
     /// The window n* and R_g* are averaged over (steady, or the last quarter).
     window: Option<Window>,
     /// Standard errors of n* and R_g* within the run, batch means over `window`: filled by
@@ -260,6 +266,7 @@ pub(crate) fn case_state(dir: &Path, scene: &str) -> CaseState {
                 rg_star: s.rg_star,
                 shape: s.shape,
                 steady: s.steady.unwrap_or(false),
+                vector_unit: s.vector_unit,
                 ..Outcome::default()
             }),
             _ if s.status == "interrupted" && has("checkpoint.json") => CaseState::Interrupted,
