@@ -101,6 +101,9 @@ impl StepPlan {
     /// cannot stop a primary, or when the repulsion cannot be integrated at the step. Adds
     /// its warnings and modules (DEM sub-cycling, the repulsion) to those of `derived`.
     pub fn new(s: &Scene, derived: &mut Derived) -> Result<Self, SceneError> {
+        if let Some(h) = derived.support {
+            sph_reach_fits_box(s, h)?;
+        }
         let (contact_time, wall_impact_overlap) = contact_time(s, derived)?;
         let mut bounds = StepBounds {
             contact_time,
@@ -193,11 +196,38 @@ fn contact_time(s: &Scene, derived: &mut Derived) -> Result<(Option<f64>, Option
     Ok((Some(tc), impact))
 }
 
+/// Refuses a kernel support h whose SPH pair list (h plus a skin of
+/// [`crate::sph::SKIN_PER_SUPPORT`] h) would reach half a periodic length, where a pair's
+/// nearest image is no longer unique. (The scene's own check, h below half the length, does
+/// not know the skin.)
+fn sph_reach_fits_box(s: &Scene, h: f64) -> Result<(), SceneError> {
+    let reach = (1.0 + crate::sph::SKIN_PER_SUPPORT) * h;
+    for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+        let half = 0.5 * s.domain.size[a];
+        if s.domain.periodic[a] && reach > half {
+            return Err(SceneError::invalid(
+                "sph.support",
+                format!("{h:.3e} m"),
+                format!(
+                    "the SPH pair list reaches h plus a skin of {} h, {reach:.3e} m, beyond half the \
+                     periodic length along {axis} ({half:.3e} m), where a pair's nearest image is no \
+                     longer unique; the support must be below {:.3e} m, or domain.size longer along {axis}",
+                    crate::sph::SKIN_PER_SUPPORT,
+                    half / (1.0 + crate::sph::SKIN_PER_SUPPORT)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Refuses primaries whose pair list (`dem::pair_cutoff_and_skin`: contact at 2r, plus JKR's
 /// |δ_c|, plus a skin of r/2) would reach half a periodic length, where a pair's nearest
-/// image is no longer unique. With JKR adhesion the reach |δ_c| = (3π²γ²R/(16E²))^{1/3}
-/// (R = r/2) grows as γ^{2/3}, so the key is the surface energy and the bound the γ that fits:
-/// γ_max = √(16 E² room³/(3π² R)), room = half the length − 2r − r/2.
+/// image is no longer unique. With JKR adhesion the reach |δ_c| = (3π²γ²R/(16E*²))^{1/3}
+/// (R = r/2, E* the pair's effective modulus) grows as γ^{2/3}, so the key is the surface
+/// energy and the bound the γ that fits: γ_max = √(16 E*² room³/(3π² R)), room = half the
+/// length − 2r − r/2. (That a primary fits the box at all, d below its length, is the
+/// scene's own check, `floc_core::derived`.)
 fn pair_reach_fits_box(s: &Scene, derived: &Derived, law: &ContactLaw, r: f64) -> Result<(), SceneError> {
     let (cutoff, skin) = crate::dem::pair_cutoff_and_skin(law, r);
     for (a, axis) in ["x", "y", "z"].iter().enumerate() {
@@ -234,15 +264,25 @@ fn pair_reach_fits_box(s: &Scene, derived: &Derived, law: &ContactLaw, r: f64) -
                 "solids.surface_energy",
                 value,
                 format!(
-                    "{listed}; the surface energy must be below {max} at this solids.young_modulus \
-                     (|δ_c| falls as E^(-2/3)), or domain.size longer along {axis}"
+                    "{listed}; the surface energy must be below {max} at this effective modulus \
+                     E* = {:.3e} Pa (solids.young_modulus and poisson_ratio; |δ_c| falls as \
+                     E*^(-2/3)), or domain.size longer along {axis}",
+                    law.e_eff
                 ),
             ));
         }
         return Err(SceneError::invalid(
             "solids.diameter",
-            format!("{:e} m", 2.0 * r),
-            format!("{listed}; the diameter must be below {:.3e} m", 0.8 * half),
+            format!("{:.3e} m", 2.0 * r),
+            format!(
+                "{listed}; the diameter must be below {:.3e} m{}",
+                0.8 * half,
+                if reach > 0.0 {
+                    " (without adhesion; JKR's |δ_c| adds to the reach)"
+                } else {
+                    ""
+                }
+            ),
         ));
     }
     Ok(())

@@ -151,3 +151,23 @@ fn an_adhesive_reach_beyond_half_the_box_is_refused_at_the_surface_energy_that_f
         "{text}"
     );
 }
+
+#[test]
+fn a_kernel_support_whose_pair_list_reaches_half_the_box_is_refused() {
+    // The SPH pair list reaches the support h plus a skin of 0.2 h. The reference cell's
+    // h = 26 µm: a 60 µm period along x (half 30 µm) holds h but not 1.2 h = 31.2 µm, so the
+    // scene is refused at sph.support; a 63 µm one (half 31.5 µm) builds.
+    let scene = |lx: f64| {
+        let mut s = Scene::default();
+        s.domain.size[0] = lx;
+        s
+    };
+    let err = validate(&scene(60e-6)).unwrap_err();
+    assert_eq!(key_of(&err), "sph.support");
+    let text = err.to_string();
+    assert!(
+        text.contains("along x") && text.contains("must be below 2.500e-5 m"),
+        "{text}"
+    );
+    floc_coupling::World::new(&scene(63e-6)).expect("1.2 h within half the period");
+}

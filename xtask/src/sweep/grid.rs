@@ -42,9 +42,14 @@ impl Case {
     }
 }
 
-/// Primaries in the reference cell at solid fraction `alpha` (%): 157 at the study's 4.2 %.
-fn primaries_at(alpha: f64) -> u32 {
-    (157.0 * alpha / 4.2).round() as u32
+/// Primaries of the reference cell at the study's solid fraction α = 4.2 %.
+const REFERENCE_PRIMARIES: f64 = 157.0;
+const REFERENCE_ALPHA: f64 = 4.2;
+
+/// Primaries in the reference cell at solid fraction `alpha` (%), in proportion to its 157
+/// at 4.2 %.
+pub(crate) fn primaries_at(alpha: f64) -> u32 {
+    (REFERENCE_PRIMARIES * alpha / REFERENCE_ALPHA).round() as u32
 }
 
 /// The prefix of case names and table files of a settings bundle: none for floc's own, so
@@ -117,11 +122,13 @@ impl Grid {
             }
         }
         if let Some(a) = self.alpha.iter().find(|&&a| primaries_at(a) < 2) {
+            let n = primaries_at(*a);
+            // The smallest α that rounds to 2 primaries, rounded up to four decimals.
+            let least = (1.5 * REFERENCE_ALPHA / REFERENCE_PRIMARIES * 1e4).ceil() / 1e4;
             bail!(
-                "--alpha: {a} % gives {} primaries in the reference cell (157 at 4.2 %); an \
-                 agglomeration case needs at least 2, so α must be at least {} %",
-                primaries_at(*a),
-                (4.2 * 1.5 / 157.0 * 1e4_f64).ceil() / 1e4
+                "--alpha: {a} % gives {n} {} in the reference cell (157 at 4.2 %); an \
+                 agglomeration case needs at least 2, so α must be at least {least} %",
+                if n == 1 { "primary" } else { "primaries" }
             );
         }
         if self.model.is_empty() {
@@ -290,7 +297,7 @@ mod tests {
         g.alpha = vec![4.2, 0.02];
         let e = g.validate().unwrap_err().to_string();
         assert!(
-            e.contains("--alpha: 0.02 % gives 1 primaries") && e.contains("at least 0.0402 %"),
+            e.contains("--alpha: 0.02 % gives 1 primary in") && e.contains("at least 0.0402 %"),
             "{e}"
         );
         g.alpha = vec![0.0402];

@@ -363,7 +363,18 @@ mod tests {
         .unwrap();
         let state = case_state(&dir, &scene);
         assert!(
-            matches!(&state, CaseState::Ok(o) if o.n_star == Some(0.1)),
+            matches!(&state, CaseState::Ok(o) if o.n_star == Some(0.1) && o.vector_unit.is_none()),
+            "{state:?}"
+        );
+        // The vector unit of the run's pair loops reaches the outcome (the maps' pages list it).
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread","vector_unit":"avx2"}"#,
+        )
+        .unwrap();
+        let state = case_state(&dir, &scene);
+        assert!(
+            matches!(&state, CaseState::Ok(o) if o.vector_unit.as_deref() == Some("avx2")),
             "{state:?}"
         );
         let _ = std::fs::remove_dir_all(&dir);
