@@ -34,7 +34,13 @@ Exit codes:
 
 /// floc: SPH–DEM simulation of adhesive microparticles agglomerating in plane Couette shear.
 #[derive(Parser, Debug)]
-#[command(name = "floc", version, about, long_about = None, after_help = EXIT_CODES)]
+#[command(
+    name = "floc",
+    version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("FLOC_COMMIT"), ")"),
+    about,
+    long_about = None,
+    after_help = EXIT_CODES
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

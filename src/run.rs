@@ -903,6 +903,7 @@ fn drive(
     for (key, value) in [
         ("schema_version", json!(SUMMARY_SCHEMA_VERSION)),
         ("floc_version", json!(env!("CARGO_PKG_VERSION"))),
+        ("floc_commit", json!(env!("FLOC_COMMIT"))),
         ("command_line", json!(state.provenance.command_line)),
         ("resume_command_line", json!(resumed_by)),
         ("scene_file", json!(state.provenance.scene_file)),

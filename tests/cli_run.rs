@@ -291,6 +291,14 @@ fn a_finished_run_prints_its_result_and_names_version_command_and_scene() {
     );
     assert_eq!(s["schema_version"], 1);
     assert_eq!(s["floc_version"], env!("CARGO_PKG_VERSION"));
+    // The commit it was built from: 12 hex digits (with -dirty from a modified tree), or
+    // `unknown` outside a git checkout.
+    let commit = s["floc_commit"].as_str().expect("floc_commit");
+    let hex = commit.strip_suffix("-dirty").unwrap_or(commit);
+    assert!(
+        commit == "unknown" || (hex.len() == 12 && hex.chars().all(|c| c.is_ascii_hexdigit())),
+        "{commit}"
+    );
     let cl = s["command_line"].as_str().unwrap();
     assert!(
         cl.contains(" run ") && cl.contains(&path) && cl.contains("'time.end=Steps(300)'"),
