@@ -334,45 +334,36 @@ mod tests {
         let grid = Grid::preset("quick").unwrap();
         let scene = scene_text(&grid.cases()[0], &grid);
         std::fs::write(dir.join("scene-in.ron"), &scene).unwrap();
-        std::fs::write(
-            dir.join("summary.json"),
+        let with_summary = |json: &str| {
+            std::fs::write(dir.join("summary.json"), json).unwrap();
+            case_state(&dir, &scene)
+        };
+        let state = with_summary(
             r#"{"schema_version":1,"status":"ok","error":null,"nstar":0.1,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}"#,
-        )
-        .unwrap();
-        let state = case_state(&dir, &scene);
+        );
         assert!(
             matches!(&state, CaseState::Failed(e) if e.contains("missing field `n_star`")),
             "{state:?}"
         );
-        std::fs::write(
-            dir.join("summary.json"),
+        let state = with_summary(
             r#"{"schema_version":2,"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread","scene_file_fnv1a64":null}"#,
-        )
-        .unwrap();
-        let state = case_state(&dir, &scene);
+        );
         assert!(
             matches!(&state, CaseState::Failed(e) if e.contains("schema_version 2")),
             "{state:?}"
         );
         // A summary of an older floc (no schema_version, no scene hash) with every data field
         // still counts: a finished sweep is not rerun whole after an upgrade.
-        std::fs::write(
-            dir.join("summary.json"),
-            r#"{"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread"}"#,
-        )
-        .unwrap();
-        let state = case_state(&dir, &scene);
+        let state =
+            with_summary(r#"{"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread"}"#);
         assert!(
             matches!(&state, CaseState::Ok(o) if o.n_star == Some(0.1) && o.vector_unit.is_none()),
             "{state:?}"
         );
         // The vector unit of the run's pair loops reaches the outcome (the maps' pages list it).
-        std::fs::write(
-            dir.join("summary.json"),
+        let state = with_summary(
             r#"{"status":"ok","error":null,"n_star":0.1,"rg_star":1.0,"shape":"thread","vector_unit":"avx2"}"#,
-        )
-        .unwrap();
-        let state = case_state(&dir, &scene);
+        );
         assert!(
             matches!(&state, CaseState::Ok(o) if o.vector_unit.as_deref() == Some("avx2")),
             "{state:?}"
