@@ -54,9 +54,10 @@ enum Task {
         #[arg(long, default_value = "docs/sensitivity.md")]
         out: PathBuf,
     },
-    /// A sweep's maps and tables → docs/maps/ and the generated section of docs/maps.md (the
-    /// maps side by side per settings, and the sweep's cost per Re), and its finished cases'
-    /// records → docs/maps/cases/.
+    /// A sweep's maps and tables → docs/maps/ (a map replaces the published one unless that
+    /// has more cells) and the generated section of docs/maps.md (every published map side by
+    /// side per settings, and the published cells' cost per Re, from their records), and its
+    /// finished cases' records → docs/maps/cases/.
     MapsPage {
         /// The sweep's folder (its tables/, cases.csv and cases/).
         #[arg(value_name = "SWEEP_DIR")]

@@ -1,12 +1,13 @@
 //! `cargo xtask maps-page SWEEP_DIR [--out docs/maps.md]`: publishes a sweep's regime maps and
 //! tables (SWEEP_DIR/tables, written by `cargo xtask sweep` or `sweep merge`) into the docs —
 //! the pictures and CSV files beside the page, in `docs/maps/` — and writes the page's
-//! generated section: the maps side by side per settings, and what the sweep cost, per Re:
-//! cases run of the grid's, steps, shear strains and wall time (from SWEEP_DIR/cases.csv).
-//! Of the case folders, only each finished case's record goes to `docs/maps/cases/` (see
-//! `sweep::write_records`: scene, summary, the averaging window of its time series), so that a
-//! fresh clone can regenerate the page and extend the map; checkpoints and full time series stay
-//! in the sweep's folder.
+//! generated section: every map published there side by side per settings, and what the
+//! published cells cost, per Re: cells with a record, steps, shear strains and wall time (from
+//! the records' summaries). A sweep's map replaces the published one unless that has more
+//! cells, so a sweep of some rows does not undo a whole map. Of the case folders, only each
+//! finished case's record goes to `docs/maps/cases/` (see `sweep::write_records`: scene,
+//! summary, the averaging window of its time series), so that a fresh clone can regenerate the
+//! page and extend the map; checkpoints and full time series stay in the sweep's folder.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -64,46 +65,29 @@ pub struct CaseCost {
     pub wall: f64,
 }
 
-/// The rows of a sweep's cases.csv that have run (a status and a wall time).
-pub fn read_costs(csv: &str) -> Result<Vec<CaseCost>> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().context("cases.csv is empty")?.split(',').collect();
-    let col = |key: &str| {
-        header
-            .iter()
-            .position(|h| *h == key)
-            .with_context(|| format!("cases.csv has no column {key}"))
-    };
-    let (c_case, c_status, c_steps, c_dt, c_wall) = (
-        col("case")?,
-        col("status")?,
-        col("steps")?,
-        col("dt_s")?,
-        col("wall_time_s")?,
-    );
-    let mut out = Vec::new();
-    for line in lines {
-        let f: Vec<&str> = line.split(',').collect();
-        let get = |k: usize| f.get(k).copied().unwrap_or("");
-        let Some(name) = parse_case_name(get(c_case)) else {
-            continue;
-        };
-        let (Ok(steps), Ok(dt), Ok(wall)) = (
-            get(c_steps).parse::<f64>(),
-            get(c_dt).parse::<f64>(),
-            get(c_wall).parse::<f64>(),
-        ) else {
-            continue;
-        };
-        out.push(CaseCost {
-            name,
-            status: get(c_status).to_string(),
-            steps,
-            dt,
-            wall,
-        });
-    }
-    Ok(out)
+/// The costs of the published records whose names read back as sweep cases.
+pub fn costs_of_records(records: &[crate::sweep::RecordCost]) -> Vec<CaseCost> {
+    records
+        .iter()
+        .filter_map(|r| {
+            Some(CaseCost {
+                name: parse_case_name(&r.case)?,
+                status: r.status.clone(),
+                steps: r.steps as f64,
+                dt: r.dt,
+                wall: r.wall,
+            })
+        })
+        .collect()
+}
+
+/// Filled cells of a map's n* table (`re,AD1,...` rows; an empty field is a cell not run).
+fn filled_cells(csv: &str) -> usize {
+    csv.lines()
+        .skip(1)
+        .flat_map(|l| l.split(',').skip(1))
+        .filter(|v| !v.trim().is_empty())
+        .count()
 }
 
 /// Shear rate of the reference cell at `re`, 1/s (as the sweep's).
@@ -126,12 +110,18 @@ pub fn cost_table(costs: &[CaseCost], cases_per_re: usize, cases_per_map: usize)
         groups.entry(key).or_default().entry(re_key).or_default().push(c);
     }
     let mut md = String::from(
-        "| settings | model | α % | Re | cases run | steps | shear strains (each) | wall time, sum of the cases |\n|---|---|---|---|---|---|---|---|\n",
+        "| settings | model | α % | Re | cells | steps | shear strains (each, Ad low to high) | wall time, sum of the cells |\n|---|---|---|---|---|---|---|---|\n",
     );
     for ((settings, model, alpha), by_re) in &groups {
         let (mut n, mut wall) = (0usize, 0.0);
         for (re_key, cs) in by_re {
             let re = -(*re_key as f64) / 1000.0;
+            // The cells of a row from low Ad to high, as the maps draw them.
+            let mut cs = cs.clone();
+            cs.sort_by(|a, b| {
+                let ad = |c: &CaseCost| c.name.ad.parse::<f64>().unwrap_or(f64::INFINITY);
+                ad(a).total_cmp(&ad(b))
+            });
             let steps: f64 = cs.iter().map(|c| c.steps).sum();
             let strains: Vec<String> = cs
                 .iter()
@@ -192,7 +182,9 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
         return Ok(());
     }
     std::fs::create_dir_all(&pictures)?;
-    let mut tags: Vec<String> = Vec::new();
+    // The sweep's maps, each with its files (`TAG-map.png`, `TAG-n_star.csv`, `TAG.md`, ...).
+    let mut files: BTreeMap<String, Vec<std::path::PathBuf>> = BTreeMap::new();
+    let mut drawn: Vec<String> = Vec::new();
     for entry in std::fs::read_dir(&tables)? {
         let path = entry?.path();
         let file = path
@@ -200,31 +192,66 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
             .and_then(|f| f.to_str())
             .unwrap_or("")
             .to_string();
+        if let Some(tag) = file.strip_suffix("-map.png") {
+            drawn.push(tag.to_string());
+        }
         if ["png", "svg", "csv", "md"]
             .iter()
             .any(|e| file.ends_with(&format!(".{e}")))
         {
-            std::fs::copy(&path, pictures.join(&file))
-                .with_context(|| format!("cannot copy {}", path.display()))?;
-            if let Some(tag) = file.strip_suffix("-map.png") {
-                tags.push(tag.to_string());
-            }
+            files.entry(file).or_default().push(path);
         }
     }
-    tags.sort();
-    if tags.is_empty() {
+    if drawn.is_empty() {
         bail!("{}: no maps (*-map.png)", tables.display());
     }
+    // A map is published unless the one already published has more cells: a sweep holding only
+    // some of a map's cases does not replace a whole map with a part of it.
+    let mut published_now: Vec<String> = Vec::new();
+    for tag in &drawn {
+        let cells = |dir: &Path| {
+            std::fs::read_to_string(dir.join(format!("{tag}-n_star.csv")))
+                .map(|c| filled_cells(&c))
+                .unwrap_or(0)
+        };
+        let (new, old) = (cells(&tables), cells(&pictures));
+        if new < old {
+            eprintln!(
+                "maps-page: {tag}: keeping the published map ({old} cells) over the sweep's ({new} cells)"
+            );
+            continue;
+        }
+        for (file, paths) in &files {
+            let of_tag = file == &format!("{tag}.md") || file.starts_with(&format!("{tag}-"));
+            // No tag is another's prefix up to a `-` (they differ in `ref-` or in α).
+            if of_tag {
+                for path in paths {
+                    std::fs::copy(path, pictures.join(file))
+                        .with_context(|| format!("cannot copy {}", path.display()))?;
+                }
+            }
+        }
+        published_now.push(tag.clone());
+    }
+    // Every map published beside this page, by this run or an earlier one.
+    let mut tags: Vec<String> = std::fs::read_dir(&pictures)?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            e.file_name()
+                .to_str()
+                .and_then(|f| f.strip_suffix("-map.png"))
+                .map(str::to_string)
+        })
+        .collect();
+    tags.sort();
     let dir = pictures
         .file_name()
         .and_then(|f| f.to_str())
         .unwrap_or("maps")
         .to_string();
-    let csv = std::fs::read_to_string(sweep.join("cases.csv"))
-        .with_context(|| format!("cannot read {}", sweep.join("cases.csv").display()))?;
-    let costs = read_costs(&csv)?;
+    let costs = costs_of_records(&crate::sweep::record_costs(&pictures.join("cases"))?);
     // The grid's Ad values, from a map's n* table (`re,AD1,AD2,...`).
-    let header = std::fs::read_to_string(tables.join(format!("{}-n_star.csv", tags[0])))?;
+    let header = std::fs::read_to_string(pictures.join(format!("{}-n_star.csv", tags[0])))?;
     let cases_per_re = header
         .lines()
         .next()
@@ -256,15 +283,38 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
         }
         maps.push('\n');
     }
+    let kept: Vec<&String> = tags.iter().filter(|t| !published_now.contains(t)).collect();
+    let kept = if kept.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; {} as an earlier run of it published them",
+            kept.iter()
+                .map(|t| format!("`{t}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
     let generated = format!(
-        "{START}\n## The maps\n\nWritten by `cargo xtask maps-page {}` on {}, {} from the sweep's tables \
-         (the tables behind each map: click it; n*, R_g* and their standard errors as CSV in {dir}/).\n\n\
-         {maps}\n## What the sweep cost\n\nPer Re, the cases run of the grid's, their steps, the shear \
-         strains each ran (to its steady state, or to the cap) and the sum of their wall times, one \
-         thread a case (from cases.csv; on a shared machine an upper bound).\n\n{}{END}",
+        "{START}\n## The maps\n\nWritten by `cargo xtask maps-page {}` on {}, {}: {} from the sweep's \
+         tables{kept} (the tables behind each map: click it; n*, R_g* and their standard errors as CSV \
+         in {dir}/).\n\n{maps}\n## What the cells cost\n\nPer Re, the cells with a record in \
+         {dir}/cases/, their steps, the shear strains each ran (to its steady state, or to the cap) \
+         and the sum of their wall times, one thread a case, from the records' summary.json: each \
+         timed on the host and at the load it ran on, so the wall times of rows run on different \
+         machines do not compare, the steps do.\n\n{}{END}",
         sweep.display(),
         crate::verify::machine(),
         crate::verify::utc_now(),
+        if published_now.is_empty() {
+            "no map".to_string()
+        } else {
+            published_now
+                .iter()
+                .map(|t| format!("`{t}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        },
         cost_table(&costs, cases_per_re, cases_per_map),
     );
     let old = std::fs::read_to_string(out).unwrap_or_else(|_| "# Agglomeration maps\n".into());
@@ -304,6 +354,45 @@ mod tests {
     }
 
     #[test]
+    fn a_sweep_with_fewer_cells_does_not_replace_a_published_map() {
+        // The published `jkr-a4.2` has 3 cells, the sweep's 2: kept. The sweep's `dmt-a4.2` is
+        // new: published. The page lists both.
+        let root = std::env::temp_dir().join(format!("floc-maps-page-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let (tables, pictures) = (root.join("sweep/tables"), root.join("page"));
+        std::fs::create_dir_all(&tables).unwrap();
+        std::fs::create_dir_all(&pictures).unwrap();
+        let whole = "re,6e-5,2e-4\n15,1e-2,2e-2\n1.5,3e-2,\n";
+        let part = "re,6e-5,2e-4\n15,1e-2,\n1.5,3e-2,\n";
+        for (dir, tag, csv) in [
+            (&pictures, "jkr-a4.2", whole),
+            (&tables, "jkr-a4.2", part),
+            (&tables, "dmt-a4.2", part),
+        ] {
+            std::fs::write(dir.join(format!("{tag}-n_star.csv")), csv).unwrap();
+            std::fs::write(dir.join(format!("{tag}-map.png")), tag).unwrap();
+        }
+        run(&root.join("sweep"), &root.join("page.md"), false).unwrap();
+        let kept = std::fs::read_to_string(pictures.join("jkr-a4.2-n_star.csv")).unwrap();
+        assert_eq!(kept, whole);
+        assert!(pictures.join("dmt-a4.2-map.png").is_file());
+        let page = std::fs::read_to_string(root.join("page.md")).unwrap();
+        assert!(
+            page.contains("`dmt-a4.2` from the sweep's tables; `jkr-a4.2` as an earlier run")
+                && page.contains("(page/jkr-a4.2-map.png)")
+                && page.contains("(page/dmt-a4.2-map.png)"),
+            "{page}"
+        );
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_map_tables_filled_cells_are_counted() {
+        assert_eq!(filled_cells("re,6e-5,2e-4\n150,1e-2,\n50,,\n15,1e-2,2e-2\n"), 3);
+        assert_eq!(filled_cells("re,6e-5\n"), 0);
+    }
+
+    #[test]
     fn case_names_read_back() {
         let c = parse_case_name("jkr-a4.2-re15-ad2e-3-s1").unwrap();
         assert_eq!(
@@ -321,13 +410,21 @@ mod tests {
 
     #[test]
     fn the_cost_table_sums_per_re_and_counts_strains() {
-        let csv = "case,status,steps,dt_s,dem_substeps,wall_time_s,n_star\n\
-                   jkr-a4.2-re15-ad2e-3-s1,ok,67700,3.939e-6,18,100,0.01\n\
-                   jkr-a4.2-re15-ad6e-3-s1,ok,135400,3.939e-6,18,200,0.07\n\
-                   jkr-a4.2-re1.5-ad6e-3-s1,interrupted,1000,2.028e-5,61,7200,0.1\n\
-                   jkr-a4.2-re5-ad6e-3-s1,,,,,,\n";
-        let costs = read_costs(csv).unwrap();
-        assert_eq!(costs.len(), 3, "the case not run has no figures");
+        let rec = |case: &str, status: &str, steps: u64, dt: f64, wall: f64| crate::sweep::RecordCost {
+            case: case.into(),
+            status: status.into(),
+            steps,
+            dt,
+            wall,
+        };
+        let records = [
+            rec("jkr-a4.2-re15-ad2e-3-s1", "ok", 67700, 3.939e-6, 100.0),
+            rec("jkr-a4.2-re15-ad6e-3-s1", "ok", 135400, 3.939e-6, 200.0),
+            rec("jkr-a4.2-re1.5-ad6e-3-s1", "interrupted", 1000, 2.028e-5, 7200.0),
+            rec("not-a-case", "ok", 1, 1.0, 1.0),
+        ];
+        let costs = costs_of_records(&records);
+        assert_eq!(costs.len(), 3, "a folder whose name is no case is left out");
         let t = cost_table(&costs, 5, 25);
         // 67 700 steps of 3.939e-6 s at γ̇ = 25 · 15 /s are 100 strains.
         assert!(

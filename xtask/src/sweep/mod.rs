@@ -25,7 +25,7 @@ mod state;
 pub(crate) use grid::scene_hash;
 pub(crate) use grid::scene_text;
 pub use grid::{shear_rate, Case, Grid};
-pub use record::write_records;
+pub use record::{record_costs, write_records, RecordCost};
 pub(crate) use run::copy_dir;
 pub use run::{default_out, emit_slurm, merge, run};
 pub(crate) use state::{batch_means_se, case_state, mean_sd, sample_sd, CaseState, Window};

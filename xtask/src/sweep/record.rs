@@ -59,6 +59,45 @@ pub fn write_records(sweep: &Path, to: &Path) -> Result<usize> {
     Ok(written)
 }
 
+/// What one record says a case cost: its folder's name, status, steps, step Δt (s) and wall
+/// time (s), from its summary.json.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordCost {
+    pub case: String,
+    pub status: String,
+    pub steps: u64,
+    pub dt: f64,
+    pub wall: f64,
+}
+
+/// The cost of every record under `records` whose summary gives steps, Δt and wall time
+/// (sorted by case name): the published cells' cost, whichever run made each.
+pub fn record_costs(records: &Path) -> Result<Vec<RecordCost>> {
+    let Ok(entries) = std::fs::read_dir(records) else {
+        return Ok(Vec::new());
+    };
+    let mut dirs: Vec<_> = entries.filter_map(|e| e.ok()).map(|e| e.path()).collect();
+    dirs.sort();
+    let mut out = Vec::new();
+    for dir in dirs {
+        let Some(Ok(s)) = read_summary(&dir) else {
+            continue;
+        };
+        let (Some(steps), Some(dt), Some(wall)) = (s.steps, s.dt_s, s.wall_time_s) else {
+            continue;
+        };
+        let case = dir.file_name().and_then(|n| n.to_str()).unwrap_or("").to_string();
+        out.push(RecordCost {
+            case,
+            status: s.status,
+            steps,
+            dt,
+            wall,
+        });
+    }
+    Ok(out)
+}
+
 /// The rows of `series` (a timeseries.csv) within `window` (all rows without one, or without
 /// a `time_s` column), in the [`KEPT_COLUMNS`] it has, the header first. Values are copied as
 /// written, digit for digit.
