@@ -283,17 +283,15 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
         }
         maps.push('\n');
     }
-    let kept: Vec<&String> = tags.iter().filter(|t| !published_now.contains(t)).collect();
+    let kept: Vec<String> = tags
+        .iter()
+        .filter(|t| !published_now.contains(t))
+        .cloned()
+        .collect();
     let kept = if kept.is_empty() {
         String::new()
     } else {
-        format!(
-            "; {} as an earlier run of it published them",
-            kept.iter()
-                .map(|t| format!("`{t}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
+        format!("; {} as an earlier run of it published them", code_list(&kept))
     };
     let generated = format!(
         "{START}\n## The maps\n\nWritten by `cargo xtask maps-page {}` on {}, {}: {} from the sweep's \
@@ -309,11 +307,7 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
         if published_now.is_empty() {
             "no map".to_string()
         } else {
-            published_now
-                .iter()
-                .map(|t| format!("`{t}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
+            code_list(&published_now)
         },
         cost_table(&costs, cases_per_re, cases_per_map),
     );
@@ -321,6 +315,14 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
     std::fs::write(out, crate::page::splice(&old, START, END, &generated))?;
     eprintln!("maps-page: {} maps → {}", tags.len(), out.display());
     Ok(())
+}
+
+/// Map tags as a list of code spans: "`a`, `b`".
+fn code_list(tags: &[String]) -> String {
+    tags.iter()
+        .map(|t| format!("`{t}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The rows of the page's map table: one per model and α, whichever settings drew its maps

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use super::grid::{scene_text, settings_prefix, Case, Grid};
+use super::grid::{primaries_at, scene_text, settings_prefix, Case, Grid};
 use super::map::{map_svg, MapCell};
 use super::state::{case_state_in, read_summary, sample_sd, CaseState, Outcome};
 
@@ -208,14 +208,10 @@ fn map_tables(
         Estimate::of(&v, &se)
     };
     let unsteady = |i: usize, j: usize| cells.get(&(i, j)).is_some_and(|o| o.iter().any(|o| !o.steady));
-    let units: Vec<String> = cells
-        .values()
-        .flatten()
-        .map(|o| o.vector_unit.clone().unwrap_or_else(|| "not recorded".into()))
-        .collect();
+    let units: Vec<Option<String>> = cells.values().flatten().map(|o| o.vector_unit.clone()).collect();
     let mut md = format!(
         "# {model}, α = {alpha} % ({} primaries), settings {settings}\n\n![regime map]({tag}-map.png) ([SVG]({tag}-map.svg))\n\nMean over seeds ± standard error; † a run ended before its steady state.\n\n{}\n\n",
-        (157.0 * alpha / 4.2_f64).round(),
+        primaries_at(alpha),
         vector_units_line(&units)
     );
     for (qname, file, is_n) in [("n*", "n_star", true), ("R_g*", "rg_star", false)] {
@@ -327,24 +323,32 @@ fn map_tables(
 /// Which vector units the runs' pair loops used (their summaries' `vector_unit`), as a line
 /// of a map's page: runs on different units agree only to round-off at first, and a long
 /// aggregating run amplifies that like a change of seed, so a reader must see a mix.
-fn vector_units_line(units: &[String]) -> String {
+/// Runs whose summary does not say (older flocs) are counted apart, not as a unit of their own.
+fn vector_units_line(units: &[Option<String>]) -> String {
     let mut count: BTreeMap<&str, usize> = BTreeMap::new();
-    for u in units {
+    for u in units.iter().flatten() {
         *count.entry(u.as_str()).or_default() += 1;
     }
-    let list: Vec<String> = count.iter().map(|(u, n)| format!("{u} in {n}")).collect();
-    match list.len() {
-        0 => "Pair loops: no run yet.".into(),
-        1 => format!(
-            "Pair loops (summary.json `vector_unit`): {} of the runs.",
-            list[0]
-        ),
-        _ => format!(
-            "Pair loops (summary.json `vector_unit`): {} of the runs. Runs on different vector units \
-             agree only to round-off, which a long aggregating run amplifies as a change of seed \
-             would: these cells are not all the same draw.",
-            list.join(", ")
-        ),
+    let unrecorded = units.iter().filter(|u| u.is_none()).count();
+    let mut list: Vec<String> = count.iter().map(|(u, n)| format!("{u} in {n}")).collect();
+    if unrecorded > 0 {
+        list.push(format!("not recorded in {unrecorded}"));
+    }
+    if list.is_empty() {
+        return "Pair loops: no run yet.".into();
+    }
+    let line = format!(
+        "Pair loops (summary.json `vector_unit`): {} of the runs.",
+        list.join(", ")
+    );
+    if count.len() > 1 {
+        format!(
+            "{line} Runs on different vector units agree only to round-off, which a long \
+             aggregating run amplifies as a change of seed would: these cells are not all the \
+             same draw."
+        )
+    } else {
+        line
     }
 }
 
@@ -412,7 +416,11 @@ mod tests {
 
     #[test]
     fn a_map_says_which_vector_units_its_runs_used_and_warns_of_a_mix() {
-        let v = |l: &[&str]| l.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let v = |l: &[&str]| {
+            l.iter()
+                .map(|s| (!s.is_empty()).then(|| s.to_string()))
+                .collect::<Vec<_>>()
+        };
         let one = vector_units_line(&v(&["avx2", "avx2"]));
         assert!(
             one.contains("avx2 in 2 of the runs") && !one.contains("not all"),
@@ -422,6 +430,12 @@ mod tests {
         assert!(
             mix.contains("avx2 in 2, avx512 in 1") && mix.contains("not all the same draw"),
             "{mix}"
+        );
+        // A run of an older floc that did not record its unit is no unit of its own.
+        let old = vector_units_line(&v(&["avx2", ""]));
+        assert!(
+            old.contains("avx2 in 1, not recorded in 1") && !old.contains("not all"),
+            "{old}"
         );
     }
 }
