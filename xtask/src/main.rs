@@ -448,9 +448,10 @@ fn sweep_cmd(args: SweepArgs) -> Result<()> {
         return sweep::merge(&grid.grid()?, &out, &shard_dirs);
     }
     let grid = args.grid.grid()?;
+    // Every grid point's scene is checked before anything is built, scheduled or run.
+    grid.validate_scenes()?;
     let out = args.out.unwrap_or_else(|| root().join(sweep::default_out()));
     if let Some(file) = args.emit_slurm {
-        grid.validate_scenes()?;
         let n = args
             .shards
             .unwrap_or_else(|| grid.cases().len())
@@ -661,6 +662,40 @@ mod tests {
                 other => panic!("parsed: {other:?}"),
             },
         }
+    }
+
+    /// A grid with a scene floc would refuse (at Ad 1e5 a JKR contact reaches beyond half the
+    /// box) is refused by the sweep before it writes a SLURM script or a run folder.
+    #[test]
+    fn a_sweep_with_an_invalid_scene_writes_nothing() {
+        let dir = std::env::temp_dir().join(format!("floc-xtask-invalid-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("paper.sbatch");
+        let out = dir.join("sweep");
+        let slurm = [
+            "sweep",
+            "--ad",
+            "6e-4,1e5",
+            "--out",
+            out.to_str().unwrap(),
+            "--emit-slurm",
+        ];
+        let e = sweep_cmd(sweep_args(&[&slurm[..], &[file.to_str().unwrap()]].concat()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`solids.surface_energy`") && e.contains("ad1e5"),
+            "{e}"
+        );
+        assert!(!file.exists(), "a SLURM script was written for an invalid grid");
+        let e = sweep_cmd(sweep_args(&slurm[..5])).unwrap_err().to_string();
+        assert!(
+            e.contains("`solids.surface_energy`") && e.contains("ad1e5"),
+            "{e}"
+        );
+        assert!(!out.exists(), "a run folder was made for an invalid grid");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

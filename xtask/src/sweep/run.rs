@@ -395,6 +395,19 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
     }
 
     #[test]
+    fn a_grid_with_an_invalid_scene_runs_no_case() {
+        let (dir, fake, log) = scratch_with_fake_floc("invalid");
+        let out = dir.join("sweep");
+        let mut g = Grid::preset("quick").unwrap();
+        g.ad = vec![6e-4, 1e5];
+        let e = run(&fake, &g, &out, 2, (1, 1)).unwrap_err().to_string();
+        assert!(e.contains("`solids.surface_energy`"), "{e}");
+        assert!(calls(&log).is_empty(), "{:?}", calls(&log));
+        assert!(!out.exists(), "a run folder was made for an invalid grid");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn two_sweeps_into_one_folder_never_run_a_case_at_once() {
         let (dir, fake, log) = scratch_with_fake_floc("lock");
         let out = dir.join("sweep");
