@@ -144,6 +144,7 @@ pub fn derive(s: &Scene) -> Result<Derived, SceneError> {
     let walls = walls(s, lattice.as_ref(), support, &mut notes)?;
     let flow = flow(s, support, walls.top_velocity, &mut notes)?;
     let solids = solids(s, &mut notes)?;
+    check_coupling(s)?;
     check_time_and_output(s)?;
     let (sim_box, counts) = box_and_counts(s, lattice.as_ref(), walls.layers, solids.count)?;
     Ok(Derived {
@@ -461,6 +462,15 @@ fn solids(s: &Scene, notes: &mut Notes) -> Result<SolidsDerived, SceneError> {
         "elastic solids",
     )?;
     non_negative("solids.normal_damping", so.normal_damping)?;
+    for (a, g) in so.body_force.iter().enumerate() {
+        if !g.is_finite() {
+            return Err(SceneError::invalid(
+                &format!("solids.body_force[{a}]"),
+                g,
+                "must be a finite number (m/s²)",
+            ));
+        }
+    }
     non_negative("solids.friction", so.friction)?;
     non_negative("solids.rolling_friction", so.rolling_friction)?;
     if let Some(kt) = so.tangential_stiffness {
@@ -564,6 +574,20 @@ fn check_explicit_placement(
     }
     let lo = [0.0, 0.0, 0.0];
     for (k, p) in list.iter().enumerate() {
+        if p.force.iter().any(|f| !f.is_finite()) {
+            return Err(SceneError::invalid(
+                &format!("solids.placement[{k}].force"),
+                format!("{:?}", p.force),
+                "must be finite (N)",
+            ));
+        }
+        if p.held && p.velocity != [0.0; 3] {
+            return Err(SceneError::invalid(
+                &format!("solids.placement[{k}].velocity"),
+                format!("{:?}", p.velocity),
+                "a held primary must have zero velocity",
+            ));
+        }
         for a in 0..3 {
             let (x, v) = (p.position[a], p.velocity[a]);
             let inside = s.domain.periodic[a] || (x >= lo[a] && x <= s.domain.size[a]);
@@ -631,10 +655,49 @@ fn note_dem_modules(s: &Scene, so: &Solids, gamma: f64, notes: &mut Notes) {
         ));
     }
     if s.fluid.is_some() {
-        notes
-            .modules
-            .push("coupling: solids as moving SPH boundary particles".into());
+        let c = &s.coupling;
+        notes.modules.push(match c.hydrodynamics {
+            Hydrodynamics::BoundaryParticles => "coupling: solids as moving SPH boundary particles".into(),
+            Hydrodynamics::Stokes => format!(
+                "coupling: Stokes drag and torque at each primary's centre, reaction to the liquid{}",
+                if c.lubrication {
+                    format!(
+                        ", lubrication between primaries and with the walls (gaps {}–{} a)",
+                        c.lubrication_min_gap, c.lubrication_range
+                    )
+                } else {
+                    String::new()
+                }
+            ),
+        });
     }
+}
+
+/// The coupling's keys (model §5b): the film's gaps.
+fn check_coupling(s: &Scene) -> Result<(), SceneError> {
+    let c = &s.coupling;
+    let range = in_range(
+        "coupling.lubrication_range",
+        c.lubrication_range,
+        f64::MIN_POSITIVE,
+        2.0,
+        "gap over the primary radius beyond which the film exerts no force",
+    )?;
+    in_range(
+        "coupling.lubrication_min_gap",
+        c.lubrication_min_gap,
+        f64::MIN_POSITIVE,
+        0.5,
+        "gap over the primary radius below which the film's resistance is held",
+    )?;
+    if c.lubrication_min_gap >= range {
+        return Err(SceneError::invalid(
+            "coupling.lubrication_min_gap",
+            c.lubrication_min_gap,
+            format!("must lie below coupling.lubrication_range ({range})"),
+        ));
+    }
+    Ok(())
 }
 
 /// The time settings (stability numbers, end) and the output settings.

@@ -15,7 +15,8 @@ pub enum ParticleKind {
     /// Frozen SPH boundary particle. Its `velocity` is the wall velocity and enters every
     /// velocity difference; its position is never updated.
     Wall,
-    /// DEM primary particle (sphere of `radius`); also a moving SPH boundary particle for the fluid.
+    /// DEM primary particle (sphere of `radius`); with `coupling.hydrodynamics:
+    /// BoundaryParticles` also a moving SPH boundary particle for the fluid.
     Solid,
 }
 

@@ -35,6 +35,8 @@ pub struct Scene {
     pub sph: Sph,
     /// DEM settings (used only when there are solids).
     pub dem: Dem,
+    /// How the liquid and the primaries act on each other (used only with both).
+    pub coupling: Coupling,
     /// Time stepping and run length.
     pub time: Time,
     /// What to write and how often.
@@ -53,6 +55,7 @@ impl Default for Scene {
             solids: Some(Solids::default()),
             sph: Sph::default(),
             dem: Dem::default(),
+            coupling: Coupling::default(),
             time: Time::default(),
             output: Output::default(),
         }
@@ -211,6 +214,9 @@ pub struct Solids {
     /// Initial speed of every primary in a random direction (seeded), m/s; 0 = at rest.
     /// Ignored for explicit placement, which gives each velocity.
     pub initial_speed: f64,
+    /// A constant force per unit mass on every primary, m/s² (gravity less buoyancy, or a
+    /// primary towed through the liquid); zero by default.
+    pub body_force: [f64; 3],
 }
 
 /// Initial placement of the primaries.
@@ -223,7 +229,7 @@ pub enum Placement {
 }
 
 /// One explicitly placed primary.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Primary {
     /// Centre, m.
@@ -231,6 +237,14 @@ pub struct Primary {
     /// Velocity, m/s.
     #[serde(default)]
     pub velocity: [f64; 3],
+    /// A constant force on this primary, N (in addition to `solids.body_force`): a primary
+    /// towed through the liquid, or two pushed together.
+    #[serde(default)]
+    pub force: [f64; 3],
+    /// Held in place: the primary neither moves nor turns (its velocity must be zero); the
+    /// liquid and its contacts still act on it, and the fluid feels it.
+    #[serde(default)]
+    pub held: bool,
 }
 
 impl Default for Solids {
@@ -250,6 +264,7 @@ impl Default for Solids {
             wall_contact: WallContact::default(),
             placement: Placement::Random,
             initial_speed: 0.0,
+            body_force: [0.0; 3],
         }
     }
 }
@@ -425,6 +440,45 @@ impl Default for Dem {
             contact_step_fraction: 0.05,
             impact_velocity: None,
             rotation: true,
+        }
+    }
+}
+
+/// How the liquid acts on the primaries (model §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Hydrodynamics {
+    /// Each primary is a moving boundary particle of the SPH sums (the reference study's
+    /// coupling, model §5a). A primary smaller than the fluid spacing then feels about 1/15
+    /// of its Stokes drag (docs/verification.md).
+    BoundaryParticles,
+    /// Stokes drag and torque on each primary from the liquid's velocity and vorticity at its
+    /// centre, the reaction given back to the liquid, and squeeze-film lubrication between
+    /// primaries and against the walls (model §5b).
+    Stokes,
+}
+
+/// The coupling of liquid and primaries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Coupling {
+    /// The hydrodynamic model.
+    pub hydrodynamics: Hydrodynamics,
+    /// Squeeze-film lubrication between primaries and against the walls (`Stokes` only).
+    pub lubrication: bool,
+    /// Gap below which the film's resistance is held at its value there, as a fraction of the
+    /// primary radius a (`Stokes` only).
+    pub lubrication_min_gap: f64,
+    /// Gap beyond which the film exerts no force, as a fraction of a (`Stokes` only).
+    pub lubrication_range: f64,
+}
+
+impl Default for Coupling {
+    fn default() -> Self {
+        Self {
+            hydrodynamics: Hydrodynamics::BoundaryParticles,
+            lubrication: true,
+            lubrication_min_gap: 0.01,
+            lubrication_range: 1.0,
         }
     }
 }

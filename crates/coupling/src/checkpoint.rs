@@ -6,6 +6,7 @@
 
 use floc_core::{DVec3, ParticleStore, Scene};
 use floc_dem_contact::{ContactHistory, ContactState, PairKey};
+use floc_sph::LinearFit;
 use serde::{Deserialize, Serialize};
 
 use crate::world::{World, WorldError};
@@ -42,6 +43,22 @@ pub struct DemState {
     /// See `coasted`.
     #[serde(default)]
     pub outer_steps: u64,
+    /// The Stokes coupling's state (`coupling.hydrodynamics: Stokes`): none otherwise.
+    #[serde(default)]
+    pub stokes: Option<StokesState>,
+}
+
+/// The Stokes coupling's state beyond the particles: the liquid each primary sees during the
+/// next step (velocity and gradient, 12 numbers each: u0 then ∇u column by column) and where
+/// it was fitted, and the disturbance of the reactions still in each fit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StokesState {
+    /// The liquid at each primary.
+    pub liquid: Vec<[f64; 12]>,
+    /// Where each fit was taken, m.
+    pub origin: Vec<DVec3>,
+    /// The disturbance of the reactions in each fit.
+    pub disturbance: Vec<[f64; 12]>,
 }
 
 /// SPH state beyond the particles.
@@ -157,6 +174,11 @@ impl World {
                 pair_age: Some(d.pair_age),
                 coasted: d.coasted,
                 outer_steps: d.outer_steps,
+                stokes: d.stokes.as_ref().map(|st| StokesState {
+                    liquid: st.liquid.iter().map(|f| f.to_array()).collect(),
+                    origin: st.origin.clone(),
+                    disturbance: st.disturbance.iter().map(|f| f.to_array()).collect(),
+                }),
             }),
             sph: self.sph.as_ref().map(|s| SphState {
                 force: s.force.clone(),
@@ -225,6 +247,19 @@ impl World {
                 dem.history = ContactHistory::from_sorted(&s.history);
                 dem.coasted = s.coasted;
                 dem.outer_steps = s.outer_steps;
+                match (&mut dem.stokes, s.stokes) {
+                    (Some(st), Some(saved))
+                        if [saved.liquid.len(), saved.origin.len(), saved.disturbance.len()]
+                            .iter()
+                            .all(|&l| l == ns) =>
+                    {
+                        st.liquid = saved.liquid.iter().map(LinearFit::from_array).collect();
+                        st.origin = saved.origin;
+                        st.disturbance = saved.disturbance.iter().map(LinearFit::from_array).collect();
+                    }
+                    (None, None) => {}
+                    _ => return Err(bad("the Stokes coupling's state does not match the scene".into())),
+                }
                 let cutoff = dem.cutoff;
                 dem.pairs.build(&b, &s.pair_reference, cutoff, |_, _| cutoff)?;
             }

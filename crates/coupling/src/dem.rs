@@ -14,13 +14,14 @@
 //! depend on the thread count.
 
 use floc_analysis::{find_aggregates, summarize, wall_normal_spread, Summary};
-use floc_core::scene::Scene;
+use floc_core::scene::{Hydrodynamics, Scene};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactLaws, ContactState, WallPlane, WALL_BASE};
 use floc_neighbour::{NeighbourError, PairList, PlaneShear, DEM_PARALLEL_MIN};
 use std::cmp::Ordering;
 
 use crate::step_plan::StepPlan;
+use crate::stokes::StokesDrag;
 
 /// Number of row chunks of the contact loop from [`DEM_PARALLEL_MIN`] pairs on.
 const CHUNKS: usize = 8;
@@ -62,8 +63,11 @@ pub struct DemModule {
     /// primary's path fits it (else each is tested on its own, see `choose_coasting`).
     list_test: ListTest,
     list_fits_all: bool,
-    /// Largest centre distance at which two primaries interact, m.
+    /// Largest centre distance at which two primaries interact (by contact or, with the
+    /// Stokes coupling, by their squeeze film), m: the pair list's cutoff.
     pub cutoff: f64,
+    /// Largest centre distance at which two primaries can touch (JKR reach included), m.
+    contact_cutoff: f64,
     /// Contact force on each primary, N.
     pub force: Vec<DVec3>,
     /// Contact torque on each primary, N·m.
@@ -84,6 +88,16 @@ pub struct DemModule {
     half_kick: Vec<(f64, f64)>,
     /// Contact reach of each primary against the walls (the walls share one law), m.
     wall_reach: Vec<f64>,
+    /// The gap within which a primary interacts with a wall (contact or squeeze film), m.
+    wall_list_reach: Vec<f64>,
+    /// The liquid's drag on the primaries (`coupling.hydrodynamics: Stokes` with a fluid).
+    pub stokes: Option<StokesDrag>,
+    /// The constant force on each primary (`solids.body_force` times its mass, plus its own
+    /// `force` of an explicit placement), N; empty when all are zero.
+    external: Vec<DVec3>,
+    /// Whether each primary is held in place (`held` of an explicit placement): it neither
+    /// moves nor turns. Empty when none is.
+    held: Vec<bool>,
     /// Scratch: the contact contributions of each chunk of the pair loop.
     contributions: Vec<Vec<Contribution>>,
     /// The primaries (indices into `solids`) that may touch a wall before the pair list is
@@ -188,12 +202,59 @@ impl DemModule {
             .iter()
             .map(|&i| 0.4 * particles.mass[i] * particles.radius[i].powi(2))
             .collect();
-        let wall_reach = match walls.first() {
+        let wall_reach: Vec<f64> = match walls.first() {
             Some(w) => solids.iter().map(|&i| w.law.reach(particles.radius[i])).collect(),
             None => Vec::new(),
         };
         let n = solids.len();
         let substeps = plan.dem_substeps.max(1);
+        let inertia: Vec<f64> = inertia;
+        let stokes = match (&scene.fluid, scene.coupling.hydrodynamics) {
+            (Some(f), Hydrodynamics::Stokes) => {
+                let mass: Vec<f64> = solids.iter().map(|&i| particles.mass[i]).collect();
+                let radius: Vec<f64> = solids.iter().map(|&i| particles.radius[i]).collect();
+                let c = &scene.coupling;
+                let film = c.lubrication.then_some(floc_hydro::Lubrication {
+                    min_gap: c.lubrication_min_gap,
+                    range: c.lubrication_range,
+                });
+                let h = derived.support.expect("a fluid has a support");
+                Some(StokesDrag::new(
+                    f.viscosity,
+                    (&mass, &radius, &inertia),
+                    plan.dt / substeps as f64,
+                    film,
+                    crate::stokes::SELF_DISTURBANCE_RADIUS_LUCY * h,
+                ))
+            }
+            _ => None,
+        };
+        let film = stokes.as_ref().map_or(0.0, |s| s.film_range());
+        let contact_cutoff = cutoff;
+        let cutoff = cutoff.max(2.0 * rmax + film);
+        let wall_list_reach = wall_reach.iter().map(|&r| r.max(film)).collect();
+        let body_force = DVec3::from_array(so.body_force);
+        let explicit = match &so.placement {
+            floc_core::scene::Placement::Explicit(list) => &list[..],
+            floc_core::scene::Placement::Random => &[],
+        };
+        let mut external: Vec<DVec3> = solids
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| {
+                body_force * particles.mass[i]
+                    + explicit
+                        .get(k)
+                        .map_or(DVec3::ZERO, |e| DVec3::from_array(e.force))
+            })
+            .collect();
+        if external.iter().all(|&f| f == DVec3::ZERO) {
+            external.clear();
+        }
+        let held: Vec<bool> = match explicit.iter().any(|e| e.held) {
+            true => explicit.iter().map(|e| e.held).collect(),
+            false => Vec::new(),
+        };
         let shear = crate::sph::channel_shear(scene, derived);
         let mut dem = DemModule {
             solids,
@@ -206,6 +267,7 @@ impl DemModule {
             list_test: ListTest::HalfSkin,
             list_fits_all: false,
             cutoff,
+            contact_cutoff,
             force: vec![DVec3::ZERO; n],
             torque: vec![DVec3::ZERO; n],
             wall_impulse: DVec3::ZERO,
@@ -215,6 +277,10 @@ impl DemModule {
             half_kick: Vec::new(),
             inertia,
             wall_reach,
+            wall_list_reach,
+            stokes,
+            external,
+            held,
             contributions: Vec::new(),
             near_wall: Vec::new(),
             may_touch: Vec::new(),
@@ -268,7 +334,7 @@ impl DemModule {
                 for &k in only {
                     let k = k as usize;
                     self.positions[k] = p.position[self.solids[k]];
-                    self.force[k] = DVec3::ZERO;
+                    self.force[k] = self.external.get(k).copied().unwrap_or(DVec3::ZERO);
                     self.torque[k] = DVec3::ZERO;
                 }
             }
@@ -292,7 +358,10 @@ impl DemModule {
                 if rebuilt {
                     self.pair_age = 0.0;
                 }
-                self.force.iter_mut().for_each(|f| *f = DVec3::ZERO);
+                match self.external.is_empty() {
+                    true => self.force.iter_mut().for_each(|f| *f = DVec3::ZERO),
+                    false => self.force.copy_from_slice(&self.external),
+                }
                 self.torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
             }
         }
@@ -311,6 +380,7 @@ impl DemModule {
             contributions,
             near_wall,
             listed_rows,
+            contact_cutoff,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
@@ -332,7 +402,7 @@ impl DemModule {
             pairs: &*pairs,
             sim_box: b,
             positions: &*positions,
-            cutoff,
+            cutoff: *contact_cutoff,
             dt,
         };
         let pair_slots = &mut history.slots_mut()[..slot];
@@ -404,7 +474,7 @@ impl DemModule {
             walls,
             history,
             pairs,
-            wall_reach,
+            wall_list_reach,
             near_wall,
             may_touch,
             listed_rows,
@@ -439,7 +509,7 @@ impl DemModule {
         for (k, &i) in solids.iter().enumerate() {
             let near = walls
                 .iter()
-                .any(|w| w.gap(x0[k], p.radius[i]) <= wall_reach[k] + margin);
+                .any(|w| w.gap(x0[k], p.radius[i]) <= wall_list_reach[k] + margin);
             if near {
                 near_wall.push(k as u32);
             } else {
@@ -477,7 +547,14 @@ impl DemModule {
     ) -> Result<(), NeighbourError> {
         self.wall_impulse += self.wall_force * (0.5 * h);
         debug_assert!(h == self.substep);
-        self.move_primaries(b, p, Some(h));
+        if self.stokes.is_some() {
+            // Kick, the squeeze films, then drag and drift together (see `crate::stokes`).
+            self.move_primaries(b, p, None);
+            self.lubricate(b, p, h);
+            self.drift_in_liquid(b, p, h);
+        } else {
+            self.move_primaries(b, p, Some(h));
+        }
         self.pair_age += h;
         if !self.coasting.is_empty() && self.stepped_need_rebuild(b, p) {
             self.catch_ups += 1;
@@ -485,7 +562,10 @@ impl DemModule {
             self.coast(b, p, (done + 1) as f64 * h);
             self.coasting.clear();
             self.stepped.clear();
-            self.stepped.extend(0..self.solids.len() as u32);
+            let held = &self.held;
+            self.stepped.extend(
+                (0..self.solids.len() as u32).filter(|&k| !held.get(k as usize).copied().unwrap_or(false)),
+            );
         }
         if self.coasting.is_empty() {
             self.evaluate(b, p, h, None)?;
@@ -533,29 +613,47 @@ impl DemModule {
     /// seconds), stays within 0.9 of the allowance of `test` at the end of the step at both
     /// ends, and so (its departure being convex in time, the allowance falling) throughout.
     /// NaN fails.
+    ///
+    /// Under the liquid's drag the path is x + u s + (v − u) τ (1 − e^{−s/τ}): it lies in the
+    /// parallelogram spanned by u t and (v − u) τ (1 − e^{−t/τ}), whose four corners are
+    /// tested instead (the departure being affine in position and time, and the allowance
+    /// convex, the path then fits).
     fn path_fits(&self, b: &SimBox, p: &ParticleStore, k: usize, test: ListTest, t: f64) -> bool {
         let i = self.solids[k];
-        let (now, end) = (p.position[i], p.position[i] + p.velocity[i] * t);
+        let now = p.position[i];
+        let (age, later) = (self.pair_age, self.pair_age + t);
+        let mut points = [(now, age); 4];
+        let ends = match &self.stokes {
+            None => {
+                points[1] = (now + p.velocity[i] * t, later);
+                &points[..2]
+            }
+            Some(st) => {
+                let f = self.external.get(k).copied().unwrap_or(DVec3::ZERO);
+                let u = st.liquid_velocity(b, k, now) + f * (st.relaxation_time[k].0 / p.mass[i]);
+                let slip = (p.velocity[i] - u) * st.relaxation_over(k, t).0.reach;
+                points[1] = (now + slip, age);
+                points[2] = (now + u * t, later);
+                points[3] = (now + u * t + slip, later);
+                &points[..]
+            }
+        };
         match (test, &self.shear) {
             (ListTest::HalfSkin, _) => {
                 let x0 = self.pairs.reference_positions()[k];
                 let limit = (0.45 * self.pairs.skin()).powi(2);
-                [now, end]
-                    .iter()
-                    .all(|&x| b.min_image(x - x0).length_squared() <= limit)
+                ends.iter()
+                    .all(|&(x, _)| b.min_image(x - x0).length_squared() <= limit)
             }
             (ListTest::Flow, Some(shear)) => {
                 // The allowance falls with the list's age: its value at the end of the step
                 // holds throughout, for both ends.
                 let allowed = 0.9 * self.pairs.flow_budget(shear, self.pair_age + t);
-                [(now, self.pair_age), (end, self.pair_age + t)]
-                    .iter()
-                    .all(|&(x, age)| {
-                        // Squared, as the half-skin test: no root per primary.
-                        allowed >= 0.0
-                            && self.pairs.departure_from_flow_squared(b, k, x, shear, age)
-                                <= allowed * allowed
-                    })
+                ends.iter().all(|&(x, age)| {
+                    // Squared, as the half-skin test: no root per primary.
+                    allowed >= 0.0
+                        && self.pairs.departure_from_flow_squared(b, k, x, shear, age) <= allowed * allowed
+                })
             }
             (ListTest::Flow, None) => false,
         }
@@ -595,13 +693,167 @@ impl DemModule {
         Ok(())
     }
 
-    /// Moves every coasting primary by v t, its whole displacement over this step.
+    /// Moves every coasting primary by its whole displacement over this step: v t, or under
+    /// the liquid's drag the exact relaxation over t (velocity and spin with it).
     fn coast(&mut self, b: &SimBox, p: &mut ParticleStore, t: f64) {
         for &k in &self.coasting {
             let (k, i) = (k as usize, self.solids[k as usize]);
-            let dx = p.velocity[i] * t;
+            let dx = match &mut self.stokes {
+                None => p.velocity[i] * t,
+                Some(st) => {
+                    // A constant force f shifts the velocity the drag relaxes to by f τ/m; its
+                    // own impulse f t is no part of the drag's.
+                    let (mut impulse, mut angular) = (st.impulse[k], st.angular_impulse[k]);
+                    let f = self.external.get(k).copied().unwrap_or(DVec3::ZERO);
+                    let bias = f * (st.relaxation_time[k].0 / p.mass[i]);
+                    let dx = st.drift(
+                        (b, k, p.position[i], bias),
+                        (&mut p.velocity[i], &mut p.angular_velocity[i]),
+                        (p.mass[i], self.inertia[k]),
+                        st.relaxation_over(k, t),
+                        t,
+                        self.rotation,
+                        (&mut impulse, &mut angular),
+                    );
+                    impulse -= f * t;
+                    (st.impulse[k], st.angular_impulse[k]) = (impulse, angular);
+                    dx
+                }
+            };
             self.step_displacement[k] = dx;
             p.position[i] = b.wrap(p.position[i] + dx);
+        }
+    }
+
+    /// Moves every stepped primary by one sub-step `h` under the liquid's drag (see
+    /// [`StokesDrag::drift`]), adding the displacement to `step_displacement`.
+    fn drift_in_liquid(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) {
+        let Some(st) = &mut self.stokes else {
+            return;
+        };
+        let mut impulses: Vec<(DVec3, DVec3)> = std::mem::take(&mut st.impulse)
+            .into_iter()
+            .zip(std::mem::take(&mut st.angular_impulse))
+            .collect();
+        let st = &*st;
+        let (inertia, rotation) = (&self.inertia, self.rotation);
+        // Primary k: (velocity, spin), (position, displacement), its impulses, its mass.
+        type Moving<'a> = ((&'a mut DVec3, &'a mut DVec3), (&'a mut DVec3, &'a mut DVec3));
+        let one = |k: usize, ((v, w), (x, d)): Moving, (j, l): &mut (DVec3, DVec3), m: f64| {
+            let r = st.substep_relaxation(k);
+            let dx = st.drift(
+                (b, k, *x, DVec3::ZERO),
+                (v, w),
+                (m, inertia[k]),
+                r,
+                h,
+                rotation,
+                (j, l),
+            );
+            *d += dx;
+            *x = b.wrap(*x + dx);
+        };
+        match self.contiguous.clone() {
+            Some(range)
+                if self.stepped.len() == self.solids.len() && self.solids.len() >= DEM_PARALLEL_MIN =>
+            {
+                use rayon::prelude::*;
+                p.velocity[range.clone()]
+                    .par_iter_mut()
+                    .zip(p.angular_velocity[range.clone()].par_iter_mut())
+                    .zip(p.position[range.clone()].par_iter_mut())
+                    .zip(self.step_displacement.par_iter_mut())
+                    .zip(impulses.par_iter_mut())
+                    .zip(p.mass[range].par_iter())
+                    .enumerate()
+                    .with_min_len(256)
+                    .for_each(|(k, ((((vw, x), d), j), &m))| one(k, ((vw.0, vw.1), (x, d)), j, m));
+            }
+            _ => {
+                for &k in &self.stepped {
+                    let (k, i) = (k as usize, self.solids[k as usize]);
+                    let moving = (
+                        (&mut p.velocity[i], &mut p.angular_velocity[i]),
+                        (&mut p.position[i], &mut self.step_displacement[k]),
+                    );
+                    one(k, moving, &mut impulses[k], p.mass[i]);
+                }
+            }
+        }
+        let st = self.stokes.as_mut().expect("checked above");
+        (st.impulse, st.angular_impulse) = impulses.into_iter().unzip();
+    }
+
+    /// The squeeze films over a sub-step `h` (see `crate::stokes`): between the listed pairs
+    /// of primaries not in contact, then between the primaries near a wall and that wall,
+    /// each relaxing the normal relative velocity exactly, in list order. A film between a
+    /// primary and a wall adds to the walls' impulse.
+    fn lubricate(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) {
+        let Some(st) = &self.stokes else {
+            return;
+        };
+        if st.lubrication.is_none() {
+            return;
+        }
+        let (solids, pairs, history) = (&self.solids, &self.pairs, &self.history);
+        let held = |k: usize| self.held.get(k).copied().unwrap_or(false);
+        for &r in &self.listed_rows {
+            let r = r as usize;
+            let (a, js) = pairs.row(r);
+            let ia = solids[a];
+            for (n, &j) in js.iter().enumerate() {
+                if history.slot(pairs.row_start(r) + n).touching {
+                    continue;
+                }
+                let ij = solids[j as usize];
+                let d = b.separation(p.position[ia], p.position[ij]);
+                let dist = d.length();
+                let (ra, rj) = (p.radius[ia], p.radius[ij]);
+                let zeta = st.film_resistance(ra * rj / (ra + rj), dist - ra - rj);
+                if zeta == 0.0 {
+                    continue;
+                }
+                let normal = d / dist;
+                // A held primary is a partner of infinite mass.
+                let (ma, mj) = (p.mass[ia], p.mass[ij]);
+                let (ha, hj) = (held(a), held(j as usize));
+                let m_eff = match (ha, hj) {
+                    (true, true) => continue,
+                    (true, false) => mj,
+                    (false, true) => ma,
+                    (false, false) => ma * mj / (ma + mj),
+                };
+                let vn = (p.velocity[ij] - p.velocity[ia]).dot(normal);
+                let vn1 = floc_hydro::Lubrication::relaxed_normal_velocity(vn, zeta, m_eff, h);
+                let dp = normal * (m_eff * (vn1 - vn));
+                if !hj {
+                    p.velocity[ij] += dp / mj;
+                }
+                if !ha {
+                    p.velocity[ia] -= dp / ma;
+                }
+            }
+        }
+        let slot = pairs.len();
+        for &k in &self.near_wall {
+            let (k, i) = (k as usize, solids[k as usize]);
+            for (w, wall) in self.walls.iter().enumerate() {
+                if held(k) || history.slot(slot + k * self.walls.len() + w).touching {
+                    continue;
+                }
+                let a = p.radius[i];
+                let zeta = st.film_resistance(a, wall.gap(p.position[i], a));
+                if zeta == 0.0 {
+                    continue;
+                }
+                let normal = wall.shape.normal;
+                let m = p.mass[i];
+                let vn = (p.velocity[i] - wall.velocity).dot(normal);
+                let vn1 = floc_hydro::Lubrication::relaxed_normal_velocity(vn, zeta, m, h);
+                let dp = normal * (m * (vn1 - vn));
+                p.velocity[i] += dp / m;
+                self.wall_impulse += dp;
+            }
         }
     }
 
@@ -618,9 +870,15 @@ impl DemModule {
         self.coasting.clear();
         self.stepped.clear();
         let t = self.substeps as f64 * self.substep;
+        // A dry primary under a constant force does not move in a straight line: it takes the
+        // sub-steps. A held one does neither.
+        let may_coast = self.coast && (self.external.is_empty() || self.stokes.is_some());
         for k in 0..n {
+            if self.is_held(k) {
+                continue;
+            }
             let fits = self.list_fits_all || self.path_fits(b, p, k, self.list_test, t);
-            if self.coast && !self.may_touch[k] && fits {
+            if may_coast && !self.may_touch[k] && fits {
                 self.coasting.push(k as u32);
             } else {
                 self.stepped.push(k as u32);
@@ -694,7 +952,36 @@ impl DemModule {
         let t = self.substeps as f64 * h;
         self.coast(b, p, t);
         self.coasting.clear();
+        self.drag_on_held(b, p, t);
         Ok(())
+    }
+
+    /// Whether primary `k` (an index into `solids`) is held in place (`held` of an explicit
+    /// placement).
+    #[inline]
+    pub fn is_held(&self, k: usize) -> bool {
+        self.held.get(k).copied().unwrap_or(false)
+    }
+
+    /// The liquid's drag on the held primaries over an outer step `t`: with the primary held
+    /// at rest the drag is 6πμa u and the torque 8πμa³ ω/2 throughout, their impulses those
+    /// times t.
+    fn drag_on_held(&mut self, b: &SimBox, p: &ParticleStore, t: f64) {
+        let Some(st) = &mut self.stokes else {
+            return;
+        };
+        for (k, &held) in self.held.iter().enumerate() {
+            if held {
+                let i = self.solids[k];
+                let (tau, tau_r) = st.relaxation_time[k];
+                let u = st.liquid_velocity(b, k, p.position[i]);
+                st.impulse[k] += u * (p.mass[i] * t / tau);
+                if self.rotation {
+                    let spin = st.liquid_spin(k);
+                    st.angular_impulse[k] += spin * (self.inertia[k] * t / tau_r);
+                }
+            }
+        }
     }
 
     /// Time since the pair list was built, s.

@@ -31,11 +31,13 @@ mod dem;
 pub mod settings;
 mod sph;
 mod step_plan;
+mod stokes;
 mod world;
 
-pub use checkpoint::{DemState, SphState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
+pub use checkpoint::{DemState, SphState, StokesState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
 pub use dem::{DemModule, DemSample};
 pub use floc_sph::with_pool_awake;
 pub use sph::{density_predictor, FluidFirst, SphModule};
 pub use step_plan::{validate, Repulsion, StepBounds, StepPlan};
+pub use stokes::{LiquidExchange, StokesDrag, SELF_DISTURBANCE_RADIUS_LUCY};
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

@@ -3,7 +3,7 @@
 //! reference modulus needs the wall-impact overlap of the step plan, hence this module here.
 
 use floc_core::error::SceneError;
-use floc_core::scene::{SoundSpeed, TopWallParticles, WallVelocity};
+use floc_core::scene::{Hydrodynamics, SoundSpeed, TopWallParticles, WallVelocity};
 use floc_core::settings::{REFERENCE_SOUND_SPEED, REFERENCE_WALL_OVERLAP, REFERENCE_YOUNG_MODULUS};
 use floc_core::{Scene, Settings};
 
@@ -20,6 +20,7 @@ pub fn apply(scene: &Scene, settings: Settings) -> Result<Scene, SceneError> {
     s.sph.top_wall_particles = TopWallParticles::Frozen;
     s.sph.wall_velocity = WallVelocity::Prescribed;
     s.sph.sound_speed = SoundSpeed::Fixed(REFERENCE_SOUND_SPEED);
+    s.coupling.hydrodynamics = Hydrodynamics::BoundaryParticles;
     let Some(solids) = s.solids.as_mut() else {
         return Ok(s);
     };
@@ -95,6 +96,13 @@ pub fn check(s: &Scene) -> Result<(), SceneError> {
             "sph.sound_speed",
             format!("{:?}", s.sph.sound_speed),
             format!("{:?}", want.sph.sound_speed),
+        );
+    }
+    if s.coupling.hydrodynamics != want.coupling.hydrodynamics {
+        return differ(
+            "coupling.hydrodynamics",
+            format!("{:?}", s.coupling.hydrodynamics),
+            format!("{:?}", want.coupling.hydrodynamics),
         );
     }
     if let (Some(a), Some(b)) = (&s.solids, &want.solids) {

@@ -27,7 +27,8 @@
 //! the plain test, which the fluid next to the moving wall trips after U t = skin.
 
 use floc_core::scene::{
-    DensityMethod, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity, WallVelocity,
+    DensityMethod, Hydrodynamics, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity,
+    WallVelocity,
 };
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear, PARALLEL_MIN};
@@ -154,6 +155,10 @@ impl SphModule {
         };
         let n = p.len();
         let translating = scene.sph.top_wall_particles == TopWallParticles::Translating;
+        // With the Stokes coupling the primaries are no part of the sums (the pair list still
+        // holds them: the coupling finds each primary's fluid neighbours in it).
+        let solids_in_sums = scene.coupling.hydrodynamics == Hydrodynamics::BoundaryParticles
+            && p.kind.contains(&ParticleKind::Solid);
         let mut sph = SphModule {
             kernel,
             params: SphParams {
@@ -168,7 +173,11 @@ impl SphModule {
                 }),
             },
             pairs: PairList::new(SKIN_PER_SUPPORT * h),
-            sph_pairs: SphPairs::default(),
+            sph_pairs: if solids_in_sums {
+                SphPairs::default()
+            } else {
+                SphPairs::without_solids()
+            },
             force: vec![DVec3::ZERO; n],
             density_rate: vec![0.0; n],
             previous_density_rate: Vec::new(),
@@ -198,8 +207,8 @@ impl SphModule {
             // half-skin test holds then.
             shear: channel_shear(scene, derived).filter(|_| translating),
             pair_age: 0.0,
-            has_solids: p.kind.contains(&ParticleKind::Solid),
-            solid_spin: scene.dem.rotation && p.kind.contains(&ParticleKind::Solid),
+            has_solids: solids_in_sums,
+            solid_spin: scene.dem.rotation && solids_in_sums,
             v_est: p.velocity.clone(),
             v_sum: Vec::with_capacity(n),
             scratch: SphScratch::default(),
@@ -236,6 +245,14 @@ impl SphModule {
         match self.kernel {
             AnyKernel::Lucy(k) => k.support(),
             AnyKernel::Wendland(k) => k.support(),
+        }
+    }
+
+    /// The kernel W(r), 1/m³.
+    pub fn kernel_value(&self, r: f64) -> f64 {
+        match self.kernel {
+            AnyKernel::Lucy(k) => k.value(r),
+            AnyKernel::Wendland(k) => k.value(r),
         }
     }
 

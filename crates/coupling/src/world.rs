@@ -7,6 +7,7 @@ use thiserror::Error;
 use crate::dem::{DemModule, DemSample};
 use crate::sph::{FluidFirst, SphModule};
 use crate::step_plan::StepPlan;
+use crate::stokes::LiquidExchange;
 
 /// Why a world cannot be set up.
 #[derive(Debug, Error)]
@@ -145,6 +146,9 @@ pub struct World {
     /// where it can (see [`SphModule::fluid_pass_ready`]); true unless set. Off, it runs
     /// after them: the same sums, bit for bit, for tests and timings.
     pub fluid_pass_while_solids_move: bool,
+    /// The exchange of the Stokes coupling between the liquid and the primaries (with a
+    /// fluid, primaries and `coupling.hydrodynamics: Stokes`).
+    liquid: Option<LiquidExchange>,
     time: f64,
     step: u64,
     wall_impulse: DVec3,
@@ -159,6 +163,9 @@ pub struct World {
 fn kick_solids(dem: &DemModule, sph: &SphModule, p: &mut ParticleStore, h: f64, omega_eval: &[DVec3]) {
     let (torque, stiffness) = (sph.torque(), sph.spin_stiffness());
     for (k, &i) in dem.solids.iter().enumerate() {
+        if dem.is_held(k) {
+            continue;
+        }
         p.velocity[i] += sph.force[i] * (h / p.mass[i]);
         if dem.rotation && !torque.is_empty() && stiffness[i] > 0.0 {
             let target = omega_eval[k] + torque[i] / stiffness[i];
@@ -182,7 +189,11 @@ impl World {
         } else {
             None
         };
-        Ok(World {
+        let liquid = match (&sph, &dem) {
+            (Some(_), Some(d)) if d.stokes.is_some() => Some(LiquidExchange::default()),
+            _ => None,
+        };
+        let mut world = World {
             scene: scene.clone(),
             derived,
             step_plan,
@@ -190,10 +201,30 @@ impl World {
             dem,
             sph,
             fluid_pass_while_solids_move: true,
+            liquid,
             time: 0.0,
             step: 0,
             wall_impulse: DVec3::ZERO,
-        })
+        };
+        world.exchange_with_liquid();
+        Ok(world)
+    }
+
+    /// The Stokes coupling's exchange at the end of a step (see `crate::stokes`): the fluid
+    /// takes the reaction of the drag impulses the primaries took, then the liquid at each
+    /// primary is fitted for the next step. Nothing without that coupling.
+    pub(crate) fn exchange_with_liquid(&mut self) {
+        if let (Some(liquid), Some(sph), Some(dem)) = (&mut self.liquid, &self.sph, &mut self.dem) {
+            let drag = dem.stokes.as_mut().expect("the Stokes coupling has its drag");
+            let dt = self.step_plan.dt;
+            liquid.exchange(
+                sph,
+                drag,
+                &dem.solids,
+                (&self.derived.sim_box, dt),
+                &mut self.particles,
+            );
+        }
     }
 
     /// Sets the step counter (and the time) of a restored world.
@@ -232,6 +263,10 @@ impl World {
     ///   guard             non-finite values, densities, particles outside the channel
     /// ```
     ///
+    /// With `coupling.hydrodynamics: Stokes` the primaries take no SPH force: the liquid's drag
+    /// acts within the sub-steps of phase 2, and phase 4 ends with the exchange (the
+    /// reaction to the fluid, the liquid fitted at each primary for the next step).
+    ///
     /// Fluid and solids receive each fluid–solid pair force with the same weights, so the
     /// momentum of fluid + solids changes only by the wall impulse.
     ///
@@ -264,7 +299,7 @@ impl World {
         if let Some(sph) = &mut self.sph {
             self.wall_impulse += sph.wall_force() * (-0.5 * dt);
             sph.first_half(&b, &mut self.particles, dt);
-            if let Some(dem) = &mut self.dem {
+            if let Some(dem) = self.dem.as_mut().filter(|d| d.stokes.is_none()) {
                 kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
             }
         }
@@ -337,7 +372,7 @@ impl World {
             return;
         };
         sph.second_half(&mut self.particles, dt);
-        if let Some(dem) = &mut self.dem {
+        if let Some(dem) = self.dem.as_mut().filter(|d| d.stokes.is_none()) {
             dem.spin_at_evaluation = dem
                 .solids
                 .iter()
@@ -346,6 +381,7 @@ impl World {
             kick_solids(dem, sph, &mut self.particles, 0.5 * dt, &dem.spin_at_evaluation);
         }
         self.wall_impulse += sph.wall_force() * (-0.5 * dt);
+        self.exchange_with_liquid();
     }
 
     /// Impulse that the walls have given fluid and solids since the start (SPH wall forces

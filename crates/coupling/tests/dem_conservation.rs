@@ -83,14 +83,17 @@ fn a_stretched_jkr_contact_survives_rebuilds_and_periodic_wraps() {
         Primary {
             position: [l - D / 2.0 + 1e-9, 2e-5, 2e-5],
             velocity: [0.0; 3],
+            ..Primary::default()
         },
         Primary {
             position: [D / 2.0 - 1e-9, 2e-5, 2e-5],
             velocity: [0.0; 3],
+            ..Primary::default()
         },
         Primary {
             position: [2e-5, 1e-5, 3.5e-5],
             velocity: [0.0; 3],
+            ..Primary::default()
         },
     ]);
     let mut w = World::new(&scene).unwrap();

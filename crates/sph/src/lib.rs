@@ -41,6 +41,7 @@
 
 pub mod eos;
 pub mod forces;
+pub mod interpolate;
 pub mod kernel;
 mod lanes;
 pub mod lattice;
@@ -55,6 +56,7 @@ pub use forces::{
     extrapolate_wall_velocity, rates_fluid_pass, rates_in_two_passes, rates_solid_pass, summation_density,
     viscous_moment, Boundary, SolidRepulsion, SphInput, SphParams, SphScratch,
 };
+pub use interpolate::{linear_fits, linear_velocity_fit, LinearFit};
 pub use kernel::{Kernel, Lucy, WendlandC2};
 pub use pairs::SphPairs;
 pub use step_bounds::{

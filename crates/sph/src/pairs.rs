@@ -94,6 +94,9 @@ pub struct SphPairs {
     pub solid_chunk_start: Vec<u32>,
     /// [`PairList::builds`] of the list these were sorted from (0 = never sorted).
     sorted_from: u64,
+    /// Whether the fluid–solid pairs are left out (the solids then take no part in the sums:
+    /// see [`SphPairs::without_solids`]).
+    solids_left_out: bool,
     row_of: Vec<u32>,
     counts: [Vec<u32>; 3],
 }
@@ -179,6 +182,7 @@ impl SphPairs {
     /// Sorts `list` (a half list over particles of kinds `kind`) unless it is the list these
     /// pairs were last sorted from, unchanged since.
     pub fn sort(&mut self, list: &PairList, kind: &[ParticleKind], sim_box: &SimBox) {
+        let without_solids = self.solids_left_out;
         if self.sorted_from == list.builds() && self.sorted_from != 0 && self.row_of.len() == kind.len() {
             return;
         }
@@ -266,6 +270,9 @@ impl SphPairs {
                 let (i, js) = list.row(r);
                 for &j in js {
                     if let Some((c @ 1..=2, f, other)) = class(kind, i, j as usize) {
+                        if c == 2 && without_solids {
+                            continue;
+                        }
                         boundary[c - 1].push((row_of[f], other as u32));
                     }
                 }
@@ -386,6 +393,16 @@ impl SphPairs {
     /// Number of boundary rows (walls and solids with a fluid neighbour).
     pub fn boundary_rows(&self) -> usize {
         self.boundary_particle.len()
+    }
+
+    /// Empty pairs that leave the fluid–solid pairs out of every run when they sort a list:
+    /// the solids are then no part of the SPH sums (the liquid acts on them by another
+    /// model, `coupling.hydrodynamics: Stokes`), though the list holds them.
+    pub fn without_solids() -> Self {
+        SphPairs {
+            solids_left_out: true,
+            ..SphPairs::default()
+        }
     }
 
     /// Sorts a list every time (for one-off sums on a freshly built list).

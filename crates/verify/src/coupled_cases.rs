@@ -142,6 +142,7 @@ pub(crate) fn lone_primary_cases(mode: Mode) -> Result<Vec<Case>, CaseError> {
                 placement: Placement::Explicit(vec![Primary {
                     position: [3e-5, 0.6 * H, 3e-5],
                     velocity: [0.0; 3],
+                    ..Primary::default()
                 }]),
                 ..Solids::default()
             };
@@ -213,10 +214,12 @@ fn doublet(adhesion: AdhesionModel, ap: &Approach) -> Scene {
             Primary {
                 position: [x - ap.head_start / 2.0, ya, z],
                 velocity: [u * ya / H, 0.0, 0.0],
+                ..Primary::default()
             },
             Primary {
                 position: [x + ap.head_start / 2.0, yb, z],
                 velocity: [u * yb / H, 0.0, 0.0],
+                ..Primary::default()
             },
         ]),
         ..Solids::default()

@@ -57,10 +57,12 @@ pub(crate) fn pair_scene(
                 Primary {
                     position: [3e-5 - D / 2.0 - gap / 2.0, c, c],
                     velocity: [v / 2.0, 0.0, 0.0],
+                    ..Primary::default()
                 },
                 Primary {
                     position: [3e-5 + D / 2.0 + gap / 2.0, c, c],
                     velocity: [-v / 2.0, 0.0, 0.0],
+                    ..Primary::default()
                 },
             ]),
             ..Solids::default()
@@ -536,6 +538,7 @@ fn rolling(fraction: f64) -> Result<(f64, f64, f64, f64), CaseError> {
             placement: Placement::Explicit(vec![Primary {
                 position: [3e-5, l, 3e-5],
                 velocity: [v0, 0.0, 0.0],
+                ..Primary::default()
             }]),
             ..Solids::default()
         }),

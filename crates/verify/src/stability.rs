@@ -176,6 +176,7 @@ fn at(x: [f64; 3], v: [f64; 3]) -> Primary {
     Primary {
         position: x,
         velocity: v,
+        ..Primary::default()
     }
 }
 
