@@ -656,7 +656,7 @@ fn note_dem_modules(s: &Scene, so: &Solids, gamma: f64, notes: &mut Notes) {
     }
     if s.fluid.is_some() {
         let c = &s.coupling;
-        notes.modules.push(match c.hydrodynamics {
+        notes.modules.push(match s.hydrodynamics() {
             Hydrodynamics::BoundaryParticles => "coupling: solids as moving SPH boundary particles".into(),
             Hydrodynamics::Stokes => format!(
                 "coupling: Stokes drag and torque at each primary's centre, reaction to the liquid{}",

@@ -461,8 +461,9 @@ pub enum Hydrodynamics {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Coupling {
-    /// The hydrodynamic model.
-    pub hydrodynamics: Hydrodynamics,
+    /// The hydrodynamic model; `None` = that of the scene's `settings` (`Floc`: `Stokes`,
+    /// `Reference`: `BoundaryParticles`; see [`Scene::hydrodynamics`]).
+    pub hydrodynamics: Option<Hydrodynamics>,
     /// Squeeze-film lubrication between primaries and against the walls (`Stokes` only).
     pub lubrication: bool,
     /// Gap below which the film's resistance is held at its value there, as a fraction of the
@@ -475,7 +476,7 @@ pub struct Coupling {
 impl Default for Coupling {
     fn default() -> Self {
         Self {
-            hydrodynamics: Hydrodynamics::BoundaryParticles,
+            hydrodynamics: None,
             lubrication: true,
             lubrication_min_gap: 0.01,
             lubrication_range: 1.0,
@@ -596,6 +597,16 @@ impl Scene {
     pub fn to_ron(&self) -> String {
         let cfg = ron::ser::PrettyConfig::new().struct_names(false);
         ron::ser::to_string_pretty(self, cfg).expect("a Scene always serialises")
+    }
+
+    /// The hydrodynamic model the scene runs: `coupling.hydrodynamics`, or where that is `None`
+    /// the one of its named settings (`Floc`: `Stokes`, verified against Stokes flow;
+    /// `Reference`: `BoundaryParticles`, the reference study's coupling).
+    pub fn hydrodynamics(&self) -> Hydrodynamics {
+        self.coupling.hydrodynamics.unwrap_or(match self.settings {
+            Settings::Floc => Hydrodynamics::Stokes,
+            Settings::Reference => Hydrodynamics::BoundaryParticles,
+        })
     }
 
     /// The embedded default scene (the reference shear cell).

@@ -49,14 +49,12 @@ pub struct DemState {
 }
 
 /// The Stokes coupling's state beyond the particles: the liquid each primary sees during the
-/// next step (velocity and gradient, 12 numbers each: u0 then ∇u column by column) and where
-/// it was fitted, and the disturbance of the reactions still in each fit.
+/// next step (velocity and gradient, 12 numbers each: u0 then ∇u column by column), and the
+/// disturbance of the reactions still in each fit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StokesState {
     /// The liquid at each primary.
     pub liquid: Vec<[f64; 12]>,
-    /// Where each fit was taken, m.
-    pub origin: Vec<DVec3>,
     /// The disturbance of the reactions in each fit.
     pub disturbance: Vec<[f64; 12]>,
 }
@@ -176,7 +174,6 @@ impl World {
                 outer_steps: d.outer_steps,
                 stokes: d.stokes.as_ref().map(|st| StokesState {
                     liquid: st.liquid.iter().map(|f| f.to_array()).collect(),
-                    origin: st.origin.clone(),
                     disturbance: st.disturbance.iter().map(|f| f.to_array()).collect(),
                 }),
             }),
@@ -249,12 +246,11 @@ impl World {
                 dem.outer_steps = s.outer_steps;
                 match (&mut dem.stokes, s.stokes) {
                     (Some(st), Some(saved))
-                        if [saved.liquid.len(), saved.origin.len(), saved.disturbance.len()]
+                        if [saved.liquid.len(), saved.disturbance.len()]
                             .iter()
                             .all(|&l| l == ns) =>
                     {
                         st.liquid = saved.liquid.iter().map(LinearFit::from_array).collect();
-                        st.origin = saved.origin;
                         st.disturbance = saved.disturbance.iter().map(LinearFit::from_array).collect();
                     }
                     (None, None) => {}

@@ -92,6 +92,9 @@ pub struct DemModule {
     wall_list_reach: Vec<f64>,
     /// The liquid's drag on the primaries (`coupling.hydrodynamics: Stokes` with a fluid).
     pub stokes: Option<StokesDrag>,
+    /// Scratch: each primary's displacement over the sub-step under way (the squeeze films
+    /// read it; zero for primaries that do not take the sub-steps).
+    substep_dx: Vec<DVec3>,
     /// The constant force on each primary (`solids.body_force` times its mass, plus its own
     /// `force` of an explicit placement), N; empty when all are zero.
     external: Vec<DVec3>,
@@ -209,7 +212,7 @@ impl DemModule {
         let n = solids.len();
         let substeps = plan.dem_substeps.max(1);
         let inertia: Vec<f64> = inertia;
-        let stokes = match (&scene.fluid, scene.coupling.hydrodynamics) {
+        let stokes = match (&scene.fluid, scene.hydrodynamics()) {
             (Some(f), Hydrodynamics::Stokes) => {
                 let mass: Vec<f64> = solids.iter().map(|&i| particles.mass[i]).collect();
                 let radius: Vec<f64> = solids.iter().map(|&i| particles.radius[i]).collect();
@@ -279,6 +282,7 @@ impl DemModule {
             wall_reach,
             wall_list_reach,
             stokes,
+            substep_dx: Vec::new(),
             external,
             held,
             contributions: Vec::new(),
@@ -548,10 +552,10 @@ impl DemModule {
         self.wall_impulse += self.wall_force * (0.5 * h);
         debug_assert!(h == self.substep);
         if self.stokes.is_some() {
-            // Kick, the squeeze films, then drag and drift together (see `crate::stokes`).
+            // Kick, drag and drift together, then the squeeze films (see `crate::stokes`).
             self.move_primaries(b, p, None);
-            self.lubricate(b, p, h);
             self.drift_in_liquid(b, p, h);
+            self.lubricate(b, p, h);
         } else {
             self.move_primaries(b, p, Some(h));
         }
@@ -630,7 +634,7 @@ impl DemModule {
             }
             Some(st) => {
                 let f = self.external.get(k).copied().unwrap_or(DVec3::ZERO);
-                let u = st.liquid_velocity(b, k, now) + f * (st.relaxation_time[k].0 / p.mass[i]);
+                let u = st.liquid_velocity(k) + f * (st.relaxation_time[k].0 / p.mass[i]);
                 let slip = (p.velocity[i] - u) * st.relaxation_over(k, t).0.reach;
                 points[1] = (now + slip, age);
                 points[2] = (now + u * t, later);
@@ -707,7 +711,7 @@ impl DemModule {
                     let f = self.external.get(k).copied().unwrap_or(DVec3::ZERO);
                     let bias = f * (st.relaxation_time[k].0 / p.mass[i]);
                     let dx = st.drift(
-                        (b, k, p.position[i], bias),
+                        (k, bias),
                         (&mut p.velocity[i], &mut p.angular_velocity[i]),
                         (p.mass[i], self.inertia[k]),
                         st.relaxation_over(k, t),
@@ -737,20 +741,18 @@ impl DemModule {
             .collect();
         let st = &*st;
         let (inertia, rotation) = (&self.inertia, self.rotation);
-        // Primary k: (velocity, spin), (position, displacement), its impulses, its mass.
-        type Moving<'a> = ((&'a mut DVec3, &'a mut DVec3), (&'a mut DVec3, &'a mut DVec3));
-        let one = |k: usize, ((v, w), (x, d)): Moving, (j, l): &mut (DVec3, DVec3), m: f64| {
+        self.substep_dx.resize(self.solids.len(), DVec3::ZERO);
+        // Primary k: (velocity, spin), (position, displacement over the step and over this
+        // sub-step), its impulses, its mass.
+        type Moving<'a> = (
+            (&'a mut DVec3, &'a mut DVec3),
+            (&'a mut DVec3, &'a mut DVec3, &'a mut DVec3),
+        );
+        let one = |k: usize, ((v, w), (x, d, s)): Moving, (j, l): &mut (DVec3, DVec3), m: f64| {
             let r = st.substep_relaxation(k);
-            let dx = st.drift(
-                (b, k, *x, DVec3::ZERO),
-                (v, w),
-                (m, inertia[k]),
-                r,
-                h,
-                rotation,
-                (j, l),
-            );
+            let dx = st.drift((k, DVec3::ZERO), (v, w), (m, inertia[k]), r, h, rotation, (j, l));
             *d += dx;
+            *s = dx;
             *x = b.wrap(*x + dx);
         };
         match self.contiguous.clone() {
@@ -763,18 +765,23 @@ impl DemModule {
                     .zip(p.angular_velocity[range.clone()].par_iter_mut())
                     .zip(p.position[range.clone()].par_iter_mut())
                     .zip(self.step_displacement.par_iter_mut())
+                    .zip(self.substep_dx.par_iter_mut())
                     .zip(impulses.par_iter_mut())
                     .zip(p.mass[range].par_iter())
                     .enumerate()
                     .with_min_len(256)
-                    .for_each(|(k, ((((vw, x), d), j), &m))| one(k, ((vw.0, vw.1), (x, d)), j, m));
+                    .for_each(|(k, (((((vw, x), d), s), j), &m))| one(k, ((vw.0, vw.1), (x, d, s)), j, m));
             }
             _ => {
                 for &k in &self.stepped {
                     let (k, i) = (k as usize, self.solids[k as usize]);
                     let moving = (
                         (&mut p.velocity[i], &mut p.angular_velocity[i]),
-                        (&mut p.position[i], &mut self.step_displacement[k]),
+                        (
+                            &mut p.position[i],
+                            &mut self.step_displacement[k],
+                            &mut self.substep_dx[k],
+                        ),
                     );
                     one(k, moving, &mut impulses[k], p.mass[i]);
                 }
@@ -784,75 +791,99 @@ impl DemModule {
         (st.impulse, st.angular_impulse) = impulses.into_iter().unzip();
     }
 
-    /// The squeeze films over a sub-step `h` (see `crate::stokes`): between the listed pairs
-    /// of primaries not in contact, then between the primaries near a wall and that wall,
-    /// each relaxing the normal relative velocity exactly, in list order. A film between a
-    /// primary and a wall adds to the walls' impulse.
+    /// The squeeze films over the sub-step `h` just drifted (see `crate::stokes`): between the
+    /// listed pairs of primaries not in contact, then between the primaries near a wall and
+    /// that wall, pair after pair in list order.
+    ///
+    /// A film is stiffer than the sub-step can follow (its time m/ζ_f falls to 4e-8 s at a gap
+    /// of a/100) and must not stop the pair against the forces that push it: it acts as a force
+    /// f within the drag's exact relaxation, taken implicitly from the gap's change over the
+    /// step. The relaxation with a constant force f added moves a primary by
+    /// (f/ζ)(h − τ(1 − e^{−h/τ})) more and changes its velocity by (f/ζ)(1 − e^{−h/τ}); the gap
+    /// then changes by W = W0 − f k, k = Σ (1/ζ)(h − τ(1 − e^{−h/τ})) over the pair, and
+    /// f = ζ_f W/h gives f = ζ_f W0/(h + ζ_f k): the quasi-static mobility of the pair,
+    /// 1/(1 + ζ_f Σ 1/ζ), when the drag relaxes within the sub-step, and the film's own
+    /// damping when it does not. A held primary is a partner of infinite resistance. The part
+    /// of f h that the drag did not pass on to the primary's momentum is drag too, so the
+    /// impulses the fluid receives keep momentum exact; a film against a wall adds f h to the
+    /// walls' impulse.
     fn lubricate(&mut self, b: &SimBox, p: &mut ParticleStore, h: f64) {
-        let Some(st) = &self.stokes else {
+        let Some(st) = &mut self.stokes else {
             return;
         };
         if st.lubrication.is_none() {
             return;
         }
-        let (solids, pairs, history) = (&self.solids, &self.pairs, &self.history);
-        let held = |k: usize| self.held.get(k).copied().unwrap_or(false);
+        let (solids, pairs, history, held) = (&self.solids, &self.pairs, &self.history, &self.held);
+        let dx = &mut self.substep_dx;
+        let is_held = |k: usize| held.get(k).copied().unwrap_or(false);
+        // 1/ζ, h − τ(1 − e^{−h/τ}) and 1 − e^{−h/τ} of primary k (mass m): how a force moves it
+        // over the sub-step.
+        let response = |st: &StokesDrag, k: usize, m: f64| {
+            if is_held(k) {
+                return (0.0, 0.0, 0.0);
+            }
+            let tau = st.relaxation_time[k].0;
+            let r = st.substep_relaxation(k).0;
+            (tau / m, h - r.reach, 1.0 - r.decay)
+        };
+        // Gives primary k the film force f (N) over the sub-step.
+        let push = |st: &mut StokesDrag, dx: &mut [DVec3], p: &mut ParticleStore, k: usize, f: DVec3| {
+            let i = solids[k];
+            let (mobility, shift, kick) = response(st, k, p.mass[i]);
+            if mobility == 0.0 {
+                return;
+            }
+            let (dxk, dv) = (f * (mobility * shift), f * (mobility * kick));
+            dx[k] += dxk;
+            p.position[i] = b.wrap(p.position[i] + dxk);
+            p.velocity[i] += dv;
+            st.impulse[k] += dv * p.mass[i] - f * h;
+        };
         for &r in &self.listed_rows {
             let r = r as usize;
             let (a, js) = pairs.row(r);
-            let ia = solids[a];
             for (n, &j) in js.iter().enumerate() {
+                let j = j as usize;
                 if history.slot(pairs.row_start(r) + n).touching {
                     continue;
                 }
-                let ij = solids[j as usize];
-                let d = b.separation(p.position[ia], p.position[ij]);
-                let dist = d.length();
+                let (ia, ij) = (solids[a], solids[j]);
+                // The gap and the line of centres at the sub-step's start.
+                let start = b.separation(p.position[ia] - dx[a], p.position[ij] - dx[j]);
+                let dist = start.length();
                 let (ra, rj) = (p.radius[ia], p.radius[ij]);
                 let zeta = st.film_resistance(ra * rj / (ra + rj), dist - ra - rj);
                 if zeta == 0.0 {
                     continue;
                 }
-                let normal = d / dist;
-                // A held primary is a partner of infinite mass.
-                let (ma, mj) = (p.mass[ia], p.mass[ij]);
-                let (ha, hj) = (held(a), held(j as usize));
-                let m_eff = match (ha, hj) {
-                    (true, true) => continue,
-                    (true, false) => mj,
-                    (false, true) => ma,
-                    (false, false) => ma * mj / (ma + mj),
-                };
-                let vn = (p.velocity[ij] - p.velocity[ia]).dot(normal);
-                let vn1 = floc_hydro::Lubrication::relaxed_normal_velocity(vn, zeta, m_eff, h);
-                let dp = normal * (m_eff * (vn1 - vn));
-                if !hj {
-                    p.velocity[ij] += dp / mj;
-                }
-                if !ha {
-                    p.velocity[ia] -= dp / ma;
-                }
+                let normal = start / dist;
+                let w0 = (dx[j] - dx[a]).dot(normal);
+                let (ma, ha, _) = response(st, a, p.mass[ia]);
+                let (mj, hj, _) = response(st, j, p.mass[ij]);
+                let f = zeta * w0 / (h + zeta * (ma * ha + mj * hj));
+                push(st, dx, p, a, normal * f);
+                push(st, dx, p, j, normal * -f);
             }
         }
         let slot = pairs.len();
         for &k in &self.near_wall {
             let (k, i) = (k as usize, solids[k as usize]);
             for (w, wall) in self.walls.iter().enumerate() {
-                if held(k) || history.slot(slot + k * self.walls.len() + w).touching {
+                if is_held(k) || history.slot(slot + k * self.walls.len() + w).touching {
                     continue;
                 }
                 let a = p.radius[i];
-                let zeta = st.film_resistance(a, wall.gap(p.position[i], a));
+                let zeta = st.film_resistance(a, wall.gap(p.position[i] - dx[k], a));
                 if zeta == 0.0 {
                     continue;
                 }
                 let normal = wall.shape.normal;
-                let m = p.mass[i];
-                let vn = (p.velocity[i] - wall.velocity).dot(normal);
-                let vn1 = floc_hydro::Lubrication::relaxed_normal_velocity(vn, zeta, m, h);
-                let dp = normal * (m * (vn1 - vn));
-                p.velocity[i] += dp / m;
-                self.wall_impulse += dp;
+                let w0 = dx[k].dot(normal);
+                let (m, shift, _) = response(st, k, p.mass[i]);
+                let f = -zeta * w0 / (h + zeta * m * shift);
+                push(st, dx, p, k, normal * f);
+                self.wall_impulse += normal * (f * h);
             }
         }
     }
@@ -952,7 +983,7 @@ impl DemModule {
         let t = self.substeps as f64 * h;
         self.coast(b, p, t);
         self.coasting.clear();
-        self.drag_on_held(b, p, t);
+        self.drag_on_held(p, t);
         Ok(())
     }
 
@@ -966,7 +997,7 @@ impl DemModule {
     /// The liquid's drag on the held primaries over an outer step `t`: with the primary held
     /// at rest the drag is 6πμa u and the torque 8πμa³ ω/2 throughout, their impulses those
     /// times t.
-    fn drag_on_held(&mut self, b: &SimBox, p: &ParticleStore, t: f64) {
+    fn drag_on_held(&mut self, p: &ParticleStore, t: f64) {
         let Some(st) = &mut self.stokes else {
             return;
         };
@@ -974,7 +1005,7 @@ impl DemModule {
             if held {
                 let i = self.solids[k];
                 let (tau, tau_r) = st.relaxation_time[k];
-                let u = st.liquid_velocity(b, k, p.position[i]);
+                let u = st.liquid_velocity(k);
                 st.impulse[k] += u * (p.mass[i] * t / tau);
                 if self.rotation {
                     let spin = st.liquid_spin(k);

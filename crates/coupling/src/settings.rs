@@ -3,7 +3,7 @@
 //! reference modulus needs the wall-impact overlap of the step plan, hence this module here.
 
 use floc_core::error::SceneError;
-use floc_core::scene::{Hydrodynamics, SoundSpeed, TopWallParticles, WallVelocity};
+use floc_core::scene::{SoundSpeed, TopWallParticles, WallVelocity};
 use floc_core::settings::{REFERENCE_SOUND_SPEED, REFERENCE_WALL_OVERLAP, REFERENCE_YOUNG_MODULUS};
 use floc_core::{Scene, Settings};
 
@@ -20,7 +20,8 @@ pub fn apply(scene: &Scene, settings: Settings) -> Result<Scene, SceneError> {
     s.sph.top_wall_particles = TopWallParticles::Frozen;
     s.sph.wall_velocity = WallVelocity::Prescribed;
     s.sph.sound_speed = SoundSpeed::Fixed(REFERENCE_SOUND_SPEED);
-    s.coupling.hydrodynamics = Hydrodynamics::BoundaryParticles;
+    // The bundle's own coupling (`None` reads as it under `Reference`).
+    s.coupling.hydrodynamics = None;
     let Some(solids) = s.solids.as_mut() else {
         return Ok(s);
     };
@@ -98,11 +99,11 @@ pub fn check(s: &Scene) -> Result<(), SceneError> {
             format!("{:?}", want.sph.sound_speed),
         );
     }
-    if s.coupling.hydrodynamics != want.coupling.hydrodynamics {
+    if s.hydrodynamics() != want.hydrodynamics() {
         return differ(
             "coupling.hydrodynamics",
             format!("{:?}", s.coupling.hydrodynamics),
-            format!("{:?}", want.coupling.hydrodynamics),
+            format!("{:?} (or None)", Some(want.hydrodynamics())),
         );
     }
     if let (Some(a), Some(b)) = (&s.solids, &want.solids) {

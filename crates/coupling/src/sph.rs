@@ -157,7 +157,7 @@ impl SphModule {
         let translating = scene.sph.top_wall_particles == TopWallParticles::Translating;
         // With the Stokes coupling the primaries are no part of the sums (the pair list still
         // holds them: the coupling finds each primary's fluid neighbours in it).
-        let solids_in_sums = scene.coupling.hydrodynamics == Hydrodynamics::BoundaryParticles
+        let solids_in_sums = scene.hydrodynamics() == Hydrodynamics::BoundaryParticles
             && p.kind.contains(&ParticleKind::Solid);
         let mut sph = SphModule {
             kernel,

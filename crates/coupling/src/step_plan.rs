@@ -372,6 +372,15 @@ fn solid_repulsion(s: &Scene, derived: &mut Derived, dt: f64) -> Result<Option<R
         );
         return Ok(None);
     };
+    if s.hydrodynamics() == floc_core::scene::Hydrodynamics::Stokes {
+        return Err(SceneError::invalid(
+            "sph.solid_repulsion",
+            "true",
+            "acts between fluid particles and primaries that are boundary particles of the SPH sums \
+             (coupling.hydrodynamics BoundaryParticles); with Stokes the primaries are no part of \
+             the sums",
+        ));
+    }
     let max_speed = derived.max_speed;
     if derived.solid_count == 0 || max_speed <= 0.0 {
         derived.warnings.push("sph.solid_repulsion is on, but the scene has no primaries or no flow (k ∝ U_max² = 0): it has no effect".into());

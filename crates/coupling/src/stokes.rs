@@ -59,10 +59,8 @@ pub struct StokesDrag {
     /// Dynamic viscosity μ of the liquid, Pa·s.
     pub viscosity: f64,
     /// The liquid at each primary (indices into `DemModule::solids`) for the step under way,
-    /// fitted at `origin`.
+    /// fitted at its position at the step's start.
     pub liquid: Vec<LinearFit>,
-    /// Where each fit was taken, m.
-    pub origin: Vec<DVec3>,
     /// τ = m/(6πμa) and τ_r = I/(8πμa³) of each primary, s.
     pub relaxation_time: Vec<(f64, f64)>,
     /// The translational and rotational relaxations over one DEM sub-step of each primary.
@@ -115,7 +113,6 @@ impl StokesDrag {
         StokesDrag {
             viscosity,
             liquid: vec![LinearFit::default(); n],
-            origin: vec![DVec3::ZERO; n],
             substep: relaxation_time
                 .iter()
                 .map(|&(t, tr)| (Relaxation::new(substep, t), Relaxation::new(substep, tr)))
@@ -133,10 +130,13 @@ impl StokesDrag {
         }
     }
 
-    /// The liquid's velocity that primary `k` sees at `x`: the fit u0 + ∇u (x − x0), m/s.
+    /// The liquid's velocity that primary `k` sees through the step: the fit's u0 at its
+    /// start, m/s. (Following the fitted gradient along the path would change it by
+    /// ∇u · (x − x0), of relative size γ̇Δt ≈ 1e-3 a step, and would make a primary that
+    /// coasts through the step in one move differ from one that takes the sub-steps.)
     #[inline]
-    pub fn liquid_velocity(&self, b: &SimBox, k: usize, x: DVec3) -> DVec3 {
-        self.liquid[k].velocity_at(b.min_image(x - self.origin[k]))
+    pub fn liquid_velocity(&self, k: usize) -> DVec3 {
+        self.liquid[k].velocity
     }
 
     /// The spin the liquid drives primary `k` towards: half its vorticity, rad/s.
@@ -154,7 +154,7 @@ impl StokesDrag {
     #[inline]
     pub fn drift(
         &self,
-        (b, k, x, bias): (&SimBox, usize, DVec3, DVec3),
+        (k, bias): (usize, DVec3),
         (v, w): (&mut DVec3, &mut DVec3),
         (m, inertia): (f64, f64),
         (r, r_spin): (Relaxation, Relaxation),
@@ -162,7 +162,7 @@ impl StokesDrag {
         rotation: bool,
         (impulse, angular): (&mut DVec3, &mut DVec3),
     ) -> DVec3 {
-        let u = self.liquid_velocity(b, k, x) + bias;
+        let u = self.liquid_velocity(k) + bias;
         let dx = r.displacement(*v, u, t);
         let v1 = r.velocity(*v, u);
         *impulse += (v1 - *v) * m;
@@ -273,7 +273,6 @@ impl LiquidExchange {
         for (k, (liquid, disturbance)) in fits.into_iter().enumerate() {
             drag.liquid[k] = liquid;
             drag.disturbance[k] = disturbance;
-            drag.origin[k] = p.position[solids[k]];
         }
         for &f in &self.kicked {
             self.kick[f as usize] = DVec3::ZERO;

@@ -1,6 +1,7 @@
 //! DEM conservation and contact history through the real stepper. The verification cases of
 //! the spec (6–9, 13) live in `floc-verify`.
 
+use floc_core::scene::Hydrodynamics;
 use floc_core::scene::*;
 use floc_core::{DVec3, Scene};
 use floc_coupling::World;
@@ -151,22 +152,42 @@ fn a_stretched_jkr_contact_survives_rebuilds_and_periodic_wraps() {
 
 /// Coasting (primaries that no contact can reach take the outer step in one move) changes
 /// nothing but round-off: the reference cell over 1 500 steps, with and without it, including
-/// steps where a rebuild brings the coasting primaries back to the sub-steps.
+/// steps where a rebuild brings the coasting primaries back to the sub-steps; with the
+/// reference study's coupling (no drag while coasting).
 #[test]
 fn coasting_primaries_follow_the_sub_stepped_ones_to_round_off() {
-    const STEPS: u64 = 1500;
+    coasting_matches_sub_stepping(Hydrodynamics::BoundaryParticles, 157, 1500, (3, 3));
+}
+
+/// The same with the Stokes coupling, where a coasting primary relaxes towards the liquid's
+/// velocity at its start over the whole step while a sub-stepped one follows the liquid's
+/// fitted gradient along its path: the two differ by the gradient times the primary's
+/// wall-normal drift within a step, far below the contacts' amplification of round-off. 400
+/// primaries, so that contacts form within the run despite the films.
+#[test]
+fn coasting_primaries_follow_the_sub_stepped_ones_under_stokes_drag() {
+    coasting_matches_sub_stepping(Hydrodynamics::Stokes, 400, 3000, (1, 10));
+}
+
+/// Runs `n` primaries of the reference cell over `steps` steps with and without coasting,
+/// asking for at least `least` contacts at once in the run and for one in `share`
+/// primary-steps to have coasted.
+fn coasting_matches_sub_stepping(model: Hydrodynamics, n: u32, steps: u64, (least, share): (usize, u64)) {
+    let (dx_tol, dv_tol) = (1e-6, 1e-5);
     // The reference cell, sticky and fast-sheared so that contacts form within the run.
     let mut scene = Scene::embedded_default();
+    scene.coupling.hydrodynamics = Some(model);
     let so = scene.solids.as_mut().unwrap();
     so.surface_energy = SurfaceEnergy::AdhesionNumber(6e-2);
+    so.amount = Amount::Count(n);
     scene.walls.as_mut().unwrap().top = TopWall::Reynolds(50.0);
     scene.sph.sound_speed = SoundSpeed::MachFactor(10.0);
     let run = |coast: bool| {
         let mut w = World::new(&scene).unwrap();
         w.dem.as_mut().unwrap().coast = coast;
         let mut contacts = 0;
-        for step in 0..STEPS {
-            if step == STEPS / 2 {
+        for step in 0..steps {
+            if step == steps / 2 {
                 // One primary kicked across the flow at 4 U: it runs out of the list's skin
                 // within the step, and the rebuild during the sub-steps brings the coasting
                 // primaries back to them (a catch-up).
@@ -180,16 +201,16 @@ fn coasting_primaries_follow_the_sub_stepped_ones_to_round_off() {
     };
     let ((a, contacts), (b, _)) = (run(true), run(false));
     assert!(
-        contacts >= 3,
+        contacts >= least,
         "{contacts} contacts: the run must exercise contacts"
     );
     let (da, db) = (a.dem.as_ref().unwrap(), b.dem.as_ref().unwrap());
     let n = da.solids.len() as u64;
     assert!(
-        da.coasted > STEPS / 3 * n,
+        da.coasted > steps / share * n,
         "coasted {} primary-steps of {}",
         da.coasted,
-        STEPS * n
+        steps * n
     );
     assert!(da.catch_ups > 0 && db.coasted == 0);
     let d = 2.0 * a.particles.radius[da.solids[0]];
@@ -208,12 +229,12 @@ fn coasting_primaries_follow_the_sub_stepped_ones_to_round_off() {
         );
         dv = dv.max((a.particles.velocity[i] - b.particles.velocity[i]).length());
     }
-    eprintln!("coasted {} of {} primary-steps, {} catch-ups, up to {contacts} contacts; |Δx| ≤ {dx:e} m, |Δv| ≤ {dv:e} m/s", da.coasted, STEPS * n, da.catch_ups);
+    eprintln!("coasted {} of {} primary-steps, {} catch-ups, up to {contacts} contacts; |Δx| ≤ {dx:e} m, |Δv| ≤ {dv:e} m/s", da.coasted, steps * n, da.catch_ups);
     // One move against 34 differs by round-off each step, and the contacts amplify it: a
     // single primary displaced by one ulp at the start ends 2.4e-14 m (4e-9 d) and 1.7e-9 m/s
     // away from the unperturbed run; coasting ends 4.4e-13 m and 3e-8 m/s away. A coasting
     // rule that missed contacts (coasting listed primaries too) ends 2.3e-5 m (4 d) and
     // 0.16 m/s away. The bounds sit between.
-    assert!(dx < 1e-6 * d, "positions differ by {dx:e} m");
-    assert!(dv < 1e-5 * vmax, "velocities differ by {dv:e} m/s");
+    assert!(dx < dx_tol * d, "positions differ by {dx:e} m");
+    assert!(dv < dv_tol * vmax, "velocities differ by {dv:e} m/s");
 }

@@ -4,6 +4,7 @@
 //! reference cell, whose pair sums run as two halves (from 512 particles), with a worker kept
 //! awake as `floc run` keeps it.
 
+use floc_core::scene::Hydrodynamics;
 use floc_core::Scene;
 use floc_coupling::World;
 
@@ -30,13 +31,26 @@ fn on_awake_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
         .install(|| floc_coupling::with_pool_awake(f))
 }
 
+/// With the reference study's coupling, whose primaries are boundary particles of the SPH
+/// sums (their boundary gathers run in parallel too).
 #[test]
 fn a_large_coupled_cell_is_the_same_on_one_and_two_threads() {
-    let scene = Scene::embedded_default()
+    large_cell_is_the_same_on_one_and_two_threads(Hydrodynamics::BoundaryParticles);
+}
+
+/// With the Stokes coupling, whose exchange fits the liquid at the primaries in parallel.
+#[test]
+fn a_large_cell_with_stokes_drag_is_the_same_on_one_and_two_threads() {
+    large_cell_is_the_same_on_one_and_two_threads(Hydrodynamics::Stokes);
+}
+
+fn large_cell_is_the_same_on_one_and_two_threads(model: Hydrodynamics) {
+    let mut scene = Scene::embedded_default()
         .with_override("domain.size=(3.0e-4, 2.0e-4, 3.0e-4)")
         .unwrap()
         .with_override("solids.amount=Count(7000)")
         .unwrap();
+    scene.coupling.hydrodynamics = Some(model);
     let (one, two) = (run(1, &scene, 80), run(2, &scene, 80));
     let p = &one.particles;
     let dem = one.dem.as_ref().unwrap();
@@ -62,8 +76,12 @@ fn a_large_coupled_cell_is_the_same_on_one_and_two_threads() {
         assert_eq!(differ, 0, "{differ} particles differ in {name}");
     }
     assert_eq!(p.density, two.particles.density);
-    // The primaries moved and touched: the test exercises contacts, not a frozen box.
-    assert!(one.sample().dem.unwrap().contacts > 0);
+    // The primaries moved and touched: the test exercises contacts, not a frozen box. (The
+    // squeeze films of the Stokes coupling keep 7 000 primaries from touching in 80 steps;
+    // its contact loop is the same as the other's.)
+    if model == Hydrodynamics::BoundaryParticles {
+        assert!(one.sample().dem.unwrap().contacts > 0);
+    }
 }
 
 #[test]
@@ -97,11 +115,14 @@ fn the_reference_cell_is_the_same_on_one_and_two_threads() {
 /// `floc run` keeps it.
 #[test]
 fn the_fluid_pass_run_while_the_solids_move_equals_the_pass_after_them() {
-    let scene = Scene::embedded_default()
+    // The boundary-particle coupling: with the Stokes one the primaries are no part of the
+    // sums, which then take one pass.
+    let mut scene = Scene::embedded_default()
         .with_override("domain.size=(7.5e-5, 2.0e-4, 3.0e-4)")
         .unwrap()
         .with_override("solids.amount=Count(628)")
         .unwrap();
+    scene.coupling.hydrodynamics = Some(Hydrodynamics::BoundaryParticles);
     let run_awake = |threads: usize, overlap: bool| {
         on_awake_pool(threads, || {
             let mut w = World::new(&scene).unwrap();

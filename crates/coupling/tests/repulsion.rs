@@ -22,8 +22,12 @@ fn closest_fluid(w: &World) -> (f64, usize) {
     (closest, inside)
 }
 
+/// The reference cell with the boundary-particle coupling (the repulsion acts between fluid
+/// particles and primaries that are boundary particles of the sums).
 fn run(repulsion: bool, steps: usize) -> World {
     let scene = Scene::embedded_default()
+        .with_override("coupling.hydrodynamics=Some(BoundaryParticles)")
+        .unwrap()
         .with_override(&format!("sph.solid_repulsion={repulsion}"))
         .unwrap();
     let mut w = World::new(&scene).unwrap();
@@ -61,6 +65,8 @@ fn momentum_stays_balanced_by_the_wall_impulse() {
             .sum()
     };
     let scene = Scene::embedded_default()
+        .with_override("coupling.hydrodynamics=Some(BoundaryParticles)")
+        .unwrap()
         .with_override("sph.solid_repulsion=true")
         .unwrap();
     let mut w = World::new(&scene).unwrap();
@@ -80,6 +86,8 @@ fn momentum_stays_balanced_by_the_wall_impulse() {
 fn an_unstable_repulsion_is_refused_naming_the_key_and_the_bound() {
     // Re 150 at the literal c0 = 1 m/s: U_max = 0.75 m/s and a step of 1.9e-6 s.
     let scene = Scene::embedded_default()
+        .with_override("coupling.hydrodynamics=Some(BoundaryParticles)")
+        .unwrap()
         .with_override("sph.solid_repulsion=true")
         .unwrap()
         .with_override("walls.top=Reynolds(150.0)")
@@ -95,6 +103,8 @@ fn an_unstable_repulsion_is_refused_naming_the_key_and_the_bound() {
     // The pair sums see fluid–solid pairs within the support only: a primary wider than it
     // would get a truncated spring.
     let wide = Scene::embedded_default()
+        .with_override("coupling.hydrodynamics=Some(BoundaryParticles)")
+        .unwrap()
         .with_override("sph.solid_repulsion=true")
         .unwrap()
         .with_override("domain.size=(2.0e-4, 2.0e-4, 2.0e-4)")
@@ -110,4 +120,13 @@ fn an_unstable_repulsion_is_refused_naming_the_key_and_the_bound() {
     // c0 = 10 U = 7.5 m/s shortens the step enough.
     let ok = scene.with_override("sph.sound_speed=MachFactor(10.0)").unwrap();
     assert!(World::new(&ok).is_ok());
+}
+
+#[test]
+fn the_repulsion_is_refused_with_the_stokes_coupling() {
+    let scene = Scene::embedded_default()
+        .with_override("sph.solid_repulsion=true")
+        .unwrap();
+    let e = World::new(&scene).unwrap_err().to_string();
+    assert!(e.contains("sph.solid_repulsion") && e.contains("Stokes"), "{e}");
 }

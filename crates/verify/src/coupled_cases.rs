@@ -200,6 +200,8 @@ pub struct Approach {
     pub head_start: f64,
     /// Simulated time, s.
     pub time: f64,
+    /// The coupling.
+    pub hydrodynamics: Hydrodynamics,
 }
 
 fn doublet(adhesion: AdhesionModel, ap: &Approach) -> Scene {
@@ -224,7 +226,9 @@ fn doublet(adhesion: AdhesionModel, ap: &Approach) -> Scene {
         ]),
         ..Solids::default()
     };
-    sheared("pair-in-shear", ap.re, solids, ap.c0)
+    let mut scene = sheared("pair-in-shear", ap.re, solids, ap.c0);
+    scene.coupling.hydrodynamics = Some(ap.hydrodynamics);
+    scene
 }
 
 /// What a doublet run showed.
@@ -306,19 +310,39 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
         "-",
         0.0,
     );
-    c.note = "Measured on the coupling issue: at Re = 5 a JKR doublet holds from Ad = 6e-2, at \
-              Re = 1.5 from 6e-3; at Re = 50 it breaks even at Ad = 0.6."
+    c.note = "With the boundary-particle coupling, measured on the coupling issue: at Re = 5 a JKR \
+              doublet holds from Ad = 6e-2, at Re = 1.5 from 6e-3; at Re = 50 it breaks even at \
+              Ad = 0.6. With the Stokes coupling the squeeze film turns aside the 4 µm approach \
+              (closest 1.05 d, no contact: collisions need a smaller offset, case 22), so its \
+              pairs start 1 µm apart across the flow."
         .into();
     let base = Approach {
         re: 5.0,
         ad: 6e-2,
         c0: SoundSpeed::MachFactor(10.0),
+        dy: 1e-6,
+        head_start: 8e-6,
+        // The relative speed γ̇ dy = 1.25e-4 m/s covers the head start in 64 ms.
+        time: 0.2,
+        hydrodynamics: Hydrodynamics::Stokes,
+    };
+    let boundary = Approach {
         dy: 4e-6,
         head_start: 2e-5,
         time: 0.08,
+        hydrodynamics: Hydrodynamics::BoundaryParticles,
+        ..base
     };
-    let mut approaches = vec![(base, "c0 = 10 U, Δy = 4 µm")];
+    let mut approaches = vec![(base, "Stokes, c0 = 10 U, Δy = 1 µm")];
     if mode == Mode::Full {
+        approaches.push((
+            Approach {
+                c0: SoundSpeed::Fixed(1.0),
+                ..base
+            },
+            "Stokes, c0 = 1 m/s, Δy = 1 µm",
+        ));
+        approaches.push((boundary, "boundary particles, c0 = 10 U, Δy = 4 µm"));
         // At the literal c0 the approach deflects the pair apart in y (below), so the collision
         // course needs a smaller offset; a shorter head start keeps the run short.
         approaches.push((
@@ -334,9 +358,9 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
                 // pair runs until it has parted (at most twice the window), since in a fixed
                 // window a parted pair can meet again across the periodic x boundary.
                 time: 0.24,
-                ..base
+                ..boundary
             },
-            "c0 = 1 m/s (reference), Δy = 2 µm",
+            "boundary particles, c0 = 1 m/s (reference), Δy = 2 µm",
         ));
     }
     for (ap, label) in approaches {
@@ -369,10 +393,11 @@ pub(crate) fn doublet_case(mode: Mode) -> Result<Vec<Case>, CaseError> {
         c.note.push_str(&format!(" Both runs at {label}: {s:.1} s."));
     }
     if mode == Mode::Full {
-        // The finding: the same approach as the cheap rung, at the literal c0.
+        // The finding: the same approach as the boundary particles' cheap rung, at the
+        // literal c0.
         let ap = Approach {
             c0: SoundSpeed::Fixed(1.0),
-            ..base
+            ..boundary
         };
         let j = carry(AdhesionModel::Jkr, &ap)?;
         c.note.push_str(&format!(

@@ -12,6 +12,7 @@
 pub mod coupled_cases;
 mod dem_cases;
 pub mod exact;
+mod hydro_cases;
 mod sph_cases;
 pub mod stability;
 
@@ -69,6 +70,10 @@ pub struct Case {
     pub checks: Vec<(String, bool)>,
     /// Why the order is what it is, or anything a reader should know.
     pub note: String,
+    /// Reported, not held to the tolerance: the same setup run with the reference study's
+    /// coupling (`coupling.hydrodynamics: BoundaryParticles`), whose figures stand beside the
+    /// model floc's settings use.
+    pub reported_only: bool,
 }
 
 /// A case's verdict.
@@ -93,6 +98,7 @@ impl Case {
             rungs: Vec::new(),
             checks: Vec::new(),
             note: String::new(),
+            reported_only: false,
         }
     }
 
@@ -117,6 +123,24 @@ impl Case {
     /// at each refinement if the case says it must, the observed order within the expected
     /// range (when two or more rungs ran) and every named check holding.
     pub fn verdict(&self) -> Verdict {
+        if self.reported_only {
+            let line = match self.rungs.last() {
+                Some(r) => format!(
+                    "REPORTED (not held; the tolerance {:.1e} is the held case's): error {:.3e} at {}",
+                    self.tolerance, r.error, r.setting
+                ),
+                None => "REPORTED".into(),
+            };
+            let ran = self.rungs.iter().all(|r| !r.error.is_nan()) && self.checks.iter().all(|c| c.1);
+            return Verdict {
+                pass: ran,
+                line: if ran {
+                    line
+                } else {
+                    format!("FAIL: the reported case did not run ({line})")
+                },
+            };
+        }
         let mut fails: Vec<String> = Vec::new();
         if self.rungs.iter().any(|r| !r.error.is_finite()) {
             fails.push("an error is not finite".into());
@@ -206,7 +230,7 @@ fn failed(id: &str, title: &str, e: &CaseError) -> Case {
     c
 }
 
-/// Every verification case (1–12 and 16), in order. Cases 13–15 are
+/// Every verification case (1–12 and 16–22), in order. Cases 13–15 are
 /// [`stability_table`].
 pub fn all_cases(mode: Mode) -> Vec<Case> {
     let mut out = Vec::new();
@@ -237,6 +261,12 @@ pub fn groups() -> Vec<(&'static str, Group)> {
         ("11", coupled_cases::lone_primary_cases),
         ("12", coupled_cases::doublet_case),
         ("16", sph_cases::grid_couette_cases),
+        ("17", hydro_cases::group("17")),
+        ("18", hydro_cases::group("18")),
+        ("19", hydro_cases::group("19")),
+        ("20", hydro_cases::group("20")),
+        ("21", hydro_cases::group("21")),
+        ("22", hydro_cases::group("22")),
     ]
 }
 
@@ -245,7 +275,7 @@ pub fn run_group(id: &str, mode: Mode) -> Result<Vec<Case>, CaseError> {
     match groups().into_iter().find(|(g, _)| *g == id) {
         Some((_, run)) => run(mode),
         None => Err(format!(
-            "no verification case {id} (cases are 1–12 and 16; 13–15 are the stability table)"
+            "no verification case {id} (cases are 1–12 and 16–22; 13–15 are the stability table)"
         )
         .into()),
     }

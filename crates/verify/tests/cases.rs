@@ -126,6 +126,7 @@ fn explore_sticking() {
             dy: 4e-6,
             head_start: 2e-5,
             time: t,
+            hydrodynamics: floc_core::scene::Hydrodynamics::BoundaryParticles,
         };
         let r = carry(AdhesionModel::Jkr, &ap);
         eprintln!("Re {re} Ad {ad} over {t:.2e} s: {r:?}");

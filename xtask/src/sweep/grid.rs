@@ -230,7 +230,7 @@ pub(crate) fn scene_text(c: &Case, g: &Grid) -> String {
     } else {
         (
             "",
-            "    // c0 = 10 U_max keeps Ma = 0.1 at every Re (the reference c0 = 1 m/s gives Ma 0.75 at Re 150).\n    sph: (sound_speed: MachFactor(10.0)),\n".to_string(),
+            "    // c0 = 10 U_max keeps Ma = 0.1 at every Re (the reference c0 = 1 m/s gives Ma 0.75 at Re 150).\n    sph: (sound_speed: MachFactor(10.0)),\n    // The liquid's force on a primary: Stokes drag, torque and lubrication (docs/model.md §5b).\n    coupling: (hydrodynamics: Some(Stokes)),\n".to_string(),
             String::new(),
         )
     };
