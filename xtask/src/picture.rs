@@ -1,5 +1,5 @@
 //! Pictures of the studies: a log–log scatter plot as SVG, and any SVG rasterised to PNG
-//! (resvg, text in the system's sans-serif font — DejaVu on Debian).
+//! (resvg, text in DejaVu Sans, which ships with floc: no system font is read or needed).
 
 use std::path::Path;
 
@@ -158,37 +158,34 @@ pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// Points the generic `sans-serif` (which fontdb maps to Arial) at the first sans face
-/// installed, or else at any face there is; an SVG with text and no font at all to draw it in
-/// is an error, instead of a PNG whose labels are silently missing.
-fn choose_sans_serif(db: &mut resvg::usvg::fontdb::Database, svg: &str) -> Result<()> {
-    let installed = |name: &str| db.faces().any(|f| f.families.iter().any(|(n, _)| n == name));
-    let family = ["DejaVu Sans", "Liberation Sans", "Noto Sans", "Arial"]
-        .into_iter()
-        .find(|n| installed(n))
-        .map(str::to_string)
-        .or_else(|| {
-            db.faces()
-                .find_map(|f| f.families.first().map(|(n, _)| n.clone()))
-        });
-    match family {
-        Some(name) => db.set_sans_serif_family(name),
-        None if svg.contains("<text") => anyhow::bail!(
-            "no font is installed to draw the picture's text in (fontdb found none among the \
-             system fonts): install one, e.g. `apt-get install fonts-dejavu-core`, and run again"
-        ),
-        None => {}
-    }
-    Ok(())
+/// The font every picture's text is drawn in: DejaVu Sans, shipped with floc
+/// (xtask/fonts/, its licence in LICENSE-DejaVu.txt there), so that a PNG has its labels on a
+/// machine without any system font.
+const FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+/// The family name of [`FONT`].
+const FONT_FAMILY: &str = "DejaVu Sans";
+
+/// A font database holding only the shipped font, with every generic family (`sans-serif`,
+/// `serif`, `monospace`, ...) pointed at it: the pictures look the same on every machine, and
+/// need no font installed.
+fn font_database() -> resvg::usvg::fontdb::Database {
+    let mut db = resvg::usvg::fontdb::Database::new();
+    db.load_font_data(FONT.to_vec());
+    db.set_sans_serif_family(FONT_FAMILY);
+    db.set_serif_family(FONT_FAMILY);
+    db.set_monospace_family(FONT_FAMILY);
+    db.set_cursive_family(FONT_FAMILY);
+    db.set_fantasy_family(FONT_FAMILY);
+    db
 }
 
 /// Rasterises `svg` to a PNG at `path` (twice the SVG's pixel size).
 pub fn write_png(svg: &str, path: &Path) -> Result<()> {
     use resvg::{tiny_skia, usvg};
-    let mut opt = usvg::Options::default();
-    let db = opt.fontdb_mut();
-    db.load_system_fonts();
-    choose_sans_serif(db, svg).with_context(|| format!("{}", path.display()))?;
+    let opt = usvg::Options {
+        fontdb: std::sync::Arc::new(font_database()),
+        ..usvg::Options::default()
+    };
     let tree = usvg::Tree::from_str(svg, &opt)
         .with_context(|| format!("{}: the SVG does not parse", path.display()))?;
     let size = tree.size().to_int_size();
@@ -207,28 +204,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn without_any_font_a_picture_with_text_is_refused_and_one_without_text_is_not() {
-        let mut empty = resvg::usvg::fontdb::Database::new();
-        let svg = loglog_svg("test", "x", "y", &[], None);
-        let e = choose_sans_serif(&mut empty, &svg).unwrap_err();
-        assert!(
-            e.to_string().contains("no font is installed") && e.to_string().contains("fonts-dejavu-core"),
-            "{e}"
-        );
-        let plain = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"4\" height=\"4\"><rect width=\"4\" height=\"4\"/></svg>";
-        choose_sans_serif(&mut empty, plain).unwrap();
-        // With the system's fonts, `sans-serif` names an installed face.
-        let mut db = resvg::usvg::fontdb::Database::new();
-        db.load_system_fonts();
-        choose_sans_serif(&mut db, &svg).unwrap();
+    fn the_pictures_use_the_shipped_font_alone() {
+        // No system font is read: the database holds the shipped face and nothing else, and
+        // the generic sans-serif of the SVGs resolves to it.
+        let db = font_database();
+        let faces: Vec<_> = db.faces().collect();
+        assert_eq!(faces.len(), 1, "{} faces", faces.len());
+        assert!(faces[0].families.iter().any(|(n, _)| n == FONT_FAMILY));
         let query = resvg::usvg::fontdb::Query {
             families: &[resvg::usvg::fontdb::Family::SansSerif],
             ..Default::default()
         };
-        assert!(
-            db.query(&query).is_some(),
-            "no sans-serif face after choosing one"
-        );
+        assert_eq!(db.query(&query), Some(faces[0].id));
     }
 
     #[test]
@@ -259,10 +246,7 @@ mod tests {
         assert!(p.blue() > 150 && p.red() < 100, "{p:?}");
         // The title is drawn (a font was found): some dark ink in its band.
         let ink = (200..440).any(|x| (8..26).any(|y| at(x as f64, y as f64).red() < 100));
-        assert!(
-            ink,
-            "no text rendered: is a sans-serif font (fonts-dejavu-core) installed?"
-        );
+        assert!(ink, "no text rendered");
         let c = at(w - r - 2.0, h - b - 30.0);
         assert_eq!((c.red(), c.green(), c.blue()), (255, 255, 255));
         let _ = std::fs::remove_dir_all(&dir);

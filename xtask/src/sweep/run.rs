@@ -770,6 +770,11 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
                 "pixel ({x}, {y})"
             );
         }
+        // The title is drawn (in the shipped font, whatever the machine has installed): dark
+        // ink in its band across the middle (y 10-28 of the SVG, at twice its size).
+        let ink = (pix.width() / 4..3 * pix.width() / 4)
+            .any(|x| (20..56).any(|y| pix.pixel(x, y).unwrap().red() < 100));
+        assert!(ink, "the map's title has no ink: no text was drawn");
         assert!(std::fs::read_to_string(out.join("tables/jkr-a4.2-map.svg"))
             .unwrap()
             .contains("<svg"));
