@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
 # End-to-end test of `cargo xtask sweep --emit-slurm` on a real single-node SLURM cluster
 # (slurmctld + slurmd + munge from Debian's packages), started and stopped by this script.
-# Needs root (it installs packages and runs the daemons); CI runs it from .ci/run.
+# It changes the machine it runs on, so it runs only when asked: FLOC_SLURM_TEST=1 in the
+# environment (.ci/run sets it under CI, CI=true). Then, as root, it installs slurmctld,
+# slurmd, slurm-client and munge with apt-get if missing, writes /etc/slurm/slurm.conf and a
+# munge key (/etc/munge/munge.key, if there is none), creates SLURM's spool and log folders,
+# and starts munged, slurmctld and slurmd, stopping any slurmctld or slurmd already running
+# and both again at its end. Run it only on a machine or container where that is fine.
 #
 # What it checks: the emitted script submits a job array (one task per shard) and a merge job
 # that waits for it; every task finishes; the merged tables equal those of the same grid run
@@ -13,6 +18,16 @@ WORK=${SLURM_TEST_DIR:-$REPO/target/slurm-test}
 GRID=(--re 1.5,15 --ad 6e-5,6e-3 --time 0.004)
 
 log() { echo "slurm-test: $*"; }
+
+if [ "${FLOC_SLURM_TEST:-}" != 1 ]; then
+    log "not run: it installs SLURM and munge, rewrites /etc/slurm/slurm.conf and starts and stops"
+    log "SLURM's daemons on this machine (see the top of $0); FLOC_SLURM_TEST=1 runs it"
+    exit 2
+fi
+if [ "$(id -u)" != 0 ]; then
+    log "needs root (it installs packages and runs SLURM's daemons)"
+    exit 2
+fi
 
 if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
     log "installing slurmctld, slurmd, slurm-client and munge from Debian"
