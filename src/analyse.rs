@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use floc_analysis::Aggregate;
 use floc_core::SimBox;
-use floc_dump::{frame_aggregates, read_dump, read_dump_file, FrameAggregates};
+use floc_dump::{frame_aggregates, open_dump, Frame, FrameAggregates, Frames};
 use serde_json::json;
 
 /// What `floc analyse` is asked.
@@ -63,27 +63,51 @@ pub fn expand(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// The dump text of `path`: a LAMMPS dump file as it is, or a floc checkpoint (a `.json`
-/// file, as `checkpoint.json`) as the dump its saved state would write (`floc run`'s
-/// snapshot layout), so that the final state of a run without snapshots can be measured.
-fn dump_text(path: &Path) -> Result<String> {
+/// The frames of `path`, read one at a time: a LAMMPS dump file, or a floc checkpoint (a
+/// `.json` file, as `checkpoint.json`) as the one frame its saved state would write (`floc
+/// run`'s snapshot layout), so that the final state of a run without snapshots can be
+/// measured.
+fn frames_of(path: &Path) -> Result<Box<dyn Iterator<Item = Result<Frame>>>> {
     if path.extension().is_some_and(|e| e == "json") {
         let world = crate::run::checkpoint_world(path)?;
-        Ok(crate::snapshot::lammps_dump(&world))
+        let text = crate::snapshot::lammps_dump(&world);
+        Ok(Box::new(Frames::new(std::io::Cursor::new(text.into_bytes()))))
     } else {
-        read_dump_file(path)
+        Ok(Box::new(open_dump(path)?))
     }
 }
 
-/// Whether `name` matches the shell pattern `pat` (`*` any run of characters, `?` one).
+/// Whether `name` matches the shell pattern `pat` (`*` any run of characters, `?` one): a
+/// greedy scan that, on a mismatch, lets the last `*` take one more character, so the time
+/// is at most the product of the lengths, whatever the number of `*` (a recursion that tries
+/// every split is exponential in it).
 fn matches(pat: &[u8], name: &[u8]) -> bool {
-    match (pat.first(), name.first()) {
-        (None, None) => true,
-        (Some(b'*'), _) => matches(&pat[1..], name) || (!name.is_empty() && matches(pat, &name[1..])),
-        (Some(b'?'), Some(_)) => matches(&pat[1..], &name[1..]),
-        (Some(p), Some(n)) if p == n => matches(&pat[1..], &name[1..]),
-        _ => false,
+    let pat: Vec<char> = String::from_utf8_lossy(pat).chars().collect();
+    let name: Vec<char> = String::from_utf8_lossy(name).chars().collect();
+    let (mut p, mut n) = (0, 0);
+    // The last `*` seen and the first character of the name it has not taken yet.
+    let mut star: Option<(usize, usize)> = None;
+    while n < name.len() {
+        match pat.get(p) {
+            Some('*') => {
+                star = Some((p, n));
+                p += 1;
+            }
+            Some(&c) if c == '?' || c == name[n] => {
+                p += 1;
+                n += 1;
+            }
+            _ => match star {
+                Some((sp, sn)) => {
+                    star = Some((sp, sn + 1));
+                    p = sp + 1;
+                    n = sn + 1;
+                }
+                None => return false,
+            },
+        }
     }
+    pat[p..].iter().all(|&c| c == '*')
 }
 
 pub fn run(args: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
@@ -107,15 +131,23 @@ pub fn run(args: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
                 .join(", ")
         );
     };
-    let text = dump_text(path)?;
-    let frames = read_dump(&text).with_context(|| format!("in {}", path.display()))?;
-    let k = opts.frame.unwrap_or(frames.len() - 1);
-    let Some(f) = frames.get(k) else {
-        bail!(
-            "--frame = {k}: the dump has {} frames (0 to {})",
-            frames.len(),
-            frames.len() - 1
-        );
+    // The frames are read one at a time; only the one asked for (default the last) is kept.
+    let mut count = 0;
+    let mut chosen = None;
+    for f in frames_of(path)? {
+        let f = f.with_context(|| format!("in {}", path.display()))?;
+        let wanted = opts.frame.is_none_or(|k| k == count);
+        count += 1;
+        if wanted {
+            chosen = Some(f);
+            if opts.frame.is_some() {
+                break;
+            }
+        }
+    }
+    let k = opts.frame.unwrap_or(count - 1);
+    let Some(f) = &chosen else {
+        bail!("--frame = {k}: the dump has {count} frames (0 to {})", count - 1);
     };
     let m = frame_aggregates(f, opts.types, tolerance).with_context(|| format!("frame {k}"))?;
     if opts.json {
@@ -138,27 +170,31 @@ fn csv(files: &[PathBuf], opts: &AnalyseOptions) -> Result<()> {
     if opts.json {
         bail!("--json with --csv: choose one");
     }
-    let mut frames = Vec::new();
+    // Each frame is measured as it is read (a series is never held whole), its row kept
+    // until the end: the first column is the time only if every frame has one.
+    let mut rows = Vec::new();
     for path in files {
-        let text = dump_text(path)?;
-        let fs = read_dump(&text).with_context(|| format!("in {}", path.display()))?;
-        frames.extend(fs.into_iter().enumerate().map(|(k, f)| (path, k, f)));
+        for (k, f) in frames_of(path)?.enumerate() {
+            let f = f.with_context(|| format!("in {}", path.display()))?;
+            let m = frame_aggregates(&f, opts.types, opts.tolerance)
+                .with_context(|| format!("{} frame {k} (timestep {})", path.display(), f.timestep))?;
+            let s = &m.summary;
+            let values = format!(
+                "{},{:e},{:e},{},{}",
+                s.n_mean, s.n_star, s.rg_star, s.aggregates, s.largest
+            );
+            rows.push((f.time, f.timestep, values));
+        }
     }
-    let timed = frames.iter().all(|(_, _, f)| f.time.is_some());
+    let timed = rows.iter().all(|(t, _, _)| t.is_some());
     let mut out = String::from(if timed { "time" } else { "timestep" });
     out.push_str(",n_mean,n_star,rg_star,aggregates,largest\n");
-    for (path, k, f) in &frames {
-        let m = frame_aggregates(f, opts.types, opts.tolerance)
-            .with_context(|| format!("{} frame {k} (timestep {})", path.display(), f.timestep))?;
-        let s = &m.summary;
-        let at = match f.time {
+    for (time, timestep, values) in &rows {
+        let at = match time {
             Some(t) if timed => format!("{t:e}"),
-            _ => f.timestep.to_string(),
+            _ => timestep.to_string(),
         };
-        out.push_str(&format!(
-            "{at},{},{:e},{:e},{},{}\n",
-            s.n_mean, s.n_star, s.rg_star, s.aggregates, s.largest
-        ));
+        out.push_str(&format!("{at},{values}\n"));
     }
     print!("{out}");
     Ok(())
@@ -293,4 +329,31 @@ fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
         let _ = writeln!(out, "fractal dimension = {df:.3}");
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pattern_matcher_follows_the_shell() {
+        let m = |p: &str, n: &str| matches(p.as_bytes(), n.as_bytes());
+        assert!(m("dump.*.lammpstrj", "dump.000001000.lammpstrj"));
+        assert!(!m("dump.*.lammpstrj", "dump.000001000.vtp"));
+        assert!(m("*", "") && m("*", "a") && m("**", "abc"));
+        assert!(m("a?c", "abc") && !m("a?c", "ac") && !m("a?c", "abcd"));
+        assert!(m("*a*b", "xxaxxb") && !m("*a*b", "xxaxxbx"));
+        assert!(m("?", "é"), "`?` is one character, not one byte");
+        assert!(!m("", "a") && m("", ""));
+    }
+
+    #[test]
+    fn many_stars_do_not_make_the_matcher_exponential() {
+        // Trying every split of the name among 30 `*` against 60 characters would take about
+        // C(90, 30) steps; the scan takes at most 31 × 61.
+        let pattern = format!("{}b", "*a".repeat(30));
+        let name = "a".repeat(60);
+        assert!(!matches(pattern.as_bytes(), name.as_bytes()));
+        assert!(matches(pattern.as_bytes(), format!("{name}b").as_bytes()));
+    }
 }

@@ -39,9 +39,11 @@ struct DumpFrame {
 /// The aggregates of the first frame of a dump as floc writes it (its primaries are type 3,
 /// in contact by the distance test of `floc analyse`), and the frame's primaries.
 fn read_dump(path: &Path) -> Result<(floc_dump::FrameAggregates, DumpFrame)> {
-    let text = floc_dump::read_dump_file(path)?;
-    let frames = floc_dump::read_dump(&text).with_context(|| format!("dump {}", path.display()))?;
-    let frame = &frames[0];
+    let frame = floc_dump::open_dump(path)?
+        .next()
+        .expect("a dump reader yields a frame or an error")
+        .with_context(|| format!("dump {}", path.display()))?;
+    let frame = &frame;
     let aggregates = floc_dump::frame_aggregates(frame, &[PRIMARY_TYPE], DEFAULT_CONTACT_TOLERANCE)
         .with_context(|| format!("dump {}", path.display()))?;
     let primaries = DumpFrame {

@@ -54,7 +54,7 @@ pub fn contacts_by_distance(
     let reach = 2.0 * rmax * (1.0 + tolerance);
     let len = sim_box.lengths().to_array();
     let lo = sim_box.lo.to_array();
-    let dims: [usize; 3] = std::array::from_fn(|a| ((len[a] / reach).floor() as usize).clamp(1, 1 << 10));
+    let dims = cell_grid(len, reach, n);
     let cell_of = |p: DVec3| -> [usize; 3] {
         let p = p.to_array();
         std::array::from_fn(|a| {
@@ -117,6 +117,30 @@ pub fn contacts_by_distance(
     }
     out.sort_unstable();
     out
+}
+
+/// The cells along each axis of [`contacts_by_distance`]'s grid over a box of edges `len`
+/// for `n` spheres whose contacts reach `reach`: each cell at least `reach` wide, and at most
+/// about two cells per sphere in all (a dilute frame in a large box — a dump of anyone's —
+/// would otherwise ask for up to 1024³ cells, 8 GiB of them empty); larger cells only make the
+/// search less selective, never wrong.
+pub(crate) fn cell_grid(len: [f64; 3], reach: f64, n: usize) -> [usize; 3] {
+    let mut dims: [usize; 3] = std::array::from_fn(|a| {
+        let k = (len[a] / reach).floor();
+        if k.is_finite() && k >= 1.0 {
+            (k as usize).min(1 << 10)
+        } else if k >= 1.0 {
+            1 << 10
+        } else {
+            1
+        }
+    });
+    let limit = n.saturating_mul(2).max(64);
+    while dims.iter().product::<usize>() > limit {
+        let widest = (0..3).max_by_key(|&a| dims[a]).unwrap_or(0);
+        dims[widest] = (dims[widest] / 2).max(1);
+    }
+    dims
 }
 
 /// Union–find with path halving and union by size.

@@ -8,7 +8,14 @@
 //! `ITEM: TIME` (the simulated time). Positions come from `x y z`, unwrapped `xu yu zu` or
 //! scaled `xs ys zs`; sizes from `radius` or `diameter`; `mass`, `id`, `type` are optional.
 //! Other columns may hold words (`element`): they are ignored. A file whose name ends in
-//! `.gz` is read through gzip ([`read_dump_file`]).
+//! `.gz` is read through gzip. [`open_dump`] reads a file frame by frame ([`Frames`]), so a
+//! series of any length takes the memory of one frame.
+//!
+//! Nothing in a file is trusted: `ITEM: NUMBER OF ATOMS` sizes no allocation (the rows grow
+//! as they are read), a line longer than 1 MiB ends the reading, and a `nan` or `inf` in a
+//! column read as numbers (a position, a size, a mass, an id or a type: LAMMPS writes them
+//! after a run blew up) is refused naming the line, the column and the value. Every fault is
+//! an error naming the line, never a panic.
 //!
 //! ```
 //! let text = "ITEM: TIME\n0.5\nITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n2\n\
@@ -24,23 +31,21 @@
 //! ```
 
 mod aggregates;
+mod frames;
 
 use std::collections::HashMap;
 
-use std::io::Read;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use floc_core::{DVec3, SimBox};
 
 pub use aggregates::{frame_aggregates, FrameAggregates};
+pub use frames::Frames;
 
-/// The columns read as numbers; any other column may hold words.
-const NUMERIC: [&str; 14] = [
-    "id", "type", "x", "y", "z", "xu", "yu", "zu", "xs", "ys", "zs", "radius", "diameter", "mass",
-];
-
-/// The text of a dump file, through gzip when its name ends in `.gz`.
+/// The text of a dump file, through gzip when its name ends in `.gz` (the whole file in
+/// memory: [`open_dump`] reads it frame by frame instead).
 pub fn read_dump_file(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read dump {}", path.display()))?;
     if path.extension().is_some_and(|e| e == "gz") {
@@ -56,6 +61,19 @@ pub fn read_dump_file(path: &Path) -> Result<String> {
                 path.display()
             )
         })
+    }
+}
+
+/// The frames of the dump file `path`, read one at a time (through gzip when its name ends
+/// in `.gz`): a series of any length is measured in the memory of one frame.
+pub fn open_dump(path: &Path) -> Result<Frames<Box<dyn BufRead>>> {
+    let file = std::fs::File::open(path).with_context(|| format!("cannot read dump {}", path.display()))?;
+    let file = std::io::BufReader::new(file);
+    if path.extension().is_some_and(|e| e == "gz") {
+        let unzipped = std::io::BufReader::new(flate2::bufread::MultiGzDecoder::new(file));
+        Ok(Frames::gunzipped(Box::new(unzipped)))
+    } else {
+        Ok(Frames::new(Box::new(file)))
     }
 }
 
@@ -136,124 +154,7 @@ impl Frame {
 
 /// Parses every frame of a dump. Errors name the line.
 pub fn read_dump(text: &str) -> Result<Vec<Frame>> {
-    let mut lines = text.lines().enumerate().peekable();
-    let mut frames = Vec::new();
-    let mut next = |what: &str| -> Result<(usize, &str)> {
-        lines
-            .next()
-            .map(|(k, l)| (k + 1, l.trim()))
-            .with_context(|| format!("the dump ends where {what} was expected"))
-    };
-    loop {
-        let (k, line) = match next("ITEM: TIMESTEP") {
-            Ok(v) => v,
-            Err(_) if !frames.is_empty() => break,
-            Err(e) => return Err(e.context("empty dump")),
-        };
-        if line.is_empty() {
-            continue;
-        }
-        let mut line = (k, line);
-        let mut time = None;
-        // What LAMMPS may write before the time step: its units and the time.
-        loop {
-            match line.1 {
-                "ITEM: UNITS" => {
-                    next("the unit style")?;
-                }
-                "ITEM: TIME" => {
-                    let (k, t) = next("the time")?;
-                    let v: f64 = t.parse().with_context(|| format!("line {k}: time `{t}`"))?;
-                    if !v.is_finite() {
-                        bail!("line {k}: time `{t}` is not a finite number");
-                    }
-                    time = Some(v);
-                }
-                _ => break,
-            }
-            line = next("ITEM: TIMESTEP")?;
-        }
-        let (k, line) = line;
-        if line != "ITEM: TIMESTEP" {
-            bail!("line {k}: expected `ITEM: TIMESTEP`, found `{line}`");
-        }
-        let (k, line) = next("the time step")?;
-        let timestep: u64 = line
-            .parse()
-            .with_context(|| format!("line {k}: time step `{line}`"))?;
-        let (k, line) = next("ITEM: NUMBER OF ATOMS")?;
-        if line != "ITEM: NUMBER OF ATOMS" {
-            bail!("line {k}: expected `ITEM: NUMBER OF ATOMS`, found `{line}`");
-        }
-        let (k, line) = next("the atom count")?;
-        let n: usize = line
-            .parse()
-            .with_context(|| format!("line {k}: atom count `{line}`"))?;
-        let (k, line) = next("ITEM: BOX BOUNDS")?;
-        let flags: Vec<&str> = line
-            .strip_prefix("ITEM: BOX BOUNDS")
-            .with_context(|| format!("line {k}: expected `ITEM: BOX BOUNDS`, found `{line}`"))?
-            .split_whitespace()
-            .collect();
-        if flags.iter().any(|f| matches!(*f, "xy" | "xz" | "yz")) {
-            bail!("line {k}: triclinic boxes are not supported");
-        }
-        let periodic: [bool; 3] = match flags.len() {
-            0 => [true; 3],
-            3 => std::array::from_fn(|a| flags[a] == "pp"),
-            _ => bail!("line {k}: expected three boundary flags, found {flags:?}"),
-        };
-        let mut lo = [0.0; 3];
-        let mut hi = [0.0; 3];
-        for a in 0..3 {
-            let (k, line) = next("a box bounds line")?;
-            let v: Vec<f64> = line
-                .split_whitespace()
-                .map(|t| t.parse::<f64>())
-                .collect::<Result<_, _>>()
-                .with_context(|| format!("line {k}: box bounds `{line}`"))?;
-            if v.len() != 2 || v.iter().any(|x| !x.is_finite()) || v[1] <= v[0] {
-                bail!("line {k}: box bounds must be `lo hi` with hi > lo, found `{line}`");
-            }
-            lo[a] = v[0];
-            hi[a] = v[1];
-        }
-        let (k, line) = next("ITEM: ATOMS")?;
-        let columns: Vec<String> = line
-            .strip_prefix("ITEM: ATOMS")
-            .with_context(|| format!("line {k}: expected `ITEM: ATOMS`, found `{line}`"))?
-            .split_whitespace()
-            .map(str::to_string)
-            .collect();
-        let numeric: Vec<bool> = columns.iter().map(|c| NUMERIC.contains(&c.as_str())).collect();
-        let mut rows = Vec::with_capacity(n);
-        for _ in 0..n {
-            let (k, line) = next("an atom line")?;
-            let v: Vec<f64> = line
-                .split_whitespace()
-                .enumerate()
-                .map(|(c, t)| match t.parse::<f64>() {
-                    Ok(v) => Ok(v),
-                    // A word in a column not read as numbers (`element`): ignored.
-                    Err(_) if !numeric.get(c).copied().unwrap_or(true) => Ok(f64::NAN),
-                    Err(e) => Err(e),
-                })
-                .collect::<Result<_, _>>()
-                .with_context(|| format!("line {k}: atom values `{line}`"))?;
-            if v.len() != columns.len() {
-                bail!("line {k}: {} values for {} columns", v.len(), columns.len());
-            }
-            rows.push(v);
-        }
-        frames.push(Frame {
-            timestep,
-            time,
-            sim_box: SimBox::new(DVec3::from_array(lo), DVec3::from_array(hi), periodic),
-            columns,
-            rows,
-        });
-    }
-    Ok(frames)
+    Frames::new(text.as_bytes()).collect()
 }
 
 /// Indices of the atoms that count as primaries: radius > 0 and, if `types` is not empty,
