@@ -6,6 +6,7 @@
 
 mod analyse;
 mod contact;
+mod estimate;
 mod exit;
 mod run;
 mod signal;
@@ -359,23 +360,55 @@ fn check(path: Option<&Path>, settings: Option<&str>, overrides: &[String], json
     let scene = load_scene(path, settings, overrides)?;
     let (d, plan) = floc_coupling::validate(&scene).input()?;
     if json {
-        /// The scene's derived quantities and its step, as one object.
+        /// The scene's derived quantities, its step and what its run will cost, as one object.
         #[derive(serde::Serialize)]
         struct Checked<'a> {
             #[serde(flatten)]
             derived: &'a Derived,
             #[serde(flatten)]
             step: &'a StepPlan,
+            #[serde(flatten)]
+            cost: Cost,
         }
         let checked = Checked {
             derived: &d,
             step: &plan,
+            cost: Cost::of(&scene, &d, &plan),
         };
         println!("{}", serde_json::to_string_pretty(&checked)?);
     } else {
         print!("{}", describe(&scene, &d, &plan));
     }
     Ok(())
+}
+
+/// What a run of a scene will cost (`floc check`).
+#[derive(serde::Serialize)]
+struct Cost {
+    /// Steps to `time.end` (at most, with `time.until_steady`).
+    steps: u64,
+    /// The simulated time at the end, s.
+    end_time_s: f64,
+    /// Shear strains γ̇ t to the end; null without a moving wall.
+    strains: Option<f64>,
+    /// The wall time at [`estimate::PARTICLE_STEPS_PER_S`], s.
+    wall_time_estimate_s: f64,
+    /// The run's peak memory, bytes.
+    memory_estimate_bytes: f64,
+}
+
+impl Cost {
+    fn of(scene: &Scene, d: &Derived, plan: &StepPlan) -> Self {
+        let steps = estimate::steps_of(&scene.time.end, plan.dt);
+        let end_time_s = steps as f64 * plan.dt;
+        Self {
+            steps,
+            end_time_s,
+            strains: estimate::strains(scene, d, end_time_s),
+            wall_time_estimate_s: estimate::wall_seconds(&d.counts, steps),
+            memory_estimate_bytes: estimate::memory_bytes(&d.counts),
+        }
+    }
 }
 
 fn opt(v: Option<f64>, fmt: impl Fn(f64) -> String) -> String {
@@ -445,15 +478,43 @@ fn describe(scene: &Scene, d: &Derived, plan: &StepPlan) -> String {
     );
     let _ = writeln!(s, "  dt = {:.4e} s, bound by: {}", plan.dt, plan.binding);
     let _ = writeln!(s, "  DEM sub-steps per step = {}", plan.dem_substeps);
+    let cost = Cost::of(scene, d, plan);
+    let at_most = if scene.time.until_steady { " at most" } else { "" };
+    let _ = writeln!(s, "run:");
+    let _ = writeln!(
+        s,
+        "  steps{at_most}    = {} to t = {:.4e} s{}",
+        cost.steps,
+        cost.end_time_s,
+        opt(cost.strains, |v| format!(", {v:.1} shear strains"))
+    );
+    let _ = writeln!(
+        s,
+        "  wall time ≈ {} (at {:.2e} particle-steps/s, the reference cell on two cores of an AMD EPYC; machines and scenes differ)",
+        estimate::hms(cost.wall_time_estimate_s),
+        estimate::PARTICLE_STEPS_PER_S
+    );
+    let _ = writeln!(
+        s,
+        "  memory    ≈ {} (peak, {} particles)",
+        estimate::size(cost.memory_estimate_bytes),
+        d.counts.total
+    );
     let _ = writeln!(s, "active modules:");
     for m in &d.modules {
         let _ = writeln!(s, "  - {m}");
     }
-    if d.warnings.is_empty() {
+    let warnings: Vec<String> = d
+        .warnings
+        .iter()
+        .cloned()
+        .chain(run::warnings_before(scene, d, plan, false))
+        .collect();
+    if warnings.is_empty() {
         let _ = writeln!(s, "warnings: none");
     } else {
         let _ = writeln!(s, "warnings:");
-        for w in &d.warnings {
+        for w in &warnings {
             let _ = writeln!(s, "  ! {w}");
         }
     }

@@ -30,6 +30,7 @@ use floc_coupling::{Sample, World};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
+use crate::estimate::steps_of;
 use crate::exit::{classify, Input, Kind};
 use crate::snapshot::{write_atomic, Snapshots};
 
@@ -42,6 +43,50 @@ const MIN_STEADY_STRAINS: f64 = 50.0;
 /// see the slow creep of a dispersed cell's ⟨n⟩ (docs/steady.md: Re 15, Ad 6e-4 was declared
 /// steady at 55 strains with n* 10 % below that of its 1 000-strain run).
 const MIN_STEADY_WINDOW_STRAINS: f64 = 200.0;
+/// The warnings to give before a run of `scene` starts (and in `floc check`): a steady state
+/// that `--until-steady` (`until_steady`, or the scene's `time.until_steady`) cannot reach
+/// before the end, and a run that needs more memory than the machine has.
+pub fn warnings_before(
+    scene: &Scene,
+    derived: &floc_core::Derived,
+    plan: &floc_coupling::StepPlan,
+    until_steady: bool,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let steps = steps_of(&scene.time.end, plan.dt);
+    let end = steps as f64 * plan.dt;
+    if until_steady || scene.time.until_steady {
+        // With primaries, 50 strains before the window and a window of 200 (250 in all);
+        // a fluid alone, 50.
+        let needed = MIN_STEADY_STRAINS
+            + if derived.solid_count > 0 {
+                MIN_STEADY_WINDOW_STRAINS
+            } else {
+                0.0
+            };
+        if let Some(strains) = crate::estimate::strains(scene, derived, end) {
+            if strains < needed {
+                let t = end * needed / strains;
+                let rule = if derived.solid_count > 0 {
+                    format!(
+                        "after {MIN_STEADY_STRAINS} strains, over a window of at least \
+                         {MIN_STEADY_WINDOW_STRAINS} ({needed} in all)"
+                    )
+                } else {
+                    format!("after {MIN_STEADY_STRAINS} strains")
+                };
+                out.push(format!(
+                    "--until-steady cannot stop this run: it ends at {end:.4e} s after {strains:.1} \
+                     shear strains, and a steady state is declared only {rule}; `--until {t:.3e}` \
+                     or later gives it the time"
+                ));
+            }
+        }
+    }
+    out.extend(crate::estimate::memory_warning(&derived.counts));
+    out
+}
+
 /// Options of one run beyond the scene.
 pub struct RunOptions {
     /// Stop once ⟨n⟩ is steady.
@@ -420,15 +465,6 @@ pub enum NewEnd {
     Until(f64),
     /// `--steps N`: the total step count.
     Steps(u64),
-}
-
-/// The total step count of a run that ends at `end` with time step `dt` (as `floc run`
-/// counts it for `time.end`).
-fn steps_of(end: &End, dt: f64) -> u64 {
-    match *end {
-        End::Steps(n) => n,
-        End::Time(t) => ((t / dt) - 1e-9).ceil().max(1.0) as u64,
-    }
 }
 
 /// The keys `floc resume --set` may change: how the DEM sub-steps an outer step, which the

@@ -111,3 +111,88 @@ fn every_shipped_scene_passes_check() {
         assert!(ok && out.contains("warnings:"), "{}: {err}", s.display());
     }
 }
+
+#[test]
+fn check_prints_the_steps_strains_wall_time_and_memory_of_the_run() {
+    let (ok, out, err) = floc(&["check"]);
+    assert!(ok, "{err}");
+    // The reference cell to 1 s: 330 770 steps, 375 strains, 4.4 minutes on two cores.
+    assert!(
+        out.contains("steps    = 330770 to t = 1.0000e0 s, 375.0 shear strains"),
+        "{out}"
+    );
+    assert!(
+        out.contains("wall time ≈ 4:24 (at 1.67e6 particle-steps/s"),
+        "{out}"
+    );
+    assert!(out.contains("memory    ≈ 7 MB (peak, 1333 particles)"), "{out}");
+    let (_, out, _) = floc(&["check", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["steps"], 330770);
+    assert!((v["strains"].as_f64().unwrap() - 375.0).abs() < 0.01, "{v}");
+    assert!(
+        (v["wall_time_estimate_s"].as_f64().unwrap() - 264.0).abs() < 1.0,
+        "{v}"
+    );
+    assert!(v["memory_estimate_bytes"].as_f64().unwrap() > 1e6, "{v}");
+}
+
+#[test]
+fn check_warns_when_until_steady_cannot_stop_the_run() {
+    // Re 1.5 to 1 s is 37.5 strains: a steady state needs 50 + 200.
+    let (ok, out, err) = floc(&[
+        "check",
+        "--set",
+        "walls.top=Reynolds(1.5)",
+        "--set",
+        "time.until_steady=true",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("! --until-steady cannot stop this run: it ends at 1.0000e0 s after 37.5 shear strains")
+            && out.contains("(250 in all); `--until 6.667e0` or later"),
+        "{out}"
+    );
+    // At Re 15 the same second is 375 strains: no warning.
+    let (_, out, _) = floc(&["check", "--set", "time.until_steady=true"]);
+    assert!(out.contains("warnings: none"), "{out}");
+}
+
+#[test]
+fn scenes_too_large_to_count_or_grid_are_refused_naming_the_key_and_the_bound() {
+    // 8.3 million lattice cells per axis: 5.8e20 fluid particles, which a 64-bit product of
+    // the counts wrapped round.
+    let (code, _, err) = common::floc_code(&[
+        "check",
+        "--set",
+        "domain.size=(1.0, 1.0, 1.0)",
+        "--set",
+        "fluid.spacing=1.2e-7",
+        "--set",
+        "sph.support=Ratio(2.4)",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("`fluid.spacing`")
+            && err.contains("8333333 × 8333333 × 8333333 = 578703634259262037037 fluid particles")
+            && err.contains("at most 536870911 particles"),
+        "{err}"
+    );
+    // 157 primaries of 6 µm in a dry box of 1 cm: 4.6e9 cells of one diameter.
+    let (code, _, err) = common::floc_code(&[
+        "check",
+        "--set",
+        "domain.size=(0.01, 0.01, 0.01)",
+        "--set",
+        "fluid=None",
+        "--set",
+        "walls.top=Velocity(0.01)",
+        "--set",
+        "solids.surface_energy=Gamma(1e-7)",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("`solids.diameter` = 0.000006") && err.contains("4.624e9 cells, more than 134217728"),
+        "{err}"
+    );
+}

@@ -704,19 +704,8 @@ fn box_and_counts(
         DVec3::new(w, yhi, l),
         s.domain.periodic,
     );
-    let (fluid_n, wall_n) = match lattice {
-        Some(lat) => {
-            let [nx, ny, nz] = lat.cells.map(|c| c as usize);
-            (nx * ny * nz, 2 * wall_layers as usize * nx * nz)
-        }
-        None => (0, 0),
-    };
-    let counts = Counts {
-        fluid: fluid_n,
-        wall: wall_n,
-        solid: solid_count,
-        total: fluid_n + wall_n + solid_count,
-    };
+    let counts = crate::sizes::particle_counts(lattice, wall_layers, solid_count)?;
+    crate::sizes::check_dem_grid(s, &sim_box)?;
     if counts.total == 0 {
         return Err(SceneError::invalid(
             "solids.amount",

@@ -8,6 +8,7 @@
 //!   step is `floc-coupling`'s, whose bounds are SPH and contact physics);
 //! - [`build_particles`]: the fluid lattice, wall layers and seeded solid placement;
 //! - [`SceneError`]: errors that name the key, the value and the bound;
+//! - [`sizes`]: the bounds on a scene's particle counts and its primaries' cell grid;
 //! - [`fnv1a64`], [`scene_hash`]: the stable hash that names a scene file.
 //!
 //! It must not know about neighbour search, forces, integration, files or terminals: those
@@ -33,6 +34,7 @@ pub mod scene;
 pub mod settings;
 pub mod sim_box;
 pub mod simd;
+pub mod sizes;
 
 pub use builder::build_particles;
 pub use derived::{Counts, Derived, Lattice};
