@@ -8,6 +8,7 @@ mod analyse;
 mod contact;
 mod estimate;
 mod exit;
+mod progress;
 mod run;
 mod signal;
 mod snapshot;
@@ -64,7 +65,19 @@ enum Command {
         /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
-        /// Stop once ⟨n⟩ has reached its steady state.
+        /// Run to this simulated time, s (as `--set 'time.end=Time(T)'`).
+        #[arg(
+            long,
+            value_name = "T",
+            conflicts_with = "steps",
+            allow_negative_numbers = true
+        )]
+        until: Option<f64>,
+        /// Run this many steps (as `--set 'time.end=Steps(N)'`).
+        #[arg(long, value_name = "N")]
+        steps: Option<u64>,
+        /// Stop once ⟨n⟩ has reached its steady state (after 50 shear strains, over a window
+        /// of at least 200: a run shorter than 250 strains is warned of).
         #[arg(long)]
         until_steady: bool,
         /// Threads for the step (default: all cores; results do not depend on it).
@@ -233,25 +246,29 @@ fn main() {
             out,
             settings,
             set,
+            until,
+            steps,
             until_steady,
             threads,
             force,
             stop_after,
-        } => load_scene_text(scene.as_deref(), settings.as_deref(), &set).and_then(|(s, text)| {
-            let provenance = run::Provenance::new(scene.as_deref().zip(text.as_deref()));
-            in_pool(threads, || {
-                run::run(
-                    &s,
-                    &out,
-                    &run::RunOptions {
-                        until_steady,
-                        stop_after,
-                        force,
-                        provenance,
-                    },
-                )
-            })
-        }),
+        } => with_end(set, until, steps)
+            .and_then(|set| load_scene_text(scene.as_deref(), settings.as_deref(), &set))
+            .and_then(|(s, text)| {
+                let provenance = run::Provenance::new(scene.as_deref().zip(text.as_deref()));
+                in_pool(threads, || {
+                    run::run(
+                        &s,
+                        &out,
+                        &run::RunOptions {
+                            until_steady,
+                            stop_after,
+                            force,
+                            provenance,
+                        },
+                    )
+                })
+            }),
         Command::Resume {
             dir,
             until,
@@ -288,6 +305,33 @@ fn main() {
         eprintln!("error: {e:#}");
         std::process::exit(exit::code(&e));
     }
+}
+
+/// The `--set` overrides of `floc run` with `--until T` or `--steps N` as the last one
+/// (`time.end=Time(T)`, `time.end=Steps(N)`); either with a `--set time.end` is refused.
+fn with_end(mut set: Vec<String>, until: Option<f64>, steps: Option<u64>) -> Result<Vec<String>> {
+    let end = match (until, steps) {
+        (Some(t), _) if !(t.is_finite() && t > 0.0) => {
+            return Err(anyhow::anyhow!("--until {t}: must be a finite time > 0 s")).input()
+        }
+        (_, Some(0)) => return Err(anyhow::anyhow!("--steps 0: must be at least 1")).input(),
+        (Some(t), _) => format!("time.end=Time({t:?})"),
+        (_, Some(n)) => format!("time.end=Steps({n})"),
+        (None, None) => return Ok(set),
+    };
+    if let Some(o) = set.iter().find(|o| {
+        o.split('=')
+            .next()
+            .is_some_and(|k| k.trim().starts_with("time.end") || k.trim() == "time")
+    }) {
+        let flag = if until.is_some() { "--until" } else { "--steps" };
+        return Err(anyhow::anyhow!(
+            "{flag} and --set {o} both set the end: choose one"
+        ))
+        .input();
+    }
+    set.push(end);
+    Ok(set)
 }
 
 /// Runs `job` on a thread pool of `threads` threads (`--threads`; default: all cores). The

@@ -18,7 +18,7 @@
 //! removes floc's own files there (and nothing else) before the run starts.
 
 use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -32,6 +32,7 @@ use serde_json::json;
 
 use crate::estimate::steps_of;
 use crate::exit::{classify, Input, Kind};
+use crate::progress::Progress;
 use crate::snapshot::{write_atomic, Snapshots};
 
 /// Version of summary.json's layout: raised when a field is renamed or changes meaning.
@@ -431,13 +432,19 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     claim_out_folder(out, opts.force)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     std::fs::write(out.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
-    for w in &world.derived.warnings {
+    let until_steady = opts.until_steady || scene.time.until_steady;
+    for w in world.derived.warnings.iter().cloned().chain(warnings_before(
+        scene,
+        &world.derived,
+        &world.step_plan,
+        until_steady,
+    )) {
         eprintln!("warning: {w}");
     }
     let total_steps = steps_of(&scene.time.end, world.dt());
     let mut state = RunState {
         total_steps,
-        until_steady: opts.until_steady || scene.time.until_steady,
+        until_steady,
         series: Series::default(),
         profile: Profile::new(scene.output.profile_bins as usize, scene.domain.size[1]),
         mach_warned: false,
@@ -766,7 +773,8 @@ fn drive(
         steady_options,
     };
     let start = Instant::now();
-    let mut progress = Progress::new(total_steps, world.step_count());
+    let mut progress = Progress::new(total_steps, world.step_count(), state.until_steady);
+    let mut warnings = Vec::new();
     // The step of the last checkpoint written (or resumed from).
     let mut checkpointed = world.step_count();
     let mut failure = None;
@@ -779,7 +787,10 @@ fn drive(
         }
         let step = world.step_count();
         if step.is_multiple_of(sample_every) {
-            last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady)?;
+            last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings)?;
+            for w in warnings.drain(..) {
+                progress.warn(&w);
+            }
         }
         if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
             if step.is_multiple_of(k) {
@@ -829,7 +840,10 @@ fn drive(
         // The end, off the sampling and snapshot grids, still gets its sample and snapshot.
         if failure.is_none() && step == total_steps {
             if !step.is_multiple_of(sample_every) {
-                last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady)?;
+                last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings)?;
+                for w in warnings.drain(..) {
+                    progress.warn(&w);
+                }
             }
             if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
                 if !step.is_multiple_of(k) {
@@ -986,14 +1000,15 @@ struct Watch {
     steady_options: SteadyOptions,
 }
 
-/// Samples the world now: a row of `timeseries.csv`, the series, the fluid's peaks and
-/// warnings, the profile and (with `until_steady`) the steady state.
+/// Samples the world now: a row of `timeseries.csv`, the series, the fluid's peaks, the
+/// profile and (with `until_steady`) the steady state; the warnings it gives go to `warnings`.
 fn take_sample(
     world: &World,
     state: &mut RunState,
     ts: &mut BufWriter<File>,
     watch: &Watch,
     steady: &mut Option<Steady>,
+    warnings: &mut Vec<String>,
 ) -> Result<Sample> {
     let step = world.step_count();
     let drift_bound = watch.drift_bound;
@@ -1002,17 +1017,17 @@ fn take_sample(
     if let Some(f) = &last.fluid {
         state.fluid_peaks.record(f);
         if f.mean_density_deviation.abs() > drift_bound && !state.fluid_peaks.drift_warned {
-            eprintln!(
-                "warning: step {step}: the mean fluid density is {:+.3e} ρ0 off ρ0, beyond the {drift_bound:.3e} that the sheared lattice and the dynamic pressure explain: the liquid's mass is drifting",
+            warnings.push(format!(
+                "step {step}: the mean fluid density is {:+.3e} ρ0 off ρ0, beyond the {drift_bound:.3e} that the sheared lattice and the dynamic pressure explain: the liquid's mass is drifting",
                 f.mean_density_deviation,
-            );
+            ));
             state.fluid_peaks.drift_warned = true;
         }
         if f.max_mach > 0.1 && !state.mach_warned {
-            eprintln!(
-                "warning: step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
+            warnings.push(format!(
+                "step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
                 f.max_mach
-            );
+            ));
             state.mach_warned = true;
         }
     }
@@ -1088,52 +1103,6 @@ fn placeholder() -> RunState {
         frames: Vec::new(),
         wall_before: 0.0,
         provenance: Provenance::default(),
-    }
-}
-
-/// Progress on stderr: a live line on a terminal, a plain line every 10 s otherwise.
-struct Progress {
-    total: u64,
-    first: u64,
-    terminal: bool,
-    last_report: f64,
-}
-
-impl Progress {
-    fn new(total: u64, first: u64) -> Self {
-        Self {
-            total,
-            first,
-            terminal: std::io::stderr().is_terminal(),
-            last_report: 0.0,
-        }
-    }
-
-    fn tick(&mut self, step: u64, time: f64, wall: f64) {
-        let every = if self.terminal { 0.2 } else { 10.0 };
-        if wall - self.last_report < every {
-            return;
-        }
-        self.last_report = wall;
-        let frac = step as f64 / self.total as f64;
-        let rate = (step - self.first) as f64 / wall;
-        let eta = (self.total - step) as f64 / rate.max(1e-300);
-        let line = format!(
-            "step {step}/{} ({:.1} %), t = {time:.4e} s, {rate:.0} steps/s, ETA {eta:.0} s",
-            self.total,
-            100.0 * frac,
-        );
-        if self.terminal {
-            eprint!("\r{line}   ");
-        } else {
-            eprintln!("{line}");
-        }
-    }
-
-    fn finish(&self) {
-        if self.terminal && self.last_report > 0.0 {
-            eprintln!();
-        }
     }
 }
 

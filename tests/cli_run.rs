@@ -423,3 +423,77 @@ fn a_folder_holding_another_run_is_refused_and_force_removes_only_flocs_files() 
         .unwrap();
     assert_eq!(last, 50, "the timeseries is the new run's alone");
 }
+
+#[test]
+fn run_until_and_steps_set_the_end_as_time_end_does() {
+    let (by_flag, by_set) = (tmp("until-flag"), tmp("until-set"));
+    let (ok, _, err) = floc(&[
+        "run",
+        "--out",
+        by_flag.to_str().unwrap(),
+        "--until",
+        "1e-4",
+        "--threads",
+        "1",
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = floc(&[
+        "run",
+        "--out",
+        by_set.to_str().unwrap(),
+        "--set",
+        "time.end=Time(1e-4)",
+        "--threads",
+        "1",
+    ]);
+    assert!(ok, "{err}");
+    let read = |d: &PathBuf, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&by_flag, "timeseries.csv"), read(&by_set, "timeseries.csv"));
+    assert_eq!(read(&by_flag, "scene.ron"), read(&by_set, "scene.ron"));
+    let steps = tmp("steps-flag");
+    let (ok, _, err) = floc(&["run", "--out", steps.to_str().unwrap(), "--steps", "7"]);
+    assert!(ok, "{err}");
+    assert_eq!(summary(&steps)["steps"], 7);
+    // A bad end, or two ends, is bad input naming the flag.
+    for (args, want) in [
+        (vec!["--until", "-1"], "--until -1: must be a finite time > 0 s"),
+        (vec!["--until", "nan"], "--until NaN: must be a finite time > 0 s"),
+        (vec!["--steps", "0"], "--steps 0: must be at least 1"),
+        (
+            vec!["--steps", "5", "--set", "time.end=Time(1.0)"],
+            "--steps and --set time.end=Time(1.0) both set the end",
+        ),
+    ] {
+        let out = tmp("bad-end");
+        let mut a = vec!["run", "--out", out.to_str().unwrap()];
+        a.extend(args);
+        let (code, _, err) = floc_code(&a);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains(want), "{err}");
+        assert!(!out.exists(), "a refused run wrote {}", out.display());
+    }
+    for d in [by_flag, by_set, steps] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_run_too_short_for_until_steady_is_warned_of_before_it_starts() {
+    let out = tmp("short-steady");
+    let (ok, _, err) = floc(&[
+        "run",
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "5",
+        "--until-steady",
+    ]);
+    assert!(ok, "{err}");
+    let first = err.lines().next().unwrap_or_default();
+    assert!(
+        first.starts_with("warning: --until-steady cannot stop this run")
+            && first.contains("after 50 strains, over a window of at least 200 (250 in all)"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(out);
+}
