@@ -8,6 +8,7 @@ mod analyse;
 mod contact;
 mod estimate;
 mod exit;
+mod files;
 mod progress;
 mod run;
 mod signal;

@@ -18,7 +18,7 @@
 //! removes floc's own files there (and nothing else) before the run starts.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -142,16 +142,19 @@ pub fn command_line() -> String {
 }
 
 /// The files a run writes into its folder (besides `snapshots/`).
-const OWN_FILES: [&str; 9] = [
+const OWN_FILES: [&str; 12] = [
     "summary.json",
     "summary.tmp",
     "checkpoint.json",
     "checkpoint.tmp",
     "timeseries.csv",
+    "timeseries.tmp",
     "profile.csv",
+    "profile.tmp",
     "snapshots.pvd",
     "snapshots.tmp",
     "scene.ron",
+    "scene.tmp",
 ];
 
 /// Is `name` (in `snapshots/`) one of the files a run writes there?
@@ -363,7 +366,87 @@ impl Profile {
             let u = if count > 0 { sum / count as f64 } else { f64::NAN };
             out.push_str(&format!("{:.9e},{:.9e},{count}\n", (k as f64 + 0.5) * dy, u));
         }
-        std::fs::write(path, out).context("cannot write profile.csv")
+        write_atomic(path, &out)
+    }
+}
+
+/// `timeseries.csv` open for appending rows, each written as it comes (a killed run keeps
+/// every row it had); a write that fails names the file and takes back the part of the row
+/// it wrote, so the file ends with a whole row.
+struct Timeseries {
+    file: File,
+    path: PathBuf,
+    /// The bytes of whole rows in the file.
+    len: u64,
+}
+
+impl Timeseries {
+    /// Creates `path` with the header.
+    fn create(path: PathBuf) -> Result<Self> {
+        let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut ts = Self { file, path, len: 0 };
+        ts.line(TIMESERIES_HEADER)?;
+        Ok(ts)
+    }
+
+    /// Opens `path` to append rows.
+    fn append(path: PathBuf) -> Result<Self> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("cannot open {} to append to it", path.display()))?;
+        let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+        Ok(Self { file, path, len })
+    }
+
+    /// Writes one line.
+    fn line(&mut self, text: &str) -> Result<()> {
+        let row = format!("{text}\n");
+        match self.file.write_all(row.as_bytes()) {
+            Ok(()) => {
+                self.len += row.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                let _ = self.file.set_len(self.len);
+                Err(e).with_context(|| format!("cannot write {}", self.path.display()))
+            }
+        }
+    }
+
+    /// Flushes the file to the disk.
+    fn flush(&mut self) -> Result<()> {
+        self.file
+            .sync_data()
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+/// Why a run stopped before its end.
+enum Failure {
+    /// A guard stopped it (exit 3): a non-finite value, a particle leaving the channel, ...
+    Guard(String),
+    /// A file could not be written (exit 1): the error names it.
+    Write(anyhow::Error),
+}
+
+impl Failure {
+    fn message(&self) -> String {
+        match self {
+            Failure::Guard(m) => m.clone(),
+            Failure::Write(e) => format!("{e:#}"),
+        }
+    }
+}
+
+/// The value of `r`, or `None` with its error kept in `failure` (the first one stays).
+fn kept<T>(r: Result<T>, failure: &mut Option<Failure>) -> Option<T> {
+    match r {
+        Ok(v) => Some(v),
+        Err(e) => {
+            failure.get_or_insert(Failure::Write(e));
+            None
+        }
     }
 }
 
@@ -383,9 +466,8 @@ struct Series {
 
 impl Series {
     /// Appends a sample to `timeseries.csv` (flushed) and to the series.
-    fn record(&mut self, s: &Sample, ts: &mut BufWriter<File>) -> Result<()> {
-        writeln!(ts, "{}", row(s))?;
-        ts.flush()?;
+    fn record(&mut self, s: &Sample, ts: &mut Timeseries) -> Result<()> {
+        ts.line(&row(s))?;
         if let Some(d) = &s.dem {
             self.times.push(s.time);
             self.n_means.push(d.summary.n_mean);
@@ -431,7 +513,9 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     let world = World::new(scene).input()?;
     claim_out_folder(out, opts.force)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
-    std::fs::write(out.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
+    if let Err(e) = write_atomic(&out.join("scene.ron"), &scene.to_ron()) {
+        return Err(failed_before_start(scene, out, &opts.provenance, e));
+    }
     let until_steady = opts.until_steady || scene.time.until_steady;
     for w in world.derived.warnings.iter().cloned().chain(warnings_before(
         scene,
@@ -453,16 +537,50 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         wall_before: 0.0,
         provenance: opts.provenance.clone(),
     };
-    let mut ts =
-        BufWriter::new(File::create(out.join("timeseries.csv")).context("cannot create timeseries.csv")?);
-    writeln!(ts, "{TIMESERIES_HEADER}")?;
     let first = world.sample();
-    state.series.record(&first, &mut ts)?;
-    let mut snapshots = Snapshots::new_if(scene, out)?;
-    if let Some(s) = &mut snapshots {
-        s.write(&world)?;
-    }
+    let started = (|| -> Result<(Timeseries, Option<Snapshots>)> {
+        let mut ts = Timeseries::create(out.join("timeseries.csv"))?;
+        state.series.record(&first, &mut ts)?;
+        let mut snapshots = Snapshots::new_if(scene, out)?;
+        if let Some(s) = &mut snapshots {
+            s.write(&world)?;
+        }
+        Ok((ts, snapshots))
+    })();
+    let (ts, snapshots) = match started {
+        Ok(v) => v,
+        Err(e) => return Err(failed_before_start(scene, out, &opts.provenance, e)),
+    };
     floc_coupling::with_pool_awake(|| drive(world, state, first, out, ts, snapshots, opts.stop_after, None))
+}
+
+/// The error of a run whose first files could not be written (`error` names the file), after
+/// a summary saying so where one can still be written.
+fn failed_before_start(
+    scene: &Scene,
+    out: &Path,
+    provenance: &Provenance,
+    error: anyhow::Error,
+) -> anyhow::Error {
+    let doc = json!({
+        "schema_version": SUMMARY_SCHEMA_VERSION,
+        "status": "failed",
+        "error": format!("{error:#}"),
+        "scene": scene.name,
+        "seed": scene.seed,
+        "settings": scene.settings.name(),
+        "steps": 0,
+        "floc_version": env!("CARGO_PKG_VERSION"),
+        "floc_commit": env!("FLOC_COMMIT"),
+        "command_line": provenance.command_line,
+        "scene_file": provenance.scene_file,
+        "scene_file_fnv1a64": provenance.scene_file_fnv1a64,
+    });
+    let summary = out.join("summary.json");
+    match write_atomic(&summary, &(doc.to_string() + "\n")) {
+        Ok(()) => anyhow!("run not started: {error:#} ({} says so)", summary.display()),
+        Err(e) => anyhow!("run not started: {error:#}; and the summary could not be written: {e:#}"),
+    }
 }
 
 /// A new end for a resumed run (`floc resume DIR --until T` / `--steps N`).
@@ -572,10 +690,10 @@ pub fn resume(
             let p = &cp.run.profile;
             cp.run.profile = Profile::new(p.bins.len(), p.height);
         }
-        std::fs::write(dir.join("scene.ron"), world.scene.to_ron()).context("cannot write scene.ron")?;
-    } else if changed {
-        std::fs::write(dir.join("scene.ron"), world.scene.to_ron()).context("cannot write scene.ron")?;
     }
+    // The scene as it now runs (its new end, its new sub-steps): written with the time series
+    // below, both or neither.
+    let scene_ron = (new_end.is_some() || changed).then(|| world.scene.to_ron());
     let sample_every = ((world.scene.output.sample_interval / dt).round() as u64).max(1);
     // Drop the samples written after the checkpoint (a killed run may have written some), and
     // the end's own sample when the checkpoint is of a finished run's end off the sampling
@@ -590,20 +708,30 @@ pub fn resume(
         Some(rest) if rest.starts_with(',') => rest.matches(',').count(),
         _ => 0,
     };
-    let mut kept = String::new();
+    let mut rows = String::new();
     for (k, line) in old.lines().enumerate() {
         let row_step = line.split(',').nth(1).and_then(|v| v.parse::<u64>().ok());
         let on_grid = |s: u64| s < step || s.is_multiple_of(sample_every);
         if k == 0 && missing > 0 {
-            kept.push_str(TIMESERIES_HEADER);
-            kept.push('\n');
+            rows.push_str(TIMESERIES_HEADER);
+            rows.push('\n');
         } else if k == 0 || row_step.is_some_and(|s| s <= step && on_grid(s)) {
-            kept.push_str(line);
-            kept.push_str(&",nan".repeat(missing));
-            kept.push('\n');
+            rows.push_str(line);
+            rows.push_str(&",nan".repeat(missing));
+            rows.push('\n');
         }
     }
-    std::fs::write(&ts_path, kept)?;
+    // Both files are written whole beside the old ones and flushed before either replaces
+    // its old one: a fault in writing (a full disk) leaves the run folder as it was, still
+    // resumable.
+    let staged_ts = crate::files::stage(&ts_path, rows.as_bytes())?;
+    let staged_scene = scene_ron
+        .map(|text| crate::files::stage(&dir.join("scene.ron"), text.as_bytes()))
+        .transpose()?;
+    staged_ts.commit()?;
+    if let Some(s) = staged_scene {
+        s.commit()?;
+    }
     // Likewise the end's own snapshot off the snapshot grid.
     if let Some(k) = every(world.scene.output.snapshot_interval, dt) {
         if !step.is_multiple_of(k) {
@@ -612,7 +740,7 @@ pub fn resume(
             }
         }
     }
-    let ts = BufWriter::new(std::fs::OpenOptions::new().append(true).open(&ts_path)?);
+    let ts = Timeseries::append(ts_path)?;
     let snapshots = Snapshots::new_if(&world.scene, dir)?.map(|s| s.with_frames(cp.run.frames.clone()));
     eprintln!(
         "resuming {} at step {step} of {}",
@@ -736,7 +864,7 @@ fn drive(
     mut state: RunState,
     mut last: Sample,
     out: &Path,
-    mut ts: BufWriter<File>,
+    mut ts: Timeseries,
     mut snapshots: Option<Snapshots>,
     stop_after: Option<u64>,
     resumed_by: Option<String>,
@@ -777,31 +905,46 @@ fn drive(
     let mut warnings = Vec::new();
     // The step of the last checkpoint written (or resumed from).
     let mut checkpointed = world.step_count();
-    let mut failure = None;
+    // A fault in writing a file (a full disk) stops the run as a guard does: the summary
+    // below says so, naming the file, and what was written before stays.
+    let mut failure: Option<Failure> = None;
     let mut interrupted = false;
     let mut steady: Option<Steady> = None;
+    // A checkpoint, or the failure that kept it from being written.
+    let checkpoint =
+        |world: &World, state: &mut RunState, snapshots: &Option<Snapshots>, ts: &mut Timeseries| {
+            let wall = state.wall_before + start.elapsed().as_secs_f64();
+            match save_checkpoint(world, state, snapshots, ts, out, wall) {
+                Ok(None) => None,
+                Ok(Some(bad)) => Some(Failure::Guard(bad)),
+                Err(e) => Some(Failure::Write(e)),
+            }
+        };
     while world.step_count() < total_steps {
         if let Err(e) = world.step() {
-            failure = Some(e.to_string());
+            failure = Some(Failure::Guard(e.to_string()));
             break;
         }
         let step = world.step_count();
         if step.is_multiple_of(sample_every) {
-            last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings)?;
+            let sample = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings);
             for w in warnings.drain(..) {
                 progress.warn(&w);
             }
+            match kept(sample, &mut failure) {
+                Some(s) => last = s,
+                None => break,
+            }
         }
         if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
-            if step.is_multiple_of(k) {
-                s.write(&world)?;
+            if step.is_multiple_of(k) && kept(s.write(&world), &mut failure).is_none() {
+                break;
             }
         }
         if let Some(k) = checkpoint_every {
             if step.is_multiple_of(k) {
-                let wall = state.wall_before + start.elapsed().as_secs_f64();
-                if let Some(bad) = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)? {
-                    failure = Some(bad);
+                failure = checkpoint(&world, &mut state, &snapshots, &mut ts);
+                if failure.is_some() {
                     break;
                 }
                 checkpointed = step;
@@ -809,16 +952,12 @@ fn drive(
         }
         if crate::signal::requested() {
             // SIGINT/SIGTERM: this step is whole; keep it, then the summary.
-            let wall = state.wall_before + start.elapsed().as_secs_f64();
-            if let Some(bad) = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)? {
-                failure = Some(bad);
-            } else {
-                interrupted = true;
-            }
+            failure = checkpoint(&world, &mut state, &snapshots, &mut ts);
+            interrupted = failure.is_none();
             break;
         }
         if stop_after == Some(step) {
-            ts.flush()?;
+            let _ = ts.flush();
             // As if killed by SIGKILL (a shell's 128 + 9).
             std::process::exit(137);
         }
@@ -834,31 +973,33 @@ fn drive(
         // state before the end's own sample and snapshot below, which a longer run does not
         // have (`resume` drops them again).
         if checkpoint_every.is_some() && checkpointed != step {
-            let wall = state.wall_before + start.elapsed().as_secs_f64();
-            failure = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)?;
+            failure = checkpoint(&world, &mut state, &snapshots, &mut ts);
         }
         // The end, off the sampling and snapshot grids, still gets its sample and snapshot.
         if failure.is_none() && step == total_steps {
             if !step.is_multiple_of(sample_every) {
-                last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings)?;
+                let sample = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings);
                 for w in warnings.drain(..) {
                     progress.warn(&w);
                 }
+                if let Some(s) = kept(sample, &mut failure) {
+                    last = s;
+                }
             }
             if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
-                if !step.is_multiple_of(k) {
-                    s.write(&world)?;
+                if failure.is_none() && !step.is_multiple_of(k) {
+                    kept(s.write(&world), &mut failure);
                 }
             }
         }
     }
-    ts.flush()?;
+    kept(ts.flush(), &mut failure);
     if world.sph.is_some() {
         if state.profile.bins.iter().all(|b| b.1 == 0) {
             // Stopped early (steady or failed): the profile of the last state.
             state.profile.add(&world);
         }
-        state.profile.write(&out.join("profile.csv"))?;
+        kept(state.profile.write(&out.join("profile.csv")), &mut failure);
     }
     if steady.is_none() && world.time() >= min_steady_time {
         steady = state.series.steady(&watch.steady_options);
@@ -882,7 +1023,7 @@ fn drive(
     };
     let mut doc = json!({
         "status": if failure.is_some() { "failed" } else if interrupted { "interrupted" } else { "ok" },
-        "error": failure,
+        "error": failure.as_ref().map(Failure::message),
         "scene": scene.name,
         "seed": scene.seed,
         "settings": scene.settings.name(),
@@ -961,15 +1102,20 @@ fn drive(
     ] {
         doc[key] = value;
     }
-    write_atomic(
-        &out.join("summary.json"),
-        &(serde_json::to_string_pretty(&doc)? + "\n"),
-    )?;
+    let summary_path = out.join("summary.json");
+    let written = write_atomic(&summary_path, &(serde_json::to_string_pretty(&doc)? + "\n"));
+    let kept_in = match &written {
+        Ok(()) => format!("outputs so far kept in {}", out.display()),
+        Err(e) => format!(
+            "outputs so far kept in {}, but {} could not be written: {e:#}",
+            out.display(),
+            summary_path.display()
+        ),
+    };
     match failure {
-        Some(e) => Err(classify(
-            Kind::Guard,
-            anyhow!("run failed: {e} (outputs so far kept in {})", out.display()),
-        )),
+        Some(Failure::Guard(e)) => Err(classify(Kind::Guard, anyhow!("run failed: {e} ({kept_in})"))),
+        Some(Failure::Write(e)) => Err(anyhow!("run failed: {e:#} ({kept_in})")),
+        None if written.is_err() => Err(anyhow!("run done, but {kept_in}")),
         None if interrupted => Err(classify(
             Kind::Interrupted,
             anyhow!(
@@ -1005,7 +1151,7 @@ struct Watch {
 fn take_sample(
     world: &World,
     state: &mut RunState,
-    ts: &mut BufWriter<File>,
+    ts: &mut Timeseries,
     watch: &Watch,
     steady: &mut Option<Steady>,
     warnings: &mut Vec<String>,
@@ -1047,7 +1193,7 @@ fn save_checkpoint(
     world: &World,
     state: &mut RunState,
     snapshots: &Option<Snapshots>,
-    ts: &mut BufWriter<File>,
+    ts: &mut Timeseries,
     out: &Path,
     wall: f64,
 ) -> Result<Option<String>> {
@@ -1069,13 +1215,16 @@ fn save_checkpoint(
             ..std::mem::replace(state, placeholder())
         },
     };
-    write_atomic(&out.join("checkpoint.json"), &serde_json::to_string(&cp)?)?;
-    // The run goes on counting its wall time from the parts before this one.
+    let written = serde_json::to_string(&cp)
+        .map_err(anyhow::Error::from)
+        .and_then(|text| write_atomic(&out.join("checkpoint.json"), &text));
+    // The run goes on counting its wall time from the parts before this one (also after a
+    // checkpoint that could not be written: its summary is of the run's whole state).
     *state = RunState {
         wall_before,
         ..cp.run
     };
-    Ok(None)
+    written.map(|()| None)
 }
 
 /// The one line a finished run prints on stdout.
