@@ -48,13 +48,8 @@ pub fn stage(path: &Path, bytes: &[u8]) -> Result<Staged> {
 impl Staged {
     /// Renames the written file over the old one and flushes the folder.
     pub fn commit(mut self) -> Result<()> {
-        std::fs::rename(&self.tmp, &self.path).with_context(|| {
-            format!(
-                "cannot rename {} to {}",
-                self.tmp.display(),
-                self.path.display()
-            )
-        })?;
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("cannot rename {} to {}", self.tmp.display(), self.path.display()))?;
         self.committed = true;
         sync_folder(&self.path);
         Ok(())

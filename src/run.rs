@@ -809,7 +809,23 @@ fn parse_checkpoint(text: &str) -> Result<CheckpointFile> {
              the state it saved had already blown up"
         ));
     }
-    serde_json::from_value(value).map_err(|e| anyhow!("is corrupt or not a floc checkpoint: {e}"))
+    let cp: CheckpointFile =
+        serde_json::from_value(value).map_err(|e| anyhow!("is corrupt or not a floc checkpoint: {e}"))?;
+    // Before the world is built from its scene (which allocates what the scene asks for): the
+    // scene must be valid and hold as many particles as the checkpoint saved.
+    let derived = cp
+        .world
+        .scene
+        .validate()
+        .map_err(|e| anyhow!("holds a scene that cannot be run: {e}"))?;
+    if derived.counts.total != cp.world.particles.len() {
+        return Err(anyhow!(
+            "holds {} particles where its scene has {}: it is corrupt",
+            cp.world.particles.len(),
+            derived.counts.total
+        ));
+    }
+    Ok(cp)
 }
 
 /// The path (`world.particles.velocity[3][1]`) of the first `null` in an array of `v`: where
@@ -1258,6 +1274,175 @@ fn placeholder() -> RunState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// A checkpoint of a small dry scene (two JKR primaries) after a few steps, as text.
+    fn small_checkpoint() -> String {
+        let scene = Scene::from_ron(include_str!("../scenes/dem-pair-jkr.ron")).unwrap();
+        let mut world = World::new(&scene).unwrap();
+        for _ in 0..20 {
+            world.step().unwrap();
+        }
+        let sample = world.sample();
+        let mut series = Series::default();
+        if let Some(d) = &sample.dem {
+            series.times.push(sample.time);
+            series.n_means.push(d.summary.n_mean);
+        }
+        let cp = CheckpointFile {
+            world: world.state(),
+            run: RunState {
+                total_steps: 100,
+                series,
+                ..placeholder()
+            },
+        };
+        serde_json::to_string(&cp).unwrap()
+    }
+
+    /// What a mutation may put into a checkpoint: numbers no state should hold, and JSON's
+    /// punctuation.
+    const HOSTILE: &[&str] = &[
+        "null",
+        "-1",
+        "0",
+        "1e308",
+        "-1e308",
+        "18446744073709551615",
+        "4294967296",
+        "1.5",
+        "[]",
+        "{}",
+        "[",
+        "]",
+        "{",
+        "}",
+        ",",
+        ":",
+        "\"",
+        "true",
+        "\"x\"",
+        "[1,2,3]",
+        "[[0,0,0]]",
+    ];
+
+    /// The checkpoint `text` with `changes` applied: (position, bytes to delete, text to insert).
+    fn mutate(text: &str, changes: &[(usize, usize, usize)]) -> String {
+        let mut b = text.as_bytes().to_vec();
+        for &(at, delete, insert) in changes {
+            let at = at % (b.len() + 1);
+            let end = (at + delete % 24).min(b.len());
+            b.splice(at..end, HOSTILE[insert % HOSTILE.len()].bytes());
+        }
+        String::from_utf8_lossy(&b).into_owned()
+    }
+
+    /// Every node of `v`, depth first, as a mutable reference's path of keys and indices.
+    fn nodes(v: &serde_json::Value, at: &mut Vec<serde_json::Value>, out: &mut Vec<Vec<serde_json::Value>>) {
+        out.push(at.clone());
+        match v {
+            serde_json::Value::Array(items) => {
+                for (k, x) in items.iter().enumerate() {
+                    at.push(k.into());
+                    nodes(x, at, out);
+                    at.pop();
+                }
+            }
+            serde_json::Value::Object(map) => {
+                for (key, x) in map {
+                    at.push(key.clone().into());
+                    nodes(x, at, out);
+                    at.pop();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The checkpoint `text` with one of its values changed: node `which` (of all of them)
+    /// replaced by a hostile value, or, in an array, one element dropped or repeated.
+    fn mutate_value(text: &str, which: usize, how: usize) -> String {
+        let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+        let mut all = Vec::new();
+        nodes(&v, &mut Vec::new(), &mut all);
+        let path = &all[which % all.len()];
+        let mut node = &mut v;
+        for key in path {
+            node = match key {
+                serde_json::Value::Number(k) => &mut node[k.as_u64().unwrap() as usize],
+                serde_json::Value::String(k) => &mut node[k.as_str()],
+                _ => unreachable!(),
+            };
+        }
+        match node {
+            serde_json::Value::Array(items) if how.is_multiple_of(3) && !items.is_empty() => {
+                items.remove(how / 3 % items.len());
+            }
+            serde_json::Value::Array(items) if how % 3 == 1 && !items.is_empty() => {
+                let x = items[how / 3 % items.len()].clone();
+                items.push(x);
+            }
+            _ => {
+                *node = serde_json::from_str(HOSTILE[how % HOSTILE.len()]).unwrap_or(serde_json::Value::Null)
+            }
+        }
+        v.to_string()
+    }
+
+    /// Reads `text` as `floc resume` does, up to the world it would run: an error is fine, a
+    /// panic is not.
+    fn resume_from(text: &str) {
+        if let Ok(cp) = parse_checkpoint(text) {
+            if let Ok(mut world) = World::from_state(cp.world) {
+                // And a few steps of the world it gives.
+                for _ in 0..3 {
+                    if world.step().is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_small_checkpoint_resumes() {
+        let text = small_checkpoint();
+        let cp = parse_checkpoint(&text).unwrap();
+        World::from_state(cp.world).unwrap();
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        #[test]
+        fn a_mutated_checkpoint_is_resumed_or_refused(
+            changes in prop::collection::vec((any::<usize>(), any::<usize>(), any::<usize>()), 1..4),
+        ) {
+            static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+            let text = TEXT.get_or_init(small_checkpoint);
+            resume_from(&mutate(text, &changes));
+        }
+
+        #[test]
+        fn a_checkpoint_with_a_value_changed_is_resumed_or_refused(which in any::<usize>(), how in any::<usize>()) {
+            static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+            let text = TEXT.get_or_init(small_checkpoint);
+            resume_from(&mutate_value(text, which, how));
+        }
+
+        #[test]
+        fn a_truncated_checkpoint_is_refused(cut in any::<usize>()) {
+            static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+            let text = TEXT.get_or_init(small_checkpoint);
+            let cut = cut % text.len();
+            prop_assert!(parse_checkpoint(&text[..cut]).is_err());
+        }
+
+        #[test]
+        fn random_text_is_refused_as_a_checkpoint(text in "\\PC{0,300}") {
+            resume_from(&text);
+        }
+    }
 
     #[test]
     fn only_floc_snapshot_names_count_as_its_own() {

@@ -42,13 +42,20 @@ pub fn apply(scene: &Scene, assignment: &str) -> Result<Scene, SceneError> {
 struct RonReader<'a> {
     s: &'a [u8],
     pos: usize,
+    /// Values open around the one being read.
+    depth: usize,
 }
+
+/// How deeply values may nest in an override (a scene nests five deep): deeper input is
+/// refused instead of exhausting the stack.
+const MAX_DEPTH: usize = 32;
 
 impl<'a> RonReader<'a> {
     fn new(s: &'a str) -> Self {
         Self {
             s: s.as_bytes(),
             pos: 0,
+            depth: 0,
         }
     }
 
@@ -97,6 +104,17 @@ impl<'a> RonReader<'a> {
     }
 
     fn value(&mut self) -> Result<Value, String> {
+        self.depth += 1;
+        let v = if self.depth > MAX_DEPTH {
+            Err(format!("values nest deeper than {MAX_DEPTH}"))
+        } else {
+            self.value_within()
+        };
+        self.depth -= 1;
+        v
+    }
+
+    fn value_within(&mut self) -> Result<Value, String> {
         match self.peek() {
             None => Err("empty value".into()),
             Some(b'"') => self.string(),
@@ -189,18 +207,70 @@ impl<'a> RonReader<'a> {
         }
     }
 
+    /// A string in double quotes, with RON's escapes: `\"`, `\\`, `\n`, `\r`, `\t`, `\0`,
+    /// `\'` and `\u{…}` (a Unicode scalar value in hex).
     fn string(&mut self) -> Result<Value, String> {
         self.pos += 1;
-        let start = self.pos;
-        while self.pos < self.s.len() && self.s[self.pos] != b'"' {
+        let mut bytes = Vec::new();
+        loop {
+            let Some(&c) = self.s.get(self.pos) else {
+                return Err("unterminated string".into());
+            };
             self.pos += 1;
+            match c {
+                b'"' => break,
+                b'\\' => {
+                    let Some(&e) = self.s.get(self.pos) else {
+                        return Err("unterminated string".into());
+                    };
+                    self.pos += 1;
+                    let ch = match e {
+                        b'"' => '"',
+                        b'\\' => '\\',
+                        b'\'' => '\'',
+                        b'n' => '\n',
+                        b'r' => '\r',
+                        b't' => '\t',
+                        b'0' => '\0',
+                        b'u' => self.unicode_escape()?,
+                        other => {
+                            return Err(format!(
+                                "unknown escape `\\{}` in a string (\\\", \\\\, \\n, \\r, \\t, \\0, \\', \\u{{…}})",
+                                String::from_utf8_lossy(&[other])
+                            ))
+                        }
+                    };
+                    let mut buf = [0; 4];
+                    bytes.extend_from_slice(ch.encode_utf8(&mut buf).as_bytes());
+                }
+                _ => bytes.push(c),
+            }
         }
-        if self.pos == self.s.len() {
-            return Err("unterminated string".into());
+        String::from_utf8(bytes)
+            .map(Value::String)
+            .map_err(|_| "the string is not UTF-8".into())
+    }
+
+    /// After `\u`: `{hex}`, the character it names.
+    fn unicode_escape(&mut self) -> Result<char, String> {
+        let bad =
+            || "`\\u` must be followed by `{hex}` naming a Unicode character, e.g. `\\u{e9}`".to_string();
+        if self.s.get(self.pos) != Some(&b'{') {
+            return Err(bad());
         }
-        let v = String::from_utf8_lossy(&self.s[start..self.pos]).into_owned();
-        self.pos += 1;
-        Ok(Value::String(v))
+        let start = self.pos + 1;
+        let len = self.s[start..]
+            .iter()
+            .take(7)
+            .position(|&b| b == b'}')
+            .ok_or_else(bad)?;
+        let hex = std::str::from_utf8(&self.s[start..start + len]).map_err(|_| bad())?;
+        let ch = u32::from_str_radix(hex, 16)
+            .ok()
+            .and_then(char::from_u32)
+            .ok_or_else(bad)?;
+        self.pos = start + len + 1;
+        Ok(ch)
     }
 
     fn number(&mut self) -> Result<Value, String> {
@@ -250,6 +320,39 @@ mod tests {
         assert_eq!(s.output.snapshot_interval, Some(0.01));
         let s = s.with_override("fluid=None").unwrap();
         assert!(s.fluid.is_none());
+    }
+
+    #[test]
+    fn strings_read_their_escapes() {
+        let s = Scene::default();
+        let name = |v: &str| s.with_override(&format!("name={v}")).map(|s| s.name);
+        assert_eq!(name(r#""a \"quoted\" name""#).unwrap(), r#"a "quoted" name"#);
+        assert_eq!(
+            name(r#""back\\slash, tab\t, é\u{e9}""#).unwrap(),
+            "back\\slash, tab\t, éé"
+        );
+        assert_eq!(name(r#""line\nbreak""#).unwrap(), "line\nbreak");
+        let e = name(r#""bad \q""#).unwrap_err().to_string();
+        assert!(e.contains("unknown escape `\\q`"), "{e}");
+        let e = name(r#""\u{110000}""#).unwrap_err().to_string();
+        assert!(e.contains("`\\u` must be followed by `{hex}`"), "{e}");
+        assert!(name(r#""ends in a backslash\"#)
+            .unwrap_err()
+            .to_string()
+            .contains("unterminated string"));
+        // What the scene file reads, the override reads.
+        let text = "(name: \"a \\\"quoted\\\" \\u{e9}\")";
+        assert_eq!(
+            Scene::from_ron(text).unwrap().name,
+            name(r#""a \"quoted\" \u{e9}""#).unwrap()
+        );
+    }
+
+    #[test]
+    fn deep_nesting_is_refused_not_a_stack_overflow() {
+        let deep = format!("domain.size={}1.0{}", "(".repeat(100_000), ")".repeat(100_000));
+        let e = Scene::default().with_override(&deep).unwrap_err().to_string();
+        assert!(e.contains("nest deeper than 32"), "{e}");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 use std::io::{BufRead, BufReader, Read};
 
 use floc_dump::{frame_aggregates, read_dump, Frames};
+use proptest::prelude::*;
 
 const HEAD: &str = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\nITEM: ATOMS id type x y z radius\n";
 
@@ -134,4 +135,133 @@ fn a_series_is_read_frame_by_frame() {
     let frames: Vec<_> = Frames::new(input).take(1000).map(|f| f.unwrap()).collect();
     assert_eq!(frames.len(), 1000);
     assert_eq!((frames[999].timestep, frames[999].time), (9990, Some(999.0)));
+}
+
+/// Text a mutation may insert: what a damaged or hostile dump may hold.
+const HOSTILE: &[&str] = &[
+    "nan",
+    "-nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "0",
+    "-1",
+    "18446744073709551615",
+    "18446744073709551616",
+    "ITEM: TIMESTEP\n",
+    "ITEM: NUMBER OF ATOMS\n",
+    "ITEM: BOX BOUNDS xy xz yz\n",
+    "ITEM: ATOMS",
+    " diameter",
+    " mass",
+    " element",
+    " xs ys zs",
+    "ITEM: TIME\n",
+    "ITEM: UNITS\n",
+    "\n",
+    " ",
+    "\t",
+    "\r",
+];
+
+#[derive(Clone, Debug)]
+enum Mutation {
+    Truncate(usize),
+    Delete(usize, usize),
+    Byte(usize, u8),
+    Insert(usize, &'static str),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        any::<usize>().prop_map(Mutation::Truncate),
+        (any::<usize>(), 1usize..40).prop_map(|(a, n)| Mutation::Delete(a, n)),
+        (any::<usize>(), any::<u8>()).prop_map(|(a, b)| Mutation::Byte(a, b)),
+        (any::<usize>(), prop::sample::select(HOSTILE)).prop_map(|(a, t)| Mutation::Insert(a, t)),
+    ]
+}
+
+fn mutate(text: &[u8], changes: &[Mutation]) -> Vec<u8> {
+    let mut b = text.to_vec();
+    for m in changes {
+        let at = |p: usize, b: &Vec<u8>| p % (b.len() + 1);
+        match *m {
+            Mutation::Truncate(p) => b.truncate(at(p, &b)),
+            Mutation::Delete(p, n) => {
+                let p = at(p, &b);
+                let end = (p + n).min(b.len());
+                b.drain(p..end);
+            }
+            Mutation::Byte(p, v) => {
+                if !b.is_empty() {
+                    let p = p % b.len();
+                    b[p] = v;
+                }
+            }
+            Mutation::Insert(p, t) => {
+                let p = at(p, &b);
+                b.splice(p..p, t.bytes());
+            }
+        }
+    }
+    b
+}
+
+/// Reads every frame of `bytes` and measures the frames read: errors are fine, a panic is not.
+fn read_and_measure(bytes: &[u8]) {
+    for frame in Frames::new(bytes) {
+        match frame {
+            Ok(f) => {
+                let _ = f.positions();
+                let _ = f.radii();
+                for types in [&[][..], &[3][..]] {
+                    let _ = frame_aggregates(&f, types, 0.02);
+                }
+            }
+            Err(_) => break,
+        }
+    }
+}
+
+/// Two frames as LAMMPS and floc write them: units, time, word columns, scaled positions.
+const VALID: &str = "ITEM: UNITS\nsi\nITEM: TIME\n0.5\nITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n3\n\
+ITEM: BOX BOUNDS pp ff pp\n0 1e-4\n0 2e-4\n0 1e-4\nITEM: ATOMS id type element xs ys zs diameter mass\n\
+1 3 Si 0.1 0.5 0.5 6e-6 1e-13\n2 3 Si 0.13 0.5 0.5 6e-6 1e-13\n3 1 O 0.9 0.1 0.2 0 0\n\
+ITEM: TIMESTEP\n200\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp ff pp\n0 1e-4\n0 2e-4\n0 1e-4\n\
+ITEM: ATOMS id type x y z radius\n1 3 1e-5 1e-4 5e-5 3e-6\n2 3 9.9e-5 1e-4 5e-5 3e-6\n";
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn a_mutated_dump_is_read_or_refused(changes in prop::collection::vec(mutation(), 1..6)) {
+        read_and_measure(&mutate(VALID.as_bytes(), &changes));
+    }
+
+    #[test]
+    fn random_bytes_are_read_or_refused_as_a_dump(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        read_and_measure(&bytes);
+    }
+
+    #[test]
+    fn a_dump_of_random_numbers_is_read_or_refused(
+        count in prop_oneof![3 => Just(None), 1 => "[0-9]{1,20}".prop_map(Some)],
+        bounds in prop::collection::vec(prop_oneof![3 => -1e-3f64..1e-3, 1 => any::<f64>()], 6),
+        atoms in prop::collection::vec(
+            prop::collection::vec(prop_oneof![1 => any::<f64>(), 2 => -1e-3f64..1e-3, 2 => 0f64..1e-5, 1 => Just(3.0)], 5),
+            0..12,
+        ),
+    ) {
+        let count = count.unwrap_or_else(|| atoms.len().to_string());
+        let mut text = format!(
+            "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{count}\nITEM: BOX BOUNDS pp ff pp\n{} {}\n{} {}\n{} {}\nITEM: ATOMS type x y z radius\n",
+            bounds[0], bounds[1], bounds[2], bounds[3], bounds[4], bounds[5]
+        );
+        for a in &atoms {
+            text.push_str(&format!("{} {} {} {} {}\n", a[0], a[1], a[2], a[3], a[4]));
+        }
+        read_and_measure(text.as_bytes());
+    }
 }
