@@ -257,7 +257,8 @@ fn report_json(timestep: u64, b: &SimBox, m: &FrameAggregates) -> serde_json::Va
                 "eigenvalues_m2": a.invariants.eigenvalues,
                 "asphericity_m2": a.invariants.asphericity,
                 "acylindricity_m2": a.invariants.acylindricity,
-                "anisotropy": a.invariants.anisotropy,
+                // κ²: none for a lone primary.
+                "anisotropy": (a.size() > 1).then_some(a.invariants.anisotropy),
                 "shape": a.shape.name(),
                 "wraps": a.wraps,
                 "ids": a.members.iter().map(|&i| ids[i]).collect::<Vec<_>>(),
@@ -272,7 +273,8 @@ fn report_json(timestep: u64, b: &SimBox, m: &FrameAggregates) -> serde_json::Va
         "rg_star": s.rg_star,
         "aggregates": s.aggregates,
         "largest": s.largest,
-        "regime": s.regime.name(),
+        // Null with fewer than two primaries, which have no regime.
+        "regime": s.regime.map(|r| r.name()),
         "shape": s.shape.name(),
         "wrapping": s.wrapping,
         "fractal_dimension": s.fractal_dimension,
@@ -305,13 +307,19 @@ fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
     order.sort_by(|&a, &b| aggs[b].size().cmp(&aggs[a].size()).then(a.cmp(&b)));
     for (k, &i) in order.iter().enumerate() {
         let a = &aggs[i];
+        // A lone primary has no shape to measure: no κ².
+        let kappa2 = if a.size() > 1 {
+            format!("{:.4}", a.invariants.anisotropy)
+        } else {
+            "–".to_string()
+        };
         let mut row = format!(
-            "{:>5} {:>6} {:>11.4e} {:>8.4} {:>8.4} {:<17} {:<5}",
+            "{:>5} {:>6} {:>11.4e} {:>8.4} {:>8} {:<17} {:<5}",
             k,
             a.size(),
             a.radius_of_gyration,
             2.0 * a.radius_of_gyration / d,
-            a.invariants.anisotropy,
+            kappa2,
             a.shape.name(),
             if a.wraps { "yes" } else { "no" }
         );
@@ -324,7 +332,8 @@ fn report_text(timestep: u64, b: &SimBox, m: &FrameAggregates) -> String {
     let _ = writeln!(out, "n_star = {:.4e}", s.n_star);
     let _ = writeln!(out, "rg_star = {:.4}", s.rg_star);
     let _ = writeln!(out, "aggregates = {}, largest = {}", s.aggregates, s.largest);
-    let _ = writeln!(out, "regime = {}, shape = {}", s.regime.name(), s.shape.name());
+    let regime = s.regime.map_or("none (fewer than 2 primaries)", |r| r.name());
+    let _ = writeln!(out, "regime = {regime}, shape = {}", s.shape.name());
     if let Some(df) = s.fractal_dimension {
         let _ = writeln!(out, "fractal dimension = {df:.3}");
     }

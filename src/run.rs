@@ -1084,7 +1084,8 @@ fn drive(
         "rg_star": summary.map(|s| s.rg_star),
         "aggregates": summary.map(|s| s.aggregates),
         "largest": summary.map(|s| s.largest),
-        "regime": n_star.map(|n| floc_analysis::regime(n).name()),
+        // None with fewer than two primaries (a lone one has n* = 1 and no regime).
+        "regime": n_star.zip(summary).and_then(|(n, s)| floc_analysis::regime_of(s.primaries, n)).map(|r| r.name()),
         "shape": summary.map(|s| s.shape.name()),
         "steady": steady.is_some(),
         // The primaries' RMS distance from the mid-plane over the channel height at the end
@@ -1141,9 +1142,10 @@ fn drive(
             ),
         )),
         None => {
+            let primaries = summary.map_or(0, |s| s.primaries);
             println!(
                 "{}",
-                result_line(n_star, steady.is_some(), world.time(), wall, out)
+                result_line(n_star, primaries, steady.is_some(), world.time(), wall, out)
             );
             Ok(())
         }
@@ -1244,9 +1246,21 @@ fn save_checkpoint(
 }
 
 /// The one line a finished run prints on stdout.
-fn result_line(n_star: Option<f64>, steady: bool, sim_time: f64, wall: f64, out: &Path) -> String {
+fn result_line(
+    n_star: Option<f64>,
+    primaries: usize,
+    steady: bool,
+    sim_time: f64,
+    wall: f64,
+    out: &Path,
+) -> String {
     let (n, regime) = match n_star {
-        Some(n) => (format!("{n:.4e}"), floc_analysis::regime(n).name().to_string()),
+        Some(n) => (
+            format!("{n:.4e}"),
+            floc_analysis::regime_of(primaries, n).map_or("n/a (fewer than 2 primaries)".to_string(), |r| {
+                r.name().to_string()
+            }),
+        ),
         None => ("n/a".into(), "n/a".into()),
     };
     format!(

@@ -306,3 +306,39 @@ fn analyse_reads_a_checkpoint_as_the_dump_of_the_same_step() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A lone primary has no shape and no regime: R_g is 0 exactly (not the round-off of its
+/// centre of mass), there is no κ², and n* = 1 names no regime.
+#[test]
+fn a_lone_primary_has_r_g_zero_no_kappa2_and_no_regime() {
+    let dir = std::env::temp_dir().join(format!("floc-analyse-{}-lone", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let dump = dir.join("lone.lammpstrj");
+    // 0.1 × 3 / 3 is 0.10000000000000002: a centre of mass that is not the primary's own.
+    std::fs::write(
+        &dump,
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n\
+         ITEM: ATOMS id type x y z radius mass\n1 3 0.1 0.1 0.1 0.01 3\n",
+    )
+    .unwrap();
+    let (ok, out, err) = floc(&["analyse", dump.to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let a = &v["aggregate_list"][0];
+    assert_eq!(a["radius_of_gyration_m"], 0.0, "{a}");
+    assert_eq!(a["anisotropy"], serde_json::Value::Null, "{a}");
+    assert_eq!(v["regime"], serde_json::Value::Null, "{v}");
+    assert_eq!(v["n_star"], 1.0);
+    let (ok, out, err) = floc(&["analyse", dump.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("regime = none (fewer than 2 primaries), shape = lone_primary"),
+        "{out}"
+    );
+    let row = out.lines().find(|l| l.trim_start().starts_with("0 ")).unwrap();
+    assert!(
+        row.contains("0.0000e0") && row.contains(" – lone_primary"),
+        "{row}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -497,3 +497,26 @@ fn a_run_too_short_for_until_steady_is_warned_of_before_it_starts() {
     );
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn a_run_with_one_primary_has_no_regime() {
+    let out = tmp("one-primary");
+    let (ok, stdout, err) = floc(&[
+        "run",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "solids.amount=Count(1)",
+        "--steps",
+        "5",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("n* = 1.0000e0, regime n/a (fewer than 2 primaries),"),
+        "{stdout}"
+    );
+    let s = summary(&out);
+    assert_eq!(s["regime"], serde_json::Value::Null, "{s}");
+    assert_eq!(s["n_star"], 1.0);
+    let _ = std::fs::remove_dir_all(out);
+}

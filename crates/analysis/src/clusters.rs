@@ -254,7 +254,12 @@ pub fn find_aggregates(
             let pts: Vec<DVec3> = members.iter().map(|&i| unwrapped[i]).collect();
             let ms: Vec<f64> = members.iter().map(|&i| masses[i]).collect();
             let mass: f64 = ms.iter().sum();
-            let centre = pts.iter().zip(&ms).map(|(&p, &m)| p * m).sum::<DVec3>() / mass;
+            // A lone primary's centre is its own, exactly: Σ m p / Σ m may differ from p by
+            // round-off, which gave it an R_g of 1e-20 m and a shape from noise.
+            let centre = match pts[..] {
+                [p] => p,
+                _ => pts.iter().zip(&ms).map(|(&p, &m)| p * m).sum::<DVec3>() / mass,
+            };
             let invariants = gyration_invariants(&pts, &ms, centre);
             let diameter = 2.0 * members.iter().map(|&i| radii[i]).sum::<f64>() / members.len() as f64;
             Aggregate {

@@ -39,4 +39,4 @@ pub use clusters::{contacts_by_distance, find_aggregates, Aggregate, DEFAULT_CON
 pub use shape::{classify, fractal_dimension, gyration_invariants, Shape, ShapeInvariants};
 pub use spread::wall_normal_spread;
 pub use steady::{detect_steady, detect_steady_watching, Steady, SteadyOptions};
-pub use summary::{regime, summarize, Regime, Summary};
+pub use summary::{regime, regime_of, summarize, Regime, Summary};

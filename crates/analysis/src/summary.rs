@@ -28,6 +28,12 @@ impl Regime {
     }
 }
 
+/// The regime of a configuration of `primaries` primaries with a given n*: none for fewer
+/// than two, whose n* (1 for a lone primary) says nothing about agglomeration.
+pub fn regime_of(primaries: usize, n_star: f64) -> Option<Regime> {
+    (primaries >= 2).then(|| regime(n_star))
+}
+
 /// The regime of a given n*.
 pub fn regime(n_star: f64) -> Regime {
     if n_star < 0.015 {
@@ -54,8 +60,8 @@ pub struct Summary {
     pub rg_star: f64,
     /// Size of the largest aggregate.
     pub largest: usize,
-    /// Regime of n*.
-    pub regime: Regime,
+    /// Regime of n*; none with fewer than two primaries ([`regime_of`]).
+    pub regime: Option<Regime>,
     /// Shape class of the largest aggregate (the first of equal size).
     pub shape: Shape,
     /// Aggregates that connect to their own periodic image.
@@ -80,7 +86,7 @@ pub fn summarize(aggs: &[Aggregate], diameter: f64) -> Summary {
             n_star: 0.0,
             rg_star: 0.0,
             largest: 0,
-            regime: Regime::Low,
+            regime: None,
             shape: Shape::LonePrimary,
             wrapping: 0,
             fractal_dimension: None,
@@ -101,7 +107,7 @@ pub fn summarize(aggs: &[Aggregate], diameter: f64) -> Summary {
         n_star,
         rg_star: 2.0 * rg_mean / diameter,
         largest: largest_agg.map_or(0, Aggregate::size),
-        regime: regime(n_star),
+        regime: regime_of(primaries, n_star),
         shape: largest_agg.map_or(Shape::LonePrimary, |a| a.shape),
         wrapping: aggs.iter().filter(|a| a.wraps).count(),
         fractal_dimension: fractal_dimension(&sizes),
@@ -118,5 +124,9 @@ mod tests {
         assert_eq!(regime(0.015), Regime::Intermediate);
         assert_eq!(regime(0.1), Regime::Intermediate);
         assert_eq!(regime(0.1001), Regime::High);
+        // Fewer than two primaries have no regime (a lone one has n* = 1).
+        assert_eq!(regime_of(1, 1.0), None);
+        assert_eq!(regime_of(0, 0.0), None);
+        assert_eq!(regime_of(2, 1.0), Some(Regime::High));
     }
 }

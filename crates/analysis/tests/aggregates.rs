@@ -342,3 +342,16 @@ fn a_settled_mean_with_a_migrating_spread_is_not_steady_until_the_spread_settles
     let s = detect_steady_watching(&times[..k], &n_mean[..k], &[&unknown], &opts).expect("steady");
     assert!(s.start_time >= times[half]);
 }
+
+#[test]
+fn a_lone_primary_has_r_g_zero_exactly_and_no_regime() {
+    // 0.1 × 3 / 3 = 0.10000000000000002: a centre of mass off the primary by round-off gave
+    // R_g = 2.4e-17 and a shape of noise.
+    let b = SimBox::new(DVec3::ZERO, DVec3::ONE, [true; 3]);
+    let aggs = floc_analysis::find_aggregates(&b, &[DVec3::splat(0.1)], &[0.01], &[3.0], &[]);
+    assert_eq!(aggs[0].radius_of_gyration, 0.0);
+    assert_eq!(aggs[0].centre, DVec3::splat(0.1));
+    assert_eq!(aggs[0].invariants.eigenvalues, [0.0; 3]);
+    let s = floc_analysis::summarize(&aggs, 0.02);
+    assert_eq!((s.n_star, s.regime, s.rg_star), (1.0, None, 0.0));
+}
