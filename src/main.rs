@@ -63,7 +63,7 @@ enum Command {
         /// see docs/model.md §9.
         #[arg(long, value_name = "NAME", value_parser = ["floc", "reference"])]
         settings: Option<String>,
-        /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
+        /// Override a key, e.g. `--set 'walls.top=Reynolds(50.0)'` (value in RON; quote it for the shell).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
         /// Run to this simulated time, s (as `--set 'time.end=Time(T)'`).
@@ -169,7 +169,7 @@ the new time.end."
         /// see docs/model.md §9.
         #[arg(long, value_name = "NAME", value_parser = ["floc", "reference"])]
         settings: Option<String>,
-        /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
+        /// Override a key, e.g. `--set 'walls.top=Reynolds(50.0)'` (value in RON; quote it for the shell).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
         /// Print the derived quantities as JSON instead of text.

@@ -196,3 +196,13 @@ fn scenes_too_large_to_count_or_grid_are_refused_naming_the_key_and_the_bound() 
         "{err}"
     );
 }
+
+#[test]
+fn the_help_quotes_its_set_examples_for_the_shell() {
+    for cmd in ["run", "check"] {
+        let (ok, out, err) = floc(&[cmd, "--help"]);
+        assert!(ok, "{err}");
+        assert!(out.contains("--set 'walls.top=Reynolds(50.0)'"), "{out}");
+        assert!(!out.contains("--set walls.top=Reynolds"), "{out}");
+    }
+}

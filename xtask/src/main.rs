@@ -162,8 +162,9 @@ struct Listed<T> {
 /// The grid: a preset and what changes it.
 #[derive(Args, Clone, Debug)]
 struct GridArgs {
-    /// Grid preset: `quick` (2 Re × 3 Ad, 0.2 s per case) or `paper` (the reference study's
-    /// 5 Re × 5 Ad × 3 α × JKR/DMT, each until steady, 20 s at most).
+    /// Grid preset: `quick` (2 Re × 3 Ad, 0.2 s per case: too short for a steady state) or
+    /// `paper` (the reference study's 5 Re × 5 Ad × 3 α × JKR/DMT, each until steady, 1 000
+    /// shear strains at most).
     #[arg(long, default_value = "quick", value_parser = ["quick", "paper"])]
     preset: String,
     /// Reynolds numbers, e.g. `--re 1.5,15`.
@@ -389,8 +390,50 @@ impl GridArgs {
     }
 }
 
-fn main() -> Result<()> {
-    match Cli::parse().command {
+/// Bad input: a flag, an argument or the scene of a grid point refused. `cargo xtask` exits
+/// with 2 for it, as `floc` does (clap's own errors too), and with 1 for any other failure.
+#[derive(Debug)]
+struct BadInput(anyhow::Error);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:#}", self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+/// Marks the error of a result as bad input.
+trait Input<T> {
+    fn input(self) -> Result<T>;
+}
+
+impl<T> Input<T> for Result<T> {
+    fn input(self) -> Result<T> {
+        self.map_err(|e| anyhow::Error::new(BadInput(e)))
+    }
+}
+
+/// The exit code of a failed task: 2 for bad input, else 1.
+fn exit_code(e: &anyhow::Error) -> i32 {
+    if e.chain().any(|c| c.is::<BadInput>()) {
+        2
+    } else {
+        1
+    }
+}
+
+/// Runs the task; an error is printed whole on one line (`error: what: why`), as `floc`
+/// prints it, and sets the exit code.
+fn main() {
+    if let Err(e) = run(Cli::parse().command) {
+        eprintln!("error: {e:#}");
+        std::process::exit(exit_code(&e));
+    }
+}
+
+fn run(task: Task) -> Result<()> {
+    match task {
         Task::Bench(BenchArgs {
             task:
                 Some(BenchTask::Strains {
@@ -406,6 +449,9 @@ fn main() -> Result<()> {
             let floc = floc_binary()?;
             // A relative --base is of the directory the command ran in, as typed.
             let base = base.map(std::path::absolute).transpose()?;
+            if let Some(b) = base.as_ref().filter(|b| !b.is_file()) {
+                return Err(anyhow::anyhow!("--base {}: no such file", b.display())).input();
+            }
             bench_strains::run(
                 &root(),
                 &floc,
@@ -430,7 +476,12 @@ fn main() -> Result<()> {
             records_only,
         } => maps_page::run(&sweep, &out, records_only),
         Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
-        Task::Shapes { runs, frames, out } => shapes::report(&runs, frames, &out),
+        Task::Shapes { runs, frames, out } => {
+            if frames == 0 {
+                return Err(anyhow::anyhow!("--frames 0: must be at least 1")).input();
+            }
+            shapes::report(&runs, frames, &out)
+        }
         Task::Verify { quick, case, out } => verify::verify_cmd(&root(), quick, case.map(|c| c.values), out),
     }
 }
@@ -445,11 +496,11 @@ fn sweep_cmd(args: SweepArgs) -> Result<()> {
     }) = args.merge
     {
         let out = out.unwrap_or_else(|| root().join(sweep::default_out()));
-        return sweep::merge(&grid.grid()?, &out, &shard_dirs);
+        return sweep::merge(&grid.grid().input()?, &out, &shard_dirs);
     }
-    let grid = args.grid.grid()?;
+    let grid = args.grid.grid().input()?;
     // Every grid point's scene is checked before anything is built, scheduled or run.
-    grid.validate_scenes()?;
+    grid.validate_scenes().input()?;
     let out = args.out.unwrap_or_else(|| root().join(sweep::default_out()));
     if let Some(file) = args.emit_slurm {
         let n = args
@@ -502,7 +553,7 @@ fn floc_binary() -> Result<PathBuf> {
     if let Some(bin) = std::env::var_os("FLOC_BIN") {
         let bin = PathBuf::from(bin);
         if !bin.is_file() {
-            bail!("FLOC_BIN = {}: no such file", bin.display());
+            return Err(anyhow::anyhow!("FLOC_BIN = {}: no such file", bin.display())).input();
         }
         return Ok(bin);
     }
@@ -638,6 +689,15 @@ fn bench(steps: u64, repeat: usize) -> Result<()> {
 mod tests {
     use super::*;
     use clap::error::ErrorKind;
+
+    #[test]
+    fn bad_input_exits_2_through_any_context_and_reads_as_one_line() {
+        use anyhow::Context;
+        let e = sweep::Grid::preset("huge").input().context("sweep").unwrap_err();
+        assert_eq!(exit_code(&e), 2);
+        assert_eq!(format!("{e:#}"), "sweep: --preset huge: unknown (quick or paper)");
+        assert_eq!(exit_code(&anyhow::anyhow!("disk full")), 1);
+    }
 
     fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
         Cli::try_parse_from(std::iter::once("xtask").chain(args.iter().copied()))

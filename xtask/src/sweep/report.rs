@@ -82,6 +82,61 @@ fn tag(settings: &str, model: &str, alpha: f64) -> String {
     format!("{}{model}-a{alpha}", settings_prefix(settings))
 }
 
+/// Shear strains a steady state needs: 50 before its window and a window of 200 (floc run's
+/// `--until-steady`, docs/steady.md).
+const STEADY_STRAINS: f64 = 250.0;
+
+/// A paragraph for index.md when the grid's cases are too short for a steady state (the
+/// quick sweep: 0.2 s is 7.5 strains at Re 1.5): what such a map can and cannot show, and
+/// where the steady maps are. Empty for a grid long enough.
+pub(crate) fn what_it_can_show(grid: &Grid) -> String {
+    let strains: Vec<(f64, f64)> = grid
+        .re
+        .iter()
+        .map(|&re| (re, grid.case_time(re) * super::grid::shear_rate(re)))
+        .collect();
+    let (lo, hi) = strains
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(_, n)| {
+            (lo.min(n), hi.max(n))
+        });
+    if lo >= STEADY_STRAINS {
+        return String::new();
+    }
+    let fmt = |n: f64| {
+        if n >= 10.0 {
+            format!("{n:.0}")
+        } else {
+            format!("{n:.1}")
+        }
+    };
+    let per_re: Vec<String> = strains
+        .iter()
+        .map(|(re, n)| format!("{} at Re {re}", fmt(*n)))
+        .collect();
+    let length = match grid.strains {
+        Some(n) => format!("{n} shear strains each"),
+        None => format!("{} s each", grid.time),
+    };
+    let range = if (hi - lo).abs() < 1e-9 {
+        fmt(lo)
+    } else {
+        format!("{}–{}", fmt(lo), fmt(hi))
+    };
+    format!(
+        "**What this map can show.** Its cases ran {length} ({range} shear strains: {}), \
+         fewer than the {STEADY_STRAINS} a steady state needs (50 before its window, a window of \
+         200: docs/steady.md). It is a map of the first agglomeration, not of the steady regimes: \
+         it shows how n* grows with Ad at each Re, and where primaries gather first; it cannot \
+         show the regimes of the reference study, and most of its cells read low because their \
+         primaries have barely met (every cell is marked †, not steady). The maps run to a steady \
+         state (1 000 strains at most) are published in docs/maps.md of the floc repository; \
+         `cargo xtask sweep --preset paper` runs that grid (150 cells: many hours on two \
+         cores; docs/maps.md gives what its α = 4.2 % maps cost).\n\n",
+        per_re.join(", ")
+    )
+}
+
 /// Writes the tables and maps of every settings, α and model from the case folders under
 /// `out`, and returns the failed cases (name, error), which index.md lists. A case folder of
 /// another scene than the grid's counts as not run.
@@ -90,6 +145,7 @@ pub fn report(grid: &Grid, out: &Path) -> Result<Vec<(String, String)>> {
     let tables = out.join("tables");
     std::fs::create_dir_all(&tables)?;
     let mut index = String::from("# Sweep results\n\nRe rows from high to low, Ad columns from low to high (the reference study's orientation). Each value is the mean over seeds ± its standard error (over seeds with two or more, else batch means within the one run); a regime is uncertain (?) when mean ± 2 SE crosses a threshold (n* 0.015 or 0.1), and † marks a cell with a run that ended before its steady state.\n\n");
+    index.push_str(&what_it_can_show(grid));
     let mut res: Vec<f64> = grid.re.clone();
     res.sort_by(|a, b| b.total_cmp(a));
     let mut ads: Vec<f64> = grid.ad.clone();
@@ -397,6 +453,22 @@ fn cases_table(grid: &Grid, out: &Path) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_map_too_short_for_a_steady_state_says_what_it_can_show() {
+        let quick = Grid::preset("quick").unwrap();
+        let p = what_it_can_show(&quick);
+        // 0.2 s is 7.5 strains at Re 1.5 and 75 at Re 15.
+        assert!(
+            p.contains("ran 0.2 s each (7.5–75 shear strains: 7.5 at Re 1.5, 75 at Re 15)")
+                && p.contains("fewer than the 250 a steady state needs")
+                && p.contains("docs/maps.md")
+                && p.contains("--preset paper"),
+            "{p}"
+        );
+        // The paper grid runs to a steady state: nothing to say.
+        assert_eq!(what_it_can_show(&Grid::preset("paper").unwrap()), "");
+    }
 
     #[test]
     fn a_cell_estimate_takes_its_error_from_the_seeds_or_the_one_run_and_flags_a_crossed_threshold() {
