@@ -535,7 +535,7 @@ fn describe(scene: &Scene, d: &Derived, plan: &StepPlan) -> String {
     );
     let _ = writeln!(
         s,
-        "  wall time ≈ {} (at {:.2e} particle-steps/s, the reference cell on two cores of an AMD EPYC; machines and scenes differ)",
+        "  wall time ≈ {} (at {:.2e} particle-steps/s, the reference cell on two cores of an AMD EPYC with its 14 DEM sub-steps a step; machines, threads and scenes with more sub-steps differ)",
         estimate::hms(cost.wall_time_estimate_s),
         estimate::PARTICLE_STEPS_PER_S
     );

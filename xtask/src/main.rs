@@ -215,6 +215,10 @@ struct SweepArgs {
     /// Array tasks of the SLURM script (default: one per case).
     #[arg(long, value_name = "N", requires = "emit_slurm", value_parser = at_least_one::<usize>)]
     shards: Option<usize>,
+    /// List the cases with their steps, shear strains and estimated wall time (and which the
+    /// folder already holds finished); run, build and write nothing.
+    #[arg(long, conflicts_with = "emit_slurm")]
+    dry_run: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -502,6 +506,16 @@ fn sweep_cmd(args: SweepArgs) -> Result<()> {
     // Every grid point's scene is checked before anything is built, scheduled or run.
     grid.validate_scenes().input()?;
     let out = args.out.unwrap_or_else(|| root().join(sweep::default_out()));
+    if args.dry_run {
+        let jobs = args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        print!(
+            "{}",
+            sweep::dry_run(&grid, &out, jobs, args.shard.unwrap_or((1, 1)))?
+        );
+        return Ok(());
+    }
     if let Some(file) = args.emit_slurm {
         let n = args
             .shards

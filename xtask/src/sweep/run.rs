@@ -3,8 +3,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 
@@ -59,11 +60,19 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     let queue = Arc::new(Mutex::new(todo.clone()));
     let done = Arc::new(Mutex::new(0usize));
     let running = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    // The cases running now, whose progress a watcher prints every minute.
+    let current: Arc<Mutex<Vec<(String, PathBuf)>>> = Arc::new(Mutex::new(Vec::new()));
+    let finished = Arc::new(AtomicBool::new(false));
+    let watcher = {
+        let (current, finished) = (current.clone(), finished.clone());
+        std::thread::spawn(move || watch_running(current, finished, Duration::from_secs(60)))
+    };
     let start = Instant::now();
     let total = todo.len();
     let handles: Vec<_> = (0..jobs.max(1))
         .map(|_| {
             let running = running.clone();
+            let current = current.clone();
             let (queue, done, floc, out, grid) = (
                 queue.clone(),
                 done.clone(),
@@ -93,6 +102,7 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                 }
                 let resume = matches!(now, CaseState::Interrupted);
                 running.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                current.lock().unwrap().push((case.name(), dir.clone()));
                 let _ = std::fs::create_dir_all(&dir);
                 let scene = dir.join("scene-in.ron");
                 let mut cmd = Command::new(&floc);
@@ -124,6 +134,7 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                         format!("cannot start {}: {e}\n", floc.display()),
                     );
                 }
+                current.lock().unwrap().retain(|(n, _)| *n != case.name());
                 let mut d = done.lock().unwrap();
                 *d += 1;
                 let now_running = running.fetch_sub(1, std::sync::atomic::Ordering::SeqCst) - 1;
@@ -131,8 +142,9 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
                 let eta = elapsed / *d as f64 * (total - *d) as f64;
                 let ok = matches!(status, Ok(s) if s.success());
                 eprintln!(
-                    "sweep: {}/{total} done, {now_running} running, ETA {eta:.0} s (last: {} {})",
+                    "sweep: {}/{total} done, {now_running} running, ETA {} (last: {} {})",
                     *d,
+                    hms(eta),
                     case.name(),
                     if ok { "ok" } else { "FAILED, see its stderr.txt" }
                 );
@@ -143,11 +155,131 @@ pub fn run(floc: &Path, grid: &Grid, out: &Path, jobs: usize, shard: (usize, usi
     for h in handles {
         let _ = h.join();
     }
+    finished.store(true, Ordering::SeqCst);
+    let _ = watcher.join();
     // Two sweeps into one folder write its tables one after the other, each from the cases as
     // they are when it writes: the one that writes last has them all.
     let _tables = lock_tables(out);
     let failed = report(grid, out)?;
     fail_if_any(&failed, out)
+}
+
+/// Particle-steps per second of the reference cell on two cores of an AMD EPYC (1 333
+/// particles, 330 770 steps in 4.4 minutes): the rate `--dry-run`'s estimates assume. A sweep
+/// runs each case on one thread, 1.2–1.6× slower (docs/running.md, Threads).
+const PARTICLE_STEPS_PER_S: f64 = 1.67e6;
+
+/// `h:mm:ss` (or `m:ss`) of `seconds`.
+fn hms(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    let (h, m, s) = (s / 3600, (s / 60) % 60, s % 60);
+    if h > 0 {
+        format!("{h}:{m:02}:{s:02}")
+    } else {
+        format!("{m}:{s:02}")
+    }
+}
+
+/// `--dry-run`: the cases of slice `shard` with their steps, shear strains and estimated
+/// wall time, and whether `out` already holds them finished; runs, writes and builds nothing.
+pub fn dry_run(grid: &Grid, out: &Path, jobs: usize, shard: (usize, usize)) -> Result<String> {
+    use std::fmt::Write as _;
+    grid.validate()?;
+    grid.validate_scenes()?;
+    let mut text = String::new();
+    let mut total = 0.0;
+    let mut todo = 0;
+    let cases: Vec<Case> = grid
+        .cases()
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| k % shard.1 == shard.0 - 1)
+        .map(|(_, c)| c)
+        .collect();
+    let at_most = if grid.until_steady {
+        " (at most: until steady)"
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        text,
+        "{:<34} {:>9} {:>9} {:>10}  state\n",
+        "case", "steps", "strains", "wall time"
+    );
+    for c in &cases {
+        let scene_text = scene_text(c, grid);
+        let scene = floc_core::Scene::from_ron(&scene_text)?;
+        let (d, plan) = floc_coupling::validate(&scene)?;
+        let t = grid.case_time(c.re);
+        let steps = ((t / plan.dt) - 1e-9).ceil().max(1.0);
+        let strains = t * super::grid::shear_rate(c.re);
+        let wall = d.counts.total as f64 * steps / PARTICLE_STEPS_PER_S;
+        let state = match case_state_in(out, &c.name(), &scene_text) {
+            CaseState::Ok(_) => "done (kept)",
+            CaseState::Interrupted => {
+                todo += 1;
+                total += wall;
+                "interrupted (resumed)"
+            }
+            _ => {
+                todo += 1;
+                total += wall;
+                "to run"
+            }
+        };
+        let _ = writeln!(
+            text,
+            "{:<34} {:>9} {:>9.1} {:>10}  {state}",
+            c.name(),
+            steps as u64,
+            strains,
+            hms(wall)
+        );
+    }
+    let _ = writeln!(
+        text,
+        "\n{} cases, {todo} to run into {}{at_most}: {} of runs, about {} with {jobs} at a time \
+         (wall times at {PARTICLE_STEPS_PER_S:.2e} particle-steps/s, the reference cell on two cores \
+         with its 14 DEM sub-steps a step: a case runs on one thread, 1.2–1.6× slower, and a cell of \
+         slower shear takes more sub-steps a step, so read these as lower bounds; machines differ)",
+        cases.len(),
+        out.display(),
+        hms(total),
+        hms(total / jobs.max(1).min(todo.max(1)) as f64)
+    );
+    Ok(text)
+}
+
+/// The last progress line (`step …/… (… %), …, ETA …`) in a case's stderr.txt.
+fn latest_progress(stderr: &str) -> Option<&str> {
+    stderr
+        .lines()
+        .rev()
+        .map(|l| l.rsplit('\r').next().unwrap_or(l).trim())
+        .find(|l| l.starts_with("step ") && l.contains(" ETA "))
+}
+
+/// Every `every` while `done` is false, prints the progress of each case in `running` (its
+/// name and folder), from the last progress line floc wrote into its stderr.txt.
+fn watch_running(running: Arc<Mutex<Vec<(String, PathBuf)>>>, done: Arc<AtomicBool>, every: Duration) {
+    let tick = Duration::from_millis(200);
+    let mut waited = Duration::ZERO;
+    while !done.load(Ordering::SeqCst) {
+        std::thread::sleep(tick);
+        waited += tick;
+        if waited < every {
+            continue;
+        }
+        waited = Duration::ZERO;
+        let now: Vec<(String, PathBuf)> = running.lock().unwrap().clone();
+        for (name, dir) in now {
+            let text = std::fs::read_to_string(dir.join("stderr.txt")).unwrap_or_default();
+            match latest_progress(&text) {
+                Some(line) => eprintln!("sweep: running {name}: {line}"),
+                None => eprintln!("sweep: running {name}: starting"),
+            }
+        }
+    }
 }
 
 /// An error naming every failed case (also listed in index.md), or Ok.
@@ -392,6 +524,41 @@ printf '{"schema_version":1,"status":"ok","error":null,"n_star":%s,"rg_star":1.0
         let s: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         s["status"].as_str().unwrap().to_string()
+    }
+
+    #[test]
+    fn a_dry_run_lists_the_cases_with_their_steps_and_cost_and_runs_nothing() {
+        let dir = std::env::temp_dir().join(format!("floc-sweep-dry-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = dir.join("sweep");
+        let quick = Grid::preset("quick").unwrap();
+        let text = dry_run(&quick, &out, 2, (1, 1)).unwrap();
+        let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("jkr-")).collect();
+        assert_eq!(rows.len(), 6, "{text}");
+        // 0.2 s at the sweep cell's step at Re 15 (c0 = 10 U): 50 770 steps, 75 strains.
+        let re15 = rows
+            .iter()
+            .find(|r| r.starts_with("jkr-a4.2-re15-ad6e-4-s1"))
+            .unwrap();
+        assert!(
+            re15.contains(" 50770 ") && re15.contains(" 75.0 ") && re15.ends_with("to run"),
+            "{re15}"
+        );
+        assert!(text.contains("6 cases, 6 to run into"), "{text}");
+        assert!(!out.exists(), "a dry run made {}", out.display());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_progress_of_a_running_case_is_its_last_progress_line() {
+        let stderr = "warning: x\nstep 100/1000 (10.0 %), t = 1e-3 s, 50 steps/s, ETA 0:18\nstep 200/1000 (20.0 %), t = 2e-3 s, 50 steps/s, ETA 0:16\n";
+        assert_eq!(
+            latest_progress(stderr),
+            Some("step 200/1000 (20.0 %), t = 2e-3 s, 50 steps/s, ETA 0:16")
+        );
+        assert_eq!(latest_progress("resuming x at step 3\n"), None);
+        assert_eq!(hms(3723.0), "1:02:03");
+        assert_eq!(hms(65.0), "1:05");
     }
 
     #[test]
