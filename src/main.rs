@@ -6,7 +6,10 @@
 
 mod analyse;
 mod contact;
+mod estimate;
 mod exit;
+mod files;
+mod progress;
 mod run;
 mod signal;
 mod snapshot;
@@ -60,10 +63,22 @@ enum Command {
         /// see docs/model.md §9.
         #[arg(long, value_name = "NAME", value_parser = ["floc", "reference"])]
         settings: Option<String>,
-        /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
+        /// Override a key, e.g. `--set 'walls.top=Reynolds(50.0)'` (value in RON; quote it for the shell).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
-        /// Stop once ⟨n⟩ has reached its steady state.
+        /// Run to this simulated time, s (as `--set 'time.end=Time(T)'`).
+        #[arg(
+            long,
+            value_name = "T",
+            conflicts_with = "steps",
+            allow_negative_numbers = true
+        )]
+        until: Option<f64>,
+        /// Run this many steps (as `--set 'time.end=Steps(N)'`).
+        #[arg(long, value_name = "N")]
+        steps: Option<u64>,
+        /// Stop once ⟨n⟩ has reached its steady state (after 50 shear strains, over a window
+        /// of at least 200: a run shorter than 250 strains is warned of).
         #[arg(long)]
         until_steady: bool,
         /// Threads for the step (default: all cores; results do not depend on it).
@@ -154,7 +169,7 @@ the new time.end."
         /// see docs/model.md §9.
         #[arg(long, value_name = "NAME", value_parser = ["floc", "reference"])]
         settings: Option<String>,
-        /// Override a key, e.g. `--set walls.top=Reynolds(50.0)` (value in RON).
+        /// Override a key, e.g. `--set 'walls.top=Reynolds(50.0)'` (value in RON; quote it for the shell).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
         /// Print the derived quantities as JSON instead of text.
@@ -232,25 +247,29 @@ fn main() {
             out,
             settings,
             set,
+            until,
+            steps,
             until_steady,
             threads,
             force,
             stop_after,
-        } => load_scene_text(scene.as_deref(), settings.as_deref(), &set).and_then(|(s, text)| {
-            let provenance = run::Provenance::new(scene.as_deref().zip(text.as_deref()));
-            in_pool(threads, || {
-                run::run(
-                    &s,
-                    &out,
-                    &run::RunOptions {
-                        until_steady,
-                        stop_after,
-                        force,
-                        provenance,
-                    },
-                )
-            })
-        }),
+        } => with_end(set, until, steps)
+            .and_then(|set| load_scene_text(scene.as_deref(), settings.as_deref(), &set))
+            .and_then(|(s, text)| {
+                let provenance = run::Provenance::new(scene.as_deref().zip(text.as_deref()));
+                in_pool(threads, || {
+                    run::run(
+                        &s,
+                        &out,
+                        &run::RunOptions {
+                            until_steady,
+                            stop_after,
+                            force,
+                            provenance,
+                        },
+                    )
+                })
+            }),
         Command::Resume {
             dir,
             until,
@@ -287,6 +306,33 @@ fn main() {
         eprintln!("error: {e:#}");
         std::process::exit(exit::code(&e));
     }
+}
+
+/// The `--set` overrides of `floc run` with `--until T` or `--steps N` as the last one
+/// (`time.end=Time(T)`, `time.end=Steps(N)`); either with a `--set time.end` is refused.
+fn with_end(mut set: Vec<String>, until: Option<f64>, steps: Option<u64>) -> Result<Vec<String>> {
+    let end = match (until, steps) {
+        (Some(t), _) if !(t.is_finite() && t > 0.0) => {
+            return Err(anyhow::anyhow!("--until {t}: must be a finite time > 0 s")).input()
+        }
+        (_, Some(0)) => return Err(anyhow::anyhow!("--steps 0: must be at least 1")).input(),
+        (Some(t), _) => format!("time.end=Time({t:?})"),
+        (_, Some(n)) => format!("time.end=Steps({n})"),
+        (None, None) => return Ok(set),
+    };
+    if let Some(o) = set.iter().find(|o| {
+        o.split('=')
+            .next()
+            .is_some_and(|k| k.trim().starts_with("time.end") || k.trim() == "time")
+    }) {
+        let flag = if until.is_some() { "--until" } else { "--steps" };
+        return Err(anyhow::anyhow!(
+            "{flag} and --set {o} both set the end: choose one"
+        ))
+        .input();
+    }
+    set.push(end);
+    Ok(set)
 }
 
 /// Runs `job` on a thread pool of `threads` threads (`--threads`; default: all cores). The
@@ -359,23 +405,55 @@ fn check(path: Option<&Path>, settings: Option<&str>, overrides: &[String], json
     let scene = load_scene(path, settings, overrides)?;
     let (d, plan) = floc_coupling::validate(&scene).input()?;
     if json {
-        /// The scene's derived quantities and its step, as one object.
+        /// The scene's derived quantities, its step and what its run will cost, as one object.
         #[derive(serde::Serialize)]
         struct Checked<'a> {
             #[serde(flatten)]
             derived: &'a Derived,
             #[serde(flatten)]
             step: &'a StepPlan,
+            #[serde(flatten)]
+            cost: Cost,
         }
         let checked = Checked {
             derived: &d,
             step: &plan,
+            cost: Cost::of(&scene, &d, &plan),
         };
         println!("{}", serde_json::to_string_pretty(&checked)?);
     } else {
         print!("{}", describe(&scene, &d, &plan));
     }
     Ok(())
+}
+
+/// What a run of a scene will cost (`floc check`).
+#[derive(serde::Serialize)]
+struct Cost {
+    /// Steps to `time.end` (at most, with `time.until_steady`).
+    steps: u64,
+    /// The simulated time at the end, s.
+    end_time_s: f64,
+    /// Shear strains γ̇ t to the end; null without a moving wall.
+    strains: Option<f64>,
+    /// The wall time at [`estimate::PARTICLE_STEPS_PER_S`], s.
+    wall_time_estimate_s: f64,
+    /// The run's peak memory, bytes.
+    memory_estimate_bytes: f64,
+}
+
+impl Cost {
+    fn of(scene: &Scene, d: &Derived, plan: &StepPlan) -> Self {
+        let steps = estimate::steps_of(&scene.time.end, plan.dt);
+        let end_time_s = steps as f64 * plan.dt;
+        Self {
+            steps,
+            end_time_s,
+            strains: estimate::strains(scene, d, end_time_s),
+            wall_time_estimate_s: estimate::wall_seconds(&d.counts, steps),
+            memory_estimate_bytes: estimate::memory_bytes(&d.counts),
+        }
+    }
 }
 
 fn opt(v: Option<f64>, fmt: impl Fn(f64) -> String) -> String {
@@ -445,15 +523,43 @@ fn describe(scene: &Scene, d: &Derived, plan: &StepPlan) -> String {
     );
     let _ = writeln!(s, "  dt = {:.4e} s, bound by: {}", plan.dt, plan.binding);
     let _ = writeln!(s, "  DEM sub-steps per step = {}", plan.dem_substeps);
+    let cost = Cost::of(scene, d, plan);
+    let at_most = if scene.time.until_steady { " at most" } else { "" };
+    let _ = writeln!(s, "run:");
+    let _ = writeln!(
+        s,
+        "  steps{at_most}    = {} to t = {:.4e} s{}",
+        cost.steps,
+        cost.end_time_s,
+        opt(cost.strains, |v| format!(", {v:.1} shear strains"))
+    );
+    let _ = writeln!(
+        s,
+        "  wall time ≈ {} (at {:.2e} particle-steps/s, the reference cell on two cores of an AMD EPYC with its 14 DEM sub-steps a step; machines, threads and scenes with more sub-steps differ)",
+        estimate::hms(cost.wall_time_estimate_s),
+        estimate::PARTICLE_STEPS_PER_S
+    );
+    let _ = writeln!(
+        s,
+        "  memory    ≈ {} (peak, {} particles)",
+        estimate::size(cost.memory_estimate_bytes),
+        d.counts.total
+    );
     let _ = writeln!(s, "active modules:");
     for m in &d.modules {
         let _ = writeln!(s, "  - {m}");
     }
-    if d.warnings.is_empty() {
+    let warnings: Vec<String> = d
+        .warnings
+        .iter()
+        .cloned()
+        .chain(run::warnings_before(scene, d, plan, false))
+        .collect();
+    if warnings.is_empty() {
         let _ = writeln!(s, "warnings: none");
     } else {
         let _ = writeln!(s, "warnings:");
-        for w in &d.warnings {
+        for w in &warnings {
             let _ = writeln!(s, "  ! {w}");
         }
     }

@@ -18,7 +18,7 @@
 //! removes floc's own files there (and nothing else) before the run starts.
 
 use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -30,7 +30,9 @@ use floc_coupling::{Sample, World};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
+use crate::estimate::steps_of;
 use crate::exit::{classify, Input, Kind};
+use crate::progress::Progress;
 use crate::snapshot::{write_atomic, Snapshots};
 
 /// Version of summary.json's layout: raised when a field is renamed or changes meaning.
@@ -42,6 +44,50 @@ const MIN_STEADY_STRAINS: f64 = 50.0;
 /// see the slow creep of a dispersed cell's ⟨n⟩ (docs/steady.md: Re 15, Ad 6e-4 was declared
 /// steady at 55 strains with n* 10 % below that of its 1 000-strain run).
 const MIN_STEADY_WINDOW_STRAINS: f64 = 200.0;
+/// The warnings to give before a run of `scene` starts (and in `floc check`): a steady state
+/// that `--until-steady` (`until_steady`, or the scene's `time.until_steady`) cannot reach
+/// before the end, and a run that needs more memory than the machine has.
+pub fn warnings_before(
+    scene: &Scene,
+    derived: &floc_core::Derived,
+    plan: &floc_coupling::StepPlan,
+    until_steady: bool,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let steps = steps_of(&scene.time.end, plan.dt);
+    let end = steps as f64 * plan.dt;
+    if until_steady || scene.time.until_steady {
+        // With primaries, 50 strains before the window and a window of 200 (250 in all);
+        // a fluid alone, 50.
+        let needed = MIN_STEADY_STRAINS
+            + if derived.solid_count > 0 {
+                MIN_STEADY_WINDOW_STRAINS
+            } else {
+                0.0
+            };
+        if let Some(strains) = crate::estimate::strains(scene, derived, end) {
+            if strains < needed {
+                let t = end * needed / strains;
+                let rule = if derived.solid_count > 0 {
+                    format!(
+                        "after {MIN_STEADY_STRAINS} strains, over a window of at least \
+                         {MIN_STEADY_WINDOW_STRAINS} ({needed} in all)"
+                    )
+                } else {
+                    format!("after {MIN_STEADY_STRAINS} strains")
+                };
+                out.push(format!(
+                    "--until-steady cannot stop this run: it ends at {end:.4e} s after {strains:.1} \
+                     shear strains, and a steady state is declared only {rule}; `--until {t:.3e}` \
+                     or later gives it the time"
+                ));
+            }
+        }
+    }
+    out.extend(crate::estimate::memory_warning(&derived.counts));
+    out
+}
+
 /// Options of one run beyond the scene.
 pub struct RunOptions {
     /// Stop once ⟨n⟩ is steady.
@@ -96,16 +142,19 @@ pub fn command_line() -> String {
 }
 
 /// The files a run writes into its folder (besides `snapshots/`).
-const OWN_FILES: [&str; 9] = [
+const OWN_FILES: [&str; 12] = [
     "summary.json",
     "summary.tmp",
     "checkpoint.json",
     "checkpoint.tmp",
     "timeseries.csv",
+    "timeseries.tmp",
     "profile.csv",
+    "profile.tmp",
     "snapshots.pvd",
     "snapshots.tmp",
     "scene.ron",
+    "scene.tmp",
 ];
 
 /// Is `name` (in `snapshots/`) one of the files a run writes there?
@@ -317,7 +366,87 @@ impl Profile {
             let u = if count > 0 { sum / count as f64 } else { f64::NAN };
             out.push_str(&format!("{:.9e},{:.9e},{count}\n", (k as f64 + 0.5) * dy, u));
         }
-        std::fs::write(path, out).context("cannot write profile.csv")
+        write_atomic(path, &out)
+    }
+}
+
+/// `timeseries.csv` open for appending rows, each written as it comes (a killed run keeps
+/// every row it had); a write that fails names the file and takes back the part of the row
+/// it wrote, so the file ends with a whole row.
+struct Timeseries {
+    file: File,
+    path: PathBuf,
+    /// The bytes of whole rows in the file.
+    len: u64,
+}
+
+impl Timeseries {
+    /// Creates `path` with the header.
+    fn create(path: PathBuf) -> Result<Self> {
+        let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut ts = Self { file, path, len: 0 };
+        ts.line(TIMESERIES_HEADER)?;
+        Ok(ts)
+    }
+
+    /// Opens `path` to append rows.
+    fn append(path: PathBuf) -> Result<Self> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("cannot open {} to append to it", path.display()))?;
+        let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+        Ok(Self { file, path, len })
+    }
+
+    /// Writes one line.
+    fn line(&mut self, text: &str) -> Result<()> {
+        let row = format!("{text}\n");
+        match self.file.write_all(row.as_bytes()) {
+            Ok(()) => {
+                self.len += row.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                let _ = self.file.set_len(self.len);
+                Err(e).with_context(|| format!("cannot write {}", self.path.display()))
+            }
+        }
+    }
+
+    /// Flushes the file to the disk.
+    fn flush(&mut self) -> Result<()> {
+        self.file
+            .sync_data()
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+/// Why a run stopped before its end.
+enum Failure {
+    /// A guard stopped it (exit 3): a non-finite value, a particle leaving the channel, ...
+    Guard(String),
+    /// A file could not be written (exit 1): the error names it.
+    Write(anyhow::Error),
+}
+
+impl Failure {
+    fn message(&self) -> String {
+        match self {
+            Failure::Guard(m) => m.clone(),
+            Failure::Write(e) => format!("{e:#}"),
+        }
+    }
+}
+
+/// The value of `r`, or `None` with its error kept in `failure` (the first one stays).
+fn kept<T>(r: Result<T>, failure: &mut Option<Failure>) -> Option<T> {
+    match r {
+        Ok(v) => Some(v),
+        Err(e) => {
+            failure.get_or_insert(Failure::Write(e));
+            None
+        }
     }
 }
 
@@ -337,9 +466,8 @@ struct Series {
 
 impl Series {
     /// Appends a sample to `timeseries.csv` (flushed) and to the series.
-    fn record(&mut self, s: &Sample, ts: &mut BufWriter<File>) -> Result<()> {
-        writeln!(ts, "{}", row(s))?;
-        ts.flush()?;
+    fn record(&mut self, s: &Sample, ts: &mut Timeseries) -> Result<()> {
+        ts.line(&row(s))?;
         if let Some(d) = &s.dem {
             self.times.push(s.time);
             self.n_means.push(d.summary.n_mean);
@@ -385,14 +513,22 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     let world = World::new(scene).input()?;
     claim_out_folder(out, opts.force)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
-    std::fs::write(out.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
-    for w in &world.derived.warnings {
+    if let Err(e) = write_atomic(&out.join("scene.ron"), &scene.to_ron()) {
+        return Err(failed_before_start(scene, out, &opts.provenance, e));
+    }
+    let until_steady = opts.until_steady || scene.time.until_steady;
+    for w in world.derived.warnings.iter().cloned().chain(warnings_before(
+        scene,
+        &world.derived,
+        &world.step_plan,
+        until_steady,
+    )) {
         eprintln!("warning: {w}");
     }
     let total_steps = steps_of(&scene.time.end, world.dt());
     let mut state = RunState {
         total_steps,
-        until_steady: opts.until_steady || scene.time.until_steady,
+        until_steady,
         series: Series::default(),
         profile: Profile::new(scene.output.profile_bins as usize, scene.domain.size[1]),
         mach_warned: false,
@@ -401,16 +537,50 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
         wall_before: 0.0,
         provenance: opts.provenance.clone(),
     };
-    let mut ts =
-        BufWriter::new(File::create(out.join("timeseries.csv")).context("cannot create timeseries.csv")?);
-    writeln!(ts, "{TIMESERIES_HEADER}")?;
     let first = world.sample();
-    state.series.record(&first, &mut ts)?;
-    let mut snapshots = Snapshots::new_if(scene, out)?;
-    if let Some(s) = &mut snapshots {
-        s.write(&world)?;
-    }
+    let started = (|| -> Result<(Timeseries, Option<Snapshots>)> {
+        let mut ts = Timeseries::create(out.join("timeseries.csv"))?;
+        state.series.record(&first, &mut ts)?;
+        let mut snapshots = Snapshots::new_if(scene, out)?;
+        if let Some(s) = &mut snapshots {
+            s.write(&world)?;
+        }
+        Ok((ts, snapshots))
+    })();
+    let (ts, snapshots) = match started {
+        Ok(v) => v,
+        Err(e) => return Err(failed_before_start(scene, out, &opts.provenance, e)),
+    };
     floc_coupling::with_pool_awake(|| drive(world, state, first, out, ts, snapshots, opts.stop_after, None))
+}
+
+/// The error of a run whose first files could not be written (`error` names the file), after
+/// a summary saying so where one can still be written.
+fn failed_before_start(
+    scene: &Scene,
+    out: &Path,
+    provenance: &Provenance,
+    error: anyhow::Error,
+) -> anyhow::Error {
+    let doc = json!({
+        "schema_version": SUMMARY_SCHEMA_VERSION,
+        "status": "failed",
+        "error": format!("{error:#}"),
+        "scene": scene.name,
+        "seed": scene.seed,
+        "settings": scene.settings.name(),
+        "steps": 0,
+        "floc_version": env!("CARGO_PKG_VERSION"),
+        "floc_commit": env!("FLOC_COMMIT"),
+        "command_line": provenance.command_line,
+        "scene_file": provenance.scene_file,
+        "scene_file_fnv1a64": provenance.scene_file_fnv1a64,
+    });
+    let summary = out.join("summary.json");
+    match write_atomic(&summary, &(doc.to_string() + "\n")) {
+        Ok(()) => anyhow!("run not started: {error:#} ({} says so)", summary.display()),
+        Err(e) => anyhow!("run not started: {error:#}; and the summary could not be written: {e:#}"),
+    }
 }
 
 /// A new end for a resumed run (`floc resume DIR --until T` / `--steps N`).
@@ -420,15 +590,6 @@ pub enum NewEnd {
     Until(f64),
     /// `--steps N`: the total step count.
     Steps(u64),
-}
-
-/// The total step count of a run that ends at `end` with time step `dt` (as `floc run`
-/// counts it for `time.end`).
-fn steps_of(end: &End, dt: f64) -> u64 {
-    match *end {
-        End::Steps(n) => n,
-        End::Time(t) => ((t / dt) - 1e-9).ceil().max(1.0) as u64,
-    }
 }
 
 /// The keys `floc resume --set` may change: how the DEM sub-steps an outer step, which the
@@ -529,10 +690,10 @@ pub fn resume(
             let p = &cp.run.profile;
             cp.run.profile = Profile::new(p.bins.len(), p.height);
         }
-        std::fs::write(dir.join("scene.ron"), world.scene.to_ron()).context("cannot write scene.ron")?;
-    } else if changed {
-        std::fs::write(dir.join("scene.ron"), world.scene.to_ron()).context("cannot write scene.ron")?;
     }
+    // The scene as it now runs (its new end, its new sub-steps): written with the time series
+    // below, both or neither.
+    let scene_ron = (new_end.is_some() || changed).then(|| world.scene.to_ron());
     let sample_every = ((world.scene.output.sample_interval / dt).round() as u64).max(1);
     // Drop the samples written after the checkpoint (a killed run may have written some), and
     // the end's own sample when the checkpoint is of a finished run's end off the sampling
@@ -547,20 +708,30 @@ pub fn resume(
         Some(rest) if rest.starts_with(',') => rest.matches(',').count(),
         _ => 0,
     };
-    let mut kept = String::new();
+    let mut rows = String::new();
     for (k, line) in old.lines().enumerate() {
         let row_step = line.split(',').nth(1).and_then(|v| v.parse::<u64>().ok());
         let on_grid = |s: u64| s < step || s.is_multiple_of(sample_every);
         if k == 0 && missing > 0 {
-            kept.push_str(TIMESERIES_HEADER);
-            kept.push('\n');
+            rows.push_str(TIMESERIES_HEADER);
+            rows.push('\n');
         } else if k == 0 || row_step.is_some_and(|s| s <= step && on_grid(s)) {
-            kept.push_str(line);
-            kept.push_str(&",nan".repeat(missing));
-            kept.push('\n');
+            rows.push_str(line);
+            rows.push_str(&",nan".repeat(missing));
+            rows.push('\n');
         }
     }
-    std::fs::write(&ts_path, kept)?;
+    // Both files are written whole beside the old ones and flushed before either replaces
+    // its old one: a fault in writing (a full disk) leaves the run folder as it was, still
+    // resumable.
+    let staged_ts = crate::files::stage(&ts_path, rows.as_bytes())?;
+    let staged_scene = scene_ron
+        .map(|text| crate::files::stage(&dir.join("scene.ron"), text.as_bytes()))
+        .transpose()?;
+    staged_ts.commit()?;
+    if let Some(s) = staged_scene {
+        s.commit()?;
+    }
     // Likewise the end's own snapshot off the snapshot grid.
     if let Some(k) = every(world.scene.output.snapshot_interval, dt) {
         if !step.is_multiple_of(k) {
@@ -569,7 +740,7 @@ pub fn resume(
             }
         }
     }
-    let ts = BufWriter::new(std::fs::OpenOptions::new().append(true).open(&ts_path)?);
+    let ts = Timeseries::append(ts_path)?;
     let snapshots = Snapshots::new_if(&world.scene, dir)?.map(|s| s.with_frames(cp.run.frames.clone()));
     eprintln!(
         "resuming {} at step {step} of {}",
@@ -638,7 +809,23 @@ fn parse_checkpoint(text: &str) -> Result<CheckpointFile> {
              the state it saved had already blown up"
         ));
     }
-    serde_json::from_value(value).map_err(|e| anyhow!("is corrupt or not a floc checkpoint: {e}"))
+    let cp: CheckpointFile =
+        serde_json::from_value(value).map_err(|e| anyhow!("is corrupt or not a floc checkpoint: {e}"))?;
+    // Before the world is built from its scene (which allocates what the scene asks for): the
+    // scene must be valid and hold as many particles as the checkpoint saved.
+    let derived = cp
+        .world
+        .scene
+        .validate()
+        .map_err(|e| anyhow!("holds a scene that cannot be run: {e}"))?;
+    if derived.counts.total != cp.world.particles.len() {
+        return Err(anyhow!(
+            "holds {} particles where its scene has {}: it is corrupt",
+            cp.world.particles.len(),
+            derived.counts.total
+        ));
+    }
+    Ok(cp)
 }
 
 /// The path (`world.particles.velocity[3][1]`) of the first `null` in an array of `v`: where
@@ -693,7 +880,7 @@ fn drive(
     mut state: RunState,
     mut last: Sample,
     out: &Path,
-    mut ts: BufWriter<File>,
+    mut ts: Timeseries,
     mut snapshots: Option<Snapshots>,
     stop_after: Option<u64>,
     resumed_by: Option<String>,
@@ -730,31 +917,50 @@ fn drive(
         steady_options,
     };
     let start = Instant::now();
-    let mut progress = Progress::new(total_steps, world.step_count());
+    let mut progress = Progress::new(total_steps, world.step_count(), state.until_steady);
+    let mut warnings = Vec::new();
     // The step of the last checkpoint written (or resumed from).
     let mut checkpointed = world.step_count();
-    let mut failure = None;
+    // A fault in writing a file (a full disk) stops the run as a guard does: the summary
+    // below says so, naming the file, and what was written before stays.
+    let mut failure: Option<Failure> = None;
     let mut interrupted = false;
     let mut steady: Option<Steady> = None;
+    // A checkpoint, or the failure that kept it from being written.
+    let checkpoint =
+        |world: &World, state: &mut RunState, snapshots: &Option<Snapshots>, ts: &mut Timeseries| {
+            let wall = state.wall_before + start.elapsed().as_secs_f64();
+            match save_checkpoint(world, state, snapshots, ts, out, wall) {
+                Ok(None) => None,
+                Ok(Some(bad)) => Some(Failure::Guard(bad)),
+                Err(e) => Some(Failure::Write(e)),
+            }
+        };
     while world.step_count() < total_steps {
         if let Err(e) = world.step() {
-            failure = Some(e.to_string());
+            failure = Some(Failure::Guard(e.to_string()));
             break;
         }
         let step = world.step_count();
         if step.is_multiple_of(sample_every) {
-            last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady)?;
+            let sample = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings);
+            for w in warnings.drain(..) {
+                progress.warn(&w);
+            }
+            match kept(sample, &mut failure) {
+                Some(s) => last = s,
+                None => break,
+            }
         }
         if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
-            if step.is_multiple_of(k) {
-                s.write(&world)?;
+            if step.is_multiple_of(k) && kept(s.write(&world), &mut failure).is_none() {
+                break;
             }
         }
         if let Some(k) = checkpoint_every {
             if step.is_multiple_of(k) {
-                let wall = state.wall_before + start.elapsed().as_secs_f64();
-                if let Some(bad) = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)? {
-                    failure = Some(bad);
+                failure = checkpoint(&world, &mut state, &snapshots, &mut ts);
+                if failure.is_some() {
                     break;
                 }
                 checkpointed = step;
@@ -762,16 +968,12 @@ fn drive(
         }
         if crate::signal::requested() {
             // SIGINT/SIGTERM: this step is whole; keep it, then the summary.
-            let wall = state.wall_before + start.elapsed().as_secs_f64();
-            if let Some(bad) = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)? {
-                failure = Some(bad);
-            } else {
-                interrupted = true;
-            }
+            failure = checkpoint(&world, &mut state, &snapshots, &mut ts);
+            interrupted = failure.is_none();
             break;
         }
         if stop_after == Some(step) {
-            ts.flush()?;
+            let _ = ts.flush();
             // As if killed by SIGKILL (a shell's 128 + 9).
             std::process::exit(137);
         }
@@ -787,28 +989,33 @@ fn drive(
         // state before the end's own sample and snapshot below, which a longer run does not
         // have (`resume` drops them again).
         if checkpoint_every.is_some() && checkpointed != step {
-            let wall = state.wall_before + start.elapsed().as_secs_f64();
-            failure = save_checkpoint(&world, &mut state, &snapshots, &mut ts, out, wall)?;
+            failure = checkpoint(&world, &mut state, &snapshots, &mut ts);
         }
         // The end, off the sampling and snapshot grids, still gets its sample and snapshot.
         if failure.is_none() && step == total_steps {
             if !step.is_multiple_of(sample_every) {
-                last = take_sample(&world, &mut state, &mut ts, &watch, &mut steady)?;
+                let sample = take_sample(&world, &mut state, &mut ts, &watch, &mut steady, &mut warnings);
+                for w in warnings.drain(..) {
+                    progress.warn(&w);
+                }
+                if let Some(s) = kept(sample, &mut failure) {
+                    last = s;
+                }
             }
             if let (Some(k), Some(s)) = (snapshot_every, &mut snapshots) {
-                if !step.is_multiple_of(k) {
-                    s.write(&world)?;
+                if failure.is_none() && !step.is_multiple_of(k) {
+                    kept(s.write(&world), &mut failure);
                 }
             }
         }
     }
-    ts.flush()?;
+    kept(ts.flush(), &mut failure);
     if world.sph.is_some() {
         if state.profile.bins.iter().all(|b| b.1 == 0) {
             // Stopped early (steady or failed): the profile of the last state.
             state.profile.add(&world);
         }
-        state.profile.write(&out.join("profile.csv"))?;
+        kept(state.profile.write(&out.join("profile.csv")), &mut failure);
     }
     if steady.is_none() && world.time() >= min_steady_time {
         steady = state.series.steady(&watch.steady_options);
@@ -832,7 +1039,7 @@ fn drive(
     };
     let mut doc = json!({
         "status": if failure.is_some() { "failed" } else if interrupted { "interrupted" } else { "ok" },
-        "error": failure,
+        "error": failure.as_ref().map(Failure::message),
         "scene": scene.name,
         "seed": scene.seed,
         "settings": scene.settings.name(),
@@ -877,7 +1084,8 @@ fn drive(
         "rg_star": summary.map(|s| s.rg_star),
         "aggregates": summary.map(|s| s.aggregates),
         "largest": summary.map(|s| s.largest),
-        "regime": n_star.map(|n| floc_analysis::regime(n).name()),
+        // None with fewer than two primaries (a lone one has n* = 1 and no regime).
+        "regime": n_star.zip(summary).and_then(|(n, s)| floc_analysis::regime_of(s.primaries, n)).map(|r| r.name()),
         "shape": summary.map(|s| s.shape.name()),
         "steady": steady.is_some(),
         // The primaries' RMS distance from the mid-plane over the channel height at the end
@@ -911,15 +1119,20 @@ fn drive(
     ] {
         doc[key] = value;
     }
-    write_atomic(
-        &out.join("summary.json"),
-        &(serde_json::to_string_pretty(&doc)? + "\n"),
-    )?;
+    let summary_path = out.join("summary.json");
+    let written = write_atomic(&summary_path, &(serde_json::to_string_pretty(&doc)? + "\n"));
+    let kept_in = match &written {
+        Ok(()) => format!("outputs so far kept in {}", out.display()),
+        Err(e) => format!(
+            "outputs so far kept in {}, but {} could not be written: {e:#}",
+            out.display(),
+            summary_path.display()
+        ),
+    };
     match failure {
-        Some(e) => Err(classify(
-            Kind::Guard,
-            anyhow!("run failed: {e} (outputs so far kept in {})", out.display()),
-        )),
+        Some(Failure::Guard(e)) => Err(classify(Kind::Guard, anyhow!("run failed: {e} ({kept_in})"))),
+        Some(Failure::Write(e)) => Err(anyhow!("run failed: {e:#} ({kept_in})")),
+        None if written.is_err() => Err(anyhow!("run done, but {kept_in}")),
         None if interrupted => Err(classify(
             Kind::Interrupted,
             anyhow!(
@@ -929,9 +1142,10 @@ fn drive(
             ),
         )),
         None => {
+            let primaries = summary.map_or(0, |s| s.primaries);
             println!(
                 "{}",
-                result_line(n_star, steady.is_some(), world.time(), wall, out)
+                result_line(n_star, primaries, steady.is_some(), world.time(), wall, out)
             );
             Ok(())
         }
@@ -950,14 +1164,15 @@ struct Watch {
     steady_options: SteadyOptions,
 }
 
-/// Samples the world now: a row of `timeseries.csv`, the series, the fluid's peaks and
-/// warnings, the profile and (with `until_steady`) the steady state.
+/// Samples the world now: a row of `timeseries.csv`, the series, the fluid's peaks, the
+/// profile and (with `until_steady`) the steady state; the warnings it gives go to `warnings`.
 fn take_sample(
     world: &World,
     state: &mut RunState,
-    ts: &mut BufWriter<File>,
+    ts: &mut Timeseries,
     watch: &Watch,
     steady: &mut Option<Steady>,
+    warnings: &mut Vec<String>,
 ) -> Result<Sample> {
     let step = world.step_count();
     let drift_bound = watch.drift_bound;
@@ -966,17 +1181,17 @@ fn take_sample(
     if let Some(f) = &last.fluid {
         state.fluid_peaks.record(f);
         if f.mean_density_deviation.abs() > drift_bound && !state.fluid_peaks.drift_warned {
-            eprintln!(
-                "warning: step {step}: the mean fluid density is {:+.3e} ρ0 off ρ0, beyond the {drift_bound:.3e} that the sheared lattice and the dynamic pressure explain: the liquid's mass is drifting",
+            warnings.push(format!(
+                "step {step}: the mean fluid density is {:+.3e} ρ0 off ρ0, beyond the {drift_bound:.3e} that the sheared lattice and the dynamic pressure explain: the liquid's mass is drifting",
                 f.mean_density_deviation,
-            );
+            ));
             state.fluid_peaks.drift_warned = true;
         }
         if f.max_mach > 0.1 && !state.mach_warned {
-            eprintln!(
-                "warning: step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
+            warnings.push(format!(
+                "step {step}: the fastest fluid particle is at Mach {:.3} (above 0.1)",
                 f.max_mach
-            );
+            ));
             state.mach_warned = true;
         }
     }
@@ -996,7 +1211,7 @@ fn save_checkpoint(
     world: &World,
     state: &mut RunState,
     snapshots: &Option<Snapshots>,
-    ts: &mut BufWriter<File>,
+    ts: &mut Timeseries,
     out: &Path,
     wall: f64,
 ) -> Result<Option<String>> {
@@ -1018,19 +1233,34 @@ fn save_checkpoint(
             ..std::mem::replace(state, placeholder())
         },
     };
-    write_atomic(&out.join("checkpoint.json"), &serde_json::to_string(&cp)?)?;
-    // The run goes on counting its wall time from the parts before this one.
+    let written = serde_json::to_string(&cp)
+        .map_err(anyhow::Error::from)
+        .and_then(|text| write_atomic(&out.join("checkpoint.json"), &text));
+    // The run goes on counting its wall time from the parts before this one (also after a
+    // checkpoint that could not be written: its summary is of the run's whole state).
     *state = RunState {
         wall_before,
         ..cp.run
     };
-    Ok(None)
+    written.map(|()| None)
 }
 
 /// The one line a finished run prints on stdout.
-fn result_line(n_star: Option<f64>, steady: bool, sim_time: f64, wall: f64, out: &Path) -> String {
+fn result_line(
+    n_star: Option<f64>,
+    primaries: usize,
+    steady: bool,
+    sim_time: f64,
+    wall: f64,
+    out: &Path,
+) -> String {
     let (n, regime) = match n_star {
-        Some(n) => (format!("{n:.4e}"), floc_analysis::regime(n).name().to_string()),
+        Some(n) => (
+            format!("{n:.4e}"),
+            floc_analysis::regime_of(primaries, n).map_or("n/a (fewer than 2 primaries)".to_string(), |r| {
+                r.name().to_string()
+            }),
+        ),
         None => ("n/a".into(), "n/a".into()),
     };
     format!(
@@ -1055,55 +1285,178 @@ fn placeholder() -> RunState {
     }
 }
 
-/// Progress on stderr: a live line on a terminal, a plain line every 10 s otherwise.
-struct Progress {
-    total: u64,
-    first: u64,
-    terminal: bool,
-    last_report: f64,
-}
-
-impl Progress {
-    fn new(total: u64, first: u64) -> Self {
-        Self {
-            total,
-            first,
-            terminal: std::io::stderr().is_terminal(),
-            last_report: 0.0,
-        }
-    }
-
-    fn tick(&mut self, step: u64, time: f64, wall: f64) {
-        let every = if self.terminal { 0.2 } else { 10.0 };
-        if wall - self.last_report < every {
-            return;
-        }
-        self.last_report = wall;
-        let frac = step as f64 / self.total as f64;
-        let rate = (step - self.first) as f64 / wall;
-        let eta = (self.total - step) as f64 / rate.max(1e-300);
-        let line = format!(
-            "step {step}/{} ({:.1} %), t = {time:.4e} s, {rate:.0} steps/s, ETA {eta:.0} s",
-            self.total,
-            100.0 * frac,
-        );
-        if self.terminal {
-            eprint!("\r{line}   ");
-        } else {
-            eprintln!("{line}");
-        }
-    }
-
-    fn finish(&self) {
-        if self.terminal && self.last_report > 0.0 {
-            eprintln!();
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// A checkpoint of a small dry scene (two JKR primaries) after a few steps, as text.
+    fn small_checkpoint() -> String {
+        let scene = Scene::from_ron(include_str!("../scenes/dem-pair-jkr.ron")).unwrap();
+        let mut world = World::new(&scene).unwrap();
+        for _ in 0..20 {
+            world.step().unwrap();
+        }
+        let sample = world.sample();
+        let mut series = Series::default();
+        if let Some(d) = &sample.dem {
+            series.times.push(sample.time);
+            series.n_means.push(d.summary.n_mean);
+        }
+        let cp = CheckpointFile {
+            world: world.state(),
+            run: RunState {
+                total_steps: 100,
+                series,
+                ..placeholder()
+            },
+        };
+        serde_json::to_string(&cp).unwrap()
+    }
+
+    /// What a mutation may put into a checkpoint: numbers no state should hold, and JSON's
+    /// punctuation.
+    const HOSTILE: &[&str] = &[
+        "null",
+        "-1",
+        "0",
+        "1e308",
+        "-1e308",
+        "18446744073709551615",
+        "4294967296",
+        "1.5",
+        "[]",
+        "{}",
+        "[",
+        "]",
+        "{",
+        "}",
+        ",",
+        ":",
+        "\"",
+        "true",
+        "\"x\"",
+        "[1,2,3]",
+        "[[0,0,0]]",
+    ];
+
+    /// The checkpoint `text` with `changes` applied: (position, bytes to delete, text to insert).
+    fn mutate(text: &str, changes: &[(usize, usize, usize)]) -> String {
+        let mut b = text.as_bytes().to_vec();
+        for &(at, delete, insert) in changes {
+            let at = at % (b.len() + 1);
+            let end = (at + delete % 24).min(b.len());
+            b.splice(at..end, HOSTILE[insert % HOSTILE.len()].bytes());
+        }
+        String::from_utf8_lossy(&b).into_owned()
+    }
+
+    /// Every node of `v`, depth first, as a mutable reference's path of keys and indices.
+    fn nodes(v: &serde_json::Value, at: &mut Vec<serde_json::Value>, out: &mut Vec<Vec<serde_json::Value>>) {
+        out.push(at.clone());
+        match v {
+            serde_json::Value::Array(items) => {
+                for (k, x) in items.iter().enumerate() {
+                    at.push(k.into());
+                    nodes(x, at, out);
+                    at.pop();
+                }
+            }
+            serde_json::Value::Object(map) => {
+                for (key, x) in map {
+                    at.push(key.clone().into());
+                    nodes(x, at, out);
+                    at.pop();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The checkpoint `text` with one of its values changed: node `which` (of all of them)
+    /// replaced by a hostile value, or, in an array, one element dropped or repeated.
+    fn mutate_value(text: &str, which: usize, how: usize) -> String {
+        let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+        let mut all = Vec::new();
+        nodes(&v, &mut Vec::new(), &mut all);
+        let path = &all[which % all.len()];
+        let mut node = &mut v;
+        for key in path {
+            node = match key {
+                serde_json::Value::Number(k) => &mut node[k.as_u64().unwrap() as usize],
+                serde_json::Value::String(k) => &mut node[k.as_str()],
+                _ => unreachable!(),
+            };
+        }
+        match node {
+            serde_json::Value::Array(items) if how.is_multiple_of(3) && !items.is_empty() => {
+                items.remove(how / 3 % items.len());
+            }
+            serde_json::Value::Array(items) if how % 3 == 1 && !items.is_empty() => {
+                let x = items[how / 3 % items.len()].clone();
+                items.push(x);
+            }
+            _ => {
+                *node = serde_json::from_str(HOSTILE[how % HOSTILE.len()]).unwrap_or(serde_json::Value::Null)
+            }
+        }
+        v.to_string()
+    }
+
+    /// Reads `text` as `floc resume` does, up to the world it would run: an error is fine, a
+    /// panic is not.
+    fn resume_from(text: &str) {
+        if let Ok(cp) = parse_checkpoint(text) {
+            if let Ok(mut world) = World::from_state(cp.world) {
+                // And a few steps of the world it gives.
+                for _ in 0..3 {
+                    if world.step().is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_small_checkpoint_resumes() {
+        let text = small_checkpoint();
+        let cp = parse_checkpoint(&text).unwrap();
+        World::from_state(cp.world).unwrap();
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        #[test]
+        fn a_mutated_checkpoint_is_resumed_or_refused(
+            changes in prop::collection::vec((any::<usize>(), any::<usize>(), any::<usize>()), 1..4),
+        ) {
+            static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+            let text = TEXT.get_or_init(small_checkpoint);
+            resume_from(&mutate(text, &changes));
+        }
+
+        #[test]
+        fn a_checkpoint_with_a_value_changed_is_resumed_or_refused(which in any::<usize>(), how in any::<usize>()) {
+            static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+            let text = TEXT.get_or_init(small_checkpoint);
+            resume_from(&mutate_value(text, which, how));
+        }
+
+        #[test]
+        fn a_truncated_checkpoint_is_refused(cut in any::<usize>()) {
+            static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+            let text = TEXT.get_or_init(small_checkpoint);
+            let cut = cut % text.len();
+            prop_assert!(parse_checkpoint(&text[..cut]).is_err());
+        }
+
+        #[test]
+        fn random_text_is_refused_as_a_checkpoint(text in "\\PC{0,300}") {
+            resume_from(&text);
+        }
+    }
 
     #[test]
     fn only_floc_snapshot_names_count_as_its_own() {
