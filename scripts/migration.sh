@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Lone primaries drifting across the channel (docs/steady.md): the four scenes of
 # scenes/migration/ (Re 5, 15, 50, 150; four non-adhesive primaries at y = 0.2, 0.35, 0.65,
-# 0.8 H; 1 000 shear strains), Re 150 also with the prescribed wall velocity and with frozen
-# top-wall particles, then each primary's y / H every 100 strains from the snapshots:
+# 0.8 H; 1 000 shear strains) at floc's settings (the Stokes coupling), Re 50 and 150 also with
+# the reference study's coupling (boundary particles), Re 150 also with the prescribed wall
+# velocity and with frozen top-wall particles, then each primary's y / H every 100 strains
+# from the snapshots:
 #   bash scripts/migration.sh [OUT_DIR]      (default runs/migration; a few minutes a scene)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,6 +14,8 @@ floc=${FLOC_BIN:-target/release/floc}
 # name, scene, the --set of the variant (none: floc's settings)
 runs=(
     "re5 re5 -" "re15 re15 -" "re50 re50 -" "re150 re150 -"
+    "re50-boundary-particles re50 coupling.hydrodynamics=Some(BoundaryParticles)"
+    "re150-boundary-particles re150 coupling.hydrodynamics=Some(BoundaryParticles)"
     "re150-prescribed re150 sph.wall_velocity=Prescribed"
     "re150-frozen re150 sph.top_wall_particles=Frozen"
 )

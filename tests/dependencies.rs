@@ -9,15 +9,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Declared dependencies known to be unused, each with why it stays for now: the packages
-/// being rewritten for the new hydrodynamic model (crates/coupling, crates/verify) drop
-/// theirs in that rewrite. An entry that is used again, or no longer declared, fails the
-/// test too, so that this list only shrinks.
-const PENDING: &[(&str, &str, &str)] = &[
-    ("crates/coupling", "dependencies", "glam"),
-    ("crates/coupling", "dev-dependencies", "proptest"),
-    ("crates/verify", "dependencies", "glam"),
-];
+/// Declared dependencies known to be unused, each to be dropped (none now). An entry that is
+/// used again, or no longer declared, fails the test too, so that this list only shrinks.
+const PENDING: &[(&str, &str, &str)] = &[];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -8,6 +8,7 @@
 //!   run folders (maps_page.rs, steady.rs, sensitivity.rs, shapes.rs).
 
 mod bench_strains;
+mod collapse;
 mod maps_page;
 mod page;
 mod picture;
@@ -69,6 +70,23 @@ enum Task {
         /// add cases to the published set from a sweep that holds only some of the map's.
         #[arg(long)]
         records_only: bool,
+    },
+    /// n* of every cell of a map against the doublet's force ratio S = 6.12πμa²γ̇/pull-off
+    /// (∝ Re/Ad), one series per source of cases or records (LABEL=DIR): the plot and the table
+    /// by diagonal of the grid → OUT.{svg,png,md}.
+    Collapse {
+        /// The sources, each LABEL=DIR (a folder of case folders with summary.json).
+        #[arg(required = true, value_name = "LABEL=DIR")]
+        sources: Vec<String>,
+        /// The adhesion model of the map.
+        #[arg(long, default_value = "jkr")]
+        model: String,
+        /// The solid fraction of the map, %.
+        #[arg(long, default_value_t = 4.2)]
+        alpha: f64,
+        /// The files to write, without extension.
+        #[arg(long, default_value = "docs/maps/collapse-jkr-a4.2")]
+        out: PathBuf,
     },
     /// Replays the steady-state detector on long runs (floc run folders) and sets the n* it
     /// would report against each run's own spread → docs/steady.md (scripts/steady-long-runs.sh).
@@ -480,6 +498,22 @@ fn run(task: Task) -> Result<()> {
             records_only,
         } => maps_page::run(&sweep, &out, records_only),
         Task::SensitivityReport { dir, out } => sensitivity::report(&dir, &out),
+        Task::Collapse {
+            sources,
+            model,
+            alpha,
+            out,
+        } => {
+            let sources = sources
+                .iter()
+                .map(|s| match s.split_once('=') {
+                    Some((label, dir)) => Ok((label.to_string(), PathBuf::from(dir))),
+                    None => Err(anyhow::anyhow!("{s}: a source is LABEL=DIR")),
+                })
+                .collect::<Result<Vec<_>>>()
+                .input()?;
+            collapse::run(&sources, &model, alpha, &out)
+        }
         Task::Shapes { runs, frames, out } => {
             if frames == 0 {
                 return Err(anyhow::anyhow!("--frames 0: must be at least 1")).input();

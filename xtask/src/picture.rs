@@ -5,11 +5,13 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-/// One series of a plot: its name, colour and (x, y) points (both > 0).
+/// One series of a plot: its name, colour and (x, y) points (both > 0), and whether a line
+/// joins the points in their order (else a scatter).
 pub struct Series {
     pub name: String,
     pub colour: &'static str,
     pub points: Vec<(f64, f64)>,
+    pub joined: bool,
 }
 
 /// A log–log plot of `series` with an optional horizontal dashed line (value, label).
@@ -117,7 +119,7 @@ pub fn loglog_svg(
             .copied()
             .filter(|p| finite(p.0) && finite(p.1))
             .collect();
-        if pts.len() > 1 {
+        if se.joined && pts.len() > 1 {
             let path: Vec<String> = pts
                 .iter()
                 .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
@@ -228,6 +230,7 @@ mod tests {
                 name: "case".into(),
                 colour: "#1f77b4",
                 points: vec![(1e-2, 1e-1), (1e-1, 1e-2), (1.0, 1e-3)],
+                joined: true,
             }],
             Some((5e-3, "tolerance")),
         );

@@ -240,6 +240,7 @@ fn write_report(
                     name: String::new(),
                     colour: if v.pass { "#1f77b4" } else { "#d62728" },
                     points: c.rungs.iter().map(|r| (r.seconds, r.error)).collect(),
+                    joined: true,
                 }],
                 (c.tolerance > 0.0).then_some((c.tolerance, "tolerance")),
             );

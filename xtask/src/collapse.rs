@@ -1,0 +1,205 @@
+//! `cargo xtask collapse [--model jkr] [--alpha 4.2] [--out docs/maps/collapse] SOURCE...`: n*
+//! of every cell of a map against the ratio S of a doublet's hydrodynamic tension to its
+//! pull-off, one series per source (a folder of sweep cases or of their records, e.g.
+//! docs/maps/cases, docs/maps/boundary-particles/cases, runs/paper-floc-jkr/cases).
+//!
+//! In Stokes flow a touching doublet in simple shear peaks at the tension 6.12πμa²γ̇ (Batchelor &
+//! Green 1972; Arp & Mason 1977), and a JKR contact lets go at 3πγR (R = a/2, DMT: 4πγR), so
+//!
+//! ```text
+//! S = 6.12 πμa²γ̇ / (3πγ a/2) = 4.08 μ a γ̇ / γ = 4.08 (a d ρp/(ρ H²)) Re/Ad = 1.836e-3 Re/Ad
+//! ```
+//!
+//! in the reference cell (γ̇ = Re μ/(ρH²), γ = Ad μ²/(d ρp)). Where the liquid's force on a
+//! primary is Stokes's, the regime of a cell can depend on Re and Ad only through Re/Ad: the
+//! cells of one diagonal of the grid share S. The table gives, per diagonal, each source's n*
+//! along it and their largest ratio.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use crate::picture::{loglog_svg, write_png, Series};
+
+/// The doublet's hydrodynamic tension over its pull-off in the reference cell at `re`, `ad`
+/// (see the module documentation); `dmt`: the DMT pull-off 4πγR.
+pub fn force_ratio(re: f64, ad: f64, dmt: bool) -> f64 {
+    let scene = floc_core::Scene::embedded_default();
+    let (f, s) = (scene.fluid.expect("a liquid"), scene.solids.expect("primaries"));
+    let h = scene.domain.size[1];
+    let (mu, rho) = (f.viscosity, f.density);
+    let a = s.diameter / 2.0;
+    let gdot = re * mu / (rho * h * h);
+    let gamma = ad * mu * mu / (s.diameter * s.density);
+    let pull_off = if dmt { 4.0 } else { 3.0 } * std::f64::consts::PI * gamma * a / 2.0;
+    6.12 * std::f64::consts::PI * mu * a * a * gdot / pull_off
+}
+
+/// One cell of a source: Re, Ad, n*, whether it reached its steady state.
+#[derive(Clone, Debug)]
+struct Cell {
+    re: f64,
+    ad: f64,
+    n_star: f64,
+    steady: bool,
+}
+
+/// The cells of `dir` (case folders with a summary.json) of the map `model`, `alpha`.
+fn cells(dir: &Path, model: &str, alpha: f64) -> Result<Vec<Cell>> {
+    let mut out = Vec::new();
+    for entry in
+        std::fs::read_dir(dir).with_context(|| format!("{}: cannot read the folder", dir.display()))?
+    {
+        let path = entry?.path().join("summary.json");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue;
+        };
+        let name = path
+            .parent()
+            .and_then(|p| p.file_name())
+            .and_then(|n| n.to_str())
+            .unwrap_or("");
+        let Some(case) = crate::maps_page::parse_case_name(name) else {
+            continue;
+        };
+        if case.model != model || case.alpha.parse::<f64>().ok() != Some(alpha) {
+            continue;
+        }
+        let v: serde_json::Value =
+            serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+        if v["status"].as_str() != Some("ok") {
+            continue;
+        }
+        let (Some(re), Some(ad), Some(n_star)) = (v["re"].as_f64(), v["ad"].as_f64(), v["n_star"].as_f64())
+        else {
+            continue;
+        };
+        out.push(Cell {
+            re,
+            ad,
+            n_star,
+            steady: v["steady"].as_bool().unwrap_or(false),
+        });
+    }
+    out.sort_by(|a, b| (a.re, a.ad).partial_cmp(&(b.re, b.ad)).unwrap());
+    Ok(out)
+}
+
+/// `v` to three significant digits, without trailing zeros (6.0000000000000015e-5 → 6e-5).
+fn short(v: f64) -> String {
+    let s = format!("{v:.2e}");
+    let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+    let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+    match exp.parse::<i32>().unwrap_or(0) {
+        0 => mantissa.to_string(),
+        e @ -2..=2 => format!("{}", mantissa.parse::<f64>().unwrap_or(v) * 10f64.powi(e)),
+        e => format!("{mantissa}e{e}"),
+    }
+}
+
+/// The colours of the series, in order.
+const COLOURS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+
+/// `cargo xtask collapse`: the plot (OUT.svg, OUT.png) and the table (OUT.md, also printed).
+pub fn run(sources: &[(String, PathBuf)], model: &str, alpha: f64, out: &Path) -> Result<()> {
+    if sources.is_empty() {
+        bail!("collapse: no source given (LABEL=DIR)");
+    }
+    let dmt = model == "dmt";
+    let mut series = Vec::new();
+    let mut by_source = Vec::new();
+    for (k, (label, dir)) in sources.iter().enumerate() {
+        let cs = cells(dir, model, alpha)?;
+        if cs.is_empty() {
+            bail!(
+                "{}: no finished case of the {model} map at α = {alpha} %",
+                dir.display()
+            );
+        }
+        series.push(Series {
+            name: format!("{label} ({} cells)", cs.len()),
+            colour: COLOURS[k % COLOURS.len()],
+            points: cs
+                .iter()
+                .map(|c| (force_ratio(c.re, c.ad, dmt), c.n_star))
+                .collect(),
+            joined: false,
+        });
+        by_source.push((label.clone(), cs));
+    }
+    let svg = loglog_svg(
+        &format!(
+            "{} map, α = {alpha} %: n* against the doublet's force ratio S",
+            model.to_uppercase()
+        ),
+        "S = 6.12πμa²γ̇ / pull-off (S ∝ Re/Ad)",
+        "n* = ⟨n⟩/N",
+        &series,
+        Some((0.1, "high above")),
+    );
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(out.with_extension("svg"), &svg)?;
+    write_png(&svg, &out.with_extension("png"))?;
+    // The table: one row per Re/Ad, the cells of each source along it.
+    let mut diagonals: BTreeMap<i64, Vec<(f64, f64)>> = BTreeMap::new();
+    for (_, cs) in &by_source {
+        for c in cs {
+            let key = ((c.re / c.ad).log10() * 1000.0).round() as i64;
+            let e = diagonals.entry(key).or_default();
+            if !e.iter().any(|&(re, ad)| re == c.re && ad == c.ad) {
+                e.push((c.re, c.ad));
+            }
+        }
+    }
+    let mut md = format!(
+        "| Re/Ad | S | cells (Re, Ad) | {} |\n|---|---|---|{}\n",
+        by_source
+            .iter()
+            .map(|(l, _)| format!("n* {l} (largest/smallest)"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(by_source.len())
+    );
+    for cells_on in diagonals.values().rev() {
+        let (re0, ad0) = cells_on[0];
+        let mut row = format!(
+            "| {:.3e} | {:.3} | {} |",
+            re0 / ad0,
+            force_ratio(re0, ad0, dmt),
+            cells_on
+                .iter()
+                .map(|&(re, ad)| format!("({}, {})", short(re), short(ad)))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        for (_, cs) in &by_source {
+            let on: Vec<&Cell> = cells_on
+                .iter()
+                .filter_map(|&(re, ad)| cs.iter().find(|c| c.re == re && c.ad == ad))
+                .collect();
+            let values: Vec<String> = on
+                .iter()
+                .map(|c| format!("{:.4}{}", c.n_star, if c.steady { "" } else { "†" }))
+                .collect();
+            let (lo, hi) = on.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), c| {
+                (lo.min(c.n_star), hi.max(c.n_star))
+            });
+            let ratio = if on.len() > 1 {
+                format!(" ({:.2})", hi / lo)
+            } else {
+                String::new()
+            };
+            let _ = write!(row, " {}{ratio} |", values.join(", "));
+        }
+        md.push_str(&row);
+        md.push('\n');
+    }
+    std::fs::write(out.with_extension("md"), &md)?;
+    print!("{md}");
+    eprintln!("collapse: {}", out.with_extension("png").display());
+    Ok(())
+}
