@@ -810,47 +810,10 @@ fn collisions(mode: Mode, model: Hydrodynamics, suffix: &str) -> Result<Case, Ca
         Mode::Quick => 10.0,
         Mode::Full => 20.0,
     };
-    let (n, re) = (400u32, 15.0);
     let mut first = None;
     let mut worst: f64 = 0.0;
     for (c0, spacing) in rungs {
-        let (r, s) = timed(|| -> Result<(f64, f64, f64), CaseError> {
-            let (mut events, mut expected) = (0.0, 0.0);
-            for &seed in seeds {
-                let mut scene = cell(model, re, c0, vec![], 6e-2);
-                scene.seed = seed;
-                let so = scene.solids.as_mut().unwrap();
-                so.amount = Amount::Count(n);
-                so.placement = Placement::Random;
-                scene.fluid.as_mut().unwrap().spacing = spacing;
-                scene.sph.support = Support::Ratio(2.6e-5 / 1.11e-5);
-                let mut w = World::new(&scene)?;
-                let gdot = wall_speed(re) / H;
-                let volume = L * L * (H - 2.0 * D);
-                let mut touched = vec![false; n as usize];
-                let mut fresh = n as f64;
-                let mut last_strain = 0.0;
-                while w.time() * gdot < strains {
-                    w.step()?;
-                    let strain = w.time() * gdot;
-                    expected +=
-                        exact::smoluchowski_collisions_per_strain(fresh, D, volume) * (strain - last_strain);
-                    last_strain = strain;
-                    let pairs = w.dem.as_ref().unwrap().contact_pairs(&w.particles);
-                    let mut now = touched.clone();
-                    for &(a, b) in &pairs {
-                        if !touched[a] && !touched[b] {
-                            events += 1.0;
-                        }
-                        now[a] = true;
-                        now[b] = true;
-                    }
-                    touched = now;
-                    fresh = touched.iter().filter(|t| !**t).count() as f64;
-                }
-            }
-            Ok((events / expected, events, expected))
-        });
+        let (r, s) = timed(|| efficiency(model, c0, spacing, seeds, strains, |_| {}));
         let (e, events, expected) = r?;
         let e0 = *first.get_or_insert(e);
         worst = worst.max((e / e0 - 1.0).abs());
@@ -862,7 +825,82 @@ fn collisions(mode: Mode, model: Hydrodynamics, suffix: &str) -> Result<Case, Ca
             detail: format!("E = {e:.3} ({events} first contacts against {expected:.1} expected)"),
         });
     }
+    if mode == Mode::Full && model == Hydrodynamics::Stokes {
+        // What the film does to it: one seed each, off and with other minimum gaps.
+        let mut films = Vec::new();
+        for (label, film) in [
+            ("without lubrication", None),
+            ("h_min = 0.001 a", Some(0.001)),
+            ("h_min = 0.1 a", Some(0.1)),
+        ] {
+            let (e, events, _) = efficiency(
+                model,
+                SoundSpeed::MachFactor(10.0),
+                1.11e-5,
+                &[1],
+                strains,
+                |s| match film {
+                    None => s.coupling.lubrication = false,
+                    Some(g) => s.coupling.lubrication_min_gap = g,
+                },
+            )?;
+            films.push(format!("{label} E = {e:.3} ({events} contacts)"));
+        }
+        c.note.push_str(&format!(
+            " The film sets it: at c0 = 10 U, one seed, {} (h_min = 0.01 a is floc's default).",
+            films.join(", ")
+        ));
+    }
     Ok(c)
+}
+
+/// The collision efficiency (and the first contacts and their expected number) of 400 sticky
+/// primaries at random in the reference cell in Couette flow at Re 15 over `strains` strains,
+/// summed over `seeds`, with the scene changed by `edit`.
+fn efficiency(
+    model: Hydrodynamics,
+    c0: SoundSpeed,
+    spacing: f64,
+    seeds: &[u64],
+    strains: f64,
+    edit: impl Fn(&mut Scene),
+) -> Result<(f64, f64, f64), CaseError> {
+    let (n, re) = (400u32, 15.0);
+    let (mut events, mut expected) = (0.0, 0.0);
+    for &seed in seeds {
+        let mut scene = cell(model, re, c0, vec![], 6e-2);
+        scene.seed = seed;
+        let so = scene.solids.as_mut().unwrap();
+        so.amount = Amount::Count(n);
+        so.placement = Placement::Random;
+        scene.fluid.as_mut().unwrap().spacing = spacing;
+        scene.sph.support = Support::Ratio(2.6e-5 / 1.11e-5);
+        edit(&mut scene);
+        let mut w = World::new(&scene)?;
+        let gdot = wall_speed(re) / H;
+        let volume = L * L * (H - 2.0 * D);
+        let mut touched = vec![false; n as usize];
+        let mut fresh = n as f64;
+        let mut last_strain = 0.0;
+        while w.time() * gdot < strains {
+            w.step()?;
+            let strain = w.time() * gdot;
+            expected += exact::smoluchowski_collisions_per_strain(fresh, D, volume) * (strain - last_strain);
+            last_strain = strain;
+            let pairs = w.dem.as_ref().unwrap().contact_pairs(&w.particles);
+            let mut now = touched.clone();
+            for &(a, b) in &pairs {
+                if !touched[a] && !touched[b] {
+                    events += 1.0;
+                }
+                now[a] = true;
+                now[b] = true;
+            }
+            touched = now;
+            fresh = touched.iter().filter(|t| !**t).count() as f64;
+        }
+    }
+    Ok((events / expected, events, expected))
 }
 
 /// The cases of one number (17–22) for both models (the reference coupling only in the full
