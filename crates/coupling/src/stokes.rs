@@ -29,7 +29,12 @@
 //!
 //! with M_i = (∂u_i/∂J)⁻¹ the mass through which an impulse J at the primary first changes its
 //! fit. The first response to an impulse (d = Δu) and the steady one under a held force
-//! (d = −F/(6πμ a_s)) are then exact; the primary sees u − d and ∇u − ∇d.
+//! (d = −F/(6πμ a_s)) are then exact; the primary sees u − w d and ∇u − w ∇d. The weight
+//! w ≤ 1 bounds the correction's feedback on the drag ([`STABLE_FEEDBACK`]): a group of
+//! primaries sharing one fluid neighbourhood and pushed together (against a wall, where the
+//! liquid carries their disturbance away faster than the model does) would otherwise see its
+//! slip amplified without bound once it holds about four; a lone primary and a pair keep the
+//! full correction.
 //!
 //! During the DEM sub-steps of the next step ([`StokesDrag`]) each primary relaxes towards the
 //! fitted velocity at its current position, u0 + ∇u (x − x0), with τ = m/(6πμa), and its spin
@@ -204,6 +209,13 @@ impl StokesDrag {
     }
 }
 
+/// The largest feedback of the disturbance correction on the drag (see `LiquidExchange::fit`):
+/// the slip it can add per unit slip, summed over the primaries sharing a fluid
+/// neighbourhood. Below 1 the correction is stable whatever the liquid does with the
+/// disturbance; 0.8 leaves a lone primary (0.26 in the reference cell) and a touching pair
+/// (0.50) their full correction.
+pub const STABLE_FEEDBACK: f64 = 0.8;
+
 /// Primaries from which their fits run on the rayon pool.
 const FIT_PARALLEL_MIN: usize = 64;
 
@@ -226,6 +238,10 @@ pub struct LiquidExchange {
     /// Scratch: the velocity change the reactions gave each particle this exchange (zero
     /// between exchanges), and the particles it touched.
     kick: Vec<DVec3>,
+    /// Scratch: Σ_k s_kj of every fluid particle j, the shares of the primaries' reactions it
+    /// takes (zero between exchanges; `kicked` lists none of its own, `shared` does).
+    shares: Vec<f64>,
+    shared: Vec<u32>,
     kicked: Vec<u32>,
 }
 
@@ -296,11 +312,14 @@ impl LiquidExchange {
         // In one fit: the liquid's velocity; the response to an impulse at the primary, 1/M_i,
         // the fit of the changes s_j/m_j that a unit impulse gives the neighbours; and the
         // change the reactions gave the fit this step.
-        let (v, kick) = (&p.velocity, &self.kick);
+        // Also the response to unit impulses at every primary sharing its fluid (the fit of
+        // Σ_k s_kj/m_j), from which the feedback of the correction is bounded (below).
+        let (v, kick, shares) = (&p.velocity, &self.kick, &self.shares);
         let items = near.iter().map(|&(f, r, w)| {
             let (u, dv) = (v[f as usize], kick[f as usize]);
-            let unit = w / total / p.mass[f as usize];
-            (r, [u.x, u.y, u.z, unit, dv.x, dv.y, dv.z], w)
+            let m = p.mass[f as usize];
+            let (unit, all) = (w / total / m, shares[f as usize] / m);
+            (r, [u.x, u.y, u.z, unit, dv.x, dv.y, dv.z, all], w)
         });
         // A primary with no fluid around it (none within the support) feels no drag: its own
         // velocity is the liquid's it sees.
@@ -322,9 +341,26 @@ impl LiquidExchange {
             d.velocity = d.velocity * q + added.velocity * gain;
             d.gradient = d.gradient * q + added.gradient * gain;
         }
+        // The correction feeds back on the drag: a primary's reaction enters its own fit and
+        // those of the primaries sharing its fluid. Where the liquid carries the disturbance
+        // away faster than the model says (against a wall), the removed disturbance exceeds
+        // the real one, and a group of n primaries moving together would see its slip
+        // amplified by 1/(1 − n a/a_s): unstable from n ≈ 4. The correction is therefore
+        // scaled so that the disturbance it can remove per unit slip, (a/a_s) × (the fits'
+        // response to unit impulses at all sharing primaries over that to its own), stays at
+        // most STABLE_FEEDBACK: in full for a lone primary or a pair, partly for a cluster of
+        // more than about three within the support, whose collective disturbance the liquid
+        // then partly keeps.
+        let (tau, _) = drag.relaxation_time[k];
+        let feedback = drag.self_mobility * (p.mass[i] / tau) * (c[7].0 / per_mass.max(f64::MIN_POSITIVE));
+        let weight = if feedback > STABLE_FEEDBACK {
+            STABLE_FEEDBACK / feedback
+        } else {
+            1.0
+        };
         let liquid = LinearFit {
-            velocity: fit.velocity - d.velocity,
-            gradient: fit.gradient - d.gradient,
+            velocity: fit.velocity - d.velocity * weight,
+            gradient: fit.gradient - d.gradient * weight,
         };
         (liquid, d)
     }
@@ -381,8 +417,14 @@ impl LiquidExchange {
         let h2 = sph.support().powi(2);
         self.near.clear();
         self.near_start.clear();
+        for &f in &self.shared {
+            self.shares[f as usize] = 0.0;
+        }
+        self.shared.clear();
+        self.shares.resize(p.len(), 0.0);
         for (k, &i) in solids.iter().enumerate() {
-            self.near_start.push(self.near.len());
+            let start = self.near.len();
+            self.near_start.push(start);
             let xi = p.position[i];
             let range = self.offsets[k] as usize..self.offsets[k + 1] as usize;
             for &f in &self.candidates[range] {
@@ -391,6 +433,15 @@ impl LiquidExchange {
                 if r2 < h2 {
                     let volume = p.mass[f as usize] / p.density[f as usize];
                     self.near.push((f, r, volume * sph.kernel_value(r2.sqrt())));
+                }
+            }
+            let total: f64 = self.near[start..].iter().map(|n| n.2).sum();
+            if total > 0.0 {
+                for &(f, _, w) in &self.near[start..] {
+                    if self.shares[f as usize] == 0.0 {
+                        self.shared.push(f);
+                    }
+                    self.shares[f as usize] += w / total;
                 }
             }
         }

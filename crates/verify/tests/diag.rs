@@ -185,3 +185,61 @@ fn watch_contacts() {
         }
     }
 }
+
+/// Resumes a Stokes-coupled run's checkpoint and, near step FLOC_DIAG_FROM, prints each step
+/// the lowest fluid density, where it is, and the primaries and drag impulses around it.
+#[test]
+#[ignore]
+fn watch_stokes_density() {
+    let path = std::env::var("FLOC_DIAG_CHECKPOINT").unwrap_or("/tmp/diag/fail15/checkpoint.json".into());
+    let from: u64 = std::env::var("FLOC_DIAG_FROM")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let mut w = resume(&path);
+    let b = w.derived.sim_box;
+    let h = w.derived.support.unwrap();
+    while w.step_count() < from {
+        w.step().unwrap();
+    }
+    for _ in 0..400 {
+        let r = w.step();
+        let p = &w.particles;
+        let fl = p.indices_of(ParticleKind::Fluid);
+        let (i, rho) = fl
+            .iter()
+            .map(|&i| (i, p.density[i]))
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let dem = w.dem.as_ref().unwrap();
+        let st = dem.stokes.as_ref().unwrap();
+        let near: Vec<String> = dem
+            .solids
+            .iter()
+            .enumerate()
+            .filter(|&(_, &s)| b.separation(p.position[i], p.position[s]).length() < h)
+            .map(|(k, &s)| {
+                format!(
+                    "k{k} y={:.3e} J={:.2e} L={:.2e} d={:.2e} v={:.2e}",
+                    p.position[s].y,
+                    st.last_impulse[k].0.length(),
+                    st.last_impulse[k].1.length(),
+                    st.disturbance[k].velocity.length(),
+                    p.velocity[s].length()
+                )
+            })
+            .collect();
+        eprintln!(
+            "step {} rho_min {:.4} at {} y={:.3e} v={:.3e} | {}",
+            w.step_count(),
+            rho / 1000.0,
+            i,
+            p.position[i].y,
+            p.velocity[i].length(),
+            near.join("; ")
+        );
+        if r.is_err() {
+            eprintln!("{r:?}");
+            break;
+        }
+    }
+}
