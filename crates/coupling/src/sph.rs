@@ -440,7 +440,9 @@ impl SphModule {
             AnyKernel::Wendland(k) => rates_in_two_passes(&k),
         };
         let corrected = self.viscosity_correction && self.params.viscosity > 0.0;
-        if !self.has_solids
+        // With or without the solids in the sums: with the Stokes coupling the solid pass only
+        // tests the pair list and unpacks the fluid pass's sums.
+        if self.solids.is_empty()
             || !two_passes
             || self.density_method != DensityMethod::Continuity
             || (corrected && self.moment.len() != p.len())

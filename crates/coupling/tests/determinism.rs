@@ -115,14 +115,23 @@ fn the_reference_cell_is_the_same_on_one_and_two_threads() {
 /// `floc run` keeps it.
 #[test]
 fn the_fluid_pass_run_while_the_solids_move_equals_the_pass_after_them() {
-    // The boundary-particle coupling: with the Stokes one the primaries are no part of the
-    // sums, which then take one pass.
+    fluid_pass_alongside_equals_the_pass_after(Hydrodynamics::BoundaryParticles);
+}
+
+/// The same with the Stokes coupling, whose primaries are no part of the sums: the fluid pass
+/// is the whole of them, and the pass after the sub-steps only tests the pair list.
+#[test]
+fn the_fluid_pass_run_while_the_solids_move_equals_the_pass_after_them_with_stokes_drag() {
+    fluid_pass_alongside_equals_the_pass_after(Hydrodynamics::Stokes);
+}
+
+fn fluid_pass_alongside_equals_the_pass_after(model: Hydrodynamics) {
     let mut scene = Scene::embedded_default()
         .with_override("domain.size=(7.5e-5, 2.0e-4, 3.0e-4)")
         .unwrap()
         .with_override("solids.amount=Count(628)")
         .unwrap();
-    scene.coupling.hydrodynamics = Some(Hydrodynamics::BoundaryParticles);
+    scene.coupling.hydrodynamics = Some(model);
     let run_awake = |threads: usize, overlap: bool| {
         on_awake_pool(threads, || {
             let mut w = World::new(&scene).unwrap();
