@@ -227,7 +227,7 @@ impl DemModule {
                     (&mass, &radius, &inertia),
                     plan.dt / substeps as f64,
                     film,
-                    crate::stokes::SELF_DISTURBANCE_RADIUS_LUCY * h,
+                    crate::stokes::self_disturbance_radius(scene.sph.kernel) * h,
                 ))
             }
             _ => None,

@@ -39,5 +39,8 @@ pub use dem::{DemModule, DemSample};
 pub use floc_sph::with_pool_awake;
 pub use sph::{density_predictor, FluidFirst, SphModule};
 pub use step_plan::{validate, Repulsion, StepBounds, StepPlan};
-pub use stokes::{LiquidExchange, StokesDrag, SELF_DISTURBANCE_RADIUS_LUCY};
+pub use stokes::{
+    self_disturbance_radius, LiquidExchange, StokesDrag, SELF_DISTURBANCE_RADIUS_LUCY,
+    SELF_DISTURBANCE_RADIUS_WENDLAND, STABLE_FEEDBACK,
+};
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

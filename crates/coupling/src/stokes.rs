@@ -37,12 +37,12 @@
 //! full correction.
 //!
 //! During the DEM sub-steps of the next step ([`StokesDrag`]) each primary relaxes towards the
-//! fitted velocity at its current position, u0 + ∇u (x − x0), with τ = m/(6πμa), and its spin
-//! towards ω/2 with τ_r = I/(8πμa³), both integrated exactly
-//! ([`floc_hydro::Relaxation`]): τ ≈ 2 µs is far below the liquid's step, which an explicit
-//! drag would bound. Between the primaries in the DEM pair list, and against the walls, the
-//! squeeze film ([`floc_hydro::lubrication`]) relaxes the normal relative velocity, also
-//! exactly, pair after pair in list order.
+//! fitted velocity u0 with τ = m/(6πμa), and its spin towards ω/2 with τ_r = I/(8πμa³), both
+//! integrated exactly ([`floc_hydro::Relaxation`]): τ ≈ 2 µs is far below the liquid's step,
+//! which an explicit drag would bound. Between the primaries in the DEM pair list, and against
+//! the walls, the squeeze film ([`floc_hydro::lubrication`]) acts as a force inside that
+//! relaxation, taken implicitly from the gap's change over the sub-step, pair after pair in
+//! list order (`DemModule::lubricate`).
 //!
 //! The primaries take no part in the SPH sums (`floc_sph::SphPairs::without_solids`); the
 //! liquid feels them only through the reaction. At the solid fractions of the reference study
@@ -87,12 +87,25 @@ pub struct StokesDrag {
     pub self_mobility: f64,
 }
 
-/// a_s/h: the radius, over the kernel support, of the sphere whose Stokes drag equals the
-/// liquid's steady response to a force spread by the kernel and sampled by the fit at its
-/// centre (see the module documentation). Measured with Lucy's kernel at h/Δx = 2.34 from
-/// a primary towed through periodic cubes of 75 and 150 µm against Hasimoto's drag
-/// (verification case 16b).
+/// a_s/h for Lucy's kernel: the radius, over the kernel support, of the sphere whose Stokes
+/// drag equals the liquid's steady response to a force spread by the kernel and sampled by the
+/// fit at its centre (see the module documentation). Measured from a primary towed through
+/// periodic cubes of 75 and 150 µm at h/Δx = 2.34 against Hasimoto's drag (verification case
+/// 17b); at h/Δx = 3.0 the towed primary keeps Hasimoto's velocity to 0.2 % with it, so it
+/// does not depend on the resolution.
 pub const SELF_DISTURBANCE_RADIUS_LUCY: f64 = 0.447;
+
+/// a_s/h for the Wendland C2 kernel, measured as [`SELF_DISTURBANCE_RADIUS_LUCY`] (0.524 and
+/// 0.517 in the cubes at h/Δx = 2.34, 0.514 at 3.0).
+pub const SELF_DISTURBANCE_RADIUS_WENDLAND: f64 = 0.518;
+
+/// a_s/h of `kernel`.
+pub fn self_disturbance_radius(kernel: floc_core::scene::Kernel) -> f64 {
+    match kernel {
+        floc_core::scene::Kernel::Lucy => SELF_DISTURBANCE_RADIUS_LUCY,
+        floc_core::scene::Kernel::WendlandC2 => SELF_DISTURBANCE_RADIUS_WENDLAND,
+    }
+}
 
 impl StokesDrag {
     /// The drag of primaries of `mass`, `radius` and `inertia` (kg, m, kg·m², one entry each)

@@ -12,7 +12,7 @@
 use floc_core::scene::*;
 use floc_core::{DVec3, ParticleKind, Scene};
 use floc_coupling::World;
-use floc_sph::{linear_velocity_fit, Kernel, LinearFit, Lucy};
+use floc_sph::{linear_velocity_fit, Kernel as _, LinearFit, Lucy};
 use std::f64::consts::PI;
 
 use crate::{exact, timed, Case, CaseError, Mode, Rung};
@@ -233,12 +233,18 @@ fn towed(mode: Mode, model: Hydrodynamics, suffix: &str) -> Result<Case, CaseErr
          drag is U/2 over the same mobility.",
         exact::SHEET_IMAGE_COEFFICIENT
     );
-    let cubes: &[f64] = match mode {
-        Mode::Quick => &[7.5e-5],
-        Mode::Full => &[7.5e-5, 1.5e-4],
+    // (edge, kernel, support over the requested spacing)
+    let cubes: &[(f64, Kernel, f64)] = match mode {
+        Mode::Quick => &[(7.5e-5, Kernel::Lucy, 2.6 / 1.11)],
+        Mode::Full => &[
+            (7.5e-5, Kernel::Lucy, 2.6 / 1.11),
+            (1.5e-4, Kernel::Lucy, 2.6 / 1.11),
+            (1.5e-4, Kernel::Lucy, 3.0),
+            (7.5e-5, Kernel::WendlandC2, 2.6 / 1.11),
+        ],
     };
     let f = zeta() * 1e-4;
-    for &l in cubes {
+    for &(l, kernel, ratio) in cubes {
         let (r, s) = timed(|| -> Result<(f64, f64), CaseError> {
             let p = Primary {
                 position: [0.4 * l, 0.5 * l, 0.45 * l],
@@ -246,6 +252,8 @@ fn towed(mode: Mode, model: Hydrodynamics, suffix: &str) -> Result<Case, CaseErr
                 ..Primary::default()
             };
             let mut scene = cell(model, 0.0, SoundSpeed::Fixed(1.0), vec![p], 6e-4);
+            scene.sph.kernel = kernel;
+            scene.sph.support = Support::Ratio(ratio);
             scene.domain.size = [l; 3];
             scene.domain.periodic = [true; 3];
             scene.walls = None;
@@ -271,7 +279,11 @@ fn towed(mode: Mode, model: Hydrodynamics, suffix: &str) -> Result<Case, CaseErr
         });
         let (v, v_ref) = r?;
         c.rungs.push(Rung {
-            setting: format!("periodic cube L = {:.0} µm", l * 1e6),
+            setting: format!(
+                "periodic cube L = {:.0} µm, {kernel:?}, h = {:.2} Δx",
+                l * 1e6,
+                ratio * 1.11e-5 / (l / (l / 1.11e-5).round())
+            ),
             param: l,
             error: (v / v_ref - 1.0).abs(),
             seconds: s,

@@ -127,8 +127,8 @@ pub(crate) fn what_it_can_show(grid: &Grid) -> String {
         "**What this map can show.** Its cases ran {length} ({range} shear strains: {}), \
          fewer than the {STEADY_STRAINS} a steady state needs (50 before its window, a window of \
          200: docs/steady.md). It is a map of the first agglomeration, not of the steady regimes: \
-         it shows how n* grows with Ad at each Re, and where primaries gather first; it cannot \
-         show the regimes of the reference study, and most of its cells read low because their \
+         it shows where bonds hold against the shear (n* rises with Ad) and where primaries gather \
+         first; it cannot show the regimes of the reference study, and most of its cells read low because their \
          primaries have barely met (every cell is marked †, not steady). The maps run to a steady \
          state (1 000 strains at most) are published in docs/maps.md of the floc repository; \
          `cargo xtask sweep --preset paper` runs that grid (150 cells: many hours on two \
