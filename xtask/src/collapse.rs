@@ -1,7 +1,9 @@
 //! `cargo xtask collapse [--model jkr] [--alpha 4.2] [--out docs/maps/collapse] SOURCE...`: n*
 //! of every cell of a map against the ratio S of a doublet's hydrodynamic tension to its
 //! pull-off, one series per source (a folder of sweep cases or of their records, e.g.
-//! docs/maps/cases, docs/maps/boundary-particles/cases, runs/paper-floc-jkr/cases).
+//! docs/maps/cases, docs/maps/boundary-particles/cases, runs/paper-floc-jkr/cases), each
+//! `LABEL=DIR` or `LABEL=DIR@floc`, `LABEL=DIR@reference` (only the cases run at those
+//! settings: docs/maps/cases holds both).
 //!
 //! In Stokes flow a touching doublet in simple shear peaks at the tension 6.12πμa²γ̇ (Batchelor &
 //! Green 1972; Arp & Mason 1977), and a JKR contact lets go at 3πγR (R = a/2, DMT: 4πγR), so
@@ -46,8 +48,9 @@ struct Cell {
     steady: bool,
 }
 
-/// The cells of `dir` (case folders with a summary.json) of the map `model`, `alpha`.
-fn cells(dir: &Path, model: &str, alpha: f64) -> Result<Vec<Cell>> {
+/// The cells of `dir` (case folders with a summary.json) of the map `model`, `alpha`, run at
+/// `settings` if given.
+fn cells(dir: &Path, settings: Option<&str>, model: &str, alpha: f64) -> Result<Vec<Cell>> {
     let mut out = Vec::new();
     for entry in
         std::fs::read_dir(dir).with_context(|| format!("{}: cannot read the folder", dir.display()))?
@@ -69,7 +72,9 @@ fn cells(dir: &Path, model: &str, alpha: f64) -> Result<Vec<Cell>> {
         }
         let v: serde_json::Value =
             serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-        if v["status"].as_str() != Some("ok") {
+        if v["status"].as_str() != Some("ok")
+            || settings.is_some_and(|want| v["settings"].as_str() != Some(want))
+        {
             continue;
         }
         let (Some(re), Some(ad), Some(n_star)) = (v["re"].as_f64(), v["ad"].as_f64(), v["n_star"].as_f64())
@@ -102,20 +107,51 @@ fn short(v: f64) -> String {
 /// The colours of the series, in order.
 const COLOURS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
 
+/// A source as given: `LABEL=DIR` or `LABEL=DIR@SETTINGS`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Source {
+    pub label: String,
+    pub dir: PathBuf,
+    pub settings: Option<String>,
+}
+
+impl std::str::FromStr for Source {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let Some((label, rest)) = s.split_once('=') else {
+            bail!("{s}: a source is LABEL=DIR or LABEL=DIR@SETTINGS");
+        };
+        let (dir, settings) = match rest.rsplit_once('@') {
+            Some((dir, set)) if set == "floc" || set == "reference" => (dir, Some(set.to_string())),
+            // Any other '@' is the folder's own.
+            _ => (rest, None),
+        };
+        Ok(Source {
+            label: label.to_string(),
+            dir: PathBuf::from(dir),
+            settings,
+        })
+    }
+}
+
 /// `cargo xtask collapse`: the plot (OUT.svg, OUT.png) and the table (OUT.md, also printed).
-pub fn run(sources: &[(String, PathBuf)], model: &str, alpha: f64, out: &Path) -> Result<()> {
+pub fn run(sources: &[Source], model: &str, alpha: f64, out: &Path) -> Result<()> {
     if sources.is_empty() {
         bail!("collapse: no source given (LABEL=DIR)");
     }
     let dmt = model == "dmt";
     let mut series = Vec::new();
     let mut by_source = Vec::new();
-    for (k, (label, dir)) in sources.iter().enumerate() {
-        let cs = cells(dir, model, alpha)?;
+    for (k, src) in sources.iter().enumerate() {
+        let (label, dir) = (&src.label, &src.dir);
+        let cs = cells(dir, src.settings.as_deref(), model, alpha)?;
         if cs.is_empty() {
             bail!(
-                "{}: no finished case of the {model} map at α = {alpha} %",
-                dir.display()
+                "{}: no finished case of the {model} map at α = {alpha} %{}",
+                dir.display(),
+                src.settings
+                    .as_ref()
+                    .map_or(String::new(), |s| format!(" at {s} settings"))
             );
         }
         series.push(Series {
@@ -202,4 +238,41 @@ pub fn run(sources: &[(String, PathBuf)], model: &str, alpha: f64, out: &Path) -
     print!("{md}");
     eprintln!("collapse: {}", out.with_extension("png").display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_force_ratio_depends_on_re_over_ad_alone() {
+        // 4.08 μ a γ̇/γ with γ̇ = Re μ/(ρH²), γ = Ad μ²/(dρp): 1.836e-3 Re/Ad in the reference
+        // cell (a = 3 µm, d = 6 µm, ρ = ρp = 1000 kg/m³, H = 200 µm).
+        for (re, ad) in [(1.5, 6e-5), (15.0, 6e-4), (150.0, 6e-3)] {
+            let s = force_ratio(re, ad, false);
+            assert!(
+                (s / (1.836e-3 * re / ad) - 1.0).abs() < 1e-3,
+                "Re {re}, Ad {ad}: S = {s}"
+            );
+        }
+        // DMT's pull-off is 4/3 of JKR's.
+        assert!((force_ratio(15.0, 6e-4, true) / force_ratio(15.0, 6e-4, false) - 0.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_source_reads_its_label_folder_and_settings() {
+        let s: Source = "Stokes=docs/maps/cases@floc".parse().unwrap();
+        assert_eq!(
+            s,
+            Source {
+                label: "Stokes".into(),
+                dir: "docs/maps/cases".into(),
+                settings: Some("floc".into())
+            }
+        );
+        let s: Source = "a, b=runs/x@y/cases".parse().unwrap();
+        assert_eq!((s.label.as_str(), s.settings), ("a, b", None));
+        assert_eq!(s.dir, PathBuf::from("runs/x@y/cases"));
+        assert!("docs/maps/cases".parse::<Source>().is_err());
+    }
 }

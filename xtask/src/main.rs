@@ -75,8 +75,9 @@ enum Task {
     /// (∝ Re/Ad), one series per source of cases or records (LABEL=DIR): the plot and the table
     /// by diagonal of the grid → OUT.{svg,png,md}.
     Collapse {
-        /// The sources, each LABEL=DIR (a folder of case folders with summary.json).
-        #[arg(required = true, value_name = "LABEL=DIR")]
+        /// The sources, each LABEL=DIR (a folder of case folders with summary.json), or
+        /// LABEL=DIR@SETTINGS for only its cases at floc or reference settings.
+        #[arg(required = true, value_name = "LABEL=DIR[@SETTINGS]")]
         sources: Vec<String>,
         /// The adhesion model of the map.
         #[arg(long, default_value = "jkr")]
@@ -506,10 +507,7 @@ fn run(task: Task) -> Result<()> {
         } => {
             let sources = sources
                 .iter()
-                .map(|s| match s.split_once('=') {
-                    Some((label, dir)) => Ok((label.to_string(), PathBuf::from(dir))),
-                    None => Err(anyhow::anyhow!("{s}: a source is LABEL=DIR")),
-                })
+                .map(|s| s.parse::<collapse::Source>())
                 .collect::<Result<Vec<_>>>()
                 .input()?;
             collapse::run(&sources, &model, alpha, &out)
