@@ -4,8 +4,10 @@
 //! by `floc run`, and kept under `target/bench-states/<cell>/` while the cell's scene text is
 //! unchanged; a timing resumes a copy of one (`floc resume COPY --until T --threads 1`) for a
 //! few strains. With `--base FLOC` another floc binary runs in turn with the new one (base,
-//! new, base, new, ...) and the table gives the ratio new / base. The table goes to the
-//! terminal and to docs/bench.md, between its markers.
+//! new, base, new, ...) and the table gives the ratio new / base. `--base-scene-set KEY=VALUE`
+//! times a change that a checkpoint fixes (the coupling, say) against its absence: the base
+//! runs its own states, made with that override from rest (`states/<cell>@base/`). The table
+//! goes to the terminal and to docs/bench.md, between its markers.
 
 pub use crate::page::{section, splice};
 use std::fmt::Write as _;
@@ -179,12 +181,29 @@ fn read_state(dir: &Path) -> Result<State> {
     })
 }
 
-/// The state of a cell in `states/<case name>/`: kept while its scene text is unchanged (and
-/// `fresh` is false), continued if interrupted, else made anew by `floc run` on one thread.
-fn ensure_state(floc: &Path, made_by: &str, states: &Path, c: &Case, fresh: bool) -> Result<State> {
-    let dir = states.join(c.name());
-    let scene = state_scene(c);
-    let label = cell_label(c.re, c.ad);
+/// The state of a cell in `states/<case name>/` (with `scene_sets`, the `floc run --set`
+/// overrides of a base that needs states of its own: `states/<case name>@base/`): kept while
+/// its scene text and those overrides are unchanged (and `fresh` is false), continued if
+/// interrupted, else made anew by `floc run` on one thread.
+fn ensure_state(
+    floc: &Path,
+    made_by: &str,
+    states: &Path,
+    c: &Case,
+    scene_sets: &[String],
+    fresh: bool,
+) -> Result<State> {
+    let (dir, scene, label) = if scene_sets.is_empty() {
+        (states.join(c.name()), state_scene(c), cell_label(c.re, c.ad))
+    } else {
+        (
+            states.join(format!("{}@base", c.name())),
+            // The overrides in the scene file's first line, so that changing them makes the
+            // state anew.
+            format!("// made with {}\n{}", sets_text(scene_sets), state_scene(c)),
+            format!("{} (base)", cell_label(c.re, c.ad)),
+        )
+    };
     let mut cmd = Command::new(floc);
     match sweep::case_state(&dir, &scene) {
         CaseState::Ok(_) if !fresh && dir.join("checkpoint.json").is_file() => return read_state(&dir),
@@ -216,6 +235,7 @@ fn ensure_state(floc: &Path, made_by: &str, states: &Path, c: &Case, fresh: bool
             std::fs::write(&file, &scene)?;
             std::fs::write(dir.join(MADE_BY), format!("{made_by}\n"))?;
             cmd.arg("run").arg(&file).arg("--out").arg(&dir);
+            cmd.args(scene_sets.iter().flat_map(|o| ["--set", o.as_str()]));
         }
     }
     let t0 = Instant::now();
@@ -356,11 +376,21 @@ pub fn fastest(runs: &[Timing]) -> &Timing {
         .expect("at least one run")
 }
 
+/// `--set A --set B` of overrides.
+fn sets_text(sets: &[String]) -> String {
+    sets.iter()
+        .map(|o| format!("--set {o}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// A cell's row: its state and the runs of each binary.
 #[derive(Clone, Debug)]
 pub struct Row {
     pub label: String,
     pub n_mean: Option<f64>,
+    /// ⟨n⟩ of the base's own state, where it has one (`--base-scene-set`).
+    pub base_n_mean: Option<f64>,
     pub base: Vec<Timing>,
     pub new: Vec<Timing>,
 }
@@ -394,7 +424,8 @@ pub fn table(rows: &[Row]) -> String {
             )
         };
         if has_base && !r.base.is_empty() {
-            let _ = writeln!(md, "| {} | {n} | base | {} | |", r.label, line(&r.base));
+            let bn = r.base_n_mean.map_or(n.clone(), |b| format!("{b:.2}"));
+            let _ = writeln!(md, "| {} | {bn} | base | {} | |", r.label, line(&r.base));
             let ratio = fastest(&r.new).per_100_strains() / fastest(&r.base).per_100_strains();
             let med = |runs: &[Timing]| median(&runs.iter().map(Timing::per_100_strains).collect::<Vec<_>>());
             let _ = writeln!(
@@ -444,6 +475,11 @@ pub struct Options {
     /// `floc resume --set` overrides of the base runs (the new binary is the base without
     /// `--base`): one lever timed against its absence from the same states.
     pub base_sets: Vec<String>,
+    /// `floc run --set` overrides the base's own states are made with (a change a checkpoint
+    /// fixes, such as `coupling.hydrodynamics`).
+    pub base_scene_sets: Vec<String>,
+    /// The cells to time, of [`CELLS`].
+    pub cells: Vec<(f64, f64)>,
 }
 
 /// The command as typed, for the page.
@@ -503,30 +539,46 @@ pub fn run(root: &Path, floc: &Path, states: &Path, doc: &Path, o: &Options) -> 
     let base_bin = o
         .base
         .clone()
-        .or_else(|| (!o.base_sets.is_empty()).then(|| floc.to_path_buf()));
+        .or_else(|| (!o.base_sets.is_empty() || !o.base_scene_sets.is_empty()).then(|| floc.to_path_buf()));
     let mut made = Vec::new();
-    for &(re, ad) in &CELLS {
-        let state = ensure_state(floc, &new, states, &case(re, ad), o.fresh_states)?;
-        made.push((re, cell_label(re, ad), state));
+    for &(re, ad) in &o.cells {
+        let c = case(re, ad);
+        let state = ensure_state(floc, &new, states, &c, &[], o.fresh_states)?;
+        let base_state = match (&base_bin, o.base_scene_sets.is_empty()) {
+            (Some(b), false) => {
+                let by = format!("{} ({})", b.display(), sets_text(&o.base_scene_sets));
+                Some(ensure_state(
+                    b,
+                    &by,
+                    states,
+                    &c,
+                    &o.base_scene_sets,
+                    o.fresh_states,
+                )?)
+            }
+            _ => None,
+        };
+        made.push((re, cell_label(re, ad), state, base_state));
     }
     let scratch = states.join(format!("scratch-{}", std::process::id()));
     let mut rows = Vec::new();
-    for (re, label, state) in &made {
+    for (re, label, state, base_state) in &made {
         let mut row = Row {
             label: label.clone(),
             n_mean: state.n_mean,
+            base_n_mean: base_state.as_ref().and_then(|b| b.n_mean),
             base: Vec::new(),
             new: Vec::new(),
         };
         for round in 1..=o.repeat {
-            let binaries: Vec<(&str, &Path, &[String])> = base_bin
+            let binaries: Vec<(&str, &Path, &[String], &State)> = base_bin
                 .as_deref()
-                .map(|b| ("base", b, &o.base_sets[..]))
+                .map(|b| ("base", b, &o.base_sets[..], base_state.as_ref().unwrap_or(state)))
                 .into_iter()
-                .chain([("new", floc, &o.sets[..])])
+                .chain([("new", floc, &o.sets[..], state)])
                 .collect();
-            for (which, bin, sets) in binaries {
-                let t = time_once(bin, sets, state, *re, o.strains, &scratch)?;
+            for (which, bin, sets, from) in binaries {
+                let t = time_once(bin, sets, from, *re, o.strains, &scratch)?;
                 eprintln!(
                     "bench strains: {label}, {which}, run {round}/{}: {} steps, {:.2} strains in {:.2} s ({:.2} s with start-up) → {:.1} s / 100 strains",
                     o.repeat,
@@ -550,7 +602,10 @@ pub fn run(root: &Path, floc: &Path, states: &Path, doc: &Path, o: &Options) -> 
     let states_md = states_table(
         &made
             .iter()
-            .map(|(_, l, s)| (l.clone(), s.clone()))
+            .flat_map(|(_, l, s, b)| {
+                std::iter::once((l.clone(), s.clone()))
+                    .chain(b.iter().map(move |b| (format!("{l} (base)"), b.clone())))
+            })
             .collect::<Vec<_>>(),
     );
     let version = |b: &Path| {
@@ -571,22 +626,24 @@ pub fn run(root: &Path, floc: &Path, states: &Path, doc: &Path, o: &Options) -> 
         if sets.is_empty() {
             String::new()
         } else {
-            format!(
-                " with `{}`",
-                sets.iter()
-                    .map(|o| format!("--set {o}"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            )
+            format!(" with `{}`", sets_text(sets))
         }
     };
     let binaries = match &base_bin {
         Some(b) => format!(
-            "new: {new}{}; base: {} ({}){}; base and new in turn, {runs} each",
+            "new: {new}{}; base: {} ({}){}{}; base and new in turn, {runs} each",
             with(&o.sets),
             b.display(),
             version(b),
             with(&o.base_sets),
+            if o.base_scene_sets.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    ", from states of its own made with `{}`",
+                    sets_text(&o.base_scene_sets)
+                )
+            },
         ),
         None => format!("{new}{}, {runs} a cell", with(&o.sets)),
     };
@@ -730,6 +787,7 @@ mod tests {
         let row = Row {
             label: cell_label(15.0, 6e-5),
             n_mean: Some(1.094),
+            base_n_mean: None,
             base: runs(&[40.0, 44.0, 42.0]),
             new: runs(&[20.0, 21.0, 30.0]),
         };
@@ -750,13 +808,23 @@ mod tests {
         let alone = table(&[Row {
             base: Vec::new(),
             n_mean: None,
-            ..row
+            ..row.clone()
         }]);
         assert!(
             !alone.contains("new / base") && !alone.contains("| new |"),
             "{alone}"
         );
         assert!(alone.ends_with("| Re 15, Ad 6e-5 | – | 48000 | 45 | 70 % | 2400 | 20.0 | 21.0 |\n"));
+        // A base of states of its own (--base-scene-set) shows their ⟨n⟩ on its line.
+        let own = table(&[Row {
+            base_n_mean: Some(2.5),
+            ..row.clone()
+        }]);
+        assert!(
+            own.contains("| Re 15, Ad 6e-5 | 2.50 | base |")
+                && own.contains("| Re 15, Ad 6e-5 | 1.09 | new |"),
+            "{own}"
+        );
     }
 
     #[test]

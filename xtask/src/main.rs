@@ -168,7 +168,42 @@ enum BenchTask {
         /// also the base, so one lever is timed against its absence.
         #[arg(long = "base-set", value_name = "KEY=VALUE")]
         base_set: Vec<String>,
+        /// `floc run --set KEY=VALUE` for states of the base's own, made from rest: times a
+        /// change a checkpoint fixes (`coupling.hydrodynamics=Some(BoundaryParticles)`)
+        /// against its absence.
+        #[arg(long = "base-scene-set", value_name = "KEY=VALUE")]
+        base_scene_set: Vec<String>,
+        /// Only these of the five cells, each RE:AD (e.g. 1.5:6e-3); all five by default.
+        #[arg(long = "cell", value_name = "RE:AD", value_parser = bench_cell)]
+        cell: Vec<(f64, f64)>,
     },
+}
+
+/// One of `bench strains`' cells, `RE:AD`.
+fn bench_cell(s: &str) -> Result<(f64, f64), String> {
+    let cell = s
+        .split_once(':')
+        .and_then(|(re, ad)| Some((re.trim().parse::<f64>().ok()?, ad.trim().parse::<f64>().ok()?)));
+    let known = || {
+        bench_strains::CELLS
+            .iter()
+            .map(|(re, ad)| format!("{re}:{ad:e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match cell {
+        Some((re, ad))
+            if bench_strains::CELLS
+                .iter()
+                .any(|&(r, a)| r == re && (a / ad - 1.0).abs() < 1e-9) =>
+        {
+            Ok(bench_strains::CELLS
+                .into_iter()
+                .find(|&(r, a)| r == re && (a / ad - 1.0).abs() < 1e-9)
+                .expect("found above"))
+        }
+        _ => Err(format!("{s:?} is not one of the cells {}", known())),
+    }
 }
 
 /// A comma-separated list as given and as parsed: the SLURM script repeats it verbatim.
@@ -466,6 +501,8 @@ fn run(task: Task) -> Result<()> {
                     fresh_states,
                     set,
                     base_set,
+                    base_scene_set,
+                    cell,
                 }),
             ..
         }) => {
@@ -487,6 +524,12 @@ fn run(task: Task) -> Result<()> {
                     fresh_states,
                     sets: set,
                     base_sets: base_set,
+                    base_scene_sets: base_scene_set,
+                    cells: if cell.is_empty() {
+                        bench_strains::CELLS.to_vec()
+                    } else {
+                        cell
+                    },
                 },
             )
         }
@@ -850,6 +893,8 @@ mod tests {
             "2",
             "--base-set",
             "dem.contact_step_fraction=0.02",
+            "--base-scene-set",
+            "coupling.hydrodynamics=Some(BoundaryParticles)",
         ])
         .unwrap()
         .command
@@ -863,10 +908,28 @@ mod tests {
             fresh_states,
             set,
             base_set,
+            base_scene_set,
+            ..
         }) = b.task
         else {
             panic!("not bench strains")
         };
+        assert_eq!(base_scene_set, ["coupling.hydrodynamics=Some(BoundaryParticles)"]);
+        let Task::Bench(b) = parse(&["bench", "strains", "--cell", "1.5:6e-3", "--cell", "15:0.006"])
+            .unwrap()
+            .command
+        else {
+            panic!("not a bench")
+        };
+        let Some(BenchTask::Strains { cell, .. }) = b.task else {
+            panic!("not bench strains")
+        };
+        assert_eq!(cell, [(1.5, 6e-3), (15.0, 6e-3)]);
+        let e = error(&["bench", "strains", "--cell", "50:6e-3"]);
+        assert!(
+            e.contains("--cell") && e.contains("50:6e-3") && e.contains("1.5:6e-3"),
+            "{e}"
+        );
         assert_eq!(
             (repeat, strains, base, fresh_states),
             (2, 2.0, Some(PathBuf::from("w/floc-base")), false)
