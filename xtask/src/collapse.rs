@@ -104,6 +104,15 @@ fn short(v: f64) -> String {
     }
 }
 
+/// `out` with `.ext` appended: the names hold dots of their own (`collapse-jkr-a4.2`), which
+/// `Path::with_extension` would replace.
+fn with_ext(out: &Path, ext: &str) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".");
+    name.push(ext);
+    PathBuf::from(name)
+}
+
 /// The colours of the series, in order.
 const COLOURS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
 
@@ -178,8 +187,8 @@ pub fn run(sources: &[Source], model: &str, alpha: f64, out: &Path) -> Result<()
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    std::fs::write(out.with_extension("svg"), &svg)?;
-    write_png(&svg, &out.with_extension("png"))?;
+    std::fs::write(with_ext(out, "svg"), &svg)?;
+    write_png(&svg, &with_ext(out, "png"))?;
     // The table: one row per Re/Ad, the cells of each source along it.
     let mut diagonals: BTreeMap<i64, Vec<(f64, f64)>> = BTreeMap::new();
     for (_, cs) in &by_source {
@@ -234,9 +243,9 @@ pub fn run(sources: &[Source], model: &str, alpha: f64, out: &Path) -> Result<()
         md.push_str(&row);
         md.push('\n');
     }
-    std::fs::write(out.with_extension("md"), &md)?;
+    std::fs::write(with_ext(out, "md"), &md)?;
     print!("{md}");
-    eprintln!("collapse: {}", out.with_extension("png").display());
+    eprintln!("collapse: {}", with_ext(out, "png").display());
     Ok(())
 }
 
@@ -257,6 +266,15 @@ mod tests {
         }
         // DMT's pull-off is 4/3 of JKR's.
         assert!((force_ratio(15.0, 6e-4, true) / force_ratio(15.0, 6e-4, false) - 0.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_outputs_keep_the_dots_of_their_name() {
+        let out = Path::new("docs/maps/collapse-jkr-a4.2");
+        assert_eq!(
+            with_ext(out, "png"),
+            PathBuf::from("docs/maps/collapse-jkr-a4.2.png")
+        );
     }
 
     #[test]
