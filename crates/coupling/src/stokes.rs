@@ -95,8 +95,11 @@ pub struct StokesDrag {
 /// does not depend on the resolution.
 pub const SELF_DISTURBANCE_RADIUS_LUCY: f64 = 0.447;
 
-/// a_s/h for the Wendland C2 kernel, measured as [`SELF_DISTURBANCE_RADIUS_LUCY`] (0.524 and
-/// 0.517 in the cubes at h/Δx = 2.34, 0.514 at 3.0).
+/// a_s/h for the Wendland C2 kernel, meant to be measured as [`SELF_DISTURBANCE_RADIUS_LUCY`]
+/// (0.524 and 0.517 in the cubes at h/Δx = 2.34, 0.514 at 3.0). The full verification report's
+/// Wendland cube (case 17b, L = 75 µm) runs 8.3 % faster than Hasimoto's velocity with it,
+/// against 0.1–0.2 % for Lucy's: within the case's 10 %, but the measurement does not
+/// reproduce and is to be redone before the Wendland kernel is used with this coupling.
 pub const SELF_DISTURBANCE_RADIUS_WENDLAND: f64 = 0.518;
 
 /// a_s/h of `kernel`.
