@@ -1,8 +1,16 @@
 //! Diagnostics (by hand, ignored): resume a checkpoint and watch the lowest fluid density,
 //! follow one fluid particle, or watch the mean densities of a run.
 
-use floc_core::ParticleKind;
+use floc_core::{ParticleKind, ParticleStore};
 use floc_coupling::{World, WorldState};
+
+/// The fluid particle of lowest density: its index and density.
+fn lowest_fluid_density(p: &ParticleStore) -> (usize, f64) {
+    p.indices_of(ParticleKind::Fluid)
+        .iter()
+        .map(|&i| (i, p.density[i]))
+        .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+}
 
 /// The world of a run's checkpoint file.
 fn resume(path: &str) -> World {
@@ -25,11 +33,7 @@ fn watch_lowest_density() {
         }
         if k % 100 == 0 || k > 1400 {
             let p = &w.particles;
-            let fl = p.indices_of(ParticleKind::Fluid);
-            let (i, rho) = fl
-                .iter()
-                .map(|&i| (i, p.density[i]))
-                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+            let (i, rho) = lowest_fluid_density(p);
             let mut count = [0usize; 3];
             let mut split = [0.0f64; 3];
             let kern = floc_sph::Lucy::new(h);
@@ -205,11 +209,7 @@ fn watch_stokes_density() {
     for _ in 0..400 {
         let r = w.step();
         let p = &w.particles;
-        let fl = p.indices_of(ParticleKind::Fluid);
-        let (i, rho) = fl
-            .iter()
-            .map(|&i| (i, p.density[i]))
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let (i, rho) = lowest_fluid_density(p);
         let dem = w.dem.as_ref().unwrap();
         let st = dem.stokes.as_ref().unwrap();
         let near: Vec<String> = dem
