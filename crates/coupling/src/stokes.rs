@@ -251,6 +251,8 @@ pub struct LiquidExchange {
     /// primary, weight V W), primary k's at `near[near_start[k]..near_start[k + 1]]`.
     near: Vec<(u32, DVec3, f64)>,
     near_start: Vec<usize>,
+    /// Scratch: Σ V W over primary k's `near`.
+    near_total: Vec<f64>,
     /// Scratch: the velocity change the reactions gave each particle this exchange (zero
     /// between exchanges), and the particles it touched.
     kick: Vec<DVec3>,
@@ -324,7 +326,7 @@ impl LiquidExchange {
         p: &ParticleStore,
     ) -> (LinearFit, LinearFit) {
         let near = &self.near[self.near_start[k]..self.near_start[k + 1]];
-        let total: f64 = near.iter().map(|n| n.2).sum();
+        let total = self.near_total[k];
         // In one fit: the liquid's velocity; the response to an impulse at the primary, 1/M_i,
         // the fit of the changes s_j/m_j that a unit impulse gives the neighbours; and the
         // change the reactions gave the fit this step.
@@ -428,11 +430,13 @@ impl LiquidExchange {
     }
 
     /// The fluid neighbours of every primary (store indices `solids`) within the support,
-    /// with their offsets from it and weights V_j W(|r_j|), into `near`.
+    /// with their offsets from it and weights V_j W(|r_j|), into `near` (their sum into
+    /// `near_total`), and the shares of the reactions every fluid particle takes, into `shares`.
     fn gather(&mut self, sph: &SphModule, b: &SimBox, solids: &[usize], p: &ParticleStore) {
         let h2 = sph.support().powi(2);
         self.near.clear();
         self.near_start.clear();
+        self.near_total.clear();
         for &f in &self.shared {
             self.shares[f as usize] = 0.0;
         }
@@ -452,6 +456,7 @@ impl LiquidExchange {
                 }
             }
             let total: f64 = self.near[start..].iter().map(|n| n.2).sum();
+            self.near_total.push(total);
             if total > 0.0 {
                 for &(f, _, w) in &self.near[start..] {
                     if self.shares[f as usize] == 0.0 {
