@@ -26,16 +26,26 @@ use anyhow::{bail, Context, Result};
 use crate::picture::{loglog_svg, write_png, Series};
 
 /// The doublet's hydrodynamic tension over its pull-off in the reference cell at `re`, `ad`
-/// (see the module documentation); `dmt`: the DMT pull-off 4πγR.
+/// (see the module documentation); `dmt`: the DMT pull-off 4πγR. The shear rate U/H and the
+/// surface energy are the scene's own (`Scene::validate`), the pull-off the contact law's.
 pub fn force_ratio(re: f64, ad: f64, dmt: bool) -> f64 {
     let scene = floc_core::Scene::embedded_default();
-    let (f, s) = (scene.fluid.expect("a liquid"), scene.solids.expect("primaries"));
-    let h = scene.domain.size[1];
-    let (mu, rho) = (f.viscosity, f.density);
-    let a = s.diameter / 2.0;
-    let gdot = re * mu / (rho * h * h);
-    let gamma = ad * mu * mu / (s.diameter * s.density);
-    let pull_off = if dmt { 4.0 } else { 3.0 } * std::f64::consts::PI * gamma * a / 2.0;
+    let (h, mu) = (
+        scene.domain.size[1],
+        scene.fluid.as_ref().expect("a liquid").viscosity,
+    );
+    let a = scene.solids.as_ref().expect("primaries").diameter / 2.0;
+    let derived = scene
+        .with_override(&format!("walls.top=Reynolds({re:e})"))
+        .and_then(|s| s.with_override(&format!("solids.surface_energy=AdhesionNumber({ad:e})")))
+        .and_then(|s| s.validate())
+        .unwrap_or_else(|e| panic!("the reference cell at Re {re}, Ad {ad}: {e}"));
+    let (gdot, gamma) = (derived.top_velocity / h, derived.surface_energy);
+    let pull_off = if dmt {
+        floc_dem_contact::dmt::dmt_pull_off_force(gamma, a / 2.0)
+    } else {
+        floc_dem_contact::jkr::jkr_pull_off_force(gamma, a / 2.0)
+    };
     6.12 * std::f64::consts::PI * mu * a * a * gdot / pull_off
 }
 

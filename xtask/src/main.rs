@@ -191,19 +191,12 @@ fn bench_cell(s: &str) -> Result<(f64, f64), String> {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    match cell {
-        Some((re, ad))
-            if bench_strains::CELLS
-                .iter()
-                .any(|&(r, a)| r == re && (a / ad - 1.0).abs() < 1e-9) =>
-        {
-            Ok(bench_strains::CELLS
-                .into_iter()
-                .find(|&(r, a)| r == re && (a / ad - 1.0).abs() < 1e-9)
-                .expect("found above"))
-        }
-        _ => Err(format!("{s:?} is not one of the cells {}", known())),
-    }
+    cell.and_then(|(re, ad)| {
+        bench_strains::CELLS
+            .into_iter()
+            .find(|&(r, a)| r == re && (a / ad - 1.0).abs() < 1e-9)
+    })
+    .ok_or_else(|| format!("{s:?} is not one of the cells {}", known()))
 }
 
 /// A comma-separated list as given and as parsed: the SLURM script repeats it verbatim.
