@@ -1075,6 +1075,18 @@ fn drive(
             "mean_density_bound": Some(density_error_scale(&world)).filter(|b| b.is_finite()),
         })),
         "dem_coasted_fraction": world.dem.as_ref().map(|dem| dem.coasted_fraction()),
+        // What the DEM's contact loop did per force evaluation (one a sub-step) over this run
+        // or its last resumed part: the counts its cost per contact is read against.
+        "dem_per_evaluation": world.dem.as_ref().map(|dem| {
+            let [listed, touching, wall, root_steps] = dem.counts.per_evaluation();
+            json!({
+                "evaluations": dem.counts.evaluations,
+                "listed_pairs": listed,
+                "touching_pairs": touching,
+                "wall_contacts": wall,
+                "jkr_newton_steps": root_steps,
+            })
+        }),
         // Builds of the SPH pair list (this run or its last resumed part): each costs about
         // four evaluations of the sums.
         "sph_pair_list_builds": world.sph.as_ref().map(|sph| sph.pairs.builds()),

@@ -40,6 +40,37 @@ enum ListTest {
     Flow,
 }
 
+/// What the contact loop did, summed over the force evaluations since the module was made
+/// (one a sub-step, not kept in checkpoints): the counts a cost per contact is read against.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ContactCounts {
+    /// Contact-force evaluations.
+    pub evaluations: u64,
+    /// Listed primary pairs visited (each one a distance test).
+    pub listed_pairs: u64,
+    /// Primary pairs in contact after the evaluation (JKR contacts in tension included).
+    pub touching: u64,
+    /// Primary–wall contacts.
+    pub wall_contacts: u64,
+    /// Newton steps of the JKR contact radii (`NormalContact::root_steps`).
+    pub jkr_root_steps: u64,
+}
+
+impl ContactCounts {
+    /// Each count per evaluation (zero before the first): listed pairs, touching pairs,
+    /// wall contacts, JKR Newton steps.
+    pub fn per_evaluation(&self) -> [f64; 4] {
+        let n = self.evaluations.max(1) as f64;
+        [
+            self.listed_pairs,
+            self.touching,
+            self.wall_contacts,
+            self.jkr_root_steps,
+        ]
+        .map(|c| c as f64 / n)
+    }
+}
+
 /// State of the DEM module.
 #[derive(Clone, Debug)]
 pub struct DemModule {
@@ -129,6 +160,8 @@ pub struct DemModule {
     pub catch_ups: u64,
     /// Outer steps taken by the DEM since the run began (kept in checkpoints).
     pub outer_steps: u64,
+    /// What the contact loop did since the module was made.
+    pub counts: ContactCounts,
     /// The store range of the primaries when they are contiguous in it (as the builder lays
     /// them out): the sub-step loops then run on slices, in parallel for many primaries.
     contiguous: Option<std::ops::Range<usize>>,
@@ -296,6 +329,7 @@ impl DemModule {
             coasted: 0,
             catch_ups: 0,
             outer_steps: 0,
+            counts: ContactCounts::default(),
             contiguous: None,
             rotation: scene.dem.rotation,
             substep: plan.dt / substeps as f64,
@@ -385,6 +419,7 @@ impl DemModule {
             near_wall,
             listed_rows,
             contact_cutoff,
+            counts,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
@@ -410,15 +445,19 @@ impl DemModule {
             dt,
         };
         let pair_slots = &mut history.slots_mut()[..slot];
+        counts.evaluations += 1;
+        counts.listed_pairs += slot as u64;
         if slot < DEM_PARALLEL_MIN {
             // Row by row in list order, the empty ones skipped.
             for &r in listed_rows.iter() {
                 let r = r as usize;
                 let slots = &mut pair_slots[ctx.pairs.row_start(r)..ctx.pairs.row_start(r + 1)];
-                ctx.run(&body, r..r + 1, slots, |k, f, t| {
+                let (touching, root_steps) = ctx.run(&body, r..r + 1, slots, |k, f, t| {
                     force[k] += f;
                     torque[k] += t;
                 });
+                counts.touching += touching;
+                counts.jkr_root_steps += root_steps;
             }
         } else {
             // Each chunk lists its contacts' contributions in pair order; applied chunk after
@@ -434,13 +473,16 @@ impl DemModule {
                 rest = tail;
             }
             contributions.resize_with(CHUNKS, Vec::new);
-            pieces
+            let (touching, root_steps) = pieces
                 .into_par_iter()
                 .zip(contributions.par_iter_mut())
-                .for_each(|((range, slots), out)| {
+                .map(|((range, slots), out)| {
                     out.clear();
-                    ctx.run(&body, range, slots, |k, f, t| out.push((k as u32, f, t)));
-                });
+                    ctx.run(&body, range, slots, |k, f, t| out.push((k as u32, f, t)))
+                })
+                .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+            counts.touching += touching;
+            counts.jkr_root_steps += root_steps;
             for list in contributions.iter() {
                 for &(k, f, t) in list {
                     force[k as usize] += f;
@@ -463,6 +505,8 @@ impl DemModule {
                     force[k] += f.force;
                     torque[k] += f.torque_i;
                     *wall_force += f.force;
+                    counts.wall_contacts += 1;
+                    counts.jkr_root_steps += f.root_steps as u64;
                 }
             }
         }
@@ -1103,6 +1147,7 @@ struct ContactRows<'a> {
 impl ContactRows<'_> {
     /// The contacts of rows `range` (their history slots in `slots`, in list order): each
     /// touching pair hands `add(primary, force, torque)` its two shares, in pair order.
+    /// Returns the pairs touching and the JKR Newton steps taken.
     #[inline]
     fn run(
         &self,
@@ -1110,7 +1155,7 @@ impl ContactRows<'_> {
         range: std::ops::Range<usize>,
         slots: &mut [ContactState],
         mut add: impl FnMut(usize, DVec3, DVec3),
-    ) {
+    ) -> (u64, u64) {
         let ContactRows {
             law,
             pairs,
@@ -1119,7 +1164,7 @@ impl ContactRows<'_> {
             cutoff,
             dt,
         } = *self;
-        let mut k = 0;
+        let (mut k, mut touching, mut root_steps) = (0, 0, 0);
         for r in range {
             let (a, js) = pairs.row(r);
             // Most rows of a dispersed suspension are empty: no body to load for them.
@@ -1143,10 +1188,13 @@ impl ContactRows<'_> {
                 if state.touching {
                     add(a, f.force, f.torque_i);
                     add(j, -f.force, f.torque_j);
+                    touching += 1;
+                    root_steps += f.root_steps as u64;
                 } else {
                     *state = ContactState::default();
                 }
             }
         }
+        (touching, root_steps)
     }
 }

@@ -35,7 +35,7 @@ mod stokes;
 mod world;
 
 pub use checkpoint::{DemState, SphState, StokesState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
-pub use dem::{DemModule, DemSample};
+pub use dem::{ContactCounts, DemModule, DemSample};
 pub use floc_sph::with_pool_awake;
 pub use sph::{density_predictor, FluidFirst, SphModule};
 pub use step_plan::{validate, Repulsion, StepBounds, StepPlan};

@@ -145,15 +145,15 @@ pub fn jkr_zero_force_radius(e_eff: f64, r_eff: f64, gamma: f64) -> f64 {
 /// closed form).
 #[inline]
 pub fn jkr_scaled_radius_from(d: f64, a_start: f64) -> Option<f64> {
-    jkr_scaled_root_from(d, a_start).map(|s| s * s)
+    jkr_scaled_root_from(d, a_start).map(|(s, _)| s * s)
 }
 
-/// [`jkr_scaled_radius_from`] as s = √A, the variable its iteration solves for: the force
-/// in s needs no root ([`jkr_force_from_scaled_root`]).
+/// [`jkr_scaled_radius_from`] as s = √A, the variable its iteration solves for (the force
+/// in s needs no root, [`jkr_force_from_scaled_root`]), with the Newton steps it took.
 #[inline]
-pub fn jkr_scaled_root_from(d: f64, a_start: f64) -> Option<f64> {
+pub fn jkr_scaled_root_from(d: f64, a_start: f64) -> Option<(f64, u32)> {
     let mut s = a_start.sqrt();
-    for _ in 0..4 {
+    for steps in 1..=4 {
         let s3 = s * s * s;
         let g = s3 * s - 2.0 * s - d;
         let dg = 4.0 * s3 - 2.0;
@@ -163,7 +163,7 @@ pub fn jkr_scaled_root_from(d: f64, a_start: f64) -> Option<f64> {
         let step = g / dg;
         s -= step;
         if step.abs() <= 1e-8 * s {
-            return Some(s);
+            return Some((s, steps));
         }
     }
     None

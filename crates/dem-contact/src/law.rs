@@ -119,6 +119,9 @@ pub struct NormalContact {
     pub force: f64,
     /// Contact radius a, m.
     pub contact_radius: f64,
+    /// Newton steps the JKR contact radius took from the previous one (0 for a closed form
+    /// or another law): the DEM's cost counters sum them.
+    pub root_steps: u32,
 }
 
 /// What a pair exerts, for particle i (particle j receives −`force`).
@@ -134,6 +137,8 @@ pub struct PairForces {
     pub normal_force: f64,
     /// Contact radius, m.
     pub contact_radius: f64,
+    /// Newton steps of the JKR contact radius ([`NormalContact::root_steps`]).
+    pub root_steps: u32,
 }
 
 /// Kinematics of one body at a contact.
@@ -205,16 +210,19 @@ impl ContactLaw {
             NormalModel::Hertz => (delta > 0.0).then(|| NormalContact {
                 force: hertz_force(self.e_eff, r_eff, delta),
                 contact_radius: hertz_contact_radius(r_eff, delta),
+                root_steps: 0,
             }),
             NormalModel::Dmt => (delta >= 0.0).then(|| NormalContact {
                 force: dmt_force(self.e_eff, r_eff, self.gamma, delta),
                 contact_radius: hertz_contact_radius(r_eff, delta),
+                root_steps: 0,
             }),
             NormalModel::Jkr => {
                 if self.gamma <= 0.0 {
                     return (delta > 0.0).then(|| NormalContact {
                         force: hertz_force(self.e_eff, r_eff, delta),
                         contact_radius: hertz_contact_radius(r_eff, delta),
+                        root_steps: 0,
                     });
                 }
                 let scale = match self.jkr_reference {
@@ -232,6 +240,7 @@ impl ContactLaw {
                     NormalContact {
                         force: jkr_force_from_radius(self.e_eff, r_eff, self.gamma, a),
                         contact_radius: a,
+                        root_steps: 0,
                     }
                 })
             }
@@ -259,11 +268,14 @@ impl ContactLaw {
         }
         // Scaled: Δ = δ R/ℓ², A = a/ℓ = s², and the force in s (no root, no division).
         let d = delta * scale.scaled_overlap;
-        let s = jkr_scaled_root_from(d, state.contact_radius * scale.inverse_length)
-            .unwrap_or_else(|| jkr_scaled_radius(d).sqrt());
+        let (s, root_steps) = match jkr_scaled_root_from(d, state.contact_radius * scale.inverse_length) {
+            Some(found) => found,
+            None => (jkr_scaled_radius(d).sqrt(), 0),
+        };
         Some(NormalContact {
             force: jkr_force_from_scaled_root(self.gamma, r_eff, s),
             contact_radius: scale.length * (s * s),
+            root_steps,
         })
     }
 
@@ -381,6 +393,7 @@ impl ContactLaw {
             torque_j,
             normal_force: normal.force,
             contact_radius: a,
+            root_steps: normal.root_steps,
         }
     }
 }
