@@ -294,7 +294,7 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
         format!("; {} as an earlier run of it published them", code_list(&kept))
     };
     let generated = format!(
-        "{START}\n## The maps\n\nWritten by `cargo xtask maps-page {}` on {}, {}: {} from the sweep's \
+        "{START}\n## The maps\n\nWritten by `cargo xtask maps-page {}`: {} from the sweep's \
          tables{kept} (the tables behind each map: click it; n*, R_g* and their standard errors as CSV \
          in {dir}/).\n\n{maps}\n## What the cells cost\n\nPer Re, the cells with a record in \
          {dir}/cases/, their steps, the shear strains each ran (to its steady state, or to the cap) \
@@ -302,8 +302,6 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
          timed on the host and at the load it ran on, so the wall times of rows run on different \
          machines do not compare, the steps do.\n\n{}{END}",
         sweep.display(),
-        crate::verify::machine(),
-        crate::verify::utc_now(),
         if published_now.is_empty() {
             "no map".to_string()
         } else {
