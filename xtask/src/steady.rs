@@ -18,7 +18,7 @@ use crate::sweep::mean_sd;
 
 /// Shear strains before a steady state may be declared (as `floc run`).
 const MIN_STEADY_STRAINS: f64 = 50.0;
-/// Shortest steady window of `floc run` since this study, in strains (before it: none).
+/// Shortest steady window of `floc run`, in strains (the study sets it against none).
 const MIN_WINDOW_STRAINS: f64 = 200.0;
 
 /// One long run: strain of each sample, ⟨n⟩, R_g*.
@@ -197,6 +197,14 @@ fn plot(runs: &[LongRun], stops: &[Option<(f64, f64, f64)>], rg: bool) -> String
     s
 }
 
+/// The head of the generated table: where the detector stops without a shortest window, and
+/// with floc's.
+fn table_header() -> String {
+    format!(
+        "| run | strains run | ⟨n⟩ over the second half (mean ± sd, range) | n* there | stops at, no shortest window | its n* | within ± 2 sd? | stops at, window ≥ {MIN_WINDOW_STRAINS:.0} strains (floc's rule) | its n* | within ± 2 sd? | 100 strains: n* | 300 strains: n* |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+}
+
 /// Runs the study over `dirs` and writes `out` (markdown) with its two pictures beside it.
 pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let runs: Vec<LongRun> = dirs.iter().map(|d| load(d)).collect::<Result<_>>()?;
@@ -211,9 +219,7 @@ pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
         std::fs::write(pics.join(format!("{file}.svg")), &svg)?;
         crate::picture::write_png(&svg, &pics.join(format!("{file}.png")))?;
     }
-    let mut md = String::new();
-    let _ = writeln!(md, "| run | strains run | ⟨n⟩ over the second half (mean ± sd, range) | n* there | stops at, no shortest window (before) | its n* | within ± 2 sd? | stops at, window ≥ {MIN_WINDOW_STRAINS:.0} strains (now) | its n* | within ± 2 sd? | 100 strains: n* | 300 strains: n* |");
-    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut md = table_header();
     for ((run, stop), before) in runs.iter().zip(&stops).zip(&stops_before) {
         let end = *run.strain.last().unwrap();
         let k = run.strain.partition_point(|&s| s < end / 2.0);
@@ -279,6 +285,21 @@ mod tests {
             spread: vec![],
             strain,
         }
+    }
+
+    #[test]
+    fn the_published_page_has_the_tables_header() {
+        // docs/steady.md's table comes from runs not kept in the repository: its head, written
+        // by hand where the generator's text changes, must be the generator's.
+        let page = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/steady.md");
+        let page = std::fs::read_to_string(page).unwrap();
+        let start = "<!-- steady-study table: generated, do not edit -->\n";
+        let table = &page[page.find(start).expect("the page has the table") + start.len()..];
+        assert!(
+            table.starts_with(&table_header()),
+            "{}",
+            table.chars().take(400).collect::<String>()
+        );
     }
 
     #[test]
