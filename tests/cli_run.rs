@@ -75,14 +75,21 @@ fn dem_pair_run_writes_the_contract_outputs() {
     // The pair met, stuck for a while and broke free: two lone primaries at the end.
     assert_eq!(s["aggregates"], 2);
     // The contact loop's counts: one evaluation a sub-step (and the first), the one pair listed
-    // throughout, touching for part of the run, its JKR radius found by Newton steps.
+    // throughout, touching for part of the run, its JKR radius from the table (its scaled
+    // overlap stays below the table's end, Δ = 63, so no Newton step is taken).
     let c = &s["dem_per_evaluation"];
     let evaluations = c["evaluations"].as_u64().unwrap();
     let substeps = s["steps"].as_u64().unwrap() * s["dem_substeps"].as_u64().unwrap();
-    assert!(evaluations >= substeps, "{evaluations} evaluations in {substeps} sub-steps");
-    let (listed, touching) = (c["listed_pairs"].as_f64().unwrap(), c["touching_pairs"].as_f64().unwrap());
+    assert!(
+        evaluations >= substeps,
+        "{evaluations} evaluations in {substeps} sub-steps"
+    );
+    let (listed, touching) = (
+        c["listed_pairs"].as_f64().unwrap(),
+        c["touching_pairs"].as_f64().unwrap(),
+    );
     assert!(listed <= 1.0 && touching > 0.0 && touching < listed, "{c}");
-    assert!(c["jkr_newton_steps"].as_f64().unwrap() >= touching * 0.99, "{c}");
+    assert_eq!(c["jkr_newton_steps"].as_f64().unwrap(), 0.0, "{c}");
     let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let rows: Vec<&str> = ts.lines().collect();
     assert!(rows[0].starts_with("time_s,step,n_mean,n_star,rg_star,aggregates,largest"));

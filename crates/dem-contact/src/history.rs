@@ -15,7 +15,7 @@ pub struct ContactState {
     /// Accumulated tangential displacement ξ, m, in the contact plane.
     pub xi: DVec3,
     /// Contact radius at the last evaluation, m (0 before the first): the JKR law starts its
-    /// Newton iteration from it.
+    /// Newton iteration from it where the scaled overlap is beyond its table.
     #[serde(default)]
     pub contact_radius: f64,
 }

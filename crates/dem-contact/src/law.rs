@@ -27,6 +27,7 @@ use crate::jkr::{
     jkr_critical_overlap, jkr_force_from_radius, jkr_force_from_scaled_root, jkr_length, jkr_pull_off_force,
     jkr_scaled_radius, jkr_scaled_root_from, jkr_zero_force_radius,
 };
+use crate::jkr_table::jkr_scaled_root_tabled;
 
 /// Normal contact model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -119,8 +120,8 @@ pub struct NormalContact {
     pub force: f64,
     /// Contact radius a, m.
     pub contact_radius: f64,
-    /// Newton steps the JKR contact radius took from the previous one (0 for a closed form
-    /// or another law): the DEM's cost counters sum them.
+    /// Newton steps the JKR contact radius took from the previous one, beyond the table (0
+    /// from the table, the closed form or another law): the DEM's cost counters sum them.
     pub root_steps: u32,
 }
 
@@ -247,30 +248,37 @@ impl ContactLaw {
         }
     }
 
-    /// [`normal_contact`](Self::normal_contact) for a pair with history: the JKR contact
-    /// radius is found by Newton's method from the previous one (`state.contact_radius`),
-    /// which costs no cube root; the closed form is the fallback.
+    /// [`normal_contact`](Self::normal_contact) for a pair with history, as the stepper calls
+    /// it: the JKR contact radius comes from the universal table
+    /// ([`jkr_scaled_root_tabled`]: no root, no division); beyond it by Newton's method from
+    /// the previous radius (`state.contact_radius`), and the closed form is the fallback.
     #[inline(always)]
     pub fn normal_contact_from(&self, r_eff: f64, delta: f64, state: &ContactState) -> Option<NormalContact> {
-        if self.model != NormalModel::Jkr
-            || self.gamma <= 0.0
-            || state.contact_radius <= 0.0
-            || !state.touching
-        {
+        if self.model != NormalModel::Jkr || self.gamma <= 0.0 {
             return self.normal_contact(r_eff, delta, state.touching);
         }
         let scale = match self.jkr_reference {
             Some(s) if s.r_eff == r_eff => s,
             _ => JkrScale::new(self.e_eff, r_eff, self.gamma),
         };
-        if delta < scale.critical_overlap {
+        let holds = if state.touching {
+            delta >= scale.critical_overlap
+        } else {
+            delta >= 0.0
+        };
+        if !holds {
             return None;
         }
         // Scaled: Δ = δ R/ℓ², A = a/ℓ = s², and the force in s (no root, no division).
         let d = delta * scale.scaled_overlap;
-        let (s, root_steps) = match jkr_scaled_root_from(d, state.contact_radius * scale.inverse_length) {
-            Some(found) => found,
-            None => (jkr_scaled_radius(d).sqrt(), 0),
+        let (s, root_steps) = match jkr_scaled_root_tabled(d) {
+            Some(s) => (s, 0),
+            None => {
+                let from_previous = (state.touching && state.contact_radius > 0.0)
+                    .then(|| jkr_scaled_root_from(d, state.contact_radius * scale.inverse_length))
+                    .flatten();
+                from_previous.unwrap_or_else(|| (jkr_scaled_radius(d).sqrt(), 0))
+            }
         };
         Some(NormalContact {
             force: jkr_force_from_scaled_root(self.gamma, r_eff, s),

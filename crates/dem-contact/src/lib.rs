@@ -33,6 +33,7 @@ pub mod dmt;
 pub mod hertz;
 pub mod history;
 pub mod jkr;
+pub mod jkr_table;
 pub mod law;
 pub mod scene;
 pub mod wall;
