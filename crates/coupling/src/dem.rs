@@ -16,7 +16,9 @@
 use floc_analysis::{find_aggregates, summarize, wall_normal_spread, Summary};
 use floc_core::scene::{Hydrodynamics, Scene};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactLaws, ContactState, WallPlane, WALL_BASE};
+use floc_dem_contact::{
+    Body, ContactHistory, ContactLaw, ContactLaws, ContactState, PairConstants, WallPlane, WALL_BASE,
+};
 use floc_neighbour::{NeighbourError, PairList, PlaneShear, DEM_PARALLEL_MIN};
 use std::cmp::Ordering;
 
@@ -78,6 +80,9 @@ pub struct DemModule {
     pub solids: Vec<usize>,
     /// Solid–solid contact law.
     pub law: ContactLaw,
+    /// The law's constants of every pair when all primaries have one radius and one mass
+    /// (the builder's monodisperse primaries): computed once, not per contact.
+    pair_constants: Option<PairConstants>,
     /// Wall planes (empty without walls or with wall contact off).
     pub walls: Vec<WallPlane>,
     /// Contact histories.
@@ -292,9 +297,17 @@ impl DemModule {
             false => Vec::new(),
         };
         let shear = crate::sph::channel_shear(scene, derived);
+        let alike = |i: usize| (particles.radius[i], particles.mass[i]);
+        let pair_constants = match solids.first() {
+            Some(&first) if solids.iter().all(|&i| alike(i) == alike(first)) => {
+                Some(law.pair_constants(alike(first), alike(first)))
+            }
+            _ => None,
+        };
         let mut dem = DemModule {
             solids,
             law,
+            pair_constants,
             walls,
             history: ContactHistory::default(),
             pairs: PairList::new(skin),
@@ -420,6 +433,7 @@ impl DemModule {
             listed_rows,
             contact_cutoff,
             counts,
+            pair_constants,
             ..
         } = self;
         *wall_force = DVec3::ZERO;
@@ -438,6 +452,7 @@ impl DemModule {
         let slot = pairs.len();
         let ctx = ContactRows {
             law: &*law,
+            constants: pair_constants.as_ref(),
             pairs: &*pairs,
             sim_box: b,
             positions: &*positions,
@@ -1137,6 +1152,7 @@ impl DemModule {
 #[derive(Clone, Copy)]
 struct ContactRows<'a> {
     law: &'a ContactLaw,
+    constants: Option<&'a PairConstants>,
     pairs: &'a PairList,
     sim_box: &'a SimBox,
     positions: &'a [DVec3],
@@ -1158,6 +1174,7 @@ impl ContactRows<'_> {
     ) -> (u64, u64) {
         let ContactRows {
             law,
+            constants,
             pairs,
             sim_box,
             positions,
@@ -1184,7 +1201,10 @@ impl ContactRows<'_> {
                     }
                     continue;
                 }
-                let f = law.pair_forces(state, rij, &ba, &body(j), dt);
+                let f = match constants {
+                    Some(c) => law.pair_forces_with(c, state, rij, &ba, &body(j), dt),
+                    None => law.pair_forces(state, rij, &ba, &body(j), dt),
+                };
                 if state.touching {
                     add(a, f.force, f.torque_i);
                     add(j, -f.force, f.torque_j);

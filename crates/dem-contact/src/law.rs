@@ -155,7 +155,47 @@ pub struct Body {
     pub mass: f64,
 }
 
+/// What a pair's contact law needs of the two bodies' radii and masses: computed per pair by
+/// [`ContactLaw::pair_constants`], or once for a run whose primaries are all alike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairConstants {
+    /// R_i + R_j, m.
+    pub radius_sum: f64,
+    /// R_i² and R_j², m² (the levers to the radical plane).
+    pub radius_squares: (f64, f64),
+    /// Effective radius R = R_i R_j/(R_i + R_j), m.
+    pub r_eff: f64,
+    /// Effective mass m = m_i m_j/(m_i + m_j), kg.
+    pub m_eff: f64,
+    /// Pull-off force at R, N ([`ContactLaw::pull_off_force`]).
+    pub pull_off: f64,
+    /// The JKR scales at R (`None` for Hertz, DMT and γ = 0).
+    pub jkr: Option<JkrScale>,
+}
+
 impl ContactLaw {
+    /// The constants of a pair of radii `r_i`, `r_j` (m) and masses `m_i`, `m_j` (kg).
+    pub fn pair_constants(&self, (r_i, m_i): (f64, f64), (r_j, m_j): (f64, f64)) -> PairConstants {
+        let r_eff = harmonic(r_i, r_j);
+        PairConstants {
+            radius_sum: r_i + r_j,
+            radius_squares: (r_i * r_i, r_j * r_j),
+            r_eff,
+            m_eff: harmonic(m_i, m_j),
+            pull_off: self.pull_off_force(r_eff),
+            jkr: (self.model == NormalModel::Jkr && self.gamma > 0.0).then(|| self.jkr_scale(r_eff)),
+        }
+    }
+
+    /// The JKR scales at effective radius `r_eff`: the precomputed ones where they are for it.
+    #[inline]
+    fn jkr_scale(&self, r_eff: f64) -> JkrScale {
+        match self.jkr_reference {
+            Some(s) if s.r_eff == r_eff => s,
+            _ => JkrScale::new(self.e_eff, r_eff, self.gamma),
+        }
+    }
+
     /// Pull-off force magnitude at effective radius `r` (N): 0, 4πγR or 3πγR.
     pub fn pull_off_force(&self, r_eff: f64) -> f64 {
         match self.model {
@@ -226,10 +266,7 @@ impl ContactLaw {
                         root_steps: 0,
                     });
                 }
-                let scale = match self.jkr_reference {
-                    Some(s) if s.r_eff == r_eff => s,
-                    _ => JkrScale::new(self.e_eff, r_eff, self.gamma),
-                };
+                let scale = self.jkr_scale(r_eff);
                 let holds = if touching {
                     delta >= scale.critical_overlap
                 } else {
@@ -257,10 +294,19 @@ impl ContactLaw {
         if self.model != NormalModel::Jkr || self.gamma <= 0.0 {
             return self.normal_contact(r_eff, delta, state.touching);
         }
-        let scale = match self.jkr_reference {
-            Some(s) if s.r_eff == r_eff => s,
-            _ => JkrScale::new(self.e_eff, r_eff, self.gamma),
-        };
+        self.jkr_contact_from(self.jkr_scale(r_eff), r_eff, delta, state)
+    }
+
+    /// [`normal_contact_from`](Self::normal_contact_from) of a JKR law with γ > 0, its
+    /// scales at R given.
+    #[inline(always)]
+    fn jkr_contact_from(
+        &self,
+        scale: JkrScale,
+        r_eff: f64,
+        delta: f64,
+        state: &ContactState,
+    ) -> Option<NormalContact> {
         let holds = if state.touching {
             delta >= scale.critical_overlap
         } else {
@@ -299,10 +345,30 @@ impl ContactLaw {
         bj: &Body,
         dt: f64,
     ) -> PairForces {
+        let c = self.pair_constants((bi.radius, bi.mass), (bj.radius, bj.mass));
+        self.pair_forces_with(&c, state, r_ij, bi, bj, dt)
+    }
+
+    /// [`pair_forces`](Self::pair_forces) with the pair's constants `c` given (the bodies'
+    /// radii and masses are read from them only).
+    #[inline(always)]
+    pub fn pair_forces_with(
+        &self,
+        c: &PairConstants,
+        state: &mut ContactState,
+        r_ij: DVec3,
+        bi: &Body,
+        bj: &Body,
+        dt: f64,
+    ) -> PairForces {
         let r = r_ij.length();
-        let delta = bi.radius + bj.radius - r;
-        let r_eff = harmonic(bi.radius, bj.radius);
-        let Some(normal) = self.normal_contact_from(r_eff, delta, state) else {
+        let delta = c.radius_sum - r;
+        let r_eff = c.r_eff;
+        let contact = match c.jkr {
+            Some(scale) => self.jkr_contact_from(scale, r_eff, delta, state),
+            None => self.normal_contact(r_eff, delta, state.touching),
+        };
+        let Some(normal) = contact else {
             *state = ContactState::default();
             return PairForces::default();
         };
@@ -311,27 +377,27 @@ impl ContactLaw {
         let inv_r = 1.0 / r;
         let n = r_ij * inv_r;
         // Levers to the radical plane (for a wall, j is infinite: the plane itself).
-        let l_i = if bj.radius.is_finite() {
-            (r * r + bi.radius * bi.radius - bj.radius * bj.radius) * (0.5 * inv_r)
+        let (ri2, rj2) = c.radius_squares;
+        let l_i = if rj2.is_finite() {
+            (r * r + ri2 - rj2) * (0.5 * inv_r)
         } else {
             r
         };
-        let l_j = if bj.radius.is_finite() { r - l_i } else { 0.0 };
+        let l_j = if rj2.is_finite() { r - l_i } else { 0.0 };
         self.forces_at(
             state,
             normal,
             n,
-            l_i,
-            l_j,
-            r_eff,
-            harmonic(bi.mass, bj.mass),
+            (l_i, l_j),
+            (r_eff, c.m_eff, c.pull_off),
             bi,
             bj,
             dt,
         )
     }
 
-    /// Contact forces given the geometry (unit normal `n` from i to j, levers `l_i`, `l_j`).
+    /// Contact forces given the geometry (unit normal `n` from i to j, levers `l_i`, `l_j`)
+    /// and the pair's effective radius (m), effective mass (kg) and pull-off force (N).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn forces_at(
@@ -339,10 +405,8 @@ impl ContactLaw {
         state: &mut ContactState,
         normal: NormalContact,
         n: DVec3,
-        l_i: f64,
-        l_j: f64,
-        r_eff: f64,
-        m_eff: f64,
+        (l_i, l_j): (f64, f64),
+        (r_eff, m_eff, pull_off): (f64, f64, f64),
         bi: &Body,
         bj: &Body,
         dt: f64,
@@ -371,7 +435,7 @@ impl ContactLaw {
         xi += v_t * dt;
         let k = self.tangential_stiffness * a;
         let trial = -k * xi - eta * v_t;
-        let f_n0 = (normal.force + 2.0 * self.pull_off_force(r_eff)).abs();
+        let f_n0 = (normal.force + 2.0 * pull_off).abs();
         let cap = self.friction * f_n0;
         let t_mag2 = trial.length_squared();
         let f_t = if t_mag2 > cap * cap {

@@ -40,7 +40,8 @@ pub mod wall;
 
 pub use history::{ContactHistory, ContactState, PairKey, WALL_BASE};
 pub use law::{
-    effective_modulus, effective_shear_modulus, harmonic, Body, ContactLaw, JkrScale, NormalModel, PairForces,
+    effective_modulus, effective_shear_modulus, harmonic, Body, ContactLaw, JkrScale, NormalModel,
+    PairConstants, PairForces,
 };
 pub use scene::ContactLaws;
 pub use wall::WallPlane;
