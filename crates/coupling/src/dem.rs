@@ -794,10 +794,11 @@ impl DemModule {
         let Some(st) = &mut self.stokes else {
             return;
         };
-        let mut impulses: Vec<(DVec3, DVec3)> = std::mem::take(&mut st.impulse)
-            .into_iter()
-            .zip(std::mem::take(&mut st.angular_impulse))
-            .collect();
+        // The impulses are moved out (not copied) while the rest of the drag is read.
+        let (mut impulse, mut angular) = (
+            std::mem::take(&mut st.impulse),
+            std::mem::take(&mut st.angular_impulse),
+        );
         let st = &*st;
         let (inertia, rotation) = (&self.inertia, self.rotation);
         self.substep_dx.resize(self.solids.len(), DVec3::ZERO);
@@ -807,7 +808,7 @@ impl DemModule {
             (&'a mut DVec3, &'a mut DVec3),
             (&'a mut DVec3, &'a mut DVec3, &'a mut DVec3),
         );
-        let one = |k: usize, ((v, w), (x, d, s)): Moving, (j, l): &mut (DVec3, DVec3), m: f64| {
+        let one = |k: usize, ((v, w), (x, d, s)): Moving, (j, l): (&mut DVec3, &mut DVec3), m: f64| {
             let r = st.substep_relaxation(k);
             let dx = st.drift((k, DVec3::ZERO), (v, w), (m, inertia[k]), r, h, rotation, (j, l));
             *d += dx;
@@ -825,7 +826,7 @@ impl DemModule {
                     .zip(p.position[range.clone()].par_iter_mut())
                     .zip(self.step_displacement.par_iter_mut())
                     .zip(self.substep_dx.par_iter_mut())
-                    .zip(impulses.par_iter_mut())
+                    .zip(impulse.par_iter_mut().zip(angular.par_iter_mut()))
                     .zip(p.mass[range].par_iter())
                     .enumerate()
                     .with_min_len(256)
@@ -842,12 +843,12 @@ impl DemModule {
                             &mut self.substep_dx[k],
                         ),
                     );
-                    one(k, moving, &mut impulses[k], p.mass[i]);
+                    one(k, moving, (&mut impulse[k], &mut angular[k]), p.mass[i]);
                 }
             }
         }
         let st = self.stokes.as_mut().expect("checked above");
-        (st.impulse, st.angular_impulse) = impulses.into_iter().unzip();
+        (st.impulse, st.angular_impulse) = (impulse, angular);
     }
 
     /// The squeeze films over the sub-step `h` just drifted (see `crate::stokes`): between the
