@@ -34,6 +34,9 @@ RUNS = REPO / "runs" / "lammps"
 RECORDS = REPO / "docs" / "lammps"
 VENV = HERE / ".lmp"
 FLOC = os.environ.get("FLOC", "/tmp/floc39/floc")
+# floc built with scripts/lammps/diag-solid-continuity.patch (a diagnostic, not part of floc):
+# FLOC_DIAG_SOLID_CONTINUITY=1 integrates the primaries' continuity density as LAMMPS does.
+FLOC_DIAG = os.environ.get("FLOC_DIAG", "/tmp/floc39/floc-diag")
 
 H = 2e-4  # gap, m
 MU, RHO, D = 1e-3, 1000.0, 6e-6
@@ -69,6 +72,7 @@ CHANGES = {
     "novisccorr": ["sph.viscosity_correction=false"],
     "dt": ["time.dt=Fixed(2.85e-6)", "time.dem_substeps=Fixed(1)", "time.check_bounds=false"],
     "dtsub": ["time.dt=Fixed(2.85e-6)"],
+    "solidcont": [],  # FLOC_DIAG with FLOC_DIAG_SOLID_CONTINUITY=1 (see FLOC_DIAG)
 }
 BUNDLE_CHANGES = {"translating"}  # changes of a key the reference bundle fixes
 
@@ -87,7 +91,7 @@ def variant_sets(variant):
         return True, []
     if variant == "ref-as-floc":
         return False, list(AS_FLOC)
-    parts = variant.split("+")
+    parts = [p for p in variant.split("+") if p != "lmpplace"]
     for p in parts:
         if p not in CHANGES:
             sys.exit(f"compare: unknown floc variant part {p!r} (known: {', '.join(CHANGES)})")
@@ -148,9 +152,10 @@ def run_lammps(cell, variant, seed, strains, extra):
     lmp = VENV / "bin" / "lmp"
     if not lmp.exists():
         sys.exit("compare: no LAMMPS; run scripts/lammps/setup.sh first")
-    if variant not in LAMMPS_VARIANTS and not extra:
-        sys.exit(f"compare: unknown LAMMPS variant {variant!r} (known: {', '.join(LAMMPS_VARIANTS)}; or give --var)")
-    extra = LAMMPS_VARIANTS.get(variant, []) + list(extra)
+    parts = variant.split("+")
+    if any(p not in LAMMPS_VARIANTS for p in parts) and not extra:
+        sys.exit(f"compare: unknown LAMMPS variant {variant!r} (known, joined by +: {', '.join(LAMMPS_VARIANTS)}; or give --var)")
+    extra = [v for p in parts for v in LAMMPS_VARIANTS.get(p, [])] + list(extra)
     frozen = "frozentop=1" in extra
     if frozen:
         extra.remove("frozentop=1")
@@ -210,28 +215,54 @@ def run_floc(cell, variant, seed, strains, extra):
         log(f"{d.name}: done ({t_done * g:.1f} strains), skipped")
         return d
     reference, sets = variant_sets(variant)
+    if "lmpplace" in variant.split("+"):
+        sets.append(lammps_placement(cell, seed))
     sets = [f"seed={seed}", f"walls.top=Reynolds({re!r})",
             f"solids.surface_energy=AdhesionNumber({ad!r})",
             f"output.snapshot_interval=Some({FRAME_STRAINS / g!r})",
             f"output.checkpoint_interval=Some({CHECKPOINT_STRAINS / g!r})"] + sets + list(extra)
     log_path = d / "stderr.txt"
+    diag = "solidcont" in variant.split("+")
+    floc = FLOC_DIAG if diag else FLOC
+    env = dict(os.environ, FLOC_DIAG_SOLID_CONTINUITY="1") if diag else None
     if (d / "checkpoint.json").exists():
-        args = [FLOC, "resume", str(d), "--until", repr(t_end), "--threads", "1"]
+        args = [floc, "resume", str(d), "--until", repr(t_end), "--threads", "1"]
         log(f"{d.name}: floc resume to {strains} strains")
     else:
         d.mkdir(parents=True, exist_ok=True)
-        args = [FLOC, "run", "--out", str(d), "--until", repr(t_end), "--threads", "1", "--force"]
+        args = [floc, "run", "--out", str(d), "--until", repr(t_end), "--threads", "1", "--force"]
         if reference:
             args += ["--settings", "reference"]
         for s in sets:
             args += ["--set", s]
-        (d / "command.txt").write_text(" ".join(f"'{a}'" if "(" in a else a for a in args) + "\n")
+        shown = [a if not a.startswith("solids.placement=") else "solids.placement=Explicit([...LAMMPS frame 0...])" for a in args]
+        prefix = "FLOC_DIAG_SOLID_CONTINUITY=1 " if diag else ""
+        (d / "command.txt").write_text(prefix + " ".join(f"'{a}'" if "(" in a else a for a in shown) + "\n")
         log(f"{d.name}: floc run to {strains} strains")
     with open(log_path, "a") as err:
-        rc = subprocess.call(nice(args), stdout=err, stderr=subprocess.STDOUT)
+        rc = subprocess.call(nice(args), stdout=err, stderr=subprocess.STDOUT, env=env)
     if rc != 0:
         sys.exit(f"compare: floc failed in {d} (exit {rc}); see {log_path}")
     return d
+
+
+def lammps_placement(cell, seed):
+    """floc's `solids.placement` of the primaries of LAMMPS's frame 0 for this seed (variant
+    `lmpplace`: floc run from the very positions LAMMPS starts from; the seed names the LAMMPS run)."""
+    frame0 = run_dir(cell, "lammps", "base", seed) / "clusters_run.0.dump"
+    if not frame0.exists():
+        sys.exit(f"compare: lmpplace needs {frame0} (run the LAMMPS seed {seed} first)")
+    lines = frame0.read_text().split("\n")
+    at = next(k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
+    cols = lines[at].split()[2:]
+    ix, iy, iz = cols.index("x"), cols.index("y"), cols.index("z")
+    entries = []
+    for l in lines[at + 1:]:
+        f = l.split()
+        if f:
+            entries.append(f"(position: ({f[ix]}, {f[iy]}, {f[iz]}), velocity: (0.0, 0.0, 0.0), "
+                           "force: (0.0, 0.0, 0.0), held: false)")
+    return "solids.placement=Explicit([" + ", ".join(entries) + "])"
 
 
 def floc_frames(d):
