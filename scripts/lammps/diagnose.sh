@@ -24,13 +24,28 @@ floc translating+norot+novisccorr+dt 1001,1002 100 # every key toward LAMMPS at 
 # LAMMPS, one change at a time toward floc
 lammps solidrho1 4821,4822,4823 100
 lammps frozentop 4821,4822 100
-lammps solidrho1+frozentop 4821,4822 100
+lammps solidrho1+frozentop 4821,4822,4823 100
 # floc with LAMMPS's continuity density of the primaries (patched build, a diagnostic)
 if [ -x "${FLOC_DIAG:-/tmp/floc39/floc-diag}" ]; then
-    floc solidcont 1001,1002,1003 100
-    floc solidcont+translating 1001,1002,1003 100
+    floc solidcont 1001,1002,1003 200
+    floc solidcont+translating 1001,1002,1003 200
 else
     echo "diagnose: no FLOC_DIAG binary; the solidcont runs are skipped"
 fi
 } 2>&1 | tee -a runs/lammps/logs/diagnose.log
-scripts/lammps/.lmp/bin/python scripts/lammps/report.py
+# the probe runs of the diagnosis (every particle every 2.5 strains, 25 strains, seed 4821)
+L=$PWD/scripts/lammps/.lmp
+for v in base:0 solidrho1:1; do
+    name=${v%%:*}; d=runs/lammps/probe/$name
+    [ -f "$d/probe.23390.dump" ] && continue
+    mkdir -p "$d" && cp scripts/lammps/in.couette_fixed scripts/lammps/in.probe scripts/lammps/in.probe_post "$d/"
+    (cd "$d" && LD_LIBRARY_PATH=$L/lib nice -n 15 $L/bin/lmp -in in.probe -var Re 15.0 -var gamma 1e-06 \
+        -var nsteps 23390 -var dumpN 2339 -var profile 0 -var seed 4821 -var solidrho "${v##*:}" -log log.lammps -screen none)
+done
+R=runs/lammps/re15-ad6e-3
+python3 scripts/lammps/bonds.py 5 100 $R/lammps-base-s482{1,2,3} $R/lammps-solidrho1-s4821 $R/lammps-frozentop-s4821 \
+    $R/floc-ref-s100{1,2} $R/floc-solidcont-s100{1,2} $R/floc-translating-s1001 $R/floc-solidcont+translating-s1001
+$L/bin/python scripts/lammps/holes.py 5 50 $R/floc-{ref,solidcont}-s100{1,2}/snapshots
+$L/bin/python scripts/lammps/holes.py 5 25 runs/lammps/probe/base runs/lammps/probe/solidrho1 $R/floc-{ref,solidcont}-s1001/snapshots
+python3 scripts/lammps/probe.py lammps 'runs/lammps/probe/base/probe.*.dump'
+$L/bin/python scripts/lammps/report.py

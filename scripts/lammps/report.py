@@ -26,6 +26,7 @@ LABELS = {
     ("lammps", "base"): "LAMMPS, the reference input",
     ("lammps", "frozentop"): "LAMMPS, top-wall particles frozen (carrying U)",
     ("lammps", "solidrho1"): "LAMMPS, solids' SPH density reset to ρ0 every step",
+    ("lammps", "solidrho1+frozentop"): "LAMMPS, both of the above",
     ("floc", "ref"): "floc `--settings reference`",
     ("floc", "ref-as-floc"): "floc, the same scene labelled `settings: Floc`",
     ("floc", "translating"): "floc reference, top-wall particles translating",
@@ -34,9 +35,13 @@ LABELS = {
     ("floc", "novisccorr"): "floc reference, no viscosity correction",
     ("floc", "dt"): "floc reference, Δt 2.85e-6 s, 1 DEM sub-step",
     ("floc", "dtsub"): "floc reference, Δt 2.85e-6 s",
+    ("floc", "lmpplace"): "floc reference, from LAMMPS's initial positions (seed = LAMMPS's)",
+    ("floc", "translating+norot+novisccorr+dt"): "floc reference, the four keys above at once (translating, no rotation, no correction, Δt)",
+    ("floc", "solidcont"): "floc reference, primaries' continuity density as LAMMPS (patched build)",
+    ("floc", "solidcont+translating"): "floc reference, continuity density + translating top wall (patched build)",
 }
-ORDER = ["base", "frozentop", "solidrho1", "ref", "ref-as-floc", "translating", "norot", "nowall",
-         "novisccorr", "dt", "dtsub"]
+ORDER = ["base", "frozentop", "solidrho1", "ref", "ref-as-floc", "lmpplace", "translating", "norot", "nowall",
+         "novisccorr", "dt", "dtsub", "solidcont"]
 
 
 def label(code, variant):
@@ -133,6 +138,21 @@ def tables(cell, runs):
     return out
 
 
+def series(rs):
+    """(strains, mean, min, max) over the seeds, at the frames every seed has."""
+    grid = sorted({round(r["strain"], 1) for _, rows, _ in rs for r in rows})
+    xs, ms, lo, hi = [], [], [], []
+    for s in grid:
+        vals = [at(rows, s) for _, rows, _ in rs]
+        if any(v is None for v in vals):
+            continue
+        xs.append(s)
+        ms.append(sum(vals) / len(vals))
+        lo.append(min(vals))
+        hi.append(max(vals))
+    return xs, ms, lo, hi
+
+
 def plot(cell, runs):
     try:
         import matplotlib
@@ -141,36 +161,33 @@ def plot(cell, runs):
         import matplotlib.pyplot as plt
     except ImportError:
         return False
-    fig, ax = plt.subplots(figsize=(7.5, 4.6), dpi=90)
-    styles = {}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), dpi=80, sharey=True)
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f",
                "#bcbd22", "#17becf", "#000000"]
-    for k, ((code, variant), rs) in enumerate(sorted(runs.items(), key=sort_key)):
-        if variant == "ref-as-floc":
-            continue
-        c = colours[k % len(colours)]
-        grid = sorted({round(r["strain"], 1) for _, rows, _ in rs for r in rows})
-        xs, ms, lo, hi = [], [], [], []
-        for s in grid:
-            vals = [at(rows, s) for _, rows, _ in rs]
-            vals = [v for v in vals if v is not None]
-            if len(vals) < len(rs):
-                continue
-            xs.append(s)
-            ms.append(sum(vals) / len(vals))
-            lo.append(min(vals))
-            hi.append(max(vals))
-        ls = "-" if code == "floc" else "--"
-        ax.plot(xs, ms, ls, color=c, lw=1.6, label=f"{label(code, variant)} ({len(rs)} seeds)")
-        if len(rs) > 1:
-            ax.fill_between(xs, lo, hi, color=c, alpha=0.15, lw=0)
-    ax.set_xlabel("shear strain γ̇t")
-    ax.set_ylabel("⟨n⟩ (clusters at 1.05 d)")
-    ax.set_title(f"{cell}: mean of the seeds, band = their range", fontsize=10)
-    ax.set_xlim(left=0)
-    ax.set_ylim(bottom=1)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    panels = [("LAMMPS, one change at a time toward floc", "lammps"), ("floc, one change at a time toward LAMMPS", "floc")]
+    for ax, (title, code_of_panel) in zip(axes, panels):
+        shown = [(k, rs) for k, rs in sorted(runs.items(), key=sort_key)
+                 if (k[0] == code_of_panel or k in {("lammps", "base"), ("floc", "ref")}) and k[1] != "ref-as-floc"]
+        for n, ((code, variant), rs) in enumerate(shown):
+            if (code, variant) == ("lammps", "base"):
+                c, lw = "#000000", 2.2
+            elif (code, variant) == ("floc", "ref"):
+                c, lw = "#d62728", 2.2
+            else:
+                c, lw = colours[(n + 2) % len(colours)], 1.3
+            xs, ms, lo, hi = series(rs)
+            ls = "--" if code == "lammps" else "-"
+            ax.plot(xs, ms, ls, color=c, lw=lw, label=f"{label(code, variant)} ({len(rs)})")
+            if len(rs) > 1:
+                ax.fill_between(xs, lo, hi, color=c, alpha=0.12, lw=0)
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("shear strain γ̇t")
+        ax.set_xlim(0, 200)
+        ax.set_ylim(bottom=1)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6.5, loc="upper left")
+    axes[0].set_ylabel("⟨n⟩, clusters at 1.05 d (mean of the seeds; band: their range)")
+    fig.suptitle(f"{cell}: Re 15, Ad 6e-3, 157 JKR primaries (dashed LAMMPS, solid floc; seeds in brackets)", fontsize=10)
     fig.tight_layout()
     fig.savefig(RECORDS / f"{cell}.png")
     fig.savefig(RECORDS / f"{cell}.svg")
