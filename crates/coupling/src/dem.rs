@@ -296,7 +296,6 @@ impl DemModule {
             true => explicit.iter().map(|e| e.held).collect(),
             false => Vec::new(),
         };
-        let shear = crate::sph::channel_shear(scene, derived);
         let alike = |i: usize| (particles.radius[i], particles.mass[i]);
         let pair_constants = match solids.first() {
             Some(&first) if solids.iter().all(|&i| alike(i) == alike(first)) => {
@@ -311,7 +310,7 @@ impl DemModule {
             walls,
             history: ContactHistory::default(),
             pairs: PairList::new(skin),
-            shear,
+            shear: plan.shear,
             pair_age: 0.0,
             list_test: ListTest::HalfSkin,
             list_fits_all: false,

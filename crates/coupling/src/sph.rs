@@ -205,7 +205,7 @@ impl SphModule {
                 .collect(),
             // Frozen top-wall particles stay U t behind the flow next to them: only the plain
             // half-skin test holds then.
-            shear: channel_shear(scene, derived).filter(|_| translating),
+            shear: plan.shear.filter(|_| translating),
             pair_age: 0.0,
             has_solids: solids_in_sums,
             solid_spin: scene.dem.rotation && solids_in_sums,
@@ -766,19 +766,6 @@ fn store_input<'a>(
 ) -> SphInput<'a> {
     let spin = spin.then_some((&p.radius[..], &p.angular_velocity[..]));
     rates_input(b, (&p.kind, &p.position, &p.mass, &p.density), spin, module)
-}
-
-/// The plane Couette flow of a channel whose top wall moves (U y/H along x from the wall at
-/// rest at y = 0), which the pair lists' flow-aware rebuild tests allow for; none without
-/// walls, with the top wall at rest, or across a periodic y (where u(y) is not Lipschitz).
-pub(crate) fn channel_shear(scene: &Scene, derived: &Derived) -> Option<PlaneShear> {
-    (scene.walls.is_some() && derived.top_velocity != 0.0 && !derived.sim_box.periodic[1]).then(|| {
-        PlaneShear {
-            velocity: DVec3::new(derived.top_velocity, 0.0, 0.0),
-            y0: 0.0,
-            y1: scene.domain.size[1],
-        }
-    })
 }
 
 /// Whether a particle of kind `kind` has its density integrated (continuity) rather than set

@@ -15,6 +15,7 @@ use floc_core::scene::{Scene, Substeps, TimeStep};
 use floc_core::{DVec3, Derived, SceneError};
 use floc_dem_contact::hertz::hertz_impact_overlap;
 use floc_dem_contact::{ContactLaw, ContactLaws};
+use floc_neighbour::PlaneShear;
 use floc_sph::{
     acoustic_step_bound, body_force_step_bound, viscous_step_bound, SolidRepulsion, REPULSION_OMEGA_DT_MAX,
 };
@@ -78,6 +79,12 @@ pub struct StepPlan {
     /// Hertz overlap δ/R of a primary striking a wall head-on at the impact speed,
     /// δ = (15 m v²/(16 E* √R))^(2/5) (model §4); `None` without primaries or wall contact.
     pub wall_impact_overlap: Option<f64>,
+    /// The plane Couette flow of the channel ([`PlaneShear::channel`]: U y/H along x from
+    /// the wall at rest at y = 0), which the pair lists' flow-aware rebuild tests of the SPH
+    /// and the DEM allow for; `None` without walls, with the top wall at rest, or across a
+    /// periodic y. (Not part of `floc check`'s report.)
+    #[serde(skip)]
+    pub shear: Option<PlaneShear>,
 }
 
 /// Validates `scene` whole: what it says ([`Scene::validate`]) and the step it can be run at
@@ -131,6 +138,14 @@ impl StepPlan {
                 r.stiffness, r.range, r.omega_dt
             ));
         }
+        let shear = match s.walls {
+            Some(_) => PlaneShear::channel(
+                derived.top_velocity,
+                s.domain.size[1],
+                derived.sim_box.periodic[1],
+            ),
+            None => None,
+        };
         Ok(StepPlan {
             bounds,
             dt,
@@ -138,6 +153,7 @@ impl StepPlan {
             dem_substeps,
             repulsion,
             wall_impact_overlap,
+            shear,
         })
     }
 }

@@ -344,6 +344,18 @@ pub struct PlaneShear {
 }
 
 impl PlaneShear {
+    /// The plane Couette flow of a channel `height` m high (y1 − y0, from the wall at rest at
+    /// y = 0) whose top wall moves at `top_velocity` m/s along x: u(y) = U y/H. `None` with
+    /// the top wall at rest (no flow to allow for) or across a periodic y (`periodic_y`),
+    /// where u(y) jumps from U back to 0 and is not Lipschitz.
+    pub fn channel(top_velocity: f64, height: f64, periodic_y: bool) -> Option<Self> {
+        (top_velocity != 0.0 && !periodic_y).then(|| PlaneShear {
+            velocity: DVec3::new(top_velocity, 0.0, 0.0),
+            y0: 0.0,
+            y1: height,
+        })
+    }
+
     /// The shear rate |U|/(y1 − y0), 1/s: the Lipschitz constant of u(y).
     pub fn rate(&self) -> f64 {
         self.velocity.length() / (self.y1 - self.y0)
