@@ -3,7 +3,7 @@
 # skipped once finished (compare.py is resumable), then the page. Needs setup.sh first, a floc
 # binary in FLOC (default /tmp/floc39/floc) and, for the `solidcont` runs, floc built with
 # diag-solid-continuity.patch in FLOC_DIAG (default /tmp/floc39/floc-diag; skipped without
-# it). About 1 h 15 min on one core of this project's machine. Logs: runs/lammps/logs/.
+# it). About 1 h 30 min on one core of this project's machine. Logs: runs/lammps/logs/.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 mkdir -p runs/lammps/logs

@@ -36,7 +36,7 @@ LABELS = {
     ("floc", "dt"): "floc reference, Δt 2.85e-6 s, 1 DEM sub-step",
     ("floc", "dtsub"): "floc reference, Δt 2.85e-6 s",
     ("floc", "lmpplace"): "floc reference, from LAMMPS's initial positions (seed = LAMMPS's)",
-    ("floc", "translating+norot+novisccorr+dt"): "floc reference, the four keys above at once (translating, no rotation, no correction, Δt)",
+    ("floc", "translating+norot+novisccorr+dt"): "floc reference, translating + no rotation + no correction + Δt 2.85e-6 s (four keys at once)",
     ("floc", "solidcont"): "floc reference, primaries' continuity density as LAMMPS (patched build)",
     ("floc", "solidcont+translating"): "floc reference, continuity density + translating top wall (patched build)",
 }
