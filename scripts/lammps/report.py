@@ -163,7 +163,7 @@ def plot(cell, runs):
         return False
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), dpi=80, sharey=True)
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f",
-               "#bcbd22", "#17becf", "#000000"]
+               "#bcbd22", "#17becf", "#393b79"]
     panels = [("LAMMPS, one change at a time toward floc", "lammps"), ("floc, one change at a time toward LAMMPS", "floc")]
     for ax, (title, code_of_panel) in zip(axes, panels):
         shown = [(k, rs) for k, rs in sorted(runs.items(), key=sort_key)
