@@ -16,9 +16,7 @@
 use floc_analysis::{find_aggregates, summarize, wall_normal_spread, Summary};
 use floc_core::scene::{Hydrodynamics, Scene};
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
-use floc_dem_contact::{
-    Body, ContactHistory, ContactLaw, ContactLaws, ContactState, PairConstants, WallPlane, WALL_BASE,
-};
+use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactState, PairConstants, WallPlane, WALL_BASE};
 use floc_neighbour::{NeighbourError, PairList, PlaneShear, DEM_PARALLEL_MIN};
 use std::cmp::Ordering;
 
@@ -218,8 +216,8 @@ pub(crate) fn pair_cutoff_and_skin(law: &ContactLaw, rmax: f64) -> (f64, f64) {
 }
 
 impl DemModule {
-    /// The DEM module of a validated scene with solids, stepped as `plan` says, over the built
-    /// particles.
+    /// The DEM module of a validated scene with solids, stepped as `plan` says (its sub-steps,
+    /// its contact laws and shear flow), over the built particles.
     pub fn new(
         scene: &Scene,
         derived: &Derived,
@@ -227,7 +225,9 @@ impl DemModule {
         particles: &ParticleStore,
     ) -> Result<Self, NeighbourError> {
         let so = scene.solids.as_ref().expect("DEM needs solids");
-        let laws = ContactLaws::new(so, derived.surface_energy, scene.walls.is_some());
+        let laws = plan
+            .contact_laws
+            .expect("a plan with solids has their contact laws");
         let law = laws.pair;
         let solids = particles.indices_of(ParticleKind::Solid);
         let rmax = solids.iter().map(|&i| particles.radius[i]).fold(0.0, f64::max);

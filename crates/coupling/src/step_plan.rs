@@ -14,6 +14,7 @@ use floc_core::derived::positive;
 use floc_core::scene::{Scene, Substeps, TimeStep};
 use floc_core::{DVec3, Derived, SceneError};
 use floc_dem_contact::hertz::hertz_impact_overlap;
+use floc_dem_contact::jkr::jkr_surface_energy_for_reach;
 use floc_dem_contact::{ContactLaw, ContactLaws};
 use floc_neighbour::PlaneShear;
 use floc_sph::{
@@ -85,6 +86,11 @@ pub struct StepPlan {
     /// periodic y. (Not part of `floc check`'s report.)
     #[serde(skip)]
     pub shear: Option<PlaneShear>,
+    /// The contact laws of the scene's primaries ([`ContactLaws::new`], the one place they
+    /// are built: the contact time here, the DEM module's forces); `None` without solids.
+    /// (Not part of `floc check`'s report.)
+    #[serde(skip)]
+    pub contact_laws: Option<ContactLaws>,
 }
 
 /// Validates `scene` whole: what it says ([`Scene::validate`]) and the step it can be run at
@@ -111,7 +117,11 @@ impl StepPlan {
         if let Some(h) = derived.support {
             sph_reach_fits_box(s, h)?;
         }
-        let (contact_time, wall_impact_overlap) = contact_time(s, derived)?;
+        let contact_laws = s
+            .solids
+            .as_ref()
+            .map(|so| ContactLaws::new(so, derived.surface_energy, s.walls.is_some()));
+        let (contact_time, wall_impact_overlap) = contact_time(s, derived, contact_laws.as_ref())?;
         let mut bounds = StepBounds {
             contact_time,
             contact: contact_time.map(|tc| s.dem.contact_step_fraction * tc),
@@ -154,22 +164,27 @@ impl StepPlan {
             repulsion,
             wall_impact_overlap,
             shear,
+            contact_laws,
         })
     }
 }
 
 /// The contact time the DEM step must resolve (`None` without primaries): the shorter of a
-/// pair of primaries' and, with wall contact, a primary's against a wall, at the impact
-/// speed `dem.impact_velocity` (default: the wall speed U, at least 1 cm/s). Refuses a wall
+/// pair of primaries' and, with wall contact, a primary's against a wall (by the scene's
+/// `laws`), at the impact speed `dem.impact_velocity` (default: the wall speed U, at least
+/// 1 cm/s). Refuses a wall
 /// contact too soft to stop a primary striking it at that speed before its centre reaches
 /// the wall, and warns beyond a fifth of its radius. Also returns that wall impact's overlap
 /// δ/R.
-fn contact_time(s: &Scene, derived: &mut Derived) -> Result<(Option<f64>, Option<f64>), SceneError> {
-    let Some(so) = s.solids.as_ref().filter(|_| derived.solid_count > 0) else {
+fn contact_time(
+    s: &Scene,
+    derived: &mut Derived,
+    laws: Option<&ContactLaws>,
+) -> Result<(Option<f64>, Option<f64>), SceneError> {
+    let (Some(so), Some(laws)) = (s.solids.as_ref().filter(|_| derived.solid_count > 0), laws) else {
         return Ok((None, None));
     };
     let mut impact = None;
-    let laws = ContactLaws::new(so, derived.surface_energy, s.walls.is_some());
     let d = so.diameter;
     let r = d / 2.0;
     let m = so.density * (PI * d * d * d / 6.0);
@@ -241,7 +256,7 @@ fn sph_reach_fits_box(s: &Scene, h: f64) -> Result<(), SceneError> {
 /// |δ_c|, plus a skin of r/2) would reach half a periodic length, where a pair's nearest
 /// image is no longer unique. With JKR adhesion the reach |δ_c| = (3π²γ²R/(16E*²))^{1/3}
 /// (R = r/2, E* the pair's effective modulus) grows as γ^{2/3}, so the key is the surface
-/// energy and the bound the γ that fits: γ_max = √(16 E*² room³/(3π² R)), room = half the
+/// energy and the bound the γ that fits (`jkr_surface_energy_for_reach`), room = half the
 /// length − 2r − r/2. (That a primary fits the box at all, d below its length, is the
 /// scene's own check, `floc_core::derived`.)
 fn pair_reach_fits_box(s: &Scene, derived: &Derived, law: &ContactLaw, r: f64) -> Result<(), SceneError> {
@@ -267,8 +282,7 @@ fn pair_reach_fits_box(s: &Scene, derived: &Derived, law: &ContactLaw, r: f64) -
         let room = half - 2.5 * r;
         if reach > 0.0 && room > 0.0 {
             let gamma = law.gamma;
-            let gamma_max =
-                (16.0 * law.e_eff * law.e_eff * room.powi(3) / (3.0 * PI * PI * (r / 2.0))).sqrt();
+            let gamma_max = jkr_surface_energy_for_reach(law.e_eff, r / 2.0, room);
             let (value, max) = match derived.ad {
                 Some(ad) => (
                     format!("{gamma:.3e} J/m² (Ad = {ad:.3e})"),

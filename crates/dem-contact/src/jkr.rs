@@ -124,6 +124,15 @@ pub fn jkr_critical_overlap(e_eff: f64, r_eff: f64, gamma: f64) -> f64 {
     -(3.0 * PI * PI * gamma * gamma * r_eff / (16.0 * e_eff * e_eff)).cbrt()
 }
 
+/// Surface energy γ (J/m²) at which a JKR contact of effective modulus `e_eff` (Pa) and
+/// effective radius `r_eff` (m) holds in tension out to the separation `reach` = |δ_c| (m):
+/// [`jkr_critical_overlap`] inverted for γ, γ = √(16 E² |δ_c|³/(3π² R)). |δ_c| grows as
+/// γ^{2/3}, so a pair list with `reach` of room past touching fits every γ up to this one.
+#[inline]
+pub fn jkr_surface_energy_for_reach(e_eff: f64, r_eff: f64, reach: f64) -> f64 {
+    (16.0 * e_eff * e_eff * reach.powi(3) / (3.0 * PI * PI * r_eff)).sqrt()
+}
+
 /// JKR pull-off force 3πγR (N, magnitude).
 #[inline]
 pub fn jkr_pull_off_force(gamma: f64, r_eff: f64) -> f64 {

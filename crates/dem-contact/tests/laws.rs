@@ -39,6 +39,13 @@ proptest! {
     }
 
     #[test]
+    fn jkr_surface_energy_for_reach_inverts_the_critical_overlap(p in params()) {
+        let (r, e, g) = p;
+        let back = jkr_surface_energy_for_reach(e, r, -jkr_critical_overlap(e, r, g));
+        prop_assert!((back - g).abs() <= 1e-12 * g, "γ {g:e} → |δ_c| → γ {back:e}");
+    }
+
+    #[test]
     fn jkr_radius_solves_the_implicit_relation(p in params(), x in -1.0f64..1.0, big in 0.0f64..12.0) {
         let (r, e, g) = p;
         let l = jkr_length(e, r, g);
