@@ -20,6 +20,7 @@ use floc_dem_contact::{Body, ContactHistory, ContactLaw, ContactState, PairConst
 use floc_neighbour::{NeighbourError, PairList, PlaneShear, DEM_PARALLEL_MIN};
 use std::cmp::Ordering;
 
+use crate::pair_reach::pair_cutoff_and_skin;
 use crate::step_plan::StepPlan;
 use crate::stokes::StokesDrag;
 
@@ -205,14 +206,6 @@ fn solids_spin(p: &ParticleStore, n: usize) -> Vec<DVec3> {
         .collect();
     debug_assert_eq!(s.len(), n);
     s
-}
-
-/// The pair list's cutoff and skin (m) for primaries of largest radius `rmax`: a pair is
-/// listed out to contact, 2 rmax, plus the adhesive reach of `law` (JKR's |δ_c| at the
-/// pair's effective radius rmax/2, zero for Hertz and DMT). Primaries move ~U Δt a step, so
-/// a skin of half a radius keeps rebuilds to one in several sub-steps.
-pub(crate) fn pair_cutoff_and_skin(law: &ContactLaw, rmax: f64) -> (f64, f64) {
-    (2.0 * rmax + law.reach(rmax / 2.0), 0.5 * rmax)
 }
 
 impl DemModule {

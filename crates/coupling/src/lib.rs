@@ -28,19 +28,22 @@
 
 mod checkpoint;
 mod dem;
+mod pair_reach;
 pub mod settings;
 mod sph;
 mod step_plan;
 mod stokes;
+mod validation;
 mod world;
 
 pub use checkpoint::{DemState, SphState, StokesState, WorldState, CHECKPOINT_FORMAT, CHECKPOINT_VERSION};
 pub use dem::{ContactCounts, DemModule, DemSample};
 pub use floc_sph::with_pool_awake;
 pub use sph::{density_predictor, FluidFirst, SphModule};
-pub use step_plan::{validate, Repulsion, StepBounds, StepPlan};
+pub use step_plan::{Repulsion, StepBounds, StepPlan};
 pub use stokes::{
     self_disturbance_radius, LiquidExchange, StokesDrag, SELF_DISTURBANCE_RADIUS_LUCY,
     SELF_DISTURBANCE_RADIUS_WENDLAND, STABLE_FEEDBACK,
 };
+pub use validation::validate;
 pub use world::{FluidSample, Sample, StepError, World, WorldError};

@@ -39,12 +39,8 @@ use floc_sph::{
 };
 use rayon::prelude::*;
 
+use crate::pair_reach::SKIN_PER_SUPPORT;
 use crate::step_plan::StepPlan;
-
-/// The SPH pair list's skin, as a fraction of the kernel support h: the list reaches
-/// (1 + this) h, which must stay within half a periodic length (`step_plan` refuses a scene
-/// where it does not).
-pub(crate) const SKIN_PER_SUPPORT: f64 = 0.2;
 
 /// One particle's (index, ((v_est, v), x)) in the first half of the step.
 type DriftItem<'a> = (usize, ((&'a mut DVec3, &'a mut DVec3), &'a mut DVec3));

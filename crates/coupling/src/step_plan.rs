@@ -22,6 +22,8 @@ use floc_sph::{
 };
 use serde::Serialize;
 
+use crate::pair_reach::{pair_cutoff_and_skin, SKIN_PER_SUPPORT};
+
 /// Time-step bounds of model §6, s (`None` where a bound does not apply).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StepBounds {
@@ -93,15 +95,8 @@ pub struct StepPlan {
     pub contact_laws: Option<ContactLaws>,
 }
 
-/// Validates `scene` whole: what it says ([`Scene::validate`]) and the step it can be run at
-/// ([`StepPlan::new`]).
-/// A scene labelled with named settings must also hold them (`crate::settings::check`).
-pub fn validate(scene: &Scene) -> Result<(Derived, StepPlan), SceneError> {
-    crate::settings::check(scene)?;
-    plan_without_settings(scene)
-}
-
-/// [`validate`] but for the named settings' check (which itself validates candidates).
+/// [`validate`](crate::validate) but for the named settings' check (which itself validates
+/// candidates).
 pub(crate) fn plan_without_settings(scene: &Scene) -> Result<(Derived, StepPlan), SceneError> {
     let mut derived = scene.validate()?;
     let plan = StepPlan::new(scene, &mut derived)?;
@@ -228,11 +223,11 @@ fn contact_time(
 }
 
 /// Refuses a kernel support h whose SPH pair list (h plus a skin of
-/// [`crate::sph::SKIN_PER_SUPPORT`] h) would reach half a periodic length, where a pair's
+/// [`SKIN_PER_SUPPORT`] h) would reach half a periodic length, where a pair's
 /// nearest image is no longer unique. (The scene's own check, h below half the length, does
 /// not know the skin.)
 fn sph_reach_fits_box(s: &Scene, h: f64) -> Result<(), SceneError> {
-    let reach = (1.0 + crate::sph::SKIN_PER_SUPPORT) * h;
+    let reach = (1.0 + SKIN_PER_SUPPORT) * h;
     for (a, axis) in ["x", "y", "z"].iter().enumerate() {
         let half = 0.5 * s.domain.size[a];
         if s.domain.periodic[a] && reach > half {
@@ -243,8 +238,8 @@ fn sph_reach_fits_box(s: &Scene, h: f64) -> Result<(), SceneError> {
                     "the SPH pair list reaches h plus a skin of {} h, {reach:.3e} m, beyond half the \
                      periodic length along {axis} ({half:.3e} m), where a pair's nearest image is no \
                      longer unique; the support must be below {:.3e} m, or domain.size longer along {axis}",
-                    crate::sph::SKIN_PER_SUPPORT,
-                    half / (1.0 + crate::sph::SKIN_PER_SUPPORT)
+                    SKIN_PER_SUPPORT,
+                    half / (1.0 + SKIN_PER_SUPPORT)
                 ),
             ));
         }
@@ -252,7 +247,7 @@ fn sph_reach_fits_box(s: &Scene, h: f64) -> Result<(), SceneError> {
     Ok(())
 }
 
-/// Refuses primaries whose pair list (`dem::pair_cutoff_and_skin`: contact at 2r, plus JKR's
+/// Refuses primaries whose pair list ([`pair_cutoff_and_skin`]: contact at 2r, plus JKR's
 /// |δ_c|, plus a skin of r/2) would reach half a periodic length, where a pair's nearest
 /// image is no longer unique. With JKR adhesion the reach |δ_c| = (3π²γ²R/(16E*²))^{1/3}
 /// (R = r/2, E* the pair's effective modulus) grows as γ^{2/3}, so the key is the surface
@@ -260,7 +255,7 @@ fn sph_reach_fits_box(s: &Scene, h: f64) -> Result<(), SceneError> {
 /// length − 2r − r/2. (That a primary fits the box at all, d below its length, is the
 /// scene's own check, `floc_core::derived`.)
 fn pair_reach_fits_box(s: &Scene, derived: &Derived, law: &ContactLaw, r: f64) -> Result<(), SceneError> {
-    let (cutoff, skin) = crate::dem::pair_cutoff_and_skin(law, r);
+    let (cutoff, skin) = pair_cutoff_and_skin(law, r);
     for (a, axis) in ["x", "y", "z"].iter().enumerate() {
         let half = 0.5 * s.domain.size[a];
         if !s.domain.periodic[a] || cutoff + skin <= half {
