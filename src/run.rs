@@ -1075,8 +1075,8 @@ fn drive(
             "mean_density_bound": Some(density_error_scale(&world)).filter(|b| b.is_finite()),
         })),
         "dem_coasted_fraction": world.dem.as_ref().map(|dem| dem.coasted_fraction()),
-        // What the DEM's contact loop did per force evaluation (one a sub-step) over this run
-        // or its last resumed part: the counts its cost per contact is read against.
+        // What the DEM's contact loop did per force evaluation (one a sub-step) since the run
+        // began: the counts its cost per contact is read against.
         "dem_per_evaluation": world.dem.as_ref().map(|dem| {
             let [listed, touching, wall, root_steps] = dem.counts.per_evaluation();
             json!({

@@ -9,6 +9,7 @@ use floc_dem_contact::{ContactHistory, ContactState, PairKey};
 use floc_sph::LinearFit;
 use serde::{Deserialize, Serialize};
 
+use crate::dem::ContactCounts;
 use crate::world::{World, WorldError};
 
 /// Format tag of a checkpoint.
@@ -43,6 +44,10 @@ pub struct DemState {
     /// See `coasted`.
     #[serde(default)]
     pub outer_steps: u64,
+    /// What the contact loop did so far (see `DemModule::counts`); zero in checkpoints
+    /// written before they were kept, and then counted from the resumption.
+    #[serde(default)]
+    pub counts: ContactCounts,
     /// The Stokes coupling's state (`coupling.hydrodynamics: Stokes`): none otherwise.
     #[serde(default)]
     pub stokes: Option<StokesState>,
@@ -172,6 +177,7 @@ impl World {
                 pair_age: Some(d.pair_age),
                 coasted: d.coasted,
                 outer_steps: d.outer_steps,
+                counts: d.counts,
                 stokes: d.stokes.as_ref().map(|st| StokesState {
                     liquid: st.liquid.iter().map(|f| f.to_array()).collect(),
                     disturbance: st.disturbance.iter().map(|f| f.to_array()).collect(),
@@ -244,6 +250,7 @@ impl World {
                 dem.history = ContactHistory::from_sorted(&s.history);
                 dem.coasted = s.coasted;
                 dem.outer_steps = s.outer_steps;
+                dem.counts = s.counts;
                 match (&mut dem.stokes, s.stokes) {
                     (Some(st), Some(saved))
                         if [saved.liquid.len(), saved.disturbance.len()]

@@ -41,9 +41,9 @@ enum ListTest {
     Flow,
 }
 
-/// What the contact loop did, summed over the force evaluations since the module was made
-/// (one a sub-step, not kept in checkpoints): the counts a cost per contact is read against.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// What the contact loop did, summed over the force evaluations since the run began (one a
+/// sub-step, and the first; kept in checkpoints): the counts a cost per contact is read against.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ContactCounts {
     /// Contact-force evaluations.
     pub evaluations: u64,
@@ -164,7 +164,7 @@ pub struct DemModule {
     pub catch_ups: u64,
     /// Outer steps taken by the DEM since the run began (kept in checkpoints).
     pub outer_steps: u64,
-    /// What the contact loop did since the module was made.
+    /// What the contact loop did since the run began (kept in checkpoints).
     pub counts: ContactCounts,
     /// The store range of the primaries when they are contiguous in it (as the builder lays
     /// them out): the sub-step loops then run on slices, in parallel for many primaries.
