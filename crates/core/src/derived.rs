@@ -657,7 +657,13 @@ fn note_dem_modules(s: &Scene, so: &Solids, gamma: f64, notes: &mut Notes) {
     if s.fluid.is_some() {
         let c = &s.coupling;
         notes.modules.push(match s.hydrodynamics() {
-            Hydrodynamics::BoundaryParticles => "coupling: solids as moving SPH boundary particles".into(),
+            Hydrodynamics::BoundaryParticles => format!(
+                "coupling: solids as moving SPH boundary particles, their density {}",
+                match s.sph.solid_density {
+                    SolidDensity::Extrapolated => "extrapolated from the fluid",
+                    SolidDensity::Continuity => "by continuity",
+                }
+            ),
             Hydrodynamics::Stokes => format!(
                 "coupling: Stokes drag and torque at each primary's centre, reaction to the liquid{}",
                 if c.lubrication {
@@ -673,9 +679,26 @@ fn note_dem_modules(s: &Scene, so: &Solids, gamma: f64, notes: &mut Notes) {
     }
 }
 
-/// The coupling's keys (model §5b): the film's gaps.
+/// The coupling's keys (model §5b): the film's gaps; a continuity density of the primaries
+/// only where they are in the sums and the fluid's density is integrated too.
 fn check_coupling(s: &Scene) -> Result<(), SceneError> {
     let c = &s.coupling;
+    if s.sph.solid_density == SolidDensity::Continuity {
+        if s.hydrodynamics() != Hydrodynamics::BoundaryParticles {
+            return Err(SceneError::invalid(
+                "sph.solid_density",
+                "Continuity",
+                "needs coupling.hydrodynamics: Some(BoundaryParticles) (with Stokes the primaries are no part of the SPH sums)",
+            ));
+        }
+        if s.sph.density != DensityMethod::Continuity {
+            return Err(SceneError::invalid(
+                "sph.solid_density",
+                "Continuity",
+                "needs sph.density: Continuity (the fluid's density integrated too)",
+            ));
+        }
+    }
     let range = in_range(
         "coupling.lubrication_range",
         c.lubrication_range,

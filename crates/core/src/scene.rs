@@ -348,6 +348,20 @@ pub enum WallDensity {
     Extrapolated,
 }
 
+/// How the density of a primary that is a boundary particle of the SPH sums is set
+/// (`coupling.hydrodynamics: BoundaryParticles`, model §5a); its pressure in the pair force is
+/// the Tait pressure of that density.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SolidDensity {
+    /// Shepard-extrapolated from the neighbouring fluid at every evaluation: the primary's
+    /// pressure is that of the liquid around it.
+    Extrapolated,
+    /// Integrated with the continuity equation from ρ0, as the fluid's and as the LAMMPS cell's
+    /// `fix sph` integrates it: dρ_s/dt = Σ_fluid j m_j v_sj·∇W_sj, so ρ_s − Σ_j m_j W_sj stays
+    /// what it was at the start along the primary's path.
+    Continuity,
+}
+
 /// Velocity that wall particles carry into the viscous term.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WallVelocity {
@@ -388,6 +402,8 @@ pub struct Sph {
     pub density: DensityMethod,
     /// Wall density.
     pub wall_density: WallDensity,
+    /// Density of the primaries in the sums (boundary-particle coupling only).
+    pub solid_density: SolidDensity,
     /// Wall velocity in the viscous term.
     pub wall_velocity: WallVelocity,
     /// Whether the top wall's particles move with it.
@@ -413,6 +429,7 @@ impl Default for Sph {
             viscosity: Viscosity::Morris,
             density: DensityMethod::Continuity,
             wall_density: WallDensity::Continuity,
+            solid_density: SolidDensity::Extrapolated,
             wall_velocity: WallVelocity::Extrapolated,
             top_wall_particles: TopWallParticles::Translating,
             viscosity_correction: true,

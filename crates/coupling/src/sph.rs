@@ -27,8 +27,8 @@
 //! the plain test, which the fluid next to the moving wall trips after U t = skin.
 
 use floc_core::scene::{
-    DensityMethod, Hydrodynamics, Kernel as KernelChoice, Scene, TopWallParticles, Viscosity, WallDensity,
-    WallVelocity,
+    DensityMethod, Hydrodynamics, Kernel as KernelChoice, Scene, SolidDensity, Sph, TopWallParticles,
+    Viscosity, WallDensity, WallVelocity,
 };
 use floc_core::{DVec3, Derived, ParticleKind, ParticleStore, SimBox};
 use floc_neighbour::{Departures, NeighbourError, PairCutoff, PairList, PlaneShear, PARALLEL_MIN};
@@ -112,7 +112,9 @@ pub struct SphModule {
     shear: Option<PlaneShear>,
     /// Time since the pair list was last built, s.
     pub(crate) pair_age: f64,
-    has_solids: bool,
+    /// Whether the solids in the sums have their density extrapolated from the fluid at
+    /// every evaluation (`sph.solid_density: Extrapolated`) rather than integrated.
+    extrapolates_solids: bool,
     solid_spin: bool,
     pub(crate) v_est: Vec<DVec3>,
     v_sum: Vec<DVec3>,
@@ -189,7 +191,7 @@ impl SphModule {
             integrates: p
                 .kind
                 .iter()
-                .map(|&k| integrates_density(scene.sph.density, scene.sph.wall_density, k))
+                .map(|&k| integrates_density(&scene.sph, k))
                 .collect(),
             walls: (0..n).filter(|&i| p.kind[i] == ParticleKind::Wall).collect(),
             drifts: (0..n)
@@ -203,7 +205,7 @@ impl SphModule {
             // half-skin test holds then.
             shear: plan.shear.filter(|_| translating),
             pair_age: 0.0,
-            has_solids: solids_in_sums,
+            extrapolates_solids: solids_in_sums && scene.sph.solid_density == SolidDensity::Extrapolated,
             solid_spin: scene.dem.rotation && solids_in_sums,
             v_est: p.velocity.clone(),
             v_sum: Vec::with_capacity(n),
@@ -372,14 +374,12 @@ impl SphModule {
         self.keep_moment();
     }
 
-    /// Solids move through the liquid: integrating a continuity density for a point
-    /// boundary particle that keeps meeting new fluid drifts without bound (measured: a
-    /// sheared doublet's density passed 2 ρ0 within 5 000 steps). Their density is always
-    /// Shepard-extrapolated from the surrounding fluid; walls follow `sph.wall_density`, and
-    /// their viscous velocity `sph.wall_velocity`. Extrapolates those of the boundary
-    /// particles `of` (both kinds in one call, which runs them side by side in a small cell
-    /// with a worker awake: see `floc_sph::extrapolate_boundary`) into `density` and
-    /// `v_viscous`.
+    /// The boundary particles' densities and viscous velocities that are set by the fluid
+    /// around them: the solids' density with `sph.solid_density: Extrapolated` (the default),
+    /// the walls' with `sph.wall_density: Extrapolated`, the walls' viscous velocity with
+    /// `sph.wall_velocity: Extrapolated`. Extrapolates those of the boundary particles `of`
+    /// (both kinds in one call, which runs them side by side in a small cell with a worker
+    /// awake: see `floc_sph::extrapolate_boundary`) into `density` and `v_viscous`.
     fn extrapolate<K: Kernel>(
         &mut self,
         k: &K,
@@ -389,10 +389,15 @@ impl SphModule {
         of: Boundary,
     ) {
         let walls = self.wall_density == WallDensity::Extrapolated;
+        // Solids whose density is integrated leave the call to the walls.
+        let of = match of {
+            Boundary::All if !self.extrapolates_solids => Boundary::Walls,
+            of => of,
+        };
         let extrapolate_density = match of {
-            Boundary::All => self.has_solids || walls,
+            Boundary::All => self.extrapolates_solids || walls,
             Boundary::Walls => walls,
-            Boundary::Solids => self.has_solids,
+            Boundary::Solids => self.extrapolates_solids,
         };
         let extrapolate_velocity = self.wall_velocity == WallVelocity::Extrapolated && of != Boundary::Solids;
         if !extrapolate_density && !extrapolate_velocity {
@@ -547,10 +552,25 @@ impl SphModule {
         Ok(())
     }
 
-    /// The solid pass proper: the solids' densities (their extrapolation from the fluid, as
+    /// The solid pass proper: the solids' densities where they are extrapolated (as
     /// `extrapolate(…, Boundary::Solids)` gives it, taken by the solid rows from the
     /// neighbours they gather anyway) and the solid rows.
     fn solid_pass_of<K: Kernel>(&mut self, k: &K, b: &SimBox, p: &mut ParticleStore) {
+        if !self.extrapolates_solids {
+            let input = store_input(b, p, self.solid_spin, inputs!(self));
+            rates_solid_pass(
+                k,
+                &self.params,
+                &input,
+                &self.sph_pairs,
+                &mut self.scratch,
+                &self.solids,
+                (&mut self.force, &mut self.density_rate),
+                None,
+            );
+            self.keep_moment();
+            return;
+        }
         let mut density = std::mem::take(&mut self.solid_density);
         density.resize(p.len(), 0.0);
         let input = store_input(b, p, self.solid_spin, inputs!(self));
@@ -765,12 +785,12 @@ fn store_input<'a>(
 }
 
 /// Whether a particle of kind `kind` has its density integrated (continuity) rather than set
-/// by a sum.
-fn integrates_density(method: DensityMethod, walls: WallDensity, kind: ParticleKind) -> bool {
-    match (method, kind) {
+/// by a sum or an extrapolation.
+fn integrates_density(sph: &Sph, kind: ParticleKind) -> bool {
+    match (sph.density, kind) {
         (DensityMethod::Summation, _) => false,
         (DensityMethod::Continuity, ParticleKind::Fluid) => true,
-        (DensityMethod::Continuity, ParticleKind::Solid) => false,
-        (DensityMethod::Continuity, ParticleKind::Wall) => walls == WallDensity::Continuity,
+        (DensityMethod::Continuity, ParticleKind::Solid) => sph.solid_density == SolidDensity::Continuity,
+        (DensityMethod::Continuity, ParticleKind::Wall) => sph.wall_density == WallDensity::Continuity,
     }
 }
