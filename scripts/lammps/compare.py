@@ -34,9 +34,6 @@ RUNS = REPO / "runs" / "lammps"
 RECORDS = REPO / "docs" / "lammps"
 VENV = HERE / ".lmp"
 FLOC = os.environ.get("FLOC", "/tmp/floc39/floc")
-# floc built with scripts/lammps/diag-solid-continuity.patch (a diagnostic, not part of floc):
-# FLOC_DIAG_SOLID_CONTINUITY=1 integrates the primaries' continuity density as LAMMPS does.
-FLOC_DIAG = os.environ.get("FLOC_DIAG", "/tmp/floc39/floc-diag")
 
 H = 2e-4  # gap, m
 MU, RHO, D = 1e-3, 1000.0, 6e-6
@@ -51,19 +48,21 @@ CELLS = {
     "re150-ad6e-3": (150.0, 6e-3),
     "re5-ad6e-5": (5.0, 6e-5),
     "re1.5-ad6e-5": (1.5, 6e-5),
+    # the control: where the study (n* 0.022) and floc's reference map (0.023) agree
+    "re5-ad2e-4": (5.0, 2e-4),
 }
 
 # floc's variants: each the reference scene (`--settings reference`, the study's coupling)
 # with one change toward the LAMMPS input, or several (named with +). `ref-as-floc` is the same
 # scene labelled `settings: Floc` with every value of the reference bundle written out, which
-# a change of a bundle key (the top wall) needs; it must give what `ref` gives.
+# a change of a bundle key (the top wall) needs; it must give what `ref` gives. Its E is the
+# reference settings' at the cell's Re (REFERENCE_E).
 AS_FLOC = [
     "settings=Floc",
     "coupling.hydrodynamics=Some(BoundaryParticles)",
     "sph.sound_speed=Fixed(1.0)",
     "sph.top_wall_particles=Frozen",
     "sph.wall_velocity=Prescribed",
-    "solids.young_modulus=1e3",
 ]
 CHANGES = {
     "translating": ["sph.top_wall_particles=Translating"],
@@ -72,7 +71,9 @@ CHANGES = {
     "novisccorr": ["sph.viscosity_correction=false"],
     "dt": ["time.dt=Fixed(2.85e-6)", "time.dem_substeps=Fixed(1)", "time.check_bounds=false"],
     "dtsub": ["time.dt=Fixed(2.85e-6)"],
-    "solidcont": [],  # FLOC_DIAG with FLOC_DIAG_SOLID_CONTINUITY=1 (see FLOC_DIAG)
+    # the primaries' SPH density integrated by continuity, as LAMMPS's `fix sph` does (the
+    # records of re15-ad6e-3 were made with a patched build before the key existed)
+    "solidcont": ["sph.solid_density=Continuity"],
 }
 BUNDLE_CHANGES = {"translating"}  # changes of a key the reference bundle fixes
 
@@ -82,22 +83,31 @@ LAMMPS_VARIANTS = {
     "base": [],
     "frozentop": ["frozentop=1"],  # top-wall particles frozen carrying U (run_frozen.py)
     "solidrho1": ["solidrho=1"],  # the solids' SPH density reset to 1000 every step
+    "estiff": [],  # the solids' E of floc's reference settings at this Re (REFERENCE_E)
 }
+# floc's reference settings stiffen the solids at high Re (docs/model.md §9); the input's
+# default Esolid is 1e3 Pa.
+REFERENCE_E = {50.0: "1e4", 150.0: "1e5"}
 
 
-def variant_sets(variant):
-    """(uses --settings reference, the --set overrides) of a floc variant."""
+def as_floc(re):
+    """AS_FLOC with the reference settings' E at Re `re`."""
+    return AS_FLOC + [f"solids.young_modulus={REFERENCE_E.get(re, '1e3')}"]
+
+
+def variant_sets(variant, re):
+    """(uses --settings reference, the --set overrides) of a floc variant at Re `re`."""
     if variant == "ref":
         return True, []
     if variant == "ref-as-floc":
-        return False, list(AS_FLOC)
+        return False, as_floc(re)
     parts = [p for p in variant.split("+") if p != "lmpplace"]
     for p in parts:
         if p not in CHANGES:
             sys.exit(f"compare: unknown floc variant part {p!r} (known: {', '.join(CHANGES)})")
     sets = [s for p in parts for s in CHANGES[p]]
     if any(p in BUNDLE_CHANGES for p in parts):
-        base = [s for s in AS_FLOC if not s.startswith("sph.top_wall_particles=")]
+        base = [s for s in as_floc(re) if not s.startswith("sph.top_wall_particles=")]
         return False, base + sets
     return True, sets
 
@@ -156,6 +166,8 @@ def run_lammps(cell, variant, seed, strains, extra):
     if any(p not in LAMMPS_VARIANTS for p in parts) and not extra:
         sys.exit(f"compare: unknown LAMMPS variant {variant!r} (known, joined by +: {', '.join(LAMMPS_VARIANTS)}; or give --var)")
     extra = [v for p in parts for v in LAMMPS_VARIANTS.get(p, [])] + list(extra)
+    if "estiff" in parts:
+        extra.append(f"Esolid={REFERENCE_E.get(re, '1e3')}")
     frozen = "frozentop=1" in extra
     if frozen:
         extra.remove("frozentop=1")
@@ -214,7 +226,7 @@ def run_floc(cell, variant, seed, strains, extra):
     if status == "ok" and t_done is not None and t_done >= t_end * (1 - 1e-9):
         log(f"{d.name}: done ({t_done * g:.1f} strains), skipped")
         return d
-    reference, sets = variant_sets(variant)
+    reference, sets = variant_sets(variant, re)
     if "lmpplace" in variant.split("+"):
         sets.append(lammps_placement(cell, seed))
     sets = [f"seed={seed}", f"walls.top=Reynolds({re!r})",
@@ -222,9 +234,7 @@ def run_floc(cell, variant, seed, strains, extra):
             f"output.snapshot_interval=Some({FRAME_STRAINS / g!r})",
             f"output.checkpoint_interval=Some({CHECKPOINT_STRAINS / g!r})"] + sets + list(extra)
     log_path = d / "stderr.txt"
-    diag = "solidcont" in variant.split("+")
-    floc = FLOC_DIAG if diag else FLOC
-    env = dict(os.environ, FLOC_DIAG_SOLID_CONTINUITY="1") if diag else None
+    floc = FLOC
     if (d / "checkpoint.json").exists():
         args = [floc, "resume", str(d), "--until", repr(t_end), "--threads", "1"]
         log(f"{d.name}: floc resume to {strains} strains")
@@ -236,11 +246,10 @@ def run_floc(cell, variant, seed, strains, extra):
         for s in sets:
             args += ["--set", s]
         shown = [a if not a.startswith("solids.placement=") else "solids.placement=Explicit([...LAMMPS frame 0...])" for a in args]
-        prefix = "FLOC_DIAG_SOLID_CONTINUITY=1 " if diag else ""
-        (d / "command.txt").write_text(prefix + " ".join(f"'{a}'" if "(" in a else a for a in shown) + "\n")
+        (d / "command.txt").write_text(" ".join(f"'{a}'" if "(" in a else a for a in shown) + "\n")
         log(f"{d.name}: floc run to {strains} strains")
     with open(log_path, "a") as err:
-        rc = subprocess.call(nice(args), stdout=err, stderr=subprocess.STDOUT, env=env)
+        rc = subprocess.call(nice(args), stdout=err, stderr=subprocess.STDOUT)
     if rc != 0:
         sys.exit(f"compare: floc failed in {d} (exit {rc}); see {log_path}")
     return d

@@ -1,9 +1,7 @@
 #!/usr/bin/env bash
 # Every run of docs/lammps.md for the cell re15-ad6e-3 (Re 15, Ad 6e-3), one at a time, each
-# skipped once finished (compare.py is resumable), then the page. Needs setup.sh first, a floc
-# binary in FLOC (default /tmp/floc39/floc) and, for the `solidcont` runs, floc built with
-# diag-solid-continuity.patch in FLOC_DIAG (default /tmp/floc39/floc-diag; skipped without
-# it). About 1 h 30 min on one core of this project's machine. Logs: runs/lammps/logs/.
+# skipped once finished (compare.py is resumable), then the page. Needs setup.sh first and a
+# floc binary in FLOC (default /tmp/floc39/floc). About 1 h 30 min on one core of this project's machine. Logs: runs/lammps/logs/.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 mkdir -p runs/lammps/logs
@@ -25,13 +23,9 @@ floc translating+norot+novisccorr+dt 1001,1002 100 # every key toward LAMMPS at 
 lammps solidrho1 4821,4822,4823 100
 lammps frozentop 4821,4822 100
 lammps solidrho1+frozentop 4821,4822,4823 100
-# floc with LAMMPS's continuity density of the primaries (patched build, a diagnostic)
-if [ -x "${FLOC_DIAG:-/tmp/floc39/floc-diag}" ]; then
-    floc solidcont 1001,1002,1003 200
-    floc solidcont+translating 1001,1002,1003 200
-else
-    echo "diagnose: no FLOC_DIAG binary; the solidcont runs are skipped"
-fi
+# floc with LAMMPS's continuity density of the primaries (sph.solid_density: Continuity)
+floc solidcont 1001,1002,1003 200
+floc solidcont+translating 1001,1002,1003 200
 } 2>&1 | tee -a runs/lammps/logs/diagnose.log
 # the probe runs of the diagnosis (every particle every 2.5 strains, 25 strains, seed 4821)
 L=$PWD/scripts/lammps/.lmp
