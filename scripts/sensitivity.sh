@@ -51,8 +51,10 @@ one() {
     fi
     local rate c0=()
     rate=$(python3 -c "print($re * 25.0)") # γ̇ = U/H = Re μ/(ρ H²) in the reference cell, 1/s
-    # The sweep's c0 = 10 U, unless the variant's settings fix it.
-    [[ $args == *--settings* ]] || c0=(--set "sph.sound_speed=MachFactor(10.0)")
+    # The sweep's c0 = 10 U and the page's coupling (boundary particles, floc's settings' up to
+    # b4ef44f), unless the variant's settings fix them; the page's DEM sub-steps of t_c/50.
+    [[ $args == *--settings* ]] || c0=(--set "sph.sound_speed=MachFactor(10.0)" --set "coupling.hydrodynamics=Some(BoundaryParticles)")
+    c0+=(--set "dem.contact_step_fraction=0.02")
     # shellcheck disable=SC2086
     target/release/floc run --out "$dir" --threads 1 --force --until-steady \
         --set "walls.top=Reynolds($re)" \

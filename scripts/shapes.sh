@@ -15,7 +15,8 @@ cargo build --release -p floc -p xtask
 floc=${FLOC_BIN:-target/release/floc}
 
 # The sweep's scene of case MODEL-a4.2-re5-ad6e-3-sSEED (`cargo xtask sweep --preset paper
-# --alpha 4.2 --re 5 --ad 6e-3` writes the same file as scene-in.ron).
+# --alpha 4.2 --re 5 --ad 6e-3` writes it as scene-in.ron) with the page's coupling and DEM
+# sub-steps: the boundary-particle coupling (floc's settings' up to b4ef44f) and t_c/50.
 scene() {
     local m=$1 s=$2 law
     law=$([ "$m" = jkr ] && echo Jkr || echo Dmt)
@@ -28,6 +29,8 @@ scene() {
     solids: Some((amount: Count(157), adhesion: $law, surface_energy: AdhesionNumber(6e-3))),
     // c0 = 10 U_max keeps Ma = 0.1 at every Re (the reference c0 = 1 m/s gives Ma 0.75 at Re 150).
     sph: (sound_speed: MachFactor(10.0)),
+    coupling: (hydrodynamics: Some(BoundaryParticles)),
+    dem: (contact_step_fraction: 0.02),
     time: (end: Time(8.000000000000002), until_steady: true),
     output: (sample_interval: 8.000000000000002e-3, checkpoint_interval: Some(8.000000000000002e-1)),
 )
