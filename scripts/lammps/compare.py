@@ -15,7 +15,7 @@ take a few minutes). Each finished run's ⟨n⟩(strain) goes to docs/lammps/<ce
 for floc, its own contact graph from timeseries.csv too.
 
 Python 3.11 stdlib only. Runs one simulation at a time, under `nice -n 15`, floc on one
-thread. FLOC (default /tmp/floc39/floc) is the floc binary; LAMMPS comes from setup.sh.
+thread. FLOC (default target/release/floc) is the floc binary; LAMMPS comes from setup.sh.
 """
 
 import argparse
@@ -33,7 +33,7 @@ REPO = HERE.parent.parent
 RUNS = REPO / "runs" / "lammps"
 RECORDS = REPO / "docs" / "lammps"
 VENV = HERE / ".lmp"
-FLOC = os.environ.get("FLOC", "/tmp/floc39/floc")
+FLOC = os.environ.get("FLOC", str(REPO / "target" / "release" / "floc"))
 
 H = 2e-4  # gap, m
 MU, RHO, D = 1e-3, 1000.0, 6e-6
@@ -84,7 +84,17 @@ LAMMPS_VARIANTS = {
     "frozentop": ["frozentop=1"],  # top-wall particles frozen carrying U (run_frozen.py)
     "solidrho1": ["solidrho=1"],  # the solids' SPH density reset to 1000 every step
     "estiff": [],  # the solids' E of floc's reference settings at this Re (REFERENCE_E)
+    # The study's cell reconstructed (docs/lammps.md, part 2): its step 5.7e-6 s and 576 fluid
+    # particles (its table: 526–601) on a 12.5 µm lattice, with a kernel support of 5.2e-5 m
+    # (twice its smoothing length 2.6e-5 m) and walls five layers deep to cover it …
+    "study": ["nx=6", "ny=16", "nwall=5", "h=5.2e-5", "dt=5.7e-6"],
+    # … or the support of the reference input, 2.6e-5 m, on that lattice
+    "study-h2.6": ["nx=6", "ny=16", "nwall=3", "h=2.6e-5", "dt=5.7e-6"],
+    # the reference input at the study's step
+    "dt5.7": ["dt=5.7e-6"],
 }
+# A run of these may blow up: that is a result, recorded up to its last frame.
+MAY_FAIL = {"study", "study-h2.6", "dt5.7"}
 # floc's reference settings stiffen the solids at high Re (docs/model.md §9); the input's
 # default Esolid is 1e3 Pa.
 REFERENCE_E = {50.0: "1e4", 150.0: "1e5"}
@@ -139,8 +149,8 @@ def record_path(cell, code, variant, seed):
 # ---------------------------------------------------------------- LAMMPS
 
 
-def lammps_steps(re, strains):
-    per_step = shear_rate(re) * LAMMPS_DT
+def lammps_steps(re, strains, dt=LAMMPS_DT):
+    per_step = shear_rate(re) * dt
     dump_n = max(1, int(FRAME_STRAINS / per_step))
     frames = int(round(strains / (dump_n * per_step)))
     return dump_n * frames, dump_n
@@ -149,11 +159,18 @@ def lammps_steps(re, strains):
 def run_lammps(cell, variant, seed, strains, extra):
     re, ad = CELLS[cell]
     d = run_dir(cell, "lammps", variant, seed)
-    nsteps, dump_n = lammps_steps(re, strains)
+    parts = variant.split("+")
+    dt = LAMMPS_DT
+    for kv in [v for p in parts for v in LAMMPS_VARIANTS.get(p, [])] + list(extra):
+        if kv.startswith("dt="):
+            dt = float(kv[3:])
+    nsteps, dump_n = lammps_steps(re, strains, dt)
     done = d / "done.json"
-    if done.exists() and json.loads(done.read_text())["nsteps"] >= nsteps:
-        log(f"{d.name}: done ({json.loads(done.read_text())['nsteps']} steps), skipped")
-        return d
+    if done.exists():
+        info = json.loads(done.read_text())
+        if info["nsteps"] >= nsteps or info.get("failed_at_step") is not None and info.get("asked", 0) >= nsteps:
+            log(f"{d.name}: done ({info['nsteps']} steps), skipped")
+            return d
     if d.exists():
         shutil.rmtree(d)
     d.mkdir(parents=True)
@@ -162,7 +179,6 @@ def run_lammps(cell, variant, seed, strains, extra):
     lmp = VENV / "bin" / "lmp"
     if not lmp.exists():
         sys.exit("compare: no LAMMPS; run scripts/lammps/setup.sh first")
-    parts = variant.split("+")
     if any(p not in LAMMPS_VARIANTS for p in parts) and not extra:
         sys.exit(f"compare: unknown LAMMPS variant {variant!r} (known, joined by +: {', '.join(LAMMPS_VARIANTS)}; or give --var)")
     extra = [v for p in parts for v in LAMMPS_VARIANTS.get(p, [])] + list(extra)
@@ -183,26 +199,44 @@ def run_lammps(cell, variant, seed, strains, extra):
         args += ["-var", k, v]
     args += ["-log", "log.lammps", "-screen", "none"]
     env = dict(os.environ, LD_LIBRARY_PATH=str(VENV / "lib"))
-    log(f"{d.name}: LAMMPS {nsteps} steps ({nsteps * LAMMPS_DT * shear_rate(re):.1f} strains)")
+    log(f"{d.name}: LAMMPS {nsteps} steps ({nsteps * dt * shear_rate(re):.1f} strains)")
     (d / "command.txt").write_text(" ".join(args) + "\n")
     t0 = time.time()
     with open(d / "stdout.txt", "w") as out:
         rc = subprocess.call(nice(args), cwd=d, stdout=out, stderr=subprocess.STDOUT, env=env)
+    info = {"nsteps": nsteps, "dumpN": dump_n, "dt_s": dt, "wall_s": time.time() - t0}
     if rc != 0 or "Total wall time" not in (d / "log.lammps").read_text():
-        sys.exit(f"compare: LAMMPS failed in {d} (exit {rc}); see log.lammps")
-    done.write_text(json.dumps({"nsteps": nsteps, "dumpN": dump_n, "wall_s": time.time() - t0}) + "\n")
+        if not any(p in MAY_FAIL for p in parts):
+            sys.exit(f"compare: LAMMPS failed in {d} (exit {rc}); see log.lammps")
+        # the last thermo step it reached, and the frames it wrote before
+        steps = [int(l.split()[0]) for l in (d / "log.lammps").read_text().splitlines()
+                 if len(l.split()) >= 6 and l.split()[0].isdigit() and all(is_number(t) for t in l.split())]
+        last = max(steps) if steps else 0
+        err = [l for l in (d / "log.lammps").read_text().splitlines() if l.startswith("ERROR")]
+        info.update(asked=nsteps, nsteps=last, failed_at_step=last, error=err[0] if err else f"exit {rc}")
+        log(f"{d.name}: LAMMPS stopped at step {last} ({info['error']})")
+    done.write_text(json.dumps(info) + "\n")
     return d
+
+
+def is_number(t):
+    try:
+        float(t)
+        return True
+    except ValueError:
+        return False
 
 
 def lammps_frames(d):
     """[(strain, dump path)] of a LAMMPS run, in order."""
     info = json.loads((d / "done.json").read_text())
     cell_re = CELLS[d.parent.name][0]
+    dt = info.get("dt_s", LAMMPS_DT)
     out = []
     for p in d.glob("clusters_run.*.dump"):
         step = int(p.name.split(".")[1])
         if step <= info["nsteps"]:
-            out.append((step * LAMMPS_DT * shear_rate(cell_re), p))
+            out.append((step * dt * shear_rate(cell_re), p))
     return sorted(out)
 
 
@@ -331,8 +365,10 @@ def write_record(cell, code, variant, seed, d):
     meta = {"cell": cell, "code": code, "variant": variant, "seed": seed}
     if code == "lammps":
         info = json.loads((d / "done.json").read_text())
-        meta.update(wall_s=round(info["wall_s"], 1), steps=info["nsteps"], dt_s=LAMMPS_DT,
+        meta.update(wall_s=round(info["wall_s"], 1), steps=info["nsteps"], dt_s=info.get("dt_s", LAMMPS_DT),
                     command=(d / "command.txt").read_text().strip())
+        if info.get("failed_at_step") is not None:
+            meta.update(failed_at_step=info["failed_at_step"], error=info["error"])
     else:
         j = json.loads((d / "summary.json").read_text())
         meta.update(wall_s=round(j["wall_time_s"], 1), steps=j["steps"], dt_s=j["dt_s"],
