@@ -42,4 +42,5 @@ if [ "$stage" != lammps ]; then
     done
 fi
 } 2>&1 | tee -a "runs/lammps/logs/cells-$stage.log"
+python3 scripts/lammps/sheet.py
 [ -x scripts/lammps/.lmp/bin/python ] && scripts/lammps/.lmp/bin/python scripts/lammps/report.py

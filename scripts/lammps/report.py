@@ -144,6 +144,23 @@ def tables(cell, runs):
         per = ", ".join("–" if x is None else f"{x:.2f}" for x in late)
         out.append(f"| `{code}-{variant}` | {end / 2:.0f}–{end:.0f} | {fmt(m, sd, n)} | {nstar} | {per} |")
     out.append("")
+    sheets = []
+    for (code, variant), rs in sorted(runs.items(), key=sort_key):
+        for seed, rows, _ in rs:
+            f = RECORDS / cell / f"{code}-{variant}-s{seed}.sheet.json"
+            if f.exists():
+                sheets.append((f"{code}-{variant}-s{seed}", rows[-1]["strain"], json.loads(f.read_text())))
+    if sheets:
+        out.append("Where the primaries are at each run's last frame (`scripts/lammps/sheet.py`): their count in ten "
+                   "bins of H/10 from the resting wall up, the share in the fullest bin, and the largest aggregate "
+                   "(clusters at 1.05 d), with whether it joins its own periodic image:")
+        out.append("")
+        out.append("| run | strain | primaries by y (bottom → top) | fullest bin | largest | joins its image |")
+        out.append("|---|---|---|---|---|---|")
+        for name, strain, r in sheets:
+            out.append(f"| `{name}` | {strain:.0f} | {' '.join(str(h) for h in r['y_histogram'])} | "
+                       f"{r['fullest_bin_share']:.2f} | {r['largest']} | {'yes' if r['largest_wraps'] else 'no'} |")
+        out.append("")
     out.append("The cluster criterion: ⟨n⟩ at 50 strains with clusters at 1.05 d, at 1.005 d (about the JKR contact, "
                "whose bond breaks 0.02 µm apart) and, for floc, its own contact graph (timeseries.csv):")
     out.append("")
