@@ -152,14 +152,19 @@ def tables(cell, runs):
                 sheets.append((f"{code}-{variant}-s{seed}", rows[-1]["strain"], json.loads(f.read_text())))
     if sheets:
         out.append("Where the primaries are at each run's last frame (`scripts/lammps/sheet.py`): their count in ten "
-                   "bins of H/10 from the resting wall up, the share in the fullest bin, and the largest aggregate "
-                   "(clusters at 1.05 d), with whether it joins its own periodic image:")
+                   "bins of H/10 from the resting wall up, the share in the fullest bin, the share in the fullest "
+                   "quarter of 40 slabs of H/40 (5 µm; sheets of primaries at a few y give nearly 1, a uniform "
+                   "spread of 157 0.42, and above 0.48 in 1 % of random draws), their order across the "
+                   "fluid's layers (⟨cos 2πy/Δy⟩: +1 all between two layers of fluid particles, −1 all on a layer, "
+                   "0 unordered) and the largest aggregate (clusters at 1.05 d), with whether it joins its own "
+                   "periodic image:")
         out.append("")
-        out.append("| run | strain | primaries by y (bottom → top) | fullest bin | largest | joins its image |")
-        out.append("|---|---|---|---|---|---|")
+        out.append("| run | strain | primaries by y (bottom → top) | fullest bin | in sheets | layer order | largest | joins its image |")
+        out.append("|---|---|---|---|---|---|---|---|")
         for name, strain, r in sheets:
             out.append(f"| `{name}` | {strain:.0f} | {' '.join(str(h) for h in r['y_histogram'])} | "
-                       f"{r['fullest_bin_share']:.2f} | {r['largest']} | {'yes' if r['largest_wraps'] else 'no'} |")
+                       f"{r['fullest_bin_share']:.2f} | {r.get('sheet_share', float('nan')):.2f} | "
+                       f"{r.get('layer_order', float('nan')):+.2f} | {r['largest']} | {'yes' if r['largest_wraps'] else 'no'} |")
         out.append("")
     out.append("The cluster criterion: ⟨n⟩ at 50 strains with clusters at 1.05 d, at 1.005 d (about the JKR contact, "
                "whose bond breaks 0.02 µm apart) and, for floc, its own contact graph (timeseries.csv):")

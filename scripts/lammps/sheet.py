@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Where the primaries are at the end of each run of docs/lammps.md: the wall-normal histogram of
-the primaries (ten bins over the gap H), the share in the fullest bin (a sheet of primaries at one
-y shows as one full bin), and the largest aggregate with whether it joins its own periodic image
+the primaries (ten bins over the gap H), the share in the fullest bin, the share in the fullest
+quarter of forty slabs of H/40 (5 µm, less than a diameter: sheets of primaries at a few y show as
+a share near 1; 157 primaries spread uniformly give 0.42, above 0.48 in 1 % of draws), their order across the fluid's layers (⟨cos 2πy/Δy⟩, Δy the layer
+spacing: +1 all on the planes between two layers of fluid particles, −1 all on the layers, 0
+unordered), and the largest aggregate with whether it joins its own periodic image
 (`wraps` of `floc analyse --json`, clusters at 1.05 d). One record per run,
 docs/lammps/<cell>/<code>-<variant>-s<seed>.sheet.json, from the run's last saved frame:
 
@@ -11,6 +14,7 @@ Python 3.11 stdlib only; FLOC (default target/release/floc) measures the aggrega
 """
 
 import json
+import math
 import os
 import subprocess
 from pathlib import Path
@@ -50,6 +54,14 @@ def primaries_y(path, ptype):
     return ys
 
 
+def layer_spacing(run):
+    """Δy of the run's fluid lattice, m: H/ny, ny from the LAMMPS command (18 by default, as
+    floc's reference lattice)."""
+    cmd = (run / "command.txt").read_text().split() if (run / "command.txt").exists() else []
+    ny = next((int(cmd[k + 2]) for k in range(len(cmd) - 2) if cmd[k] == "-var" and cmd[k + 1] == "ny"), 18)
+    return H / ny
+
+
 def largest(path, ptype):
     args = [FLOC, "analyse", "--json", "--tolerance", "0.05"]
     if ptype:
@@ -71,8 +83,16 @@ def main():
             for y in ys:
                 hist[min(BINS - 1, max(0, int(y / H * BINS)))] += 1
             size, wraps, wrapping = largest(path, ptype)
+            slabs = [0] * 40
+            for y in ys:
+                slabs[min(39, max(0, int(y / H * 40)))] += 1
+            sheet_share = sum(sorted(slabs)[-10:]) / max(1, len(ys))
+            dy = layer_spacing(run)
+            order = sum(math.cos(2 * math.pi * y / dy) for y in ys) / max(1, len(ys))
             rec = {"frame": path.name, "primaries": len(ys), "y_histogram": hist,
                    "fullest_bin_share": round(max(hist) / max(1, len(ys)), 4),
+                   "slab_histogram": slabs, "sheet_share": round(sheet_share, 4),
+                   "layer_spacing_m": dy, "layer_order": round(order, 4),
                    "largest": size, "largest_wraps": wraps, "wrapping_aggregates": wrapping}
             out = RECORDS / cell.name / f"{run.name}.sheet.json"
             if (RECORDS / cell.name / f"{run.name}.csv").exists():
