@@ -40,6 +40,9 @@ if [ "$stage" != lammps ]; then
         # floc with the LAMMPS cell's primary density and top wall (docs/lammps.md, diagnosis)
         floc "$1" solidcont+translating $F "$2"
     done
+    # … and with the LAMMPS input's soft solids (1e3 Pa) where the reference settings stiffen them
+    floc re150-ad6e-3 solidcont+translating+esoft 1001,1002 500
+    floc re50-ad6e-3 solidcont+translating+esoft 1001,1002 500
 fi
 } 2>&1 | tee -a "runs/lammps/logs/cells-$stage.log"
 python3 scripts/lammps/sheet.py

@@ -71,11 +71,17 @@ CHANGES = {
     "novisccorr": ["sph.viscosity_correction=false"],
     "dt": ["time.dt=Fixed(2.85e-6)", "time.dem_substeps=Fixed(1)", "time.check_bounds=false"],
     "dtsub": ["time.dt=Fixed(2.85e-6)"],
+    # the solids' E of the LAMMPS input, 1e3 Pa, where the reference settings stiffen them; the
+    # wall contact (floc's only; LAMMPS holds primaries off its walls by their SPH pairs with
+    # the wall particles) at 1e5 Pa, and the impact speed its check assumes at 0.4 m/s instead
+    # of U (a softer solid cannot stop a primary striking the wall at U within its radius)
+    "esoft": ["solids.young_modulus=1e3", "solids.wall_contact.young_modulus=Some(1e5)",
+              "dem.impact_velocity=Some(0.4)"],
     # the primaries' SPH density integrated by continuity, as LAMMPS's `fix sph` does (the
     # records of re15-ad6e-3 were made with a patched build before the key existed)
     "solidcont": ["sph.solid_density=Continuity"],
 }
-BUNDLE_CHANGES = {"translating"}  # changes of a key the reference bundle fixes
+BUNDLE_CHANGES = {"translating", "esoft"}  # changes of a key the reference bundle fixes
 
 # LAMMPS's variants: the reference input as it is (base), or with one change toward floc
 # (-var of the two switches added to the copies here, see docs/lammps.md).
@@ -94,7 +100,7 @@ LAMMPS_VARIANTS = {
     "dt5.7": ["dt=5.7e-6"],
 }
 # A run of these may blow up: that is a result, recorded up to its last frame.
-MAY_FAIL = {"study", "study-h2.6", "dt5.7"}
+MAY_FAIL = {"study", "study-h2.6", "dt5.7", "estiff"}
 # floc's reference settings stiffen the solids at high Re (docs/model.md §9); the input's
 # default Esolid is 1e3 Pa.
 REFERENCE_E = {50.0: "1e4", 150.0: "1e5"}
