@@ -95,6 +95,12 @@ def late_mean(rows, end):
     return sum(xs) / len(xs) if xs else None
 
 
+def rate(cell):
+    """The cell's shear rate γ̇ = Re μ/(ρ H²), 1/s."""
+    m = re.fullmatch(r"re([0-9.]+)-ad([0-9.e-]+)", cell)
+    return float(m.group(1)) * 1e-3 / (1000.0 * 2e-4 ** 2)
+
+
 def cell_title(cell):
     m = re.fullmatch(r"re([0-9.]+)-ad([0-9.e-]+)", cell)
     return f"Re {m.group(1)}, Ad {m.group(2)}" if m else cell
@@ -137,6 +143,13 @@ def tables(cell, runs):
     out.append("| configuration | strains | ⟨n⟩ | n* | per seed |")
     out.append("|---|---|---|---|---|")
     for (code, variant), rs in sorted(runs.items(), key=sort_key):
+        failed = [(seed, meta) for seed, _, meta in rs if meta.get("failed_at_step") is not None]
+        if failed:
+            per = "; ".join(f"s{seed}: stopped after step {m['failed_at_step']} (its last thermo line) "
+                            f"({m['failed_at_step'] * m['dt_s'] * rate(cell):.0f} strains), {m['error']}"
+                            for seed, m in failed)
+            out.append(f"| `{code}-{variant}` | – | blew up | – | {per} |")
+            continue
         end = min(rows[-1]["strain"] for _, rows, _ in rs)
         late = [late_mean(rows, end) for _, rows, _ in rs]
         m, sd, n = mean_sd(late)

@@ -31,7 +31,11 @@ BINS = 10
 def last_frame(run):
     """(path, primary type or None) of the run's last saved frame."""
     if run.name.startswith("lammps-"):
-        dumps = sorted(run.glob("clusters_run.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+        # a run that blew up: its last frame before the last step it reported
+        done = run / "done.json"
+        last = json.loads(done.read_text())["nsteps"] if done.exists() else None
+        dumps = sorted((p for p in run.glob("clusters_run.*.dump") if last is None or int(p.name.split(".")[1]) <= last),
+                       key=lambda p: int(p.name.split(".")[1]))
         return (dumps[-1], None) if dumps else (None, None)
     snaps = sorted((run / "snapshots").glob("dump.*.lammpstrj"))
     return (snaps[-1], "3") if snaps else (None, None)
