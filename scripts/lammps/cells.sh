@@ -43,6 +43,8 @@ if [ "$stage" != lammps ]; then
     # … and with the LAMMPS input's soft solids (1e3 Pa) where the reference settings stiffen them
     floc re150-ad6e-3 solidcont+translating+esoft 1001,1002 500
     floc re50-ad6e-3 solidcont+translating+esoft 1001,1002 500
+    # … and every key toward the LAMMPS cell, one more at a time, at Re 150
+    for v in norot norot+dt norot+novisccorr+dt; do floc re150-ad6e-3 "solidcont+translating+esoft+$v" 1001 300; done
 fi
 } 2>&1 | tee -a "runs/lammps/logs/cells-$stage.log"
 python3 scripts/lammps/sheet.py
