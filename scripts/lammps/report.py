@@ -249,6 +249,11 @@ def plot(cell, runs):
             ax.plot(xs, ms, ls, color=c, lw=lw, label=f"{label(code, variant)} ({len(rs)})")
             if len(rs) > 1:
                 ax.fill_between(xs, lo, hi, color=c, alpha=0.12, lw=0)
+                # a seed run further than the others: its own line beyond their end
+                for _, rows, _ in rs:
+                    tail = [(r["strain"], r["n_mean_1.05d"]) for r in rows if xs and r["strain"] > xs[-1]]
+                    if tail:
+                        ax.plot([xs[-1]] + [t[0] for t in tail], [ms[-1]] + [t[1] for t in tail], ls, color=c, lw=0.8)
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("shear strain γ̇t")
         longest = max(rows[-1]["strain"] for rs in runs.values() for _, rows, _ in rs)
