@@ -29,6 +29,10 @@ LABELS = {
     ("lammps", "frozentop"): "LAMMPS, top-wall particles frozen (carrying U)",
     ("lammps", "solidrho1"): "LAMMPS, solids' SPH density reset to ρ0 every step",
     ("lammps", "solidrho1+frozentop"): "LAMMPS, both of the above",
+    ("lammps", "study"): "LAMMPS, the study's cell reconstructed (Δt 5.7e-6 s, 576 fluid particles, support 5.2e-5 m)",
+    ("lammps", "study-h2.6"): "LAMMPS, the study's cell with the input's support 2.6e-5 m",
+    ("lammps", "dt5.7"): "LAMMPS, the reference input at the study's Δt 5.7e-6 s",
+    ("floc", "solidcont+translating+esoft"): "floc reference, continuity density + translating top wall + E = 1e3 Pa",
     ("lammps", "estiff"): "LAMMPS, the solids' E of floc's reference settings (1e4 Pa at Re 50, 1e5 at Re 150)",
     ("floc", "ref"): "floc `--settings reference`",
     ("floc", "ref-as-floc"): "floc, the same scene labelled `settings: Floc`",
@@ -43,7 +47,7 @@ LABELS = {
     ("floc", "solidcont"): "floc reference, primaries' continuity density as LAMMPS (`sph.solid_density: Continuity`)",
     ("floc", "solidcont+translating"): "floc reference, continuity density + translating top wall (as the LAMMPS cell)",
 }
-ORDER = ["base", "estiff", "frozentop", "solidrho1", "ref", "ref-as-floc", "lmpplace", "translating", "norot", "nowall",
+ORDER = ["base", "study", "study-h2.6", "dt5.7", "estiff", "frozentop", "solidrho1", "ref", "ref-as-floc", "lmpplace", "translating", "norot", "nowall",
          "novisccorr", "dt", "dtsub", "solidcont"]
 
 
@@ -233,7 +237,7 @@ def plot(cell, runs):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), dpi=80, sharey=True)
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f",
                "#bcbd22", "#17becf", "#393b79"]
-    panels = [("LAMMPS, one change at a time toward floc", "lammps"), ("floc, one change at a time toward LAMMPS", "floc")]
+    panels = [("LAMMPS: the input, one change toward floc, the study's cell", "lammps"), ("floc, one change at a time toward LAMMPS", "floc")]
     for ax, (title, code_of_panel) in zip(axes, panels):
         shown = [(k, rs) for k, rs in sorted(runs.items(), key=sort_key)
                  if (k[0] == code_of_panel or k in {("lammps", "base"), ("floc", "ref")}) and k[1] != "ref-as-floc"]
