@@ -20,9 +20,15 @@ S=4821,4822,4823
 F=1001,1002,1003
 {
 if [ "$stage" != floc ]; then
+    # one seed of every disputed cell first, then the others
+    lammps re150-ad6e-3 base 4821 1000
+    lammps re150-ad6e-3 study 4821 1000
+    lammps re150-ad6e-3 study-h2.6 4821 100
+    lammps re50-ad6e-3 base 4821 500
+    lammps re50-ad6e-3 study 4821 500
+    lammps re15-ad6e-3 study 4821 500
     lammps re150-ad6e-3 base $S 1000
     lammps re150-ad6e-3 study $S 1000
-    lammps re150-ad6e-3 study-h2.6 4821 100
     lammps re50-ad6e-3 base $S 500
     lammps re50-ad6e-3 study $S 500
     lammps re15-ad6e-3 study $S 500
