@@ -16,6 +16,7 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use floc_analysis::stats::median;
 use serde::Deserialize;
 
 use crate::sweep::{self, Case, CaseState, Grid};
@@ -356,17 +357,6 @@ fn time_once(
     }
     let wall_at_end = checkpoint_wall(scratch).unwrap_or(after.wall);
     Ok(timing(state, re, &after, wall_at_end, process_wall))
-}
-
-pub fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => s[n / 2],
-        _ => 0.5 * (s[n / 2 - 1] + s[n / 2]),
-    }
 }
 
 /// The timings of a cell by one binary: the fastest and the median per 100 strains.

@@ -10,9 +10,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use floc_analysis::stats::{mean, sample_sd};
 use serde::Deserialize;
 
-use crate::sweep::{batch_means_se, sample_sd, shear_rate, Window};
+use crate::sweep::{batch_means_se, shear_rate, Window};
 
 #[derive(Deserialize)]
 struct Summary {
@@ -207,7 +208,7 @@ pub fn report(dir: &Path, out: &Path) -> Result<()> {
             continue;
         }
         // The reference value: the mean over the seeds run (the base and its two reseeds).
-        let base = seeds.iter().sum::<f64>() / seeds.len() as f64;
+        let base = mean(&seeds);
         let sd = sample_sd(&seeds).unwrap_or(f64::NAN);
         let _ = writeln!(
             md,

@@ -12,9 +12,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use floc_analysis::stats::mean_sd;
 use floc_analysis::{detect_steady, detect_steady_watching, SteadyOptions};
-
-use crate::sweep::mean_sd;
 
 /// Shear strains before a steady state may be declared (as `floc run`).
 const MIN_STEADY_STRAINS: f64 = 50.0;

@@ -9,7 +9,8 @@
 //! - [`summarize`]: ⟨n⟩, n* = ⟨n⟩/N, R_g* = 2⟨R_g⟩/d, count, largest, [`Regime`], fractal dimension;
 //! - [`detect_steady`]: steady state of the ⟨n⟩ time series (MSER truncation plus a drift test);
 //!   [`detect_steady_watching`] also holds other series (the wall-normal spread) to the drift test;
-//! - [`wall_normal_spread`]: how the primaries spread across a channel.
+//! - [`wall_normal_spread`]: how the primaries spread across a channel;
+//! - [`stats`]: means, spreads and medians, summed in order.
 //!
 //! It depends on `floc-core` alone (for the box) and must not know how the particles were
 //! simulated, nor read or write files.
@@ -32,6 +33,7 @@
 mod clusters;
 mod shape;
 mod spread;
+pub mod stats;
 mod steady;
 mod summary;
 

@@ -17,6 +17,8 @@
 
 use serde::Serialize;
 
+use crate::stats::{mean, mean_sd};
+
 /// Settings of [`detect_steady`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SteadyOptions {
@@ -130,7 +132,7 @@ struct WindowFit {
 impl WindowFit {
     fn of(t: &[f64], y: &[f64]) -> Self {
         let m = y.len() as f64;
-        let (tm, ym) = (t.iter().sum::<f64>() / m, y.iter().sum::<f64>() / m);
+        let (tm, (ym, std)) = (mean(t), mean_sd(y));
         let sxx: f64 = t.iter().map(|&ti| (ti - tm) * (ti - tm)).sum();
         let sxy: f64 = t.iter().zip(y).map(|(&ti, &yi)| (ti - tm) * (yi - ym)).sum();
         let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
@@ -141,7 +143,6 @@ impl WindowFit {
             .sum::<f64>()
             / m)
             .sqrt();
-        let std = (y.iter().map(|&yi| (yi - ym).powi(2)).sum::<f64>() / m).sqrt();
         Self {
             mean: ym,
             std,

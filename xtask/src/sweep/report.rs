@@ -6,10 +6,11 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
+use floc_analysis::stats::{mean, sample_sd};
 
 use super::grid::{primaries_at, scene_text, settings_prefix, Case, Grid};
 use super::map::{map_svg, MapCell};
-use super::state::{case_state_in, read_summary, sample_sd, CaseState, Outcome};
+use super::state::{case_state_in, read_summary, CaseState, Outcome};
 
 /// Upper bound of n* of the low regime (exclusive) and of the intermediate one (inclusive).
 const LOW_BELOW: f64 = 0.015;
@@ -41,7 +42,7 @@ impl Estimate {
         if k == 0 {
             return None;
         }
-        let mean = values.iter().sum::<f64>() / k as f64;
+        let mean = mean(values);
         let se = if k >= 2 {
             sample_sd(values).map(|sd| sd / (k as f64).sqrt())
         } else {

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use floc_analysis::stats::{mean, mean_sd};
 use serde::Deserialize;
 
 use super::grid::scene_hash;
@@ -191,11 +192,7 @@ fn batch_means_of(y: &[f64]) -> Option<f64> {
     if per == 0 {
         return None;
     }
-    let means: Vec<f64> = y
-        .chunks_exact(per)
-        .take(BATCHES)
-        .map(|b| b.iter().sum::<f64>() / per as f64)
-        .collect();
+    let means: Vec<f64> = y.chunks_exact(per).take(BATCHES).map(mean).collect();
     let (_, sd) = mean_sd(&means);
     Some(sd / (BATCHES as f64).sqrt())
 }
@@ -302,23 +299,6 @@ pub(crate) fn case_state_in(out: &Path, name: &str, scene: &str) -> CaseState {
         }
         state => state,
     }
-}
-
-/// Mean and population standard deviation.
-pub(crate) fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
-}
-
-/// Sample standard deviation (n − 1 in the denominator); `None` below two values.
-pub(crate) fn sample_sd(v: &[f64]) -> Option<f64> {
-    let n = v.len();
-    if n < 2 {
-        return None;
-    }
-    let m = v.iter().sum::<f64>() / n as f64;
-    Some((v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt())
 }
 
 #[cfg(test)]
