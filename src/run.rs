@@ -23,7 +23,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
-use floc_analysis::{detect_steady, detect_steady_watching, Steady, SteadyOptions};
+use floc_analysis::{
+    detect_steady, detect_steady_watching, last_quarter, Average, Steady, SteadyOptions, MIN_STEADY_STRAINS,
+    MIN_STEADY_WINDOW_STRAINS,
+};
 use floc_core::scene::End;
 use floc_core::Scene;
 use floc_coupling::{Sample, World};
@@ -38,12 +41,6 @@ use crate::snapshot::{write_atomic, Snapshots};
 /// Version of summary.json's layout: raised when a field is renamed or changes meaning.
 pub const SUMMARY_SCHEMA_VERSION: u32 = 1;
 
-/// Shear strains γ̇ t before a steady state may be declared.
-const MIN_STEADY_STRAINS: f64 = 50.0;
-/// Shear strains a steady window of ⟨n⟩ must span: over a shorter one the drift test cannot
-/// see the slow creep of a dispersed cell's ⟨n⟩ (docs/steady.md: Re 15, Ad 6e-4 was declared
-/// steady at 55 strains with n* 10 % below that of its 1 000-strain run).
-const MIN_STEADY_WINDOW_STRAINS: f64 = 200.0;
 /// The warnings to give before a run of `scene` starts (and in `floc check`): a steady state
 /// that `--until-steady` (`until_steady`, or the scene's `time.until_steady`) cannot reach
 /// before the end, and a run that needs more memory than the machine has.
@@ -490,19 +487,9 @@ impl Series {
         }
     }
 
-    /// Mean and spread over the last quarter of the samples (at least 4 samples in it): the
-    /// estimate of ⟨n⟩ for a run that ended before its steady state — one sample is as noisy
-    /// as ⟨n⟩ itself (±5 % in the reference cell).
-    fn last_quarter(&self) -> Option<(f64, f64, f64, f64, usize)> {
-        let n = self.n_means.len().min(self.times.len());
-        let k = n / 4;
-        if k < 4 {
-            return None;
-        }
-        let y = &self.n_means[n - k..n];
-        let m = y.iter().sum::<f64>() / k as f64;
-        let sd = (y.iter().map(|v| (v - m).powi(2)).sum::<f64>() / k as f64).sqrt();
-        Some((self.times[n - k], self.times[n - 1], m, sd, k))
+    /// The estimate of ⟨n⟩ for a run that ended before its steady state ([`last_quarter`]).
+    fn last_quarter(&self) -> Option<Average> {
+        last_quarter(&self.times, &self.n_means)
     }
 }
 
@@ -893,10 +880,8 @@ fn drive(
     let checkpoint_every = every(scene.output.checkpoint_interval, dt);
     // The profile averages the samples of the last fifth of the planned run.
     let profile_from = (0.8 * total_steps as f64) as u64;
-    // A steady state is only declared after 50 shear strains (γ̇ t ≥ 50), so that a series
-    // still flat because primaries have barely met is not taken for a plateau. (Measured: the
-    // reference cell looked steady at ⟨n⟩ = 1.08 after 16 strains, then rose to a 1.1–1.8 band
-    // by 40 strains; 10 strains was too few.)
+    // No steady state before MIN_STEADY_STRAINS shear strains (γ̇ t), so that a series still
+    // flat because primaries have barely met is not taken for a plateau.
     let min_steady_time = match world.derived.top_velocity.abs() {
         u if u > 0.0 => MIN_STEADY_STRAINS * scene.domain.size[1] / u,
         _ => 0.0,
@@ -1031,7 +1016,7 @@ fn drive(
     };
     let n_mean = steady
         .map(|s| s.mean)
-        .or(tail.map(|t| t.2))
+        .or(tail.map(|t| t.mean))
         .or(summary.map(|s| s.n_mean));
     let n_star = match (n_mean, summary) {
         (Some(n), Some(s)) if s.primaries > 0 => Some(n / s.primaries as f64),
@@ -1110,12 +1095,12 @@ fn drive(
             "std": s.std,
             "samples": s.samples,
         })),
-        "average_window": tail.map(|(start, end, mean, std, samples)| json!({
-            "start_time_s": start,
-            "end_time_s": end,
-            "mean": mean,
-            "std": std,
-            "samples": samples,
+        "average_window": tail.map(|t| json!({
+            "start_time_s": t.start_time,
+            "end_time_s": t.end_time,
+            "mean": t.mean,
+            "std": t.std,
+            "samples": t.samples,
         })),
         "warnings": d.warnings,
     });

@@ -192,7 +192,7 @@ pub fn run(sources: &[Source], model: &str, alpha: f64, out: &Path) -> Result<()
         "S = 6.12πμa²γ̇ / pull-off (S ∝ Re/Ad)",
         "n* = ⟨n⟩/N",
         &series,
-        Some((0.1, "high above")),
+        Some((floc_analysis::REGIME_HIGH_ABOVE, "high above")),
     );
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;

@@ -13,12 +13,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use floc_analysis::stats::mean_sd;
-use floc_analysis::{detect_steady, detect_steady_watching, SteadyOptions};
-
-/// Shear strains before a steady state may be declared (as `floc run`).
-const MIN_STEADY_STRAINS: f64 = 50.0;
-/// Shortest steady window of `floc run`, in strains (the study sets it against none).
-const MIN_WINDOW_STRAINS: f64 = 200.0;
+use floc_analysis::{
+    detect_steady, detect_steady_watching, last_quarter, SteadyOptions, MIN_STEADY_STRAINS,
+    MIN_STEADY_WINDOW_STRAINS,
+};
 
 /// One long run: strain of each sample, ⟨n⟩, R_g*.
 struct LongRun {
@@ -106,14 +104,14 @@ fn replay(run: &LongRun, min_window: f64, watch_spread: bool) -> Option<(f64, f6
         })
 }
 
-/// The last quarter's mean of ⟨n⟩ of a run stopped at `strains` (None past the run's end).
+/// The last quarter's mean of ⟨n⟩ of a run stopped at `strains`, as `floc run` reports it
+/// (None past the run's end).
 fn stopped_at(run: &LongRun, strains: f64) -> Option<f64> {
     if *run.strain.last()? < strains * 0.999 {
         return None;
     }
     let k = run.strain.partition_point(|&s| s <= strains);
-    let q = &run.n_mean[k - k / 4..k];
-    Some(mean_sd(q).0)
+    last_quarter(&run.times[..k], &run.n_mean[..k]).map(|q| q.mean)
 }
 
 const COLOURS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -200,14 +198,17 @@ fn plot(runs: &[LongRun], stops: &[Option<(f64, f64, f64)>], rg: bool) -> String
 /// with floc's.
 fn table_header() -> String {
     format!(
-        "| run | strains run | ⟨n⟩ over the second half (mean ± sd, range) | n* there | stops at, no shortest window | its n* | within ± 2 sd? | stops at, window ≥ {MIN_WINDOW_STRAINS:.0} strains (floc's rule) | its n* | within ± 2 sd? | 100 strains: n* | 300 strains: n* |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| run | strains run | ⟨n⟩ over the second half (mean ± sd, range) | n* there | stops at, no shortest window | its n* | within ± 2 sd? | stops at, window ≥ {MIN_STEADY_WINDOW_STRAINS:.0} strains (floc's rule) | its n* | within ± 2 sd? | 100 strains: n* | 300 strains: n* |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
 }
 
 /// Runs the study over `dirs` and writes `out` (markdown) with its two pictures beside it.
 pub fn study(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let runs: Vec<LongRun> = dirs.iter().map(|d| load(d)).collect::<Result<_>>()?;
-    let stops: Vec<_> = runs.iter().map(|r| replay(r, MIN_WINDOW_STRAINS, true)).collect();
+    let stops: Vec<_> = runs
+        .iter()
+        .map(|r| replay(r, MIN_STEADY_WINDOW_STRAINS, true))
+        .collect();
     let stops_before: Vec<_> = runs.iter().map(|r| replay(r, 0.0, false)).collect();
     let stem = out.with_extension("");
     let stem_name = stem.file_name().unwrap_or_default().to_string_lossy();

@@ -9,6 +9,7 @@
 //! - [`summarize`]: ⟨n⟩, n* = ⟨n⟩/N, R_g* = 2⟨R_g⟩/d, count, largest, [`Regime`], fractal dimension;
 //! - [`detect_steady`]: steady state of the ⟨n⟩ time series (MSER truncation plus a drift test);
 //!   [`detect_steady_watching`] also holds other series (the wall-normal spread) to the drift test;
+//!   the policy around it ([`MIN_STEADY_STRAINS`], [`MIN_STEADY_WINDOW_STRAINS`], [`last_quarter`]);
 //! - [`wall_normal_spread`]: how the primaries spread across a channel;
 //! - [`stats`]: means, spreads and medians, summed in order.
 //!
@@ -40,5 +41,8 @@ mod summary;
 pub use clusters::{contacts_by_distance, find_aggregates, Aggregate, DEFAULT_CONTACT_TOLERANCE};
 pub use shape::{classify, fractal_dimension, gyration_invariants, Shape, ShapeInvariants};
 pub use spread::wall_normal_spread;
-pub use steady::{detect_steady, detect_steady_watching, Steady, SteadyOptions};
-pub use summary::{regime, regime_of, summarize, Regime, Summary};
+pub use steady::{
+    detect_steady, detect_steady_watching, last_quarter, Average, Steady, SteadyOptions,
+    LAST_QUARTER_MIN_SAMPLES, MIN_STEADY_STRAINS, MIN_STEADY_WINDOW_STRAINS,
+};
+pub use summary::{regime, regime_of, summarize, Regime, Summary, REGIME_HIGH_ABOVE, REGIME_LOW_BELOW};

@@ -14,10 +14,61 @@
 //! [`detect_steady_watching`] also asks that other series (a cell's wall-normal spread of the
 //! primaries) do not drift across the window found on the first: a cell whose ⟨n⟩ has settled
 //! while its primaries still migrate across the channel is not yet steady.
+//!
+//! The policy `floc run` and the studies share: no steady state before [`MIN_STEADY_STRAINS`],
+//! a steady window of at least [`MIN_STEADY_WINDOW_STRAINS`], and a run that ends before its
+//! steady state reports the mean over its [`last_quarter`].
 
 use serde::Serialize;
 
 use crate::stats::{mean, mean_sd};
+
+/// Shear strains γ̇t before a steady state may be declared: a series still flat because the
+/// primaries have barely met is not a plateau (the reference cell looked steady at ⟨n⟩ = 1.08
+/// after 16 strains, then rose to a 1.1–1.8 band by 40).
+pub const MIN_STEADY_STRAINS: f64 = 50.0;
+
+/// Shear strains a steady window of ⟨n⟩ must span: over a shorter one the drift test cannot
+/// see the slow creep of a dispersed cell's ⟨n⟩ (docs/steady.md: Re 15, Ad 6e-4 was declared
+/// steady at 55 strains with n* 10 % below that of its 1 000-strain run).
+pub const MIN_STEADY_WINDOW_STRAINS: f64 = 200.0;
+
+/// Fewest samples in the last quarter for [`last_quarter`] to give an estimate.
+pub const LAST_QUARTER_MIN_SAMPLES: usize = 4;
+
+/// Mean and spread of `values` over a window of samples.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Average {
+    /// Time of the first sample.
+    pub start_time: f64,
+    /// Time of the last sample.
+    pub end_time: f64,
+    /// Mean over the window.
+    pub mean: f64,
+    /// Standard deviation over the window.
+    pub std: f64,
+    /// Samples in the window.
+    pub samples: usize,
+}
+
+/// Mean and spread over the last quarter of the samples (at least
+/// [`LAST_QUARTER_MIN_SAMPLES`] in it): the estimate of ⟨n⟩ of a run that ended before its
+/// steady state, where one sample is as noisy as ⟨n⟩ itself (±5 % in the reference cell).
+pub fn last_quarter(times: &[f64], values: &[f64]) -> Option<Average> {
+    let n = values.len().min(times.len());
+    let k = n / 4;
+    if k < LAST_QUARTER_MIN_SAMPLES {
+        return None;
+    }
+    let (m, sd) = mean_sd(&values[n - k..n]);
+    Some(Average {
+        start_time: times[n - k],
+        end_time: times[n - 1],
+        mean: m,
+        std: sd,
+        samples: k,
+    })
+}
 
 /// Settings of [`detect_steady`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -182,4 +233,21 @@ pub fn detect_steady_watching(
         start = start.max(known + s.start_index);
     }
     window_from(times, values, start, opts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_last_quarter_needs_four_samples_and_averages_only_them() {
+        let times: Vec<f64> = (0..16).map(f64::from).collect();
+        // 12 samples at 0, then 1, 3, 1, 3: the last quarter's mean 2, spread 1.
+        let mut values = vec![0.0; 12];
+        values.extend([1.0, 3.0, 1.0, 3.0]);
+        let a = last_quarter(&times, &values).unwrap();
+        assert_eq!((a.start_time, a.end_time, a.samples), (12.0, 15.0, 4));
+        assert_eq!((a.mean, a.std), (2.0, 1.0));
+        assert!(last_quarter(&times[..15], &values[..15]).is_none());
+    }
 }

@@ -5,6 +5,11 @@ use serde::Serialize;
 use crate::clusters::Aggregate;
 use crate::shape::{fractal_dimension, Shape};
 
+/// n* below which a configuration is of the low regime (model §7).
+pub const REGIME_LOW_BELOW: f64 = 0.015;
+/// n* above which a configuration is of the high regime (model §7).
+pub const REGIME_HIGH_ABOVE: f64 = 0.1;
+
 /// Agglomeration regime from n* (model §7): low n* < 0.015 ≤ intermediate ≤ 0.1 < high.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -36,9 +41,9 @@ pub fn regime_of(primaries: usize, n_star: f64) -> Option<Regime> {
 
 /// The regime of a given n*.
 pub fn regime(n_star: f64) -> Regime {
-    if n_star < 0.015 {
+    if n_star < REGIME_LOW_BELOW {
         Regime::Low
-    } else if n_star <= 0.1 {
+    } else if n_star <= REGIME_HIGH_ABOVE {
         Regime::Intermediate
     } else {
         Regime::High

@@ -3,10 +3,12 @@
 
 use std::fmt::Write as _;
 
+use floc_analysis::{Regime, REGIME_HIGH_ABOVE, REGIME_LOW_BELOW};
+
 /// A map cell.
 #[derive(Clone, Debug)]
 pub(super) struct MapCell {
-    pub(super) regime: &'static str,
+    pub(super) regime: Regime,
     pub(super) n_star: f64,
     pub(super) shape: String,
     /// mean ± 2 SE of n* crosses a regime threshold.
@@ -66,9 +68,9 @@ pub(super) fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<Option
             }
             let cell = cells[i][j].as_ref();
             let fill = match cell.map(|c| c.regime) {
-                Some("low") => "#cfe3f3",
-                Some("intermediate") => "#f8e2a0",
-                Some(_) => "#f2a07b",
+                Some(Regime::Low) => "#cfe3f3",
+                Some(Regime::Intermediate) => "#f8e2a0",
+                Some(Regime::High) => "#f2a07b",
                 None => "#eeeeee",
             };
             let dash = if cell.is_some_and(|c| c.uncertain) {
@@ -145,9 +147,9 @@ pub(super) fn map_svg(title: &str, res: &[f64], ads: &[f64], cells: &[Vec<Option
     let ly = h - 22.0;
     let mut lx = left;
     for (fill, label) in [
-        ("#cfe3f3", "low, n* &lt; 0.015"),
-        ("#f8e2a0", "intermediate"),
-        ("#f2a07b", "high, n* &gt; 0.1"),
+        ("#cfe3f3", format!("low, n* &lt; {REGIME_LOW_BELOW}")),
+        ("#f8e2a0", "intermediate".to_string()),
+        ("#f2a07b", format!("high, n* &gt; {REGIME_HIGH_ABOVE}")),
     ] {
         let _ = writeln!(s, "<rect x=\"{lx}\" y=\"{}\" width=\"14\" height=\"14\" fill=\"{fill}\" stroke=\"#999\"/><text x=\"{}\" y=\"{}\">{label}</text>", ly - 11.0, lx + 18.0, ly);
         lx += 130.0;

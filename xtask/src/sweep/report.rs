@@ -7,24 +7,13 @@ use std::path::Path;
 
 use anyhow::Result;
 use floc_analysis::stats::{mean, sample_sd};
+use floc_analysis::{
+    regime, MIN_STEADY_STRAINS, MIN_STEADY_WINDOW_STRAINS, REGIME_HIGH_ABOVE, REGIME_LOW_BELOW,
+};
 
 use super::grid::{primaries_at, scene_text, settings_prefix, Case, Grid};
 use super::map::{map_svg, MapCell};
 use super::state::{case_state_in, read_summary, CaseState, Outcome};
-
-/// Upper bound of n* of the low regime (exclusive) and of the intermediate one (inclusive).
-const LOW_BELOW: f64 = 0.015;
-const HIGH_ABOVE: f64 = 0.1;
-
-fn regime(n_star: f64) -> &'static str {
-    if n_star < LOW_BELOW {
-        "low"
-    } else if n_star <= HIGH_ABOVE {
-        "intermediate"
-    } else {
-        "high"
-    }
-}
 
 /// A cell's estimate of one quantity over its seeds.
 #[derive(Clone, Copy, Debug)]
@@ -55,7 +44,9 @@ impl Estimate {
     fn regime_uncertain(&self) -> bool {
         let Some(se) = self.se else { return false };
         let (lo, hi) = (self.mean - 2.0 * se, self.mean + 2.0 * se);
-        [LOW_BELOW, HIGH_ABOVE].iter().any(|&t| lo < t && hi >= t)
+        [REGIME_LOW_BELOW, REGIME_HIGH_ABOVE]
+            .iter()
+            .any(|&t| lo < t && hi >= t)
     }
 
     fn cell(&self) -> String {
@@ -85,7 +76,7 @@ fn tag(settings: &str, model: &str, alpha: f64) -> String {
 
 /// Shear strains a steady state needs: 50 before its window and a window of 200 (floc run's
 /// `--until-steady`, docs/steady.md).
-const STEADY_STRAINS: f64 = 250.0;
+const STEADY_STRAINS: f64 = MIN_STEADY_STRAINS + MIN_STEADY_WINDOW_STRAINS;
 
 /// A paragraph for index.md when the grid's cases are too short for a steady state (the
 /// quick sweep: 0.2 s is 7.5 strains at Re 1.5): what such a map can and cannot show, and
@@ -126,8 +117,8 @@ pub(crate) fn what_it_can_show(grid: &Grid) -> String {
     };
     format!(
         "**What this map can show.** Its cases ran {length} ({range} shear strains: {}), \
-         fewer than the {STEADY_STRAINS} a steady state needs (50 before its window, a window of \
-         200: docs/steady.md). It is a map of the first agglomeration, not of the steady regimes: \
+         fewer than the {STEADY_STRAINS} a steady state needs ({MIN_STEADY_STRAINS} before its window, a window of \
+         {MIN_STEADY_WINDOW_STRAINS}: docs/steady.md). It is a map of the first agglomeration, not of the steady regimes: \
          it shows where bonds hold against the shear (n* rises with Ad) and where primaries gather \
          first; it cannot show the regimes of the reference study, and most of its cells read low because their \
          primaries have barely met (every cell is marked †, not steady). The maps run to a steady \
@@ -145,7 +136,7 @@ pub fn report(grid: &Grid, out: &Path) -> Result<Vec<(String, String)>> {
     let mut failed: Vec<(String, String)> = Vec::new();
     let tables = out.join("tables");
     std::fs::create_dir_all(&tables)?;
-    let mut index = String::from("# Sweep results\n\nRe rows from high to low, Ad columns from low to high (the reference study's orientation). Each value is the mean over seeds ± its standard error (over seeds with two or more, else batch means within the one run); a regime is uncertain (?) when mean ± 2 SE crosses a threshold (n* 0.015 or 0.1), and † marks a cell with a run that ended before its steady state.\n\n");
+    let mut index = format!("# Sweep results\n\nRe rows from high to low, Ad columns from low to high (the reference study's orientation). Each value is the mean over seeds ± its standard error (over seeds with two or more, else batch means within the one run); a regime is uncertain (?) when mean ± 2 SE crosses a threshold (n* {REGIME_LOW_BELOW} or {REGIME_HIGH_ABOVE}), and † marks a cell with a run that ended before its steady state.\n\n");
     index.push_str(&what_it_can_show(grid));
     let mut res: Vec<f64> = grid.re.clone();
     res.sort_by(|a, b| b.total_cmp(a));
@@ -348,6 +339,7 @@ fn map_tables(
                         uncertain: e.regime_uncertain(),
                         unsteady: unsteady(i, j),
                     };
+                    let r = r.name();
                     let _ = writeln!(
                         csv,
                         "{re},{ad:e},{:.5e},{},{r},{},{},{shape},{},{errors}",
