@@ -23,6 +23,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
+use floc_analysis::record::{
+    DemPerEvaluation, FluidPeaks as PeaksRecord, Particles, RunSummary, Window, SCHEMA_VERSION,
+};
 use floc_analysis::{
     detect_steady, detect_steady_watching, last_quarter, Average, Steady, SteadyOptions, MIN_STEADY_STRAINS,
     MIN_STEADY_WINDOW_STRAINS,
@@ -31,15 +34,11 @@ use floc_core::scene::End;
 use floc_core::Scene;
 use floc_coupling::{Sample, World};
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 
 use crate::estimate::steps_of;
 use crate::exit::{classify, Input, Kind};
 use crate::progress::Progress;
 use crate::snapshot::{write_atomic, Snapshots};
-
-/// Version of summary.json's layout: raised when a field is renamed or changes meaning.
-pub const SUMMARY_SCHEMA_VERSION: u32 = 1;
 
 /// The warnings to give before a run of `scene` starts (and in `floc check`): a steady state
 /// that `--until-steady` (`until_steady`, or the scene's `time.until_steady`) cannot reach
@@ -541,6 +540,22 @@ pub fn run(scene: &Scene, out: &Path, opts: &RunOptions) -> Result<()> {
     floc_coupling::with_pool_awake(|| drive(world, state, first, out, ts, snapshots, opts.stop_after, None))
 }
 
+/// A summary's identity: what wrote it and from what (the sweep checks a case's scene hash).
+fn identity(scene: &Scene, provenance: &Provenance) -> RunSummary {
+    RunSummary {
+        command_line: Some(provenance.command_line.clone()),
+        floc_commit: Some(env!("FLOC_COMMIT").into()),
+        floc_version: Some(env!("CARGO_PKG_VERSION").into()),
+        scene: Some(scene.name.clone()),
+        scene_file: provenance.scene_file.clone(),
+        scene_file_fnv1a64: provenance.scene_file_fnv1a64.clone(),
+        schema_version: SCHEMA_VERSION,
+        seed: Some(scene.seed),
+        settings: Some(scene.settings.name().into()),
+        ..RunSummary::default()
+    }
+}
+
 /// The error of a run whose first files could not be written (`error` names the file), after
 /// a summary saying so where one can still be written.
 fn failed_before_start(
@@ -549,22 +564,14 @@ fn failed_before_start(
     provenance: &Provenance,
     error: anyhow::Error,
 ) -> anyhow::Error {
-    let doc = json!({
-        "schema_version": SUMMARY_SCHEMA_VERSION,
-        "status": "failed",
-        "error": format!("{error:#}"),
-        "scene": scene.name,
-        "seed": scene.seed,
-        "settings": scene.settings.name(),
-        "steps": 0,
-        "floc_version": env!("CARGO_PKG_VERSION"),
-        "floc_commit": env!("FLOC_COMMIT"),
-        "command_line": provenance.command_line,
-        "scene_file": provenance.scene_file,
-        "scene_file_fnv1a64": provenance.scene_file_fnv1a64,
-    });
+    let doc = RunSummary {
+        status: "failed".into(),
+        error: Some(format!("{error:#}")),
+        steps: Some(0),
+        ..identity(scene, provenance)
+    };
     let summary = out.join("summary.json");
-    match write_atomic(&summary, &(doc.to_string() + "\n")) {
+    match write_atomic(&summary, &doc.not_started_json()) {
         Ok(()) => anyhow!("run not started: {error:#} ({} says so)", summary.display()),
         Err(e) => anyhow!("run not started: {error:#}; and the summary could not be written: {e:#}"),
     }
@@ -1022,102 +1029,86 @@ fn drive(
         (Some(n), Some(s)) if s.primaries > 0 => Some(n / s.primaries as f64),
         _ => None,
     };
-    let mut doc = json!({
-        "status": if failure.is_some() { "failed" } else if interrupted { "interrupted" } else { "ok" },
-        "error": failure.as_ref().map(Failure::message),
-        "scene": scene.name,
-        "seed": scene.seed,
-        "settings": scene.settings.name(),
-        "steps": steps,
-        "sim_time_s": world.time(),
-        "wall_time_s": wall,
-        // The pool size this run (or its last resumed part) had: the wall time depends on it,
-        // the results do not.
-        "threads": rayon::current_num_threads(),
-        // The vector unit of the pair loops: the wall time depends on it, the results only to
-        // round-off.
-        "vector_unit": floc_core::simd::unit_name(),
-        "particles": {
-            "fluid": d.counts.fluid,
-            "wall": d.counts.wall,
-            "solid": d.counts.solid,
-            "total": d.counts.total,
-        },
-        "particle_steps_per_s": if wall > 0.0 { (d.counts.total as f64 * steps as f64) / wall } else { 0.0 },
-        "re": d.re,
-        "ad": d.ad,
-        "mach": d.mach,
-        "dt_s": dt,
-        "dt_binding": world.step_plan.binding,
-        "dem_substeps": world.step_plan.dem_substeps,
-        // The fluid's extremes over every sample of the run.
-        "fluid_peaks": world.sph.as_ref().map(|_| json!({
-            "max_mach": state.fluid_peaks.max_mach,
-            "max_density_deviation": state.fluid_peaks.max_density_deviation,
-            "max_mean_density_drift": state.fluid_peaks.max_mean_density_drift,
-            // How far the mean density may sit from ρ0 without a drift of the liquid's mass
-            // (the sheared lattice's offset, twice, plus Ma²); null without a moving wall.
-            "mean_density_bound": Some(density_error_scale(&world)).filter(|b| b.is_finite()),
-        })),
-        "dem_coasted_fraction": world.dem.as_ref().map(|dem| dem.coasted_fraction()),
+    let doc = RunSummary {
+        ad: d.ad,
+        aggregates: summary.map(|s| s.aggregates),
+        average_window: tail.map(Window::from),
+        dem_coasted_fraction: world.dem.as_ref().map(|dem| dem.coasted_fraction()),
         // What the DEM's contact loop did per force evaluation (one a sub-step) since the run
         // began: the counts its cost per contact is read against.
-        "dem_per_evaluation": world.dem.as_ref().map(|dem| {
+        dem_per_evaluation: world.dem.as_ref().map(|dem| {
             let [listed, touching, wall, root_steps] = dem.counts.per_evaluation();
-            json!({
-                "evaluations": dem.counts.evaluations,
-                "listed_pairs": listed,
-                "touching_pairs": touching,
-                "wall_contacts": wall,
-                "jkr_newton_steps": root_steps,
-            })
+            DemPerEvaluation {
+                evaluations: dem.counts.evaluations,
+                jkr_newton_steps: root_steps,
+                listed_pairs: listed,
+                touching_pairs: touching,
+                wall_contacts: wall,
+            }
         }),
+        dem_substeps: Some(world.step_plan.dem_substeps),
+        dt_binding: Some(world.step_plan.binding.clone()),
+        dt_s: Some(dt),
+        error: failure.as_ref().map(Failure::message),
+        // The fluid's extremes over every sample of the run.
+        fluid_peaks: world.sph.as_ref().map(|_| PeaksRecord {
+            max_density_deviation: state.fluid_peaks.max_density_deviation,
+            max_mach: state.fluid_peaks.max_mach,
+            max_mean_density_drift: state.fluid_peaks.max_mean_density_drift,
+            mean_density_bound: Some(density_error_scale(&world)).filter(|b| b.is_finite()),
+        }),
+        largest: summary.map(|s| s.largest),
+        mach: d.mach,
+        n_mean,
+        n_star,
+        particle_steps_per_s: Some(if wall > 0.0 {
+            (d.counts.total as f64 * steps as f64) / wall
+        } else {
+            0.0
+        }),
+        particles: Some(Particles {
+            fluid: d.counts.fluid,
+            solid: d.counts.solid,
+            total: d.counts.total,
+            wall: d.counts.wall,
+        }),
+        re: d.re,
+        // None with fewer than two primaries (a lone one has n* = 1 and no regime).
+        regime: n_star
+            .zip(summary)
+            .and_then(|(n, s)| floc_analysis::regime_of(s.primaries, n)),
+        resume_command_line: resumed_by,
+        rg_star: summary.map(|s| s.rg_star),
+        shape: summary.map(|s| s.shape.name().to_string()),
+        sim_time_s: Some(world.time()),
+        solid_volume_fraction: Some(d.solid_volume_fraction),
         // Builds of the SPH pair list (this run or its last resumed part): each costs about
         // four evaluations of the sums.
-        "sph_pair_list_builds": world.sph.as_ref().map(|sph| sph.pairs.builds()),
-        "solid_volume_fraction": d.solid_volume_fraction,
-        "n_mean": n_mean,
-        "n_star": n_star,
-        "rg_star": summary.map(|s| s.rg_star),
-        "aggregates": summary.map(|s| s.aggregates),
-        "largest": summary.map(|s| s.largest),
-        // None with fewer than two primaries (a lone one has n* = 1 and no regime).
-        "regime": n_star.zip(summary).and_then(|(n, s)| floc_analysis::regime_of(s.primaries, n)).map(|r| r.name()),
-        "shape": summary.map(|s| s.shape.name()),
-        "steady": steady.is_some(),
-        // The primaries' RMS distance from the mid-plane over the channel height at the end
-        // (1/√12 = 0.289 evenly spread; watched for the steady state); null without walls.
-        "wall_normal_spread": last.dem.as_ref().and_then(|d| d.wall_normal_spread),
-        "steady_window": steady.map(|s| json!({
-            "start_time_s": s.start_time,
-            "end_time_s": s.end_time,
-            "mean": s.mean,
-            "std": s.std,
-            "samples": s.samples,
-        })),
-        "average_window": tail.map(|t| json!({
-            "start_time_s": t.start_time,
-            "end_time_s": t.end_time,
-            "mean": t.mean,
-            "std": t.std,
-            "samples": t.samples,
-        })),
-        "warnings": d.warnings,
-    });
-    // What wrote the summary and from what (the sweep checks a case's scene hash).
-    for (key, value) in [
-        ("schema_version", json!(SUMMARY_SCHEMA_VERSION)),
-        ("floc_version", json!(env!("CARGO_PKG_VERSION"))),
-        ("floc_commit", json!(env!("FLOC_COMMIT"))),
-        ("command_line", json!(state.provenance.command_line)),
-        ("resume_command_line", json!(resumed_by)),
-        ("scene_file", json!(state.provenance.scene_file)),
-        ("scene_file_fnv1a64", json!(state.provenance.scene_file_fnv1a64)),
-    ] {
-        doc[key] = value;
-    }
+        sph_pair_list_builds: world.sph.as_ref().map(|sph| sph.pairs.builds()),
+        status: if failure.is_some() {
+            "failed"
+        } else if interrupted {
+            "interrupted"
+        } else {
+            "ok"
+        }
+        .into(),
+        steady: Some(steady.is_some()),
+        steady_window: steady.map(Window::from),
+        steps: Some(steps),
+        // The pool size this run (or its last resumed part) had: the wall time depends on it,
+        // the results do not.
+        threads: Some(rayon::current_num_threads()),
+        // The vector unit of the pair loops: the wall time depends on it, the results only to
+        // round-off.
+        vector_unit: Some(floc_core::simd::unit_name().into()),
+        wall_normal_spread: last.dem.as_ref().and_then(|d| d.wall_normal_spread),
+        wall_time_s: Some(wall),
+        warnings: d.warnings.clone(),
+        ..identity(&scene, &state.provenance)
+    };
     let summary_path = out.join("summary.json");
-    let written = write_atomic(&summary_path, &(serde_json::to_string_pretty(&doc)? + "\n"));
+    let written = write_atomic(&summary_path, &doc.to_json());
     let kept_in = match &written {
         Ok(()) => format!("outputs so far kept in {}", out.display()),
         Err(e) => format!(

@@ -11,10 +11,12 @@
 //!   [`detect_steady_watching`] also holds other series (the wall-normal spread) to the drift test;
 //!   the policy around it ([`MIN_STEADY_STRAINS`], [`MIN_STEADY_WINDOW_STRAINS`], [`last_quarter`]);
 //! - [`wall_normal_spread`]: how the primaries spread across a channel;
-//! - [`stats`]: means, spreads and medians, summed in order.
+//! - [`stats`]: means, spreads and medians, summed in order;
+//! - [`record`]: the run record, a run folder's summary.json and timeseries.csv, which `floc
+//!   run` writes and every study reads.
 //!
 //! It depends on `floc-core` alone (for the box) and must not know how the particles were
-//! simulated, nor read or write files.
+//! simulated; only [`record`] reads files.
 //!
 //! ```
 //! use floc_analysis::{find_aggregates, summarize};
@@ -32,6 +34,7 @@
 //! ```
 
 mod clusters;
+pub mod record;
 mod shape;
 mod spread;
 pub mod stats;

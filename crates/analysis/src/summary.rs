@@ -1,6 +1,6 @@
 //! Per-sample summary measures and the agglomeration regime (model §7).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::clusters::Aggregate;
 use crate::shape::{fractal_dimension, Shape};
@@ -11,7 +11,7 @@ pub const REGIME_LOW_BELOW: f64 = 0.015;
 pub const REGIME_HIGH_ABOVE: f64 = 0.1;
 
 /// Agglomeration regime from n* (model §7): low n* < 0.015 ≤ intermediate ≤ 0.1 < high.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Regime {
     /// n* < 0.015: mostly lone primaries.
