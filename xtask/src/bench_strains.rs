@@ -16,6 +16,7 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use floc_analysis::record::RunSummary;
 use floc_analysis::stats::median;
 use serde::Deserialize;
 
@@ -84,19 +85,17 @@ pub struct Figures {
 }
 
 pub fn parse_figures(text: &str) -> Result<Figures> {
-    let s: serde_json::Value = serde_json::from_str(text)?;
-    let num = |k: &str| {
-        s[k].as_f64()
-            .with_context(|| format!("summary.json has no number `{k}`"))
-    };
+    let s = RunSummary::parse(text)?;
     Ok(Figures {
-        status: s["status"].as_str().unwrap_or("unknown").to_string(),
-        steps: s["steps"].as_u64().context("summary.json has no `steps`")?,
-        sim_time: num("sim_time_s")?,
-        wall: num("wall_time_s")?,
-        dem_substeps: s["dem_substeps"].as_u64(),
-        coasted: s["dem_coasted_fraction"].as_f64(),
-        floc_version: s["floc_version"].as_str().map(str::to_string),
+        steps: s.steps.context("summary.json has no `steps`")?,
+        sim_time: s.sim_time_s.context("summary.json has no number `sim_time_s`")?,
+        wall: s
+            .wall_time_s
+            .context("summary.json has no number `wall_time_s`")?,
+        dem_substeps: s.dem_substeps.map(u64::from),
+        coasted: s.dem_coasted_fraction,
+        floc_version: s.floc_version,
+        status: s.status,
     })
 }
 

@@ -22,6 +22,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use floc_analysis::record::{RunSummary, SummaryError, SUMMARY_FILE};
 
 use crate::picture::{loglog_svg, write_png, Series};
 
@@ -65,37 +66,32 @@ fn cells(dir: &Path, settings: Option<&str>, model: &str, alpha: f64) -> Result<
     for entry in
         std::fs::read_dir(dir).with_context(|| format!("{}: cannot read the folder", dir.display()))?
     {
-        let path = entry?.path().join("summary.json");
-        let Ok(text) = std::fs::read_to_string(&path) else {
-            continue;
-        };
-        let name = path
-            .parent()
-            .and_then(|p| p.file_name())
-            .and_then(|n| n.to_str())
-            .unwrap_or("");
+        let case_dir = entry?.path();
+        let name = case_dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let Some(case) = crate::maps_page::parse_case_name(name) else {
             continue;
         };
         if case.model != model || case.alpha.parse::<f64>().ok() != Some(alpha) {
             continue;
         }
-        let v: serde_json::Value =
-            serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-        if v["status"].as_str() != Some("ok")
-            || settings.is_some_and(|want| v["settings"].as_str() != Some(want))
-        {
+        let s = match RunSummary::read(&case_dir) {
+            None => continue,
+            Some(Ok(s)) => s,
+            // A summary without the data fields (of a run that never started) is no cell.
+            Some(Err(SummaryError::Unreadable(e))) if e.is_data() => continue,
+            Some(Err(e)) => bail!("{}: {e}", case_dir.join(SUMMARY_FILE).display()),
+        };
+        if !s.is_ok() || settings.is_some_and(|want| s.settings.as_deref() != Some(want)) {
             continue;
         }
-        let (Some(re), Some(ad), Some(n_star)) = (v["re"].as_f64(), v["ad"].as_f64(), v["n_star"].as_f64())
-        else {
+        let (Some(re), Some(ad), Some(n_star)) = (s.re, s.ad, s.n_star) else {
             continue;
         };
         out.push(Cell {
             re,
             ad,
             n_star,
-            steady: v["steady"].as_bool().unwrap_or(false),
+            steady: s.steady.unwrap_or(false),
         });
     }
     out.sort_by(|a, b| (a.re, a.ad).partial_cmp(&(b.re, b.ad)).unwrap());

@@ -22,8 +22,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
+use floc_analysis::record::RunSummary;
 
 /// `cargo xtask`: studies built on the `floc` binary.
 #[derive(Parser, Debug)]
@@ -687,7 +688,7 @@ fn bench(steps: u64, repeat: usize) -> Result<()> {
     let mut table = String::from(
         "| case | particles | threads | DEM sub-steps | wall s / 1000 steps (fastest of the runs) | slowest run | particle-steps/s (fastest) |\n|---|---|---|---|---|---|---|\n",
     );
-    let run_once = |name: &str, extra: &[String], threads: usize| -> Result<(f64, serde_json::Value)> {
+    let run_once = |name: &str, extra: &[String], threads: usize| -> Result<(f64, RunSummary)> {
         let dir = out.join(format!("{}-{threads}", name.len()));
         let t0 = Instant::now();
         // --force: each repeat replaces the previous run of the case in the same folder.
@@ -708,13 +709,13 @@ fn bench(steps: u64, repeat: usize) -> Result<()> {
         if !status.success() {
             bail!("benchmark case `{name}` failed ({status})");
         }
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
-        let wall = s["wall_time_s"].as_f64().unwrap_or(t0.elapsed().as_secs_f64());
+        let s = RunSummary::read(&dir).with_context(|| format!("{}: no summary.json", dir.display()))??;
+        let wall = s.wall_time_s.unwrap_or(t0.elapsed().as_secs_f64());
         Ok((wall, s))
     };
     let mut unit = String::from("unknown");
     for (name, extra) in &cases {
-        let mut runs: [Vec<(f64, serde_json::Value)>; 2] = [Vec::new(), Vec::new()];
+        let mut runs: [Vec<(f64, RunSummary)>; 2] = [Vec::new(), Vec::new()];
         for _ in 0..repeat {
             for (k, threads) in [1, 2].into_iter().enumerate() {
                 runs[k].push(run_once(name, extra, threads)?);
@@ -727,16 +728,16 @@ fn bench(steps: u64, repeat: usize) -> Result<()> {
                 .expect("at least one run");
             let slowest = runs[k].iter().map(|r| r.0).fold(0.0, f64::max);
             let s = &fastest.1;
-            if let Some(u) = s["vector_unit"].as_str() {
-                unit = u.to_string();
+            if let Some(u) = &s.vector_unit {
+                unit = u.clone();
             }
             let row = format!(
                 "| {name} | {} | {threads} | {} | {:.3} | {:.3} | {:.3e} |\n",
-                s["particles"]["total"],
-                s["dem_substeps"],
+                s.particles.map_or("null".into(), |p| p.total.to_string()),
+                s.dem_substeps.map_or("null".into(), |d| d.to_string()),
                 fastest.0 * 1000.0 / steps as f64,
                 slowest * 1000.0 / steps as f64,
-                s["particle_steps_per_s"].as_f64().unwrap_or(0.0)
+                s.particle_steps_per_s.unwrap_or(0.0)
             );
             eprint!("{row}");
             table.push_str(&row);

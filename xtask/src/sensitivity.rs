@@ -10,31 +10,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use floc_analysis::record::RunSummary;
 use floc_analysis::stats::{mean, sample_sd};
-use serde::Deserialize;
 
-use crate::sweep::{batch_means_se, shear_rate, Window};
-
-#[derive(Deserialize)]
-struct Summary {
-    status: String,
-    n_star: Option<f64>,
-    rg_star: Option<f64>,
-    #[serde(default)]
-    steady: bool,
-    #[serde(default)]
-    steady_window: Option<Window>,
-    #[serde(default)]
-    average_window: Option<Window>,
-    #[serde(default)]
-    wall_time_s: Option<f64>,
-    #[serde(default)]
-    dem_substeps: Option<u32>,
-    #[serde(default)]
-    sim_time_s: Option<f64>,
-    #[serde(default)]
-    re: Option<f64>,
-}
+use crate::sweep::{batch_means_se, shear_rate};
 
 /// One run of the study.
 struct Run {
@@ -84,20 +63,23 @@ fn read_cell(dir: &Path) -> Result<CellRuns> {
     names.sort_by(|a, b| rank(a).cmp(&rank(b)).then(a.cmp(b)));
     for name in names {
         let d = dir.join(&name);
-        let Ok(text) = std::fs::read_to_string(d.join("summary.json")) else {
-            continue; // not run yet, or running
+        let s = match RunSummary::read(&d) {
+            None => continue, // not run yet, or running
+            Some(Ok(s)) => s,
+            Some(Err(e)) => {
+                failed.push((name, e.to_string()));
+                continue;
+            }
         };
-        let s: Summary =
-            serde_json::from_str(&text).with_context(|| format!("{}: summary.json", d.display()))?;
         match (s.status.as_str(), s.n_star, s.rg_star) {
             ("ok", Some(n), Some(rg)) => {
-                let w = s.steady_window.or(s.average_window);
+                let w = s.window();
                 runs.push(Run {
                     variant: name,
                     n_star: n,
                     n_se: w.and_then(|w| batch_means_se(&d, &["n_star"], w)[0]),
                     rg_star: rg,
-                    steady: s.steady,
+                    steady: s.steady.unwrap_or(false),
                     strains: s.sim_time_s.unwrap_or(0.0) * s.re.map_or(0.0, shear_rate),
                     wall_s: s.wall_time_s.unwrap_or(0.0),
                     substeps: s.dem_substeps.unwrap_or(0),

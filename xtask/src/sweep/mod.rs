@@ -28,4 +28,4 @@ pub use grid::{shear_rate, Case, Grid};
 pub use record::{record_costs, write_records, RecordCost};
 pub(crate) use run::copy_dir;
 pub use run::{default_out, dry_run, emit_slurm, merge, run};
-pub(crate) use state::{batch_means_se, case_state, CaseState, Window};
+pub(crate) use state::{batch_means_se, case_state, CaseState};

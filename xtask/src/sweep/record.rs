@@ -9,8 +9,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use floc_analysis::record::Window;
 
-use super::state::{read_summary, series_in_window, Window};
+use super::state::{read_summary, series_in_window};
 
 /// The time-series columns a record keeps (those present in the case's file).
 const KEPT_COLUMNS: [&str; 6] = [
@@ -37,7 +38,7 @@ pub fn write_records(sweep: &Path, to: &Path) -> Result<usize> {
         let Some(Ok(summary)) = read_summary(&dir) else {
             continue;
         };
-        if summary.status != "ok" || !dir.join("scene-in.ron").is_file() {
+        if !summary.is_ok() || !dir.join("scene-in.ron").is_file() {
             continue;
         }
         let name = dir.file_name().context("a case folder without a name")?;
@@ -151,7 +152,7 @@ mod tests {
             ));
         }
         std::fs::write(case.join("timeseries.csv"), &series).unwrap();
-        let summary = r#"{"schema_version":1,"status":"ok","error":null,"n_star":0.015,"rg_star":0.4,"shape":"compact","scene_file_fnv1a64":null,"steady_window":{"start_time_s":2.0,"end_time_s":5.9}}"#;
+        let summary = r#"{"schema_version":1,"status":"ok","error":null,"n_star":0.015,"rg_star":0.4,"shape":"compact","scene_file_fnv1a64":null,"steady_window":{"start_time_s":2.0,"end_time_s":5.9,"mean":2.3,"std":0.1,"samples":40}}"#;
         std::fs::write(case.join("summary.json"), summary).unwrap();
         // A failed case leaves no record.
         let failed = dir.join("sweep/cases/jkr-a4.2-re15-ad6e-3-s1");
@@ -180,6 +181,9 @@ mod tests {
         let w = Window {
             start_time_s: 2.0,
             end_time_s: 5.9,
+            mean: 2.3,
+            std: 0.1,
+            samples: 40,
         };
         let full = batch_means_se(&case, &["n_star", "rg_star"], w);
         assert!(full.iter().all(Option::is_some));

@@ -3,113 +3,23 @@
 
 use std::path::Path;
 
+use floc_analysis::record::{RunSummary, SummaryError, Window, SCHEMA_VERSION};
 use floc_analysis::stats::{mean, mean_sd};
-use serde::Deserialize;
 
 use super::grid::scene_hash;
 use super::lock::running_elsewhere;
 
-/// The version of summary.json's layout this sweep reads (`schema_version`).
-const SUMMARY_SCHEMA_VERSION: u32 = 1;
-
-/// The fields of a case's summary.json that the sweep reads. Every data field must be present
-/// (null where floc writes null): a renamed or missing field makes the summary unreadable,
-/// with the field's name, and the case counts as failed — never as a case not run. Only the
-/// two fields older flocs did not write may be absent: `schema_version` (then 0, the layout
-/// before versions, whose data fields are those of 1) and `scene_file_fnv1a64` (then the
-/// case's identity is its scene-in.ron alone), so that a finished sweep is not rerun whole.
-#[derive(Debug, Deserialize)]
-pub(super) struct CaseSummary {
-    #[serde(default)]
-    schema_version: u32,
-    pub(super) status: String,
-    #[serde(deserialize_with = "Option::deserialize")]
-    error: Option<String>,
-    #[serde(deserialize_with = "Option::deserialize")]
-    pub(super) n_star: Option<f64>,
-    #[serde(deserialize_with = "Option::deserialize")]
-    rg_star: Option<f64>,
-    #[serde(deserialize_with = "Option::deserialize")]
-    shape: Option<String>,
-    #[serde(default)]
-    scene_file_fnv1a64: Option<String>,
-    /// Figures of the run for the cases table (absent from older summaries).
-    #[serde(default)]
-    pub(super) steps: Option<u64>,
-    #[serde(default)]
-    pub(super) dt_s: Option<f64>,
-    #[serde(default)]
-    pub(super) dem_substeps: Option<u32>,
-    #[serde(default)]
-    pub(super) wall_time_s: Option<f64>,
-    #[serde(default)]
-    pub(super) steady: Option<bool>,
-    /// The primaries' RMS distance from the mid-plane over H at the end (absent from older
-    /// summaries, null without walls).
-    #[serde(default)]
-    pub(super) wall_normal_spread: Option<f64>,
-    #[serde(default)]
-    pub(super) fluid_peaks: Option<FluidPeaks>,
-    /// The vector unit of the run's pair loops (`avx512`, `avx2`, `scalar`; absent from older
-    /// summaries): runs on different units agree to round-off, which a long run amplifies.
-    #[serde(default)]
-    pub(super) vector_unit: Option<String>,
-    /// The window n* is averaged over: the steady window, or the last quarter of an unsteady run.
-    #[serde(default)]
-    steady_window: Option<Window>,
-    #[serde(default)]
-    average_window: Option<Window>,
-}
-
-/// A window of samples in summary.json.
-#[derive(Clone, Copy, Debug, Deserialize)]
-pub(crate) struct Window {
-    pub start_time_s: f64,
-    pub end_time_s: f64,
-}
-
-impl Window {
-    /// Whether sample time `t` (s) is in the window, its ends included (to round-off).
-    pub(crate) fn contains(&self, t: f64) -> bool {
-        t >= self.start_time_s - 1e-12 && t <= self.end_time_s + 1e-12
-    }
-}
-
-/// The fluid's extremes over a run's samples (summary.json `fluid_peaks`).
-#[derive(Clone, Copy, Debug, serde::Deserialize)]
-pub(super) struct FluidPeaks {
-    pub(super) max_mach: f64,
-    pub(super) max_density_deviation: f64,
-    pub(super) max_mean_density_drift: f64,
-    /// The drift the sheared lattice and the dynamic pressure explain (model §6).
-    #[serde(default)]
-    pub(super) mean_density_bound: Option<f64>,
-}
-
-impl CaseSummary {
-    /// The window n* is averaged over: the steady window, or the last quarter of the run.
-    pub(super) fn window(&self) -> Option<Window> {
-        self.steady_window.or(self.average_window)
-    }
-}
-
-/// Reads `dir/summary.json`: none if there is none.
-pub(super) fn read_summary(dir: &Path) -> Option<Result<CaseSummary, String>> {
-    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
-    Some(
-        serde_json::from_str::<CaseSummary>(&text)
-            .map_err(|e| format!("summary.json unreadable: {e}"))
-            .and_then(|s| {
-                if s.schema_version <= SUMMARY_SCHEMA_VERSION {
-                    Ok(s)
-                } else {
-                    Err(format!(
-                        "summary.json has schema_version {} (this sweep reads {SUMMARY_SCHEMA_VERSION})",
-                        s.schema_version
-                    ))
-                }
-            }),
-    )
+/// Reads `dir/summary.json` (none if there is none): a renamed or missing data field, or a
+/// newer layout, makes it unreadable, and the case counts as failed, never as not run.
+pub(super) fn read_summary(dir: &Path) -> Option<Result<RunSummary, String>> {
+    RunSummary::read(dir).map(|r| {
+        r.map_err(|e| match e {
+            SummaryError::NewerSchema(v) => {
+                format!("summary.json has schema_version {v} (this sweep reads {SCHEMA_VERSION})")
+            }
+            e => e.to_string(),
+        })
+    })
 }
 
 /// Result of a finished case.
@@ -257,7 +167,7 @@ pub(crate) fn case_state(dir: &Path, scene: &str) -> CaseState {
             Some(h) if h != want => CaseState::Stale(format!(
                 "its summary.json is of another scene (hash {h}, not {want})"
             )),
-            _ if s.status == "ok" => CaseState::Ok(Outcome {
+            _ if s.is_ok() => CaseState::Ok(Outcome {
                 window: s.window(),
                 n_star: s.n_star,
                 rg_star: s.rg_star,
@@ -369,6 +279,9 @@ mod tests {
             Window {
                 start_time_s: 20.0,
                 end_time_s: 119.0,
+                mean: 2.0,
+                std: 1.0,
+                samples: 100,
             },
         )[0]
         .unwrap();
