@@ -24,7 +24,8 @@ use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
 use floc_analysis::record::{
-    DemPerEvaluation, FluidPeaks as PeaksRecord, Particles, RunSummary, Window, SCHEMA_VERSION,
+    DemColumns, DemPerEvaluation, FluidPeaks as PeaksRecord, Particles, RunSummary, SeriesRow, Window,
+    SCHEMA_VERSION, TIMESERIES_HEADER,
 };
 use floc_analysis::{
     detect_steady, detect_steady_watching, last_quarter, Average, Steady, SteadyOptions, MIN_STEADY_STRAINS,
@@ -288,41 +289,31 @@ struct CheckpointFile {
     run: RunState,
 }
 
-const TIMESERIES_HEADER: &str =
-    "time_s,step,n_mean,n_star,rg_star,aggregates,largest,contacts,ke_fluid_j,ke_solid_j,ke_solid_rot_j,max_mach,u_x_mean_fluid_m_per_s,rho_fluid_mean_rel,rho_fluid_max_dev,wall_normal_spread";
-
+/// A sample as its row of `timeseries.csv`.
 fn row(s: &Sample) -> String {
-    let dem = match &s.dem {
-        Some(d) => format!(
-            "{:.6},{:.6e},{:.6},{},{},{}",
-            d.summary.n_mean,
-            d.summary.n_star,
-            d.summary.rg_star,
-            d.summary.aggregates,
-            d.summary.largest,
-            d.contacts
-        ),
-        None => "nan,nan,nan,0,0,0".to_string(),
-    };
-    let (ke_s, ke_r) = s
-        .dem
-        .as_ref()
-        .map_or((0.0, 0.0), |d| (d.kinetic_energy, d.rotational_energy));
     let nan = f64::NAN;
-    let (ke_f, mach, u, drho, dmax) = s.fluid.as_ref().map_or((0.0, nan, nan, nan, nan), |f| {
-        (
-            f.kinetic_energy,
-            f.max_mach,
-            f.mean_velocity_x,
-            f.mean_density_deviation,
-            f.max_density_deviation,
-        )
-    });
-    let spread = s.dem.as_ref().and_then(|d| d.wall_normal_spread).unwrap_or(nan);
-    format!(
-        "{:.9e},{},{dem},{ke_f:.6e},{ke_s:.6e},{ke_r:.6e},{mach:.6e},{u:.6e},{drho:.6e},{dmax:.6e},{spread:.6e}",
-        s.time, s.step
-    )
+    let (dem, fluid) = (s.dem.as_ref(), s.fluid.as_ref());
+    SeriesRow {
+        time_s: s.time,
+        step: s.step,
+        dem: dem.map(|d| DemColumns {
+            n_mean: d.summary.n_mean,
+            n_star: d.summary.n_star,
+            rg_star: d.summary.rg_star,
+            aggregates: d.summary.aggregates,
+            largest: d.summary.largest,
+            contacts: d.contacts,
+        }),
+        ke_fluid_j: fluid.map_or(0.0, |f| f.kinetic_energy),
+        ke_solid_j: dem.map_or(0.0, |d| d.kinetic_energy),
+        ke_solid_rot_j: dem.map_or(0.0, |d| d.rotational_energy),
+        max_mach: fluid.map_or(nan, |f| f.max_mach),
+        u_x_mean_fluid_m_per_s: fluid.map_or(nan, |f| f.mean_velocity_x),
+        rho_fluid_mean_rel: fluid.map_or(nan, |f| f.mean_density_deviation),
+        rho_fluid_max_dev: fluid.map_or(nan, |f| f.max_density_deviation),
+        wall_normal_spread: dem.and_then(|d| d.wall_normal_spread).unwrap_or(nan),
+    }
+    .to_line()
 }
 
 /// Time-averaged fluid x-velocity profile across the channel.

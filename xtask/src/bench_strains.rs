@@ -16,7 +16,7 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use floc_analysis::record::RunSummary;
+use floc_analysis::record::{RunSummary, TimeSeries};
 use floc_analysis::stats::median;
 use serde::Deserialize;
 
@@ -147,24 +147,10 @@ pub struct State {
 /// The file of a state folder that says which floc made it.
 const MADE_BY: &str = "made-by.txt";
 
-/// The named columns of the last row of a timeseries.csv.
-pub fn last_sample(csv: &str, columns: &[&str]) -> Vec<Option<f64>> {
-    let mut lines = csv.lines().filter(|l| !l.trim().is_empty());
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let last: Vec<&str> = lines.next_back().unwrap_or("").split(',').collect();
-    columns
-        .iter()
-        .map(|c| {
-            let k = header.iter().position(|h| h.trim() == *c)?;
-            last.get(k)?.trim().parse().ok()
-        })
-        .collect()
-}
-
 fn read_state(dir: &Path) -> Result<State> {
     let figures = read_figures(dir)?;
-    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap_or_default();
-    let v = last_sample(&csv, &["n_mean", "largest", "contacts"]);
+    let series = TimeSeries::read(dir).unwrap_or_default();
+    let last = |c: &str| series.last_value(c);
     let made_by = std::fs::read_to_string(dir.join(MADE_BY))
         .ok()
         .map(|t| t.trim().to_string())
@@ -175,9 +161,9 @@ fn read_state(dir: &Path) -> Result<State> {
         dir: dir.to_path_buf(),
         wall_at_checkpoint: checkpoint_wall(dir).unwrap_or(figures.wall),
         figures,
-        n_mean: v[0],
-        largest: v[1],
-        contacts: v[2],
+        n_mean: last("n_mean"),
+        largest: last("largest"),
+        contacts: last("contacts"),
     })
 }
 

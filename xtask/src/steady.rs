@@ -12,6 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use floc_analysis::record::TimeSeries;
 use floc_analysis::stats::mean_sd;
 use floc_analysis::{
     detect_steady, detect_steady_watching, last_quarter, SteadyOptions, MIN_STEADY_STRAINS,
@@ -43,17 +44,13 @@ fn load(dir: &Path) -> Result<LongRun> {
     if strain_rate <= 0.0 {
         bail!("{}: the top wall is at rest (no shear strain)", dir.display());
     }
-    let text = std::fs::read_to_string(dir.join("timeseries.csv"))
-        .with_context(|| format!("{}: no timeseries.csv", dir.display()))?;
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let ts = TimeSeries::read(dir).with_context(|| format!("{}: no timeseries.csv", dir.display()))?;
     let col = |name: &str| {
-        head.iter()
-            .position(|h| *h == name)
+        ts.values(name)
             .with_context(|| format!("{}: timeseries.csv has no {name}", dir.display()))
     };
-    let (it, inn, irg) = (col("time_s")?, col("n_mean")?, col("rg_star")?);
-    let ispread = col("wall_normal_spread").ok();
+    let (times, n_mean, rg_star) = (col("time_s")?, col("n_mean")?, col("rg_star")?);
+    let spread = ts.values("wall_normal_spread");
     let mut run = LongRun {
         name: dir.file_name().unwrap_or_default().to_string_lossy().into(),
         primaries: d.solid_count as f64,
@@ -64,16 +61,14 @@ fn load(dir: &Path) -> Result<LongRun> {
         rg_star: vec![],
         spread: vec![],
     };
-    for l in lines {
-        let f: Vec<&str> = l.split(',').collect();
-        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-        if let (Some(t), Some(n), Some(rg)) = (num(it), num(inn), num(irg)) {
+    for k in 0..times.len() {
+        if let (Some(t), Some(n), Some(rg)) = (times[k], n_mean[k], rg_star[k]) {
             run.times.push(t);
             run.strain.push(t * strain_rate);
             run.n_mean.push(n);
             run.rg_star.push(rg);
-            if let Some(i) = ispread {
-                run.spread.push(num(i).unwrap_or(f64::NAN));
+            if let Some(s) = &spread {
+                run.spread.push(s[k].unwrap_or(f64::NAN));
             }
         }
     }

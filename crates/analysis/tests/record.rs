@@ -1,9 +1,11 @@
 //! The run record: every summary.json published under docs/ reads and writes back byte for
-//! byte.
+//! byte, and timeseries.csv rows read back as written.
 
 use std::path::{Path, PathBuf};
 
-use floc_analysis::record::{RunSummary, SummaryError, SCHEMA_VERSION};
+use floc_analysis::record::{
+    DemColumns, RunSummary, SeriesRow, SummaryError, TimeSeries, Window, SCHEMA_VERSION, TIMESERIES_HEADER,
+};
 
 fn summaries_under(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap().flatten() {
@@ -90,4 +92,66 @@ fn a_summary_of_a_run_that_never_started_holds_its_identity_alone_on_one_line() 
         ]
     );
     assert_eq!(v["seed"], 7);
+}
+
+fn row(step: u64, time_s: f64, n_star: f64) -> SeriesRow {
+    SeriesRow {
+        time_s,
+        step,
+        dem: Some(DemColumns {
+            n_mean: 157.0 * n_star,
+            n_star,
+            rg_star: 0.25,
+            aggregates: 100,
+            largest: 3,
+            contacts: 40,
+        }),
+        ke_fluid_j: 1.5e-13,
+        ke_solid_j: 2.0e-15,
+        ke_solid_rot_j: 0.0,
+        max_mach: f64::NAN,
+        u_x_mean_fluid_m_per_s: f64::NAN,
+        rho_fluid_mean_rel: f64::NAN,
+        rho_fluid_max_dev: f64::NAN,
+        wall_normal_spread: 0.2875,
+    }
+}
+
+#[test]
+fn rows_are_written_in_the_header_columns_and_read_back() {
+    let without = SeriesRow {
+        dem: None,
+        ..row(0, 0.0, 0.0)
+    };
+    assert_eq!(
+        without.to_line(),
+        "0.000000000e0,0,nan,nan,nan,0,0,0,1.500000e-13,2.000000e-15,0.000000e0,NaN,NaN,NaN,NaN,2.875000e-1"
+    );
+    let mut text = format!("{TIMESERIES_HEADER}\n");
+    for k in 0..8u32 {
+        text.push_str(&row(10 * u64::from(k), 0.1 * f64::from(k), 0.01 * f64::from(k)).to_line());
+        text.push('\n');
+    }
+    let ts = TimeSeries::parse(&text);
+    assert_eq!(ts.columns().join(","), TIMESERIES_HEADER);
+    assert!(ts.rows().iter().all(|r| r.len() == ts.columns().len()));
+    assert_eq!(ts.to_csv(), text);
+    assert_eq!(ts.values("step").unwrap()[3], Some(30.0));
+    assert_eq!(ts.last_value("largest"), Some(3.0));
+    assert!(ts.values("max_mach").unwrap()[0].unwrap().is_nan());
+    assert!(ts.values("no_such_column").is_none());
+    // The window 0.2–0.5 s holds samples 2 to 5; a record keeps its columns digit for digit.
+    let w = Window {
+        start_time_s: 0.2,
+        end_time_s: 0.5,
+        mean: 0.0,
+        std: 0.0,
+        samples: 4,
+    };
+    let cut = ts.within(&w).unwrap().select(&["time_s", "n_star", "absent"]);
+    assert_eq!(
+        cut.to_csv(),
+        "time_s,n_star\n2.000000000e-1,2.000000e-2\n3.000000000e-1,3.000000e-2\n4.000000000e-1,4.000000e-2\n5.000000000e-1,5.000000e-2\n"
+    );
+    assert!(TimeSeries::parse("step,n_star\n1,2\n").within(&w).is_none());
 }

@@ -9,9 +9,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use floc_analysis::record::Window;
+use floc_analysis::record::{TimeSeries, Window, TIMESERIES_FILE};
 
-use super::state::{read_summary, series_in_window};
+use super::state::read_summary;
 
 /// The time-series columns a record keeps (those present in the case's file).
 const KEPT_COLUMNS: [&str; 6] = [
@@ -51,9 +51,11 @@ pub fn write_records(sweep: &Path, to: &Path) -> Result<usize> {
             std::fs::copy(dir.join(file), record.join(file))
                 .with_context(|| format!("cannot copy {}", dir.join(file).display()))?;
         }
-        if let Ok(series) = std::fs::read_to_string(dir.join("timeseries.csv")) {
-            let window = summary.window();
-            std::fs::write(record.join("timeseries.csv"), cut_series(&series, window))?;
+        if let Ok(series) = TimeSeries::read(&dir) {
+            std::fs::write(
+                record.join(TIMESERIES_FILE),
+                cut_series(&series, summary.window()),
+            )?;
         }
         written += 1;
     }
@@ -99,32 +101,11 @@ pub fn record_costs(records: &Path) -> Result<Vec<RecordCost>> {
     Ok(out)
 }
 
-/// The rows of `series` (a timeseries.csv) within `window` (all rows without one, or without
-/// a `time_s` column), in the [`KEPT_COLUMNS`] it has, the header first. Values are copied as
-/// written, digit for digit.
-fn cut_series(series: &str, window: Option<Window>) -> String {
-    let (head, rows) = match window {
-        Some(w) => series_in_window(series, w),
-        None => (series.lines().next().unwrap_or("").split(',').collect(), None),
-    };
-    let rows = rows.unwrap_or_else(|| series.lines().skip(1).map(|l| l.split(',').collect()).collect());
-    let kept: Vec<usize> = KEPT_COLUMNS
-        .iter()
-        .filter_map(|c| head.iter().position(|h| h == c))
-        .collect();
-    let pick = |fields: &[&str]| -> String {
-        kept.iter()
-            .map(|&i| fields.get(i).copied().unwrap_or(""))
-            .collect::<Vec<_>>()
-            .join(",")
-    };
-    let mut out = pick(&head);
-    out.push('\n');
-    for fields in &rows {
-        out.push_str(&pick(fields));
-        out.push('\n');
-    }
-    out
+/// The rows of `series` within `window` (all rows without one, or without a `time_s` column),
+/// in the [`KEPT_COLUMNS`] it has, as a timeseries.csv: values copied digit for digit.
+fn cut_series(series: &TimeSeries, window: Option<Window>) -> String {
+    let within = window.and_then(|w| series.within(&w));
+    within.as_ref().unwrap_or(series).select(&KEPT_COLUMNS).to_csv()
 }
 
 #[cfg(test)]

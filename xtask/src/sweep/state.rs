@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use floc_analysis::record::{RunSummary, SummaryError, Window, SCHEMA_VERSION};
+use floc_analysis::record::{RunSummary, SummaryError, TimeSeries, Window, SCHEMA_VERSION};
 use floc_analysis::stats::{mean, mean_sd};
 
 use super::grid::scene_hash;
@@ -60,40 +60,13 @@ const BATCHES: usize = 10;
 /// the window's samples in [`BATCHES`] consecutive batches, SE = sd(batch means) / √BATCHES
 /// (successive samples of ⟨n⟩ are correlated, so sd/√samples would understate it).
 pub(crate) fn batch_means_se(dir: &Path, columns: &[&str], w: Window) -> Vec<Option<f64>> {
-    let Ok(text) = std::fs::read_to_string(dir.join("timeseries.csv")) else {
-        return vec![None; columns.len()];
-    };
-    let (head, rows) = series_in_window(&text, w);
-    let Some(rows) = rows else {
+    let Some(rows) = TimeSeries::read(dir).ok().and_then(|ts| ts.within(&w)) else {
         return vec![None; columns.len()];
     };
     columns
         .iter()
-        .map(|c| {
-            let iv = head.iter().position(|h| h == c)?;
-            let y: Vec<f64> = rows.iter().filter_map(|f| f.get(iv)?.parse().ok()).collect();
-            batch_means_of(&y)
-        })
+        .map(|c| batch_means_of(&rows.values(c)?.into_iter().flatten().collect::<Vec<_>>()))
         .collect()
-}
-
-/// The header of `series` (a timeseries.csv's text) and its rows whose `time_s` lies in `w`,
-/// each split into its fields; no rows (`None`) without a `time_s` column.
-pub(super) fn series_in_window(series: &str, w: Window) -> (Vec<&str>, Option<Vec<Vec<&str>>>) {
-    let mut lines = series.lines();
-    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let Some(it) = head.iter().position(|h| *h == "time_s") else {
-        return (head, None);
-    };
-    let rows = lines
-        .map(|l| l.split(',').collect::<Vec<&str>>())
-        .filter(|f| {
-            f.get(it)
-                .and_then(|t| t.parse::<f64>().ok())
-                .is_some_and(|t| w.contains(t))
-        })
-        .collect();
-    (head, Some(rows))
 }
 
 /// The batch-means standard error of the mean of `y` (see [`batch_means_se`]).
