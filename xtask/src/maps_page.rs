@@ -5,9 +5,10 @@
 //! published cells cost, per Re: cells with a record, steps, shear strains and wall time (from
 //! the records' summaries). A sweep's map replaces the published one unless that has more
 //! cells, so a sweep of some rows does not undo a whole map. Of the case folders, only each
-//! finished case's record goes to `docs/maps/cases/` (see `sweep::write_records`: scene,
-//! summary, the averaging window of its time series), so that a fresh clone can regenerate the
-//! page and extend the map; checkpoints and full time series stay in the sweep's folder.
+//! finished case's record goes to `docs/maps/cases/` (`floc_analysis::record::write_records`:
+//! scene, summary, the averaging window of its time series), so that a fresh clone can
+//! regenerate the page and extend the map; checkpoints and full time series stay in the
+//! sweep's folder.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -249,7 +250,7 @@ pub fn run(sweep: &Path, out: &Path, records_only: bool) -> Result<()> {
         .and_then(|f| f.to_str())
         .unwrap_or("maps")
         .to_string();
-    let costs = costs_of_records(&crate::sweep::record_costs(&pictures.join("cases"))?);
+    let costs = costs_of_records(&crate::sweep::record_costs(&pictures.join("cases")));
     // The grid's Ad values, from a map's n* table (`re,AD1,AD2,...`).
     let header = std::fs::read_to_string(pictures.join(format!("{}-n_star.csv", tags[0])))?;
     let cases_per_re = header

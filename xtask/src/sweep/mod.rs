@@ -9,23 +9,22 @@
 //!
 //! The module's files: `grid` (the cases and their scene text), `state` (a case folder's
 //! summary and state), `lock` (the OS locks two sweeps into one folder share it by), `run`
-//! (running, SLURM, merge), `report` (the tables), `map` (the regime maps), `record` (what a
-//! published map keeps of each case).
+//! (running, SLURM, merge), `report` (the tables), `map` (the regime maps); what a published
+//! map keeps of each case is `floc_analysis::record::write_records`.
 
 mod grid;
 mod lock;
 mod map;
-mod record;
 mod report;
 mod run;
 mod state;
 
 // scene_hash: for bench_strains' tests.
+pub use floc_analysis::record::{record_costs, write_records, RecordCost};
 #[cfg(test)]
 pub(crate) use grid::scene_hash;
 pub(crate) use grid::scene_text;
 pub use grid::{shear_rate, Case, Grid};
-pub use record::{record_costs, write_records, RecordCost};
 pub(crate) use run::copy_dir;
 pub use run::{default_out, dry_run, emit_slurm, merge, run};
 pub(crate) use state::{batch_means_se, case_state, CaseState};

@@ -188,6 +188,7 @@ pub(crate) fn case_state_in(out: &Path, name: &str, scene: &str) -> CaseState {
 mod tests {
     use super::*;
     use crate::sweep::grid::{scene_text, Grid};
+    use floc_analysis::record::write_records;
 
     #[test]
     fn a_renamed_summary_field_reads_as_a_failure_naming_it() {
@@ -259,6 +260,65 @@ mod tests {
         )[0]
         .unwrap();
         assert!((se - 1.0 / 10f64.sqrt()).abs() < 1e-12, "{se}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_record_keeps_the_window_and_gives_the_same_errors() {
+        let dir = std::env::temp_dir().join(format!("floc-record-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let case = dir.join("sweep/cases/jkr-a4.2-re15-ad2e-3-s1");
+        std::fs::create_dir_all(&case).unwrap();
+        std::fs::write(case.join("scene-in.ron"), "(scene)").unwrap();
+        // 60 samples, the window their last 40 (t = 2.0 … 5.9); n* wanders, R_g* grows.
+        let mut series = String::from("time_s,step,n_mean,n_star,rg_star,aggregates,largest,max_mach\n");
+        for k in 0..60 {
+            let t = 0.1 * k as f64;
+            let n = 0.01 + 0.001 * ((k * 7919) % 13) as f64;
+            series.push_str(&format!(
+                "{t:.9e},{},1.5,{n:.6e},{:.6},100,{},0.1\n",
+                10 * k,
+                0.01 * k as f64,
+                k % 5 + 1
+            ));
+        }
+        std::fs::write(case.join("timeseries.csv"), &series).unwrap();
+        let summary = r#"{"schema_version":1,"status":"ok","error":null,"n_star":0.015,"rg_star":0.4,"shape":"compact","scene_file_fnv1a64":null,"steady_window":{"start_time_s":2.0,"end_time_s":5.9,"mean":2.3,"std":0.1,"samples":40}}"#;
+        std::fs::write(case.join("summary.json"), summary).unwrap();
+        // A failed case leaves no record.
+        let failed = dir.join("sweep/cases/jkr-a4.2-re15-ad6e-3-s1");
+        std::fs::create_dir_all(&failed).unwrap();
+        std::fs::write(failed.join("scene-in.ron"), "(scene)").unwrap();
+        std::fs::write(
+            failed.join("summary.json"),
+            summary.replace("\"ok\",\"error\":null", "\"failed\",\"error\":\"blew up\""),
+        )
+        .unwrap();
+
+        let to = dir.join("records");
+        assert_eq!(write_records(&dir.join("sweep"), &to).unwrap(), 1);
+        let record = to.join("jkr-a4.2-re15-ad2e-3-s1");
+        assert!(!to.join("jkr-a4.2-re15-ad6e-3-s1").exists());
+        for f in ["scene-in.ron", "summary.json"] {
+            assert_eq!(
+                std::fs::read(record.join(f)).unwrap(),
+                std::fs::read(case.join(f)).unwrap()
+            );
+        }
+        let cut = std::fs::read_to_string(record.join("timeseries.csv")).unwrap();
+        let mut lines = cut.lines();
+        assert_eq!(lines.next(), Some("time_s,step,n_star,rg_star,largest"));
+        assert_eq!(lines.count(), 40);
+        let w = Window {
+            start_time_s: 2.0,
+            end_time_s: 5.9,
+            mean: 2.3,
+            std: 0.1,
+            samples: 40,
+        };
+        let full = batch_means_se(&case, &["n_star", "rg_star"], w);
+        assert!(full.iter().all(Option::is_some));
+        assert_eq!(batch_means_se(&record, &["n_star", "rg_star"], w), full);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
