@@ -35,6 +35,19 @@ pub fn median(v: &[f64]) -> f64 {
     }
 }
 
+/// The batch-means standard error of the mean of `y`, successive samples of a correlated
+/// series: `y` in `batches` consecutive batches (the remainder left out), SE = sd(batch means)
+/// / √batches (sd/√samples would understate it); `None` with fewer samples than batches.
+pub fn batch_means_se(y: &[f64], batches: usize) -> Option<f64> {
+    let per = y.len().checked_div(batches)?;
+    if per == 0 {
+        return None;
+    }
+    let means: Vec<f64> = y.chunks_exact(per).take(batches).map(mean).collect();
+    let (_, sd) = mean_sd(&means);
+    Some(sd / (batches as f64).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -50,5 +63,17 @@ mod tests {
         assert_eq!(median(&v), 4.5);
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
         assert!(median(&[]).is_nan() && mean(&[]).is_nan());
+    }
+
+    #[test]
+    fn batch_means_see_a_correlation_that_sd_over_root_samples_hides() {
+        // 1 for 50 samples, then 3 for 50, and a remainder of 5 left out: the ten batch means
+        // are five 1s and five 3s, sd 1, SE 1/√10 (sd/√samples would be 0.1).
+        let mut y = vec![1.0; 50];
+        y.extend([3.0; 50]);
+        y.extend([9.0; 5]);
+        assert_eq!(batch_means_se(&y, 10), Some(1.0 / 10f64.sqrt()));
+        assert_eq!(batch_means_se(&y[..9], 10), None);
+        assert_eq!(batch_means_se(&y, 0), None);
     }
 }

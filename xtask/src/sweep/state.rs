@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use floc_analysis::record::{RunSummary, SummaryError, TimeSeries, Window, SCHEMA_VERSION};
-use floc_analysis::stats::{mean, mean_sd};
+use floc_analysis::stats;
 
 use super::grid::scene_hash;
 use super::lock::running_elsewhere;
@@ -56,28 +56,21 @@ impl Outcome {
 const BATCHES: usize = 10;
 
 /// Standard errors of the means of `columns` of `dir/timeseries.csv` over `w` (one per
-/// column, `None` where it is missing or the window too short), by the method of batch means:
-/// the window's samples in [`BATCHES`] consecutive batches, SE = sd(batch means) / √BATCHES
-/// (successive samples of ⟨n⟩ are correlated, so sd/√samples would understate it).
+/// column, `None` where it is missing or the window too short), by the method of batch means
+/// over [`BATCHES`] batches (`floc_analysis::stats::batch_means_se`).
 pub(crate) fn batch_means_se(dir: &Path, columns: &[&str], w: Window) -> Vec<Option<f64>> {
     let Some(rows) = TimeSeries::read(dir).ok().and_then(|ts| ts.within(&w)) else {
         return vec![None; columns.len()];
     };
     columns
         .iter()
-        .map(|c| batch_means_of(&rows.values(c)?.into_iter().flatten().collect::<Vec<_>>()))
+        .map(|c| {
+            stats::batch_means_se(
+                &rows.values(c)?.into_iter().flatten().collect::<Vec<_>>(),
+                BATCHES,
+            )
+        })
         .collect()
-}
-
-/// The batch-means standard error of the mean of `y` (see [`batch_means_se`]).
-fn batch_means_of(y: &[f64]) -> Option<f64> {
-    let per = y.len() / BATCHES;
-    if per == 0 {
-        return None;
-    }
-    let means: Vec<f64> = y.chunks_exact(per).take(BATCHES).map(mean).collect();
-    let (_, sd) = mean_sd(&means);
-    Some(sd / (BATCHES as f64).sqrt())
 }
 
 /// Where a case folder stands against the scene the grid gives it.
