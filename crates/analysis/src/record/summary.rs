@@ -308,7 +308,9 @@ impl RunSummary {
         serde_json::to_string_pretty(&self.to_value()).expect("a summary is JSON") + "\n"
     }
 
-    /// The file's text of a run that never started: one line of its identity and error.
+    /// The file's text of a run that never started: one line of its identity and error. It has
+    /// no data fields, so [`RunSummary::parse`] refuses it (naming `n_star`), and a sweep counts
+    /// the case as failed.
     pub fn not_started_json(&self) -> String {
         let mut v = self.to_value();
         if let serde_json::Value::Object(map) = &mut v {
