@@ -50,7 +50,11 @@ if [ "$stage" != lammps ]; then
     floc re150-ad6e-3 solidcont+translating+esoft 1001,1002 500
     floc re50-ad6e-3 solidcont+translating+esoft 1001,1002 500
     # … and every key toward the LAMMPS cell, one more at a time, at Re 150
-    for v in norot norot+dt norot+novisccorr+dt; do floc re150-ad6e-3 "solidcont+translating+esoft+$v" 1001 300; done
+    for v in norot norot+dt; do floc re150-ad6e-3 "solidcont+translating+esoft+$v" 1001 300; done
+    # every key toward LAMMPS, three seeds
+    all=solidcont+translating+esoft+norot+novisccorr+dt
+    floc re150-ad6e-3 $all $F 1000
+    floc re50-ad6e-3 $all $F 500
 fi
 } 2>&1 | tee -a "runs/lammps/logs/cells-$stage.log"
 python3 scripts/lammps/sheet.py
