@@ -22,16 +22,17 @@ F=1001,1002,1003
 if [ "$stage" != floc ]; then
     # one seed of every disputed cell first, then the others
     lammps re150-ad6e-3 base 4821 1000
-    lammps re150-ad6e-3 study 4821 1000
+    # (the reconstruction's support of 5.2e-5 m holds eight times the neighbours: dear)
+    lammps re150-ad6e-3 study 4821 300
     lammps re150-ad6e-3 study-h2.6 4821 100
-    lammps re50-ad6e-3 base 4821 500
-    lammps re50-ad6e-3 study 4821 500
-    lammps re15-ad6e-3 study 4821 500
+    lammps re50-ad6e-3 base 4821 300
+    lammps re50-ad6e-3 study 4821 300
+    lammps re15-ad6e-3 study 4821 200
     lammps re150-ad6e-3 base $S 1000
-    lammps re150-ad6e-3 study $S 1000
+    lammps re150-ad6e-3 study $S 300
     lammps re50-ad6e-3 base $S 500
-    lammps re50-ad6e-3 study $S 500
-    lammps re15-ad6e-3 study $S 500
+    lammps re50-ad6e-3 study $S 300
+    lammps re15-ad6e-3 study $S 200
     # LAMMPS with the stiffer solids floc's reference settings use at Re 50 and 150
     lammps re150-ad6e-3 estiff 4821 300
     lammps re50-ad6e-3 estiff 4821 300
