@@ -29,8 +29,8 @@ if [ "$stage" != floc ]; then
     lammps re50-ad6e-3 study 4821 300
     lammps re15-ad6e-3 study 4821 200
     lammps re150-ad6e-3 base $S 1000
+    lammps re50-ad6e-3 base $S 300
     lammps re150-ad6e-3 study $S 300
-    lammps re50-ad6e-3 base $S 500
     lammps re50-ad6e-3 study $S 300
     lammps re15-ad6e-3 study $S 200
     # LAMMPS with the stiffer solids floc's reference settings use at Re 50 and 150
