@@ -5,6 +5,8 @@
 //! - [`eos`]: the Tait equation of state;
 //! - [`lattice`]: the density offset of a fluid lattice whose layers shear has slid;
 //! - [`pairs`]: the SPH pairs of a neighbour list, split by kind once per build;
+//! - [`params`]: what every sum reads, the fluid's parameters ([`SphParams`]) and the
+//!   particle data ([`SphInput`]);
 //! - [`terms`]: each term of the SPH equations in a file of its own with its equation
 //!   (continuity, δ-SPH density diffusion, pressure, Monaghan artificial viscosity, Morris
 //!   viscosity with its correction, the no-slip of rotating solids, fluid–solid repulsion,
@@ -46,6 +48,7 @@ pub mod kernel;
 mod lanes;
 pub mod lattice;
 pub mod pairs;
+pub mod params;
 pub mod step_bounds;
 pub mod terms;
 
@@ -54,11 +57,13 @@ pub use floc_neighbour::{join_if_awake, pool_awake, with_pool_awake};
 pub use forces::{
     compute_rates, extrapolate_boundary, extrapolate_boundary_density, extrapolate_boundary_of,
     extrapolate_wall_velocity, rates_fluid_pass, rates_in_two_passes, rates_solid_pass, summation_density,
-    viscous_moment, Boundary, SolidRepulsion, SphInput, SphParams, SphScratch,
+    viscous_moment, Boundary, SphScratch,
 };
 pub use interpolate::{linear_fits, linear_velocity_fit, LinearFit};
 pub use kernel::{Kernel, Lucy, WendlandC2};
 pub use pairs::SphPairs;
+pub use params::{SphInput, SphParams};
 pub use step_bounds::{
     acoustic_step_bound, body_force_step_bound, viscous_step_bound, REPULSION_OMEGA_DT_MAX,
 };
+pub use terms::repulsion::SolidRepulsion;

@@ -11,7 +11,7 @@
 //! And the ω Δt of the fluid–solid repulsion ([`SolidRepulsion`]), a linear spring that
 //! leapfrog integrates only for ω Δt < 2.
 
-use crate::forces::SolidRepulsion;
+use crate::terms::repulsion::SolidRepulsion;
 
 /// Acoustic (CFL) bound C_a h/(c0 + |v|max), s: a sound wave carried by the flow crosses at
 /// most the fraction `cfl` of the support `h` (m) in a step; `c0` the sound speed and

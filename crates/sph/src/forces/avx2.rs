@@ -22,9 +22,9 @@ use std::arch::x86_64::*;
 use floc_core::simd::{COMPRESS_4_F64, COMPRESS_4_U32};
 use floc_core::{DVec3, SimBox};
 
-use super::schedule::Sums;
+use super::per_particle::Hot;
+use super::sums::Sums;
 use super::vector_rows::{self, FluidConstants, Isa, NearLanes, Positions, SolidRow, SolidSums};
-use super::Hot;
 use crate::lanes::{lane_ops, Lane};
 
 /// Neighbours per block.

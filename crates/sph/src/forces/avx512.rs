@@ -18,9 +18,9 @@ use std::arch::x86_64::*;
 
 use floc_core::{DVec3, SimBox};
 
-use super::schedule::{Acc, Sums};
+use super::per_particle::Hot;
+use super::sums::{Acc, Sums};
 use super::vector_rows::{self, FluidConstants, Isa, NearLanes, Positions, SolidRow, SolidSums};
-use super::Hot;
 use crate::lanes::{lane_ops, Lane};
 
 /// Neighbours per block.

@@ -10,9 +10,10 @@ use floc_neighbour::parallel::{PARALLEL_MIN, SPLIT_MIN};
 use super::rows::{gather_near, Lanes, Near};
 #[cfg(target_arch = "x86_64")]
 use super::{avx2, avx512};
-use super::{SphInput, EPSILON};
 use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
+use crate::params::SphInput;
+use crate::terms::EPSILON;
 
 /// For every SPH pair (fluid f, other j) within the support, in row order, calls
 /// g(f, j, r) — fluid–fluid pairs if `fluid`, fluid–wall if `walls`, fluid–solid if `solids`.
@@ -299,7 +300,7 @@ pub(super) fn extrapolate_boundary_lanes<K: Kernel>(
     let walls = density.as_ref().is_some_and(|d| d.1);
     let (mut rho_sums, mut v_sums) = (Vec::new(), Vec::new());
     let (with_density, with_velocity) = (density.is_some(), wall_velocity.is_some());
-    if with_density && input.position.len() >= SPLIT_MIN && crate::pool_awake() {
+    if with_density && input.position.len() >= SPLIT_MIN && floc_neighbour::pool_awake() {
         // Listed fluid neighbours of each row, as the cost of its gather.
         let cost = |r: usize| pairs.boundary_fluid.of(r).len();
         let kind = |r: usize| input.kind[pairs.boundary_particle[r] as usize];

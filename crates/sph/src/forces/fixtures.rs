@@ -1,11 +1,13 @@
 //! What the tests of the pair sums share: a jittered lattice of fluid between walls (with
 //! solids among the fluid), its pairs, parameters, and runs on a pool of threads.
 
+use super::per_particle::PerParticle;
 use super::rows::{accumulate_rows, Lanes, PairLoop};
-use super::schedule::{Acc, Sums};
+use super::sums::{Acc, Sums};
 use super::*;
 use crate::kernel::Lucy;
 use crate::pairs::SphPairs;
+use crate::params::{SphInput, SphParams};
 use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind, SimBox};
 use floc_neighbour::PairList;

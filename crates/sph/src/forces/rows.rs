@@ -7,19 +7,21 @@
 use floc_core::simd::Unit;
 use floc_core::{DVec3, SimBox};
 
-use super::schedule::{RowChunk, Sums};
+use super::per_particle::{Hot, PerParticle};
+use super::sums::Sums;
 #[cfg(target_arch = "x86_64")]
-use super::vector_rows::SolidRow;
+use super::vector_rows::{FluidConstants, SolidRow};
 #[cfg(target_arch = "x86_64")]
-use super::{avx2, avx512, fluid_constants};
-use super::{Hot, PerParticle, SphInput, SphParams, EPSILON};
+use super::{avx2, avx512};
 #[cfg(target_arch = "x86_64")]
 use crate::eos::tait_sound_speed;
 use crate::kernel::Kernel;
 use crate::lanes::Lane;
 use crate::pairs::SphPairs;
+use crate::params::{SphInput, SphParams};
 use crate::terms::{
     artificial_viscosity, continuity, density_diffusion, morris_viscosity, pressure, solid_spin, Pair,
+    EPSILON,
 };
 
 /// A neighbour j of the row's particle i within the support: its index, r_ij = x_i − x_j (m)
@@ -135,7 +137,7 @@ pub(super) fn accumulate_rows<K: Kernel, const UNIT: u8>(
     let h2 = h * h;
     let eps_h2 = EPSILON * h2;
     let two_mu = 2.0 * params.viscosity;
-    let diffusion = density_diffusion::coefficient(params, h);
+    let diffusion = density_diffusion::coefficient(params.density_diffusion, params.sound_speed, h);
     let neg_beta_h = -(params.beta * h);
     let (x, vv) = (input.position, input.viscous_velocity);
     let (hot, cs) = (&per.hot[..x.len()], &per.sound[..]);
@@ -168,7 +170,7 @@ pub(super) fn accumulate_rows<K: Kernel, const UNIT: u8>(
         )
     };
     #[cfg(target_arch = "x86_64")]
-    let c = fluid_constants(kernel, params);
+    let c = FluidConstants::of(kernel, params);
     #[cfg(target_arch = "x86_64")]
     assert!(UNIT == Unit::Scalar as u8 || kernel.derivative_over_r_polynomial().is_some());
     for row in range {
@@ -364,7 +366,7 @@ unsafe fn accumulate_solid_rows<K: Kernel, const UNIT: u8>(
         kernel.derivative_over_r_polynomial().is_some(),
         "the lanes run polynomial kernels only"
     );
-    let c = fluid_constants(kernel, params);
+    let c = FluidConstants::of(kernel, params);
     for &row in &pairs.solid_rows[range] {
         let row = row as usize;
         let s = pairs.boundary_particle[row] as usize;
@@ -425,45 +427,5 @@ fn solid_factors(
             Hot::with_density(params, input, s, rho)
         }
         None => per.hot[s],
-    }
-}
-
-/// The rows of one chunk in `unit`: its fluid rows if `which[0]`, its solid rows (lanes
-/// only, which take the fluid–solid pairs from the solid side) if `which[1]`. The scalar
-/// loop takes the solids in the fluid rows.
-pub(super) fn run_rows<K: Kernel>(
-    lp: &PairLoop<K>,
-    unit: Unit,
-    rows: &RowChunk,
-    sums: &Sums,
-    (near, lanes, densities): (&mut Vec<Near>, &mut Lanes, &mut Vec<(u32, f64)>),
-    [fluid, solid]: [bool; 2],
-) {
-    match unit {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
-        Unit::Avx512 => unsafe {
-            if fluid {
-                accumulate_rows_avx512(lp, rows.fluid.clone(), sums, near, lanes);
-            }
-            if solid {
-                accumulate_solid_rows_avx512(lp, rows.solids.clone(), sums, lanes, densities);
-            }
-        },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `vector_unit` found AVX2, FMA and POPCNT on this CPU.
-        Unit::Avx2 => unsafe {
-            if fluid {
-                accumulate_rows_avx2(lp, rows.fluid.clone(), sums, near, lanes);
-            }
-            if solid {
-                accumulate_solid_rows_avx2(lp, rows.solids.clone(), sums, lanes, densities);
-            }
-        },
-        _ => {
-            if fluid {
-                accumulate_rows::<K, { Unit::Scalar as u8 }>(lp, rows.fluid.clone(), sums, near, lanes)
-            }
-        }
     }
 }

@@ -29,62 +29,47 @@ use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind};
 use floc_neighbour::parallel::{PARALLEL_MIN, SPLIT_MIN};
 
-use super::rows::{run_rows, Lanes, Near, PairLoop};
-use super::{vector_unit, SphInput, SphParams, SphScratch};
+use super::per_particle::PerParticle;
+use super::rows::{accumulate_rows, Lanes, Near, PairLoop};
+#[cfg(target_arch = "x86_64")]
+use super::rows::{accumulate_rows_avx2, accumulate_rows_avx512};
+#[cfg(target_arch = "x86_64")]
+use super::rows::{accumulate_solid_rows_avx2, accumulate_solid_rows_avx512};
+use super::sums::{Acc, Sums};
 use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
+use crate::params::{SphInput, SphParams};
 
-/// What the pair loops add into a particle, in one cache line of its own: two threads then
-/// never write one line (the solids' torques in arrays of their own, whose lines
-/// neighbouring solids share, made two threads slower than one).
-#[derive(Clone, Copy, Debug, Default)]
-#[repr(C, align(64))]
-pub(super) struct Acc {
-    /// Force, N.
-    pub(super) force: DVec3,
-    /// Density rate, kg/(m³·s).
-    pub(super) density_rate: f64,
-    /// A fluid particle's viscous moment M; a solid's spin stiffness d|T|/d|ω| (N·m·s),
-    /// since a solid has no M of its own.
-    pub(super) moment: f64,
-    /// Torque of the fluid on a solid, N·m.
-    pub(super) torque: DVec3,
+/// Scratch space of [`compute_rates`], and the viscous moment M (see
+/// [`crate::viscous_moment`]) of the configuration it last saw, accumulated in the same pair
+/// loop.
+#[derive(Clone, Debug, Default)]
+pub struct SphScratch {
+    per: PerParticle,
+    acc: Vec<Acc>,
+    /// The second half's accumulator of a split cell (see [`Layout::Halves`]).
+    second_acc: Vec<Acc>,
+    near: Vec<ChunkScratch>,
+    /// M of every particle at the positions of the last [`compute_rates`] call.
+    pub moment: Vec<f64>,
+    /// Torque of the fluid on every solid of the last call (zero elsewhere, and without
+    /// [`SphInput::solid_spin`]), N·m.
+    pub torque: Vec<DVec3>,
+    /// d|T|/d|ω| of that torque, N·m·s (isotropic part of −∂T/∂ω): the fluid relaxes a
+    /// solid's spin with the time I/K, far below the step for micron spheres, so the
+    /// integrator must treat it implicitly.
+    pub spin_stiffness: Vec<f64>,
 }
 
-/// Where the pair loops add their sums: the output arrays, written through raw pointers so
-/// that chunks of rows can add into them from several threads at once.
-///
-/// Safety rests on how the rows are chunked ([`SphPairs::chunk_start`]): the chunks running
-/// at the same time lie more than twice the pair list's reach apart along z, and a pair
-/// joins particles closer than the reach, so no particle is written by two of them. The two
-/// halves of a split cell (see [`SPLIT_MIN`]) write accumulators of their own. Every
-/// index is bounds-checked.
-pub(super) struct Sums {
-    pub(super) n: usize,
-    pub(super) acc: *mut Acc,
-}
-
-// The pointers are only written through at indices no other thread writes (see `Sums`).
-unsafe impl Sync for Sums {}
-
-impl Sums {
-    #[inline(always)]
-    pub(super) fn add(&self, i: usize, f: DVec3, density_rate: f64, moment: f64) {
-        assert!(i < self.n);
-        // SAFETY: in bounds, and no other thread writes particle i (see `Sums`).
-        let a = unsafe { &mut *self.acc.add(i) };
-        a.force += f;
-        a.density_rate += density_rate;
-        a.moment += moment;
-    }
-
-    #[inline(always)]
-    pub(super) fn add_spin(&self, i: usize, torque: DVec3, stiffness: f64) {
-        assert!(i < self.n);
-        // SAFETY: as in `add`.
-        let a = unsafe { &mut *self.acc.add(i) };
-        a.torque += torque;
-        a.moment += stiffness;
+/// Which unit [`compute_rates`] runs its pair terms in: for kernels of polynomial form,
+/// AVX-512 where [`floc_core::simd::avx512_enabled`], else AVX2 where
+/// [`floc_core::simd::avx2_enabled`]; the scalar loop otherwise. Every term runs in every
+/// unit, and the units agree to round-off (a few ulps of the largest term).
+pub(super) fn vector_unit<K: Kernel>(kernel: &K) -> Unit {
+    if kernel.derivative_over_r_polynomial().is_none() {
+        Unit::Scalar
+    } else {
+        Unit::of_this_cpu()
     }
 }
 
@@ -393,7 +378,7 @@ pub(super) fn run_layout<K: Kernel>(
             else {
                 unreachable!("two scratch slots were made above")
             };
-            crate::join_if_awake(
+            floc_neighbour::join_if_awake(
                 || run_rows(&lp, unit, &halves[0], &sums, (near_0, lanes_0, dens_0), which),
                 || run_rows(&lp, unit, &halves[1], &second, (near_1, lanes_1, dens_1), which),
             );
@@ -401,6 +386,46 @@ pub(super) fn run_layout<K: Kernel>(
         Layout::One(rows) => {
             let ChunkScratch((near, lanes), densities) = &mut near[0];
             run_rows(&lp, unit, rows, &sums, (near, lanes, densities), which);
+        }
+    }
+}
+
+/// The rows of one chunk in `unit`: its fluid rows if `which[0]`, its solid rows (lanes
+/// only, which take the fluid–solid pairs from the solid side) if `which[1]`. The scalar
+/// loop takes the solids in the fluid rows.
+fn run_rows<K: Kernel>(
+    lp: &PairLoop<K>,
+    unit: Unit,
+    rows: &RowChunk,
+    sums: &Sums,
+    (near, lanes, densities): (&mut Vec<Near>, &mut Lanes, &mut Vec<(u32, f64)>),
+    [fluid, solid]: [bool; 2],
+) {
+    match unit {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
+        Unit::Avx512 => unsafe {
+            if fluid {
+                accumulate_rows_avx512(lp, rows.fluid.clone(), sums, near, lanes);
+            }
+            if solid {
+                accumulate_solid_rows_avx512(lp, rows.solids.clone(), sums, lanes, densities);
+            }
+        },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `vector_unit` found AVX2, FMA and POPCNT on this CPU.
+        Unit::Avx2 => unsafe {
+            if fluid {
+                accumulate_rows_avx2(lp, rows.fluid.clone(), sums, near, lanes);
+            }
+            if solid {
+                accumulate_solid_rows_avx2(lp, rows.solids.clone(), sums, lanes, densities);
+            }
+        },
+        _ => {
+            if fluid {
+                accumulate_rows::<K, { Unit::Scalar as u8 }>(lp, rows.fluid.clone(), sums, near, lanes)
+            }
         }
     }
 }

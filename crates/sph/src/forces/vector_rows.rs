@@ -27,11 +27,15 @@
 
 use floc_core::DVec3;
 
-use super::schedule::Sums;
-use super::{Hot, SolidRepulsion};
+use super::per_particle::{Hot, PaddedPosition};
+use super::sums::Sums;
+use crate::kernel::Kernel;
 use crate::lanes::{zero, Lane};
+use crate::params::SphParams;
+use crate::terms::repulsion::SolidRepulsion;
 use crate::terms::{
-    artificial_viscosity, continuity, density_diffusion, kernel, morris_viscosity, pressure, solid_spin, Pair,
+    artificial_viscosity, continuity, density_diffusion, kernel, morris_viscosity, pressure, solid_spin,
+    Pair, EPSILON,
 };
 
 /// The fluid neighbours of one row within the support, as a structure of arrays padded to
@@ -50,11 +54,6 @@ pub(super) struct NearLanes {
     pub(super) dz: Vec<f64>,
     pub(super) r2: Vec<f64>,
 }
-
-/// A particle's position padded to 32 bytes, so that one aligned load reads it whole.
-#[derive(Clone, Copy, Debug, Default)]
-#[repr(C, align(32))]
-pub(super) struct PaddedPosition(pub [f64; 4]);
 
 /// The positions a gather reads: packed (x, y, z) or padded to 32 bytes.
 pub(super) trait Positions {
@@ -111,6 +110,22 @@ pub(super) struct FluidConstants {
     pub diffusion: f64,
     /// −β h of the artificial viscosity (0 = off), m.
     pub neg_beta_h: f64,
+}
+
+impl FluidConstants {
+    /// The constants of `kernel` and `params` (the kernel's polynomial zero for others, which
+    /// the lanes do not run).
+    pub(super) fn of<K: Kernel>(kernel: &K, params: &SphParams) -> FluidConstants {
+        let h = kernel.support();
+        FluidConstants {
+            h,
+            kernel: kernel.derivative_over_r_polynomial().unwrap_or_default(),
+            eps_h2: EPSILON * h * h,
+            two_mu: 2.0 * params.viscosity,
+            diffusion: density_diffusion::coefficient(params.density_diffusion, params.sound_speed, h),
+            neg_beta_h: -(params.beta * h),
+        }
+    }
 }
 
 /// What a solid's row of fluid–solid lanes ([`solid_fluid`]) reads besides the packed lines.

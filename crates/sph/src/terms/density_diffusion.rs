@@ -11,12 +11,12 @@
 //! wall drift to 0.5 ρ0. It conserves mass pair by pair (j's term is the negative of i's,
 //! weighted by the other's volume) and vanishes for a uniform density.
 
-use crate::forces::SphParams;
 use crate::lanes::Lane;
 
-/// 2 δ h_s c0 for the support `h` (m), with h_s = h/2, m²/s (0 = off).
-pub(crate) fn coefficient(params: &SphParams, h: f64) -> f64 {
-    2.0 * params.density_diffusion * 0.5 * h * params.sound_speed
+/// 2 δ h_s c0 (m²/s; 0 = off) of the factor `delta` = δ, the sound speed `c0` (m/s) and the
+/// support `h` (m), with h_s = h/2.
+pub(crate) fn coefficient(delta: f64, c0: f64, h: f64) -> f64 {
+    2.0 * delta * 0.5 * h * c0
 }
 
 /// ψ_ij = 2 δ h_s c0 (ρ_j − ρ_i) q, kg/(m⁶·s), with `q` = −r dW/dr/(r² + ε h²) (see

@@ -6,6 +6,7 @@ use crate::forces::fixtures::*;
 use crate::forces::*;
 use crate::kernel::{Kernel, Lucy};
 use crate::pairs::SphPairs;
+use crate::params::SphInput;
 use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind};
 

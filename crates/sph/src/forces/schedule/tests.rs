@@ -5,6 +5,7 @@ use crate::forces::fixtures::*;
 use crate::forces::schedule::row_chunks;
 use crate::forces::*;
 use crate::kernel::Lucy;
+use crate::params::{SphInput, SphParams};
 use floc_core::{DVec3, ParticleKind};
 use floc_neighbour::parallel::{PARALLEL_MIN, SPLIT_MIN};
 

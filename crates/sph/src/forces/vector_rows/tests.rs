@@ -1,14 +1,18 @@
 //! The vector lanes against the scalar loop, every term on.
 
 use crate::forces::fixtures::*;
+use crate::forces::per_particle::PerParticle;
 use crate::forces::rows::{accumulate_rows, Lanes, PairLoop};
 use crate::forces::rows::{
     accumulate_rows_avx2, accumulate_rows_avx512, accumulate_solid_rows_avx2, accumulate_solid_rows_avx512,
 };
-use crate::forces::schedule::{row_chunks, Acc, Sums};
+use crate::forces::schedule::{row_chunks, vector_unit};
+use crate::forces::sums::{Acc, Sums};
 use crate::forces::*;
 use crate::kernel::{Kernel, Lucy};
 use crate::pairs::SphPairs;
+use crate::params::{SphInput, SphParams};
+use crate::terms::repulsion::SolidRepulsion;
 use floc_core::simd::Unit;
 use floc_core::DVec3;
 
