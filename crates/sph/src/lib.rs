@@ -9,8 +9,8 @@
 //!   particle data ([`SphInput`]);
 //! - [`terms`]: each term of the SPH equations in a file of its own with its equation
 //!   (continuity, δ-SPH density diffusion, pressure, Monaghan artificial viscosity, Morris
-//!   viscosity with its correction, the no-slip of rotating solids, fluid–solid repulsion,
-//!   the kernel in lanes), written once over a lane type: plain `f64`, or four (AVX2) or
+//!   viscosity with its correction, the no-slip of rotating solids, fluid–solid repulsion),
+//!   written once over a lane type: plain `f64`, or four (AVX2) or
 //!   eight (AVX-512) doubles;
 //! - [`forces`]: the sums of those terms over the pairs — the continuity density rate and the
 //!   forces ([`compute_rates`]), summation density and Shepard boundary density; on CPUs with

@@ -29,13 +29,13 @@ use floc_core::DVec3;
 
 use super::per_particle::{Hot, PaddedPosition};
 use super::sums::Sums;
-use crate::kernel::Kernel;
+use crate::kernel::{derivative_over_r_of, value_of, Kernel};
 use crate::lanes::{zero, Lane};
 use crate::params::SphParams;
 use crate::terms::repulsion::SolidRepulsion;
 use crate::terms::{
-    artificial_viscosity, continuity, density_diffusion, kernel, morris_viscosity, pressure, solid_spin,
-    Pair, EPSILON,
+    artificial_viscosity, continuity, density_diffusion, morris_viscosity, pressure, solid_spin, Pair,
+    EPSILON,
 };
 
 /// The fluid neighbours of one row within the support, as a structure of arrays padded to
@@ -246,7 +246,7 @@ unsafe fn block_pairs<I: Isa>(
         )
     };
     let r = r2.sqrt();
-    let f = kernel::derivative_over_r(c.kernel, c.h, r);
+    let f = derivative_over_r_of(c.kernel, c.h, r);
     Pair::new([dx, dy, dz], r2, r, f, vi, vj, I::splat(c.eps_h2))
 }
 
@@ -611,7 +611,7 @@ unsafe fn solid_fluid_blocks<I: Isa, const ARTIFICIAL: bool>(
 unsafe fn kernel_values<I: Isa>(form: (f64, f64, f64, u32), near: &NearLanes, b: usize) -> I::V {
     // SAFETY: the caller's contract.
     let r2 = unsafe { I::load(&near.r2, b) };
-    kernel::value(form, r2.sqrt()).keep(I::real_lanes(near, b))
+    value_of(form, r2.sqrt()).keep(I::real_lanes(near, b))
 }
 
 /// The Shepard sums (Σ_f m_f W_bf, Σ_f (m_f/ρ_f) W_bf) over the neighbours within the support

@@ -2,7 +2,6 @@
 //! the scalar loop runs them on `f64`, the AVX2 and AVX-512 loops on four and eight
 //! neighbours at a time (`forces/vector_rows.rs`), so every term runs in every path.
 //!
-//! - [`kernel`]: the kernel's polynomial form, dW/dr / r and W, in lanes;
 //! - [`continuity`]: the density rate m_j v_ij · ∇_i W_ij;
 //! - [`density_diffusion`]: δ-SPH's diffusion of the density (Molteni & Colagrossi 2009);
 //! - [`pressure`]: the symmetric pressure force −m_i m_j (p_i/ρ_i² + p_j/ρ_j² + Π_ij) ∇_i W_ij;
@@ -20,7 +19,6 @@
 pub mod artificial_viscosity;
 pub mod continuity;
 pub mod density_diffusion;
-pub mod kernel;
 pub mod morris_viscosity;
 pub mod pressure;
 pub mod repulsion;
