@@ -17,9 +17,12 @@
 //! - `schedule.rs`: how the rows run — the entry points ([`compute_rates`], and its two
 //!   passes [`rates_fluid_pass`], [`rates_solid_pass`]), layouts, chunks, halves, the unit
 //!   they run in — with the invariants all of it rests on;
-//! - `rows.rs`: one row of pairs — the scalar loop, or the lanes of a vector unit;
-//! - `vector_rows.rs`: the rows in lanes, over any instruction set, and `avx2.rs`,
-//!   `avx512.rs`: the lane types and data movement of each (found at run time);
+//! - `interactions.rs`: the interaction of each kind of pair (fluid–fluid, fluid–wall,
+//!   fluid–solid), assembled once from the terms over lanes;
+//! - `rows.rs`: the rows of pairs, written once over any unit, with the interactions;
+//! - `unit.rs`: what a unit is — its lanes and data movement (`Isa`) — and `scalar.rs`,
+//!   `avx2.rs`, `avx512.rs`: the units of one, four and eight lanes (the vector units found at
+//!   run time);
 //! - `boundary.rs`: summation density, the Shepard extrapolations to the boundary particles
 //!   and the Morris normalisation M.
 //!
@@ -34,12 +37,13 @@ mod avx512;
 mod boundary;
 #[cfg(test)]
 mod fixtures;
+mod interactions;
 mod per_particle;
 mod rows;
+mod scalar;
 mod schedule;
 mod sums;
-#[cfg(target_arch = "x86_64")]
-mod vector_rows;
+mod unit;
 
 pub use boundary::{
     extrapolate_boundary, extrapolate_boundary_density, extrapolate_boundary_of, extrapolate_wall_velocity,

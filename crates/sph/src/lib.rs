@@ -13,9 +13,10 @@
 //!   written once over a lane type: plain `f64`, or four (AVX2) or
 //!   eight (AVX-512) doubles;
 //! - [`forces`]: the sums of those terms over the pairs — the continuity density rate and the
-//!   forces ([`compute_rates`]), summation density and Shepard boundary density; on CPUs with
+//!   forces ([`compute_rates`]), summation density and Shepard boundary density — each kind of
+//!   pair interaction assembled once and its rows written once over the lanes; on CPUs with
 //!   AVX-512F (found at run time) the rows run eight neighbours at a time, with AVX2 four,
-//!   every term in every unit, agreeing with the scalar loop to round-off; there the rates
+//!   the scalar loop one, agreeing with each other to round-off; in a vector unit the rates
 //!   take two passes, the fluid rows ([`rates_fluid_pass`], which reads nothing of the
 //!   solids) and then the solid rows ([`rates_solid_pass`]), so that a caller can move the
 //!   solids in between (`forces/schedule.rs` states how the rows run);

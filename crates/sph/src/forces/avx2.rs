@@ -1,15 +1,15 @@
 //! The AVX2 unit, four doubles a lane register, for x86-64 CPUs with AVX2 and FMA but without
 //! AVX-512F (AMD Zen 1–3 among them; found at run time, see [`floc_core::simd::avx2_enabled`]):
 //! the lane type [`F64x4`] and the data movement of [`Isa`] (gather and compress of the
-//! neighbours within the support, 4 × 4 transposes of their packed lines and shares); the pair
-//! terms are those of [`super::vector_rows`], written once for every unit.
+//! neighbours within the support, 4 × 4 transposes of their packed lines and shares); the rows
+//! are those of `rows.rs`, written once for every unit.
 //!
 //! Per block of four neighbours:
 //!
 //! ```text
 //! load    their positions, padded to 32 bytes (4 × 4 transpose), and their packed lines
 //!         (super::Hot, two 4 × 4 transposes: v, m | p/ρ², m/ρ, ρ, M)
-//! compute the pair terms, in lanes (vector_rows)
+//! compute the pair interactions, in lanes (rows.rs)
 //! store   the neighbours' shares (force, density rate) transposed back and added in place;
 //!         their moments one at a time
 //! ```
@@ -23,8 +23,9 @@ use floc_core::simd::{COMPRESS_4_F64, COMPRESS_4_U32};
 use floc_core::{DVec3, SimBox};
 
 use super::per_particle::Hot;
+use super::rows::unit_rows;
 use super::sums::Sums;
-use super::vector_rows::{self, FluidConstants, Isa, NearLanes, Positions, SolidRow, SolidSums};
+use super::unit::{Isa, NearLanes, Positions};
 use crate::lanes::{lane_ops, Lane};
 
 /// Neighbours per block.
@@ -72,7 +73,7 @@ unsafe fn load_positions<P: Positions + ?Sized>(
     (x, y, z)
 }
 
-/// What [`NearLanes::gather_avx2`] measures the neighbours of one row against.
+/// What [`Avx2::find_near`](Isa::find_near) measures the neighbours of one row against.
 struct RowOrigin {
     /// The row particle's position, one axis a register.
     x: [__m256d; 3],
@@ -85,138 +86,57 @@ struct RowOrigin {
     count: __m128i,
 }
 
-impl NearLanes {
-    /// [`NearLanes::gather`] in AVX2 lanes, padded to whole blocks of four.
-    ///
-    /// The minimum image is d − L round(d/L): for separations of wrapped positions, |d| < L,
-    /// it folds by ±L exactly where the scalar fold does (the same single rounding of
-    /// d ∓ L), but within an ulp of |d| = L/2, beyond the support (the pair list refuses a
-    /// reach of half a period), where both images lie outside it alike.
-    ///
-    /// # Safety
-    /// The CPU must have AVX2 and POPCNT.
-    #[target_feature(enable = "avx2,fma,popcnt")]
-    pub(super) unsafe fn gather_avx2<P: Positions + ?Sized>(
-        &mut self,
-        b: &SimBox,
-        h2: f64,
-        x: &P,
-        i: usize,
-        js: &[u32],
-    ) -> usize {
-        let n = x.count();
-        assert!(i < n && n < i32::MAX as usize / 4);
-        // Whole vectors are stored past the count.
-        let need = js.len() + 2 * LANES;
-        if self.j.len() < need {
-            for v in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2] {
-                v.resize(need, 0.0);
-            }
-            self.j.resize(need, 0);
-        }
-        let splat = _mm256_set1_pd;
-        let xi = x.at(i);
-        let l = b.lengths();
-        let period = |a: usize, l: f64| {
-            if b.periodic[a] {
-                (splat(l), splat(1.0 / l))
-            } else {
-                (splat(0.0), splat(0.0))
-            }
-        };
-        let origin = RowOrigin {
-            x: [splat(xi.x), splat(xi.y), splat(xi.z)],
-            period: [period(0, l.x), period(1, l.y), period(2, l.z)],
-            periodic_y: b.periodic[1],
-            h2: splat(h2),
-            count: _mm_set1_epi32(n as i32),
-        };
-        let base = x.base();
-        let full = js.len() - js.len() % LANES;
-        let mut k = 0;
-        for c in (0..full).step_by(LANES) {
-            let block: &[u32; LANES] = js[c..c + LANES].try_into().expect("a block of LANES indices");
-            // SAFETY: as this function's; k + 4 ≤ need.
-            k = unsafe { self.gather_block::<P>(&origin, base, block, 0xF, k) };
-        }
-        if full < js.len() {
-            // The lanes past the list read particle i.
-            let block: [u32; LANES] = std::array::from_fn(|l| js.get(full + l).copied().unwrap_or(i as u32));
-            // SAFETY: as above.
-            k = unsafe { self.gather_block::<P>(&origin, base, &block, (1 << (js.len() - full)) - 1, k) };
-        }
-        // The padding: whole vectors from the count, of which the lanes to the next block
-        // boundary count.
-        let zero = _mm256_setzero_pd();
-        // SAFETY: k + 4 ≤ need for each array.
-        unsafe {
-            _mm_storeu_si128(
-                self.j.as_mut_ptr().add(k) as *mut __m128i,
-                _mm_set1_epi32(i as i32),
-            );
-            for v in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2] {
-                _mm256_storeu_pd(v.as_mut_ptr().add(k), zero);
-            }
-        }
-        self.count = k;
-        let padded = k.div_ceil(LANES) * LANES;
-        // Every block's indices were checked against n, and the padding is i < n.
-        (self.padded, self.below) = (padded, n);
-        padded
+/// One block of [`Avx2::find_near`](Isa::find_near): the neighbours `block` (the lanes of
+/// `valid` real), the ones within the support written to `near` from `k` on; returns the
+/// next `k`.
+///
+/// # Safety
+/// As [`Avx2::find_near`](Isa::find_near), with k + 4 within every array.
+#[inline]
+#[target_feature(enable = "avx2,fma,popcnt")]
+unsafe fn gather_block<P: Positions + ?Sized>(
+    near: &mut NearLanes,
+    origin: &RowOrigin,
+    base: *const f64,
+    block: &[u32; LANES],
+    valid: i32,
+    k: usize,
+) -> usize {
+    // SAFETY: a block is four indices.
+    let idx = unsafe { _mm_loadu_si128(block.as_ptr() as *const __m128i) };
+    // Every index below n, checked four at a time (n < 2³¹, so signed compares do).
+    assert!(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(origin.count, idx))) == 0xF);
+    // SAFETY: every index of the block is below x.count() (asserted).
+    let (gx, gy, gz) = unsafe { load_positions::<P>(base, block) };
+    let fold = |d: __m256d, (l, inv_l): (__m256d, __m256d)| {
+        let n = _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(_mm256_mul_pd(d, inv_l));
+        _mm256_fnmadd_pd(n, l, d)
+    };
+    let dx = fold(_mm256_sub_pd(origin.x[0], gx), origin.period[0]);
+    let dy = _mm256_sub_pd(origin.x[1], gy);
+    let dy = if origin.periodic_y {
+        fold(dy, origin.period[1])
+    } else {
+        dy
+    };
+    let dz = fold(_mm256_sub_pd(origin.x[2], gz), origin.period[2]);
+    let r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
+    let inside = (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, origin.h2)) & valid) as usize;
+    // SAFETY: the tables have 16 rows of 8 indices; k + 4 ≤ the length of every array.
+    unsafe {
+        let perm = _mm256_loadu_si256(COMPRESS_4_F64[inside].as_ptr() as *const __m256i);
+        let compress = |v: __m256d| _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm));
+        _mm256_storeu_pd(near.dx.as_mut_ptr().add(k), compress(dx));
+        _mm256_storeu_pd(near.dy.as_mut_ptr().add(k), compress(dy));
+        _mm256_storeu_pd(near.dz.as_mut_ptr().add(k), compress(dz));
+        _mm256_storeu_pd(near.r2.as_mut_ptr().add(k), compress(r2));
+        let perm = _mm256_loadu_si256(COMPRESS_4_U32[inside].as_ptr() as *const __m256i);
+        _mm_storeu_si128(
+            near.j.as_mut_ptr().add(k) as *mut __m128i,
+            _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(idx), perm)),
+        );
     }
-
-    /// One block of [`gather_avx2`](Self::gather_avx2): the neighbours `block` (the lanes of
-    /// `valid` real), the ones within the support written from `k` on; returns the next `k`.
-    ///
-    /// # Safety
-    /// As [`gather_avx2`](Self::gather_avx2), with k + 4 within every array.
-    #[inline]
-    #[target_feature(enable = "avx2,fma,popcnt")]
-    unsafe fn gather_block<P: Positions + ?Sized>(
-        &mut self,
-        origin: &RowOrigin,
-        base: *const f64,
-        block: &[u32; LANES],
-        valid: i32,
-        k: usize,
-    ) -> usize {
-        // SAFETY: a block is four indices.
-        let idx = unsafe { _mm_loadu_si128(block.as_ptr() as *const __m128i) };
-        // Every index below n, checked four at a time (n < 2³¹, so signed compares do).
-        assert!(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(origin.count, idx))) == 0xF);
-        // SAFETY: every index of the block is below x.count() (asserted).
-        let (gx, gy, gz) = unsafe { load_positions::<P>(base, block) };
-        let fold = |d: __m256d, (l, inv_l): (__m256d, __m256d)| {
-            let n =
-                _mm256_round_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(_mm256_mul_pd(d, inv_l));
-            _mm256_fnmadd_pd(n, l, d)
-        };
-        let dx = fold(_mm256_sub_pd(origin.x[0], gx), origin.period[0]);
-        let dy = _mm256_sub_pd(origin.x[1], gy);
-        let dy = if origin.periodic_y {
-            fold(dy, origin.period[1])
-        } else {
-            dy
-        };
-        let dz = fold(_mm256_sub_pd(origin.x[2], gz), origin.period[2]);
-        let r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
-        let inside = (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, origin.h2)) & valid) as usize;
-        // SAFETY: the tables have 16 rows of 8 indices; k + 4 ≤ the length of every array.
-        unsafe {
-            let perm = _mm256_loadu_si256(COMPRESS_4_F64[inside].as_ptr() as *const __m256i);
-            let compress = |v: __m256d| _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), perm));
-            _mm256_storeu_pd(self.dx.as_mut_ptr().add(k), compress(dx));
-            _mm256_storeu_pd(self.dy.as_mut_ptr().add(k), compress(dy));
-            _mm256_storeu_pd(self.dz.as_mut_ptr().add(k), compress(dz));
-            _mm256_storeu_pd(self.r2.as_mut_ptr().add(k), compress(r2));
-            let perm = _mm256_loadu_si256(COMPRESS_4_U32[inside].as_ptr() as *const __m256i);
-            _mm_storeu_si128(
-                self.j.as_mut_ptr().add(k) as *mut __m128i,
-                _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(idx), perm)),
-            );
-        }
-        k + inside.count_ones() as usize
-    }
+    k + inside.count_ones() as usize
 }
 
 /// The sum of the four lanes.
@@ -299,6 +219,83 @@ pub(super) struct Avx2;
 unsafe impl Isa for Avx2 {
     type V = F64x4;
     const LANES: usize = LANES;
+    const SOLID_ROWS: bool = true;
+
+    /// Padded to whole blocks of four.
+    ///
+    /// The minimum image is d − L round(d/L): for separations of wrapped positions, |d| < L,
+    /// it folds by ±L exactly where the scalar fold does (the same single rounding of
+    /// d ∓ L), but within an ulp of |d| = L/2, beyond the support (the pair list refuses a
+    /// reach of half a period), where both images lie outside it alike.
+    #[target_feature(enable = "avx2,fma,popcnt")]
+    unsafe fn find_near<P: Positions + ?Sized>(
+        near: &mut NearLanes,
+        b: &SimBox,
+        h2: f64,
+        x: &P,
+        i: usize,
+        js: &[u32],
+    ) -> usize {
+        let n = x.count();
+        assert!(i < n && n < i32::MAX as usize / 4);
+        // Whole vectors are stored past the count.
+        let need = js.len() + 2 * LANES;
+        if near.j.len() < need {
+            for v in [&mut near.dx, &mut near.dy, &mut near.dz, &mut near.r2] {
+                v.resize(need, 0.0);
+            }
+            near.j.resize(need, 0);
+        }
+        let splat = _mm256_set1_pd;
+        let xi = x.at(i);
+        let l = b.lengths();
+        let period = |a: usize, l: f64| {
+            if b.periodic[a] {
+                (splat(l), splat(1.0 / l))
+            } else {
+                (splat(0.0), splat(0.0))
+            }
+        };
+        let origin = RowOrigin {
+            x: [splat(xi.x), splat(xi.y), splat(xi.z)],
+            period: [period(0, l.x), period(1, l.y), period(2, l.z)],
+            periodic_y: b.periodic[1],
+            h2: splat(h2),
+            count: _mm_set1_epi32(n as i32),
+        };
+        let base = x.base();
+        let full = js.len() - js.len() % LANES;
+        let mut k = 0;
+        for c in (0..full).step_by(LANES) {
+            let block: &[u32; LANES] = js[c..c + LANES].try_into().expect("a block of LANES indices");
+            // SAFETY: as this function's; k + 4 ≤ need.
+            k = unsafe { gather_block::<P>(near, &origin, base, block, 0xF, k) };
+        }
+        if full < js.len() {
+            // The lanes past the list read particle i.
+            let block: [u32; LANES] = std::array::from_fn(|l| js.get(full + l).copied().unwrap_or(i as u32));
+            // SAFETY: as above.
+            k = unsafe { gather_block::<P>(near, &origin, base, &block, (1 << (js.len() - full)) - 1, k) };
+        }
+        // The padding: whole vectors from the count, of which the lanes to the next block
+        // boundary count.
+        let zero = _mm256_setzero_pd();
+        // SAFETY: k + 4 ≤ need for each array.
+        unsafe {
+            _mm_storeu_si128(
+                near.j.as_mut_ptr().add(k) as *mut __m128i,
+                _mm_set1_epi32(i as i32),
+            );
+            for v in [&mut near.dx, &mut near.dy, &mut near.dz, &mut near.r2] {
+                _mm256_storeu_pd(v.as_mut_ptr().add(k), zero);
+            }
+        }
+        near.count = k;
+        let padded = k.div_ceil(LANES) * LANES;
+        // Every block's indices were checked against n, and the padding is i < n.
+        (near.padded, near.below) = (padded, n);
+        padded
+    }
 
     #[inline(always)]
     unsafe fn load(v: &[f64], b: usize) -> F64x4 {
@@ -397,4 +394,4 @@ unsafe impl Isa for Avx2 {
     }
 }
 
-vector_rows::unit_rows!(Avx2, "avx2,fma");
+unit_rows!(Avx2, #[target_feature(enable = "avx2,fma,popcnt")]);

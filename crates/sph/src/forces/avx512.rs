@@ -1,16 +1,16 @@
 //! The AVX-512 unit, eight doubles a lane register (x86-64 with AVX-512F, found at run time;
 //! see [`floc_core::simd::avx512_enabled`]): the lane type [`F64x8`] and the data movement of
 //! [`Isa`] (gather, fold and compress of the neighbours within the support, 8 × 8 transposes of
-//! their packed lines and shares); the pair terms are those of [`super::vector_rows`], written
-//! once for every unit.
+//! their packed lines and shares); the rows are those of `rows.rs`, written once for every
+//! unit.
 //!
 //! Per block of eight neighbours:
 //!
 //! ```text
-//! load    their separations (NearLanes, found by NearLanes::gather from loaded positions),
+//! load    their separations (NearLanes, found by find_near from loaded positions),
 //!         their packed lines (super::Hot: v, m, p/ρ², m/ρ, ρ, M), transposed to one register
 //!         per quantity (24 shuffles, which are faster than gathers)
-//! compute the pair terms, in lanes (vector_rows)
+//! compute the pair interactions, in lanes (rows.rs)
 //! store   the neighbours' shares transposed back to one line each (super::Acc), added in place
 //! ```
 
@@ -19,117 +19,13 @@ use std::arch::x86_64::*;
 use floc_core::{DVec3, SimBox};
 
 use super::per_particle::Hot;
+use super::rows::unit_rows;
 use super::sums::{Acc, Sums};
-use super::vector_rows::{self, FluidConstants, Isa, NearLanes, Positions, SolidRow, SolidSums};
+use super::unit::{Isa, NearLanes, Positions};
 use crate::lanes::{lane_ops, Lane};
 
 /// Neighbours per block.
 const LANES: usize = 8;
-
-impl NearLanes {
-    /// Fills the lanes with the neighbours `js` of particle `i` closer than √`h2` (minimum
-    /// image in `b`, positions wrapped) and returns the padded count: eight neighbours at a
-    /// time, their positions gathered, the separations folded and the ones within the
-    /// support compressed to the front, in list order.
-    ///
-    /// # Safety
-    /// The CPU must have AVX-512F and POPCNT.
-    #[target_feature(enable = "avx512f,popcnt")]
-    pub(super) unsafe fn gather<P: Positions + ?Sized>(
-        &mut self,
-        b: &SimBox,
-        h2: f64,
-        x: &P,
-        i: usize,
-        js: &[u32],
-    ) -> usize {
-        assert!(i < x.count() && x.count() < i32::MAX as usize / 4);
-        // Whole vectors are stored past the count (16 indices, 8 doubles).
-        let need = js.len() + 2 * LANES;
-        if self.j.len() < need {
-            for v in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2] {
-                v.resize(need, 0.0);
-            }
-            self.j.resize(need, 0);
-        }
-        let splat = _mm512_set1_pd;
-        let xi = x.at(i);
-        let l = b.lengths();
-        // The fold of SimBox::min_image_wrapped: ±L beyond ±L/2 along periodic axes.
-        let axis = |a: usize, l: f64| {
-            if b.periodic[a] {
-                (splat(l), splat(0.5 * l), splat(-0.5 * l))
-            } else {
-                (splat(0.0), splat(f64::INFINITY), splat(f64::NEG_INFINITY))
-            }
-        };
-        let folds = [axis(0, l.x), axis(1, l.y), axis(2, l.z)];
-        let periodic_y = b.periodic[1];
-        let fold = |d: __m512d, (l, up, down): (__m512d, __m512d, __m512d)| {
-            let d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, up), d, l);
-            _mm512_mask_add_pd(d, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, down), d, l)
-        };
-        let base = x.base();
-        let count = _mm512_set1_epi32(x.count() as i32);
-        let (xix, xiy, xiz, h2) = (splat(xi.x), splat(xi.y), splat(xi.z), splat(h2));
-        let mut k = 0;
-        for c in (0..js.len()).step_by(LANES) {
-            let rest = js.len() - c;
-            let m: __mmask8 = if rest >= LANES { 0xFF } else { (1u8 << rest) - 1 };
-            // SAFETY: the masked lanes lie within js.
-            let idx = unsafe { _mm512_maskz_loadu_epi32(m as __mmask16, js.as_ptr().add(c) as *const i32) };
-            assert!(_mm512_mask_cmplt_epu32_mask(m as __mmask16, idx, count) == m as __mmask16);
-            // SAFETY: every masked index is below x.count() (asserted), and so is i, which
-            // the lanes past the list read.
-            let block: [u32; LANES] = match js.get(c..c + LANES) {
-                Some(full) => full.try_into().expect("a block of LANES indices"),
-                None => std::array::from_fn(|l| js.get(c + l).copied().unwrap_or(i as u32)),
-            };
-            let (gx, gy, gz) = unsafe { load_positions::<P>(base, &block) };
-            let dx = fold(_mm512_sub_pd(xix, gx), folds[0]);
-            // Walls make y non-periodic in every wall scene: skip its no-op fold.
-            let dy = _mm512_sub_pd(xiy, gy);
-            let dy = if periodic_y { fold(dy, folds[1]) } else { dy };
-            let dz = fold(_mm512_sub_pd(xiz, gz), folds[2]);
-            let r2 = _mm512_add_pd(
-                _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
-                _mm512_mul_pd(dz, dz),
-            );
-            let inside = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, r2, h2);
-            // SAFETY: k + 16 ≤ need for the indices and k + 8 ≤ need for the doubles.
-            unsafe {
-                _mm512_storeu_pd(self.dx.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dx));
-                _mm512_storeu_pd(self.dy.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dy));
-                _mm512_storeu_pd(self.dz.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dz));
-                _mm512_storeu_pd(self.r2.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, r2));
-                _mm512_storeu_si512(
-                    self.j.as_mut_ptr().add(k) as *mut __m512i,
-                    _mm512_maskz_compress_epi32(inside as __mmask16, idx),
-                );
-            }
-            k += inside.count_ones() as usize;
-        }
-        let padded = k.div_ceil(LANES) * LANES;
-        // The padding, in one masked store per array (a loop of scalar stores ended at a
-        // count that varies from row to row, and its exit was mispredicted).
-        let pad: __mmask8 = ((1u16 << (padded - k)) - 1) as u8;
-        let zero = _mm512_setzero_pd();
-        // SAFETY: k + 8 ≤ need for each array (k + padding ≤ js.len() + 7).
-        unsafe {
-            _mm512_mask_storeu_epi32(
-                self.j.as_mut_ptr().add(k) as *mut i32,
-                pad as __mmask16,
-                _mm512_set1_epi32(i as i32),
-            );
-            for v in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2] {
-                _mm512_mask_storeu_pd(v.as_mut_ptr().add(k), pad, zero);
-            }
-        }
-        self.count = k;
-        (self.padded, self.below) = (padded, x.count());
-        padded
-    }
-}
 
 /// The positions of the eight particles `js`, one register per axis: two particles' (x, y, z) per register and a 4 × 8
 /// transpose (7 shuffles). Three gathers would take as long at best, and longer on the CPUs
@@ -290,6 +186,105 @@ pub(super) struct Avx512;
 unsafe impl Isa for Avx512 {
     type V = F64x8;
     const LANES: usize = LANES;
+    const SOLID_ROWS: bool = true;
+
+    /// Eight neighbours at a time: their positions gathered, the separations folded and the
+    /// ones within the support compressed to the front.
+    #[target_feature(enable = "avx512f,popcnt")]
+    unsafe fn find_near<P: Positions + ?Sized>(
+        near: &mut NearLanes,
+        b: &SimBox,
+        h2: f64,
+        x: &P,
+        i: usize,
+        js: &[u32],
+    ) -> usize {
+        assert!(i < x.count() && x.count() < i32::MAX as usize / 4);
+        // Whole vectors are stored past the count (16 indices, 8 doubles).
+        let need = js.len() + 2 * LANES;
+        if near.j.len() < need {
+            for v in [&mut near.dx, &mut near.dy, &mut near.dz, &mut near.r2] {
+                v.resize(need, 0.0);
+            }
+            near.j.resize(need, 0);
+        }
+        let splat = _mm512_set1_pd;
+        let xi = x.at(i);
+        let l = b.lengths();
+        // The fold of SimBox::min_image_wrapped: ±L beyond ±L/2 along periodic axes.
+        let axis = |a: usize, l: f64| {
+            if b.periodic[a] {
+                (splat(l), splat(0.5 * l), splat(-0.5 * l))
+            } else {
+                (splat(0.0), splat(f64::INFINITY), splat(f64::NEG_INFINITY))
+            }
+        };
+        let folds = [axis(0, l.x), axis(1, l.y), axis(2, l.z)];
+        let periodic_y = b.periodic[1];
+        let fold = |d: __m512d, (l, up, down): (__m512d, __m512d, __m512d)| {
+            let d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, up), d, l);
+            _mm512_mask_add_pd(d, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d, down), d, l)
+        };
+        let base = x.base();
+        let count = _mm512_set1_epi32(x.count() as i32);
+        let (xix, xiy, xiz, h2) = (splat(xi.x), splat(xi.y), splat(xi.z), splat(h2));
+        let mut k = 0;
+        for c in (0..js.len()).step_by(LANES) {
+            let rest = js.len() - c;
+            let m: __mmask8 = if rest >= LANES { 0xFF } else { (1u8 << rest) - 1 };
+            // SAFETY: the masked lanes lie within js.
+            let idx = unsafe { _mm512_maskz_loadu_epi32(m as __mmask16, js.as_ptr().add(c) as *const i32) };
+            assert!(_mm512_mask_cmplt_epu32_mask(m as __mmask16, idx, count) == m as __mmask16);
+            // SAFETY: every masked index is below x.count() (asserted), and so is i, which
+            // the lanes past the list read.
+            let block: [u32; LANES] = match js.get(c..c + LANES) {
+                Some(full) => full.try_into().expect("a block of LANES indices"),
+                None => std::array::from_fn(|l| js.get(c + l).copied().unwrap_or(i as u32)),
+            };
+            let (gx, gy, gz) = unsafe { load_positions::<P>(base, &block) };
+            let dx = fold(_mm512_sub_pd(xix, gx), folds[0]);
+            // Walls make y non-periodic in every wall scene: skip its no-op fold.
+            let dy = _mm512_sub_pd(xiy, gy);
+            let dy = if periodic_y { fold(dy, folds[1]) } else { dy };
+            let dz = fold(_mm512_sub_pd(xiz, gz), folds[2]);
+            let r2 = _mm512_add_pd(
+                _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                _mm512_mul_pd(dz, dz),
+            );
+            let inside = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, r2, h2);
+            // SAFETY: k + 16 ≤ need for the indices and k + 8 ≤ need for the doubles.
+            unsafe {
+                _mm512_storeu_pd(near.dx.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dx));
+                _mm512_storeu_pd(near.dy.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dy));
+                _mm512_storeu_pd(near.dz.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, dz));
+                _mm512_storeu_pd(near.r2.as_mut_ptr().add(k), _mm512_maskz_compress_pd(inside, r2));
+                _mm512_storeu_si512(
+                    near.j.as_mut_ptr().add(k) as *mut __m512i,
+                    _mm512_maskz_compress_epi32(inside as __mmask16, idx),
+                );
+            }
+            k += inside.count_ones() as usize;
+        }
+        let padded = k.div_ceil(LANES) * LANES;
+        // The padding, in one masked store per array (a loop of scalar stores ended at a
+        // count that varies from row to row, and its exit was mispredicted).
+        let pad: __mmask8 = ((1u16 << (padded - k)) - 1) as u8;
+        let zero = _mm512_setzero_pd();
+        // SAFETY: k + 8 ≤ need for each array (k + padding ≤ js.len() + 7).
+        unsafe {
+            _mm512_mask_storeu_epi32(
+                near.j.as_mut_ptr().add(k) as *mut i32,
+                pad as __mmask16,
+                _mm512_set1_epi32(i as i32),
+            );
+            for v in [&mut near.dx, &mut near.dy, &mut near.dz, &mut near.r2] {
+                _mm512_mask_storeu_pd(v.as_mut_ptr().add(k), pad, zero);
+            }
+        }
+        near.count = k;
+        (near.padded, near.below) = (padded, x.count());
+        padded
+    }
 
     #[inline(always)]
     unsafe fn load(v: &[f64], b: usize) -> F64x8 {
@@ -372,7 +367,7 @@ unsafe impl Isa for Avx512 {
     }
 }
 
-vector_rows::unit_rows!(Avx512, "avx512f");
+unit_rows!(Avx512, #[target_feature(enable = "avx512f,popcnt")]);
 
 const _: () = assert!(std::mem::size_of::<Hot>() == 64 && std::mem::align_of::<Hot>() == 64);
 const _: () = assert!(std::mem::size_of::<Acc>() == 64 && std::mem::align_of::<Acc>() == 64);

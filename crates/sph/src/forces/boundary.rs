@@ -1,15 +1,20 @@
 //! The sums over SPH pairs beside the rates: summation density, the Shepard extrapolations of
 //! the fluid's density and velocity to the boundary particles (walls, solids), and the Morris
 //! normalisation M (see [`crate::terms::morris_viscosity`]). In a vector unit the boundary
-//! rows gather and sum in its lanes (`vector_rows::shepard_density`, `shepard_velocity`).
+//! rows gather and sum in its lanes (`rows::shepard_density`, `shepard_velocity`); the scalar
+//! fold keeps the order of products it has always had.
 
 use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind};
 use floc_neighbour::parallel::{PARALLEL_MIN, SPLIT_MIN};
 
-use super::rows::{gather_near, Lanes, Near};
 #[cfg(target_arch = "x86_64")]
-use super::{avx2, avx512};
+use super::avx2::Avx2;
+#[cfg(target_arch = "x86_64")]
+use super::avx512::Avx512;
+use super::rows::UnitRows;
+use super::scalar::Scalar;
+use super::unit::{Isa, NearLanes};
 use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
 use crate::params::SphInput;
@@ -25,10 +30,9 @@ fn for_near_pairs(
     mut g: impl FnMut(usize, usize, f64),
 ) {
     let h2 = h * h;
-    let mut near = Vec::new();
+    let mut near = NearLanes::default();
     for row in 0..pairs.rows() {
         let f = pairs.row_particle[row] as usize;
-        let xf = input.position[f];
         for (on, runs) in [
             (fluid, &pairs.fluid),
             (walls, &pairs.walls),
@@ -37,9 +41,11 @@ fn for_near_pairs(
             if !on {
                 continue;
             }
-            let k = gather_near(input.sim_box, h2, input.position, xf, runs.of(row), &mut near);
-            for n in &near[..k] {
-                g(f, n.j, n.r2.sqrt());
+            // SAFETY: the scalar loop runs on every CPU.
+            let k =
+                unsafe { Scalar::find_near(&mut near, input.sim_box, h2, input.position, f, runs.of(row)) };
+            for (&j, &r2) in near.j[..k].iter().zip(&near.r2[..k]) {
+                g(f, j as usize, r2.sqrt());
             }
         }
     }
@@ -75,36 +81,37 @@ fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = 
     keep: impl Fn(ParticleKind) -> bool + Sync,
     zero: T,
     term: impl Fn(usize, f64) -> T + Sync,
-    (unit, lanes_sum): (Unit, impl Fn((f64, f64, f64, u32), &Lanes, usize) -> T + Sync),
+    (unit, lanes_sum): (Unit, impl Fn((f64, f64, f64, u32), &NearLanes, usize) -> T + Sync),
 ) -> Vec<(usize, T)> {
     use rayon::prelude::*;
     let h2 = kernel.support().powi(2);
     let form = kernel.value_polynomial().filter(|_| unit != Unit::Scalar);
-    let _ = &lanes_sum;
-    let row = |(near, lanes): &mut (Vec<Near>, Lanes), r: usize| -> Option<(usize, T)> {
+    let row = |near: &mut NearLanes, r: usize| -> Option<(usize, T)> {
         let b = pairs.boundary_particle[r] as usize;
         if !keep(input.kind[b]) {
             return None;
         }
         let (x, js) = (input.position, pairs.boundary_fluid.of(r));
-        #[cfg(target_arch = "x86_64")]
-        if let Some(form) = form {
-            // The same neighbours as `gather_near`, found and summed in lanes.
-            // SAFETY: the caller's unit says the CPU has its features.
-            let padded = unsafe {
-                if unit == Unit::Avx512 {
-                    lanes.gather(input.sim_box, h2, x, b, js)
-                } else {
-                    lanes.gather_avx2(input.sim_box, h2, x, b, js)
-                }
-            };
-            return Some((b, lanes_sum(form, lanes, padded)));
+        let sb = input.sim_box;
+        // SAFETY: the caller's unit says the CPU has its features.
+        match (form, unit) {
+            #[cfg(target_arch = "x86_64")]
+            (Some(form), Unit::Avx512) => {
+                let padded = unsafe { Avx512::find_near(near, sb, h2, x, b, js) };
+                return Some((b, lanes_sum(form, near, padded)));
+            }
+            #[cfg(target_arch = "x86_64")]
+            (Some(form), Unit::Avx2) => {
+                let padded = unsafe { Avx2::find_near(near, sb, h2, x, b, js) };
+                return Some((b, lanes_sum(form, near, padded)));
+            }
+            _ => {}
         }
-        let _ = (form, &lanes);
-        let k = gather_near(input.sim_box, h2, x, x[b], js, near);
-        let sum = near[..k]
-            .iter()
-            .fold(zero, |acc, n| acc + term(n.j, kernel.value(n.r2.sqrt())));
+        // SAFETY: the scalar loop runs on every CPU.
+        let k = unsafe { Scalar::find_near(near, sb, h2, x, b, js) };
+        let sum = (near.j[..k].iter().zip(&near.r2[..k])).fold(zero, |acc, (&j, &r2)| {
+            acc + term(j as usize, kernel.value(r2.sqrt()))
+        });
         Some((b, sum))
     };
     if input.position.len() < PARALLEL_MIN {
@@ -180,18 +187,17 @@ fn density_sums<K: Kernel>(
 ) -> Vec<(usize, glam::DVec2)> {
     let (m, rho) = (input.mass, input.density);
     let set = |k| density_extrapolated(k, walls) && of.holds(k);
-    let lanes_sum = |form, lanes: &Lanes, padded| {
-        #[cfg(target_arch = "x86_64")]
+    let lanes_sum = |form, near: &NearLanes, padded| {
         // SAFETY: only called in a vector unit, which says the CPU has its features.
-        return unsafe {
-            if unit == Unit::Avx512 {
-                avx512::shepard_density(form, m, rho, lanes, padded)
-            } else {
-                avx2::shepard_density(form, m, rho, lanes, padded)
+        unsafe {
+            match unit {
+                #[cfg(target_arch = "x86_64")]
+                Unit::Avx512 => Avx512::shepard_density(form, m, rho, near, padded),
+                #[cfg(target_arch = "x86_64")]
+                Unit::Avx2 => Avx2::shepard_density(form, m, rho, near, padded),
+                _ => unreachable!("the scalar fold sums without lanes"),
             }
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        unreachable!("no lanes on this architecture: {form:?} {lanes:?} {padded}")
+        }
     };
     gather_on_boundary(
         kernel,
@@ -215,18 +221,17 @@ fn wall_velocity_sums<K: Kernel>(
 ) -> Vec<(usize, glam::DVec4)> {
     let v = input.velocity;
     let is_wall = |k| k == ParticleKind::Wall;
-    let lanes_sum = |form, lanes: &Lanes, padded| {
-        #[cfg(target_arch = "x86_64")]
+    let lanes_sum = |form, near: &NearLanes, padded| {
         // SAFETY: as in `density_sums`.
-        return unsafe {
-            if unit == Unit::Avx512 {
-                avx512::shepard_velocity(form, v, lanes, padded)
-            } else {
-                avx2::shepard_velocity(form, v, lanes, padded)
+        unsafe {
+            match unit {
+                #[cfg(target_arch = "x86_64")]
+                Unit::Avx512 => Avx512::shepard_velocity(form, v, near, padded),
+                #[cfg(target_arch = "x86_64")]
+                Unit::Avx2 => Avx2::shepard_velocity(form, v, near, padded),
+                _ => unreachable!("the scalar fold sums without lanes"),
             }
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        unreachable!("no lanes on this architecture: {form:?} {lanes:?} {padded}")
+        }
     };
     gather_on_boundary(
         kernel,

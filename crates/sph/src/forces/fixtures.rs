@@ -2,13 +2,14 @@
 //! solids among the fluid), its pairs, parameters, and runs on a pool of threads.
 
 use super::per_particle::PerParticle;
-use super::rows::{accumulate_rows, Lanes, PairLoop};
+use super::rows::{PairLoop, UnitRows};
+use super::scalar::Scalar;
 use super::sums::{Acc, Sums};
+use super::unit::NearLanes;
 use super::*;
-use crate::kernel::Lucy;
+use crate::kernel::{Kernel, Lucy};
 use crate::pairs::SphPairs;
 use crate::params::{SphInput, SphParams};
-use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind, SimBox};
 use floc_neighbour::PairList;
 
@@ -135,6 +136,44 @@ pub(in crate::forces) fn on_awake_pool<R: Send>(threads: usize, f: impl FnOnce()
         .install(|| crate::with_pool_awake(f))
 }
 
+/// The sums of every row in the unit `I`, in list order: its fluid rows, then its solid rows
+/// if it has them.
+///
+/// # Safety
+/// The CPU must have `I`'s unit.
+pub(in crate::forces) unsafe fn unit_sums<K: Kernel, I: UnitRows>(
+    kernel: &K,
+    params: &SphParams,
+    input: &SphInput,
+    pairs: &SphPairs,
+) -> Vec<Acc> {
+    let n = input.position.len();
+    let mut per = PerParticle::default();
+    per.compute(params, input, false);
+    let mut acc = vec![Acc::default(); n];
+    let sums = Sums {
+        n,
+        acc: acc.as_mut_ptr(),
+    };
+    let lp = PairLoop {
+        kernel,
+        params,
+        input,
+        pairs,
+        per: &per,
+        solid_density: None,
+    };
+    let mut near = NearLanes::default();
+    // SAFETY: the caller's contract; `sums` covers every particle, on one thread.
+    unsafe {
+        I::fluid_rows(&lp, 0..pairs.rows(), &sums, &mut near);
+        if I::SOLID_ROWS {
+            I::solid_rows(&lp, 0..pairs.solid_rows.len(), &sums, &mut near, &mut Vec::new());
+        }
+    }
+    acc
+}
+
 /// Asserts that forces `f` and density rates `d` are the sums of one run over all rows in
 /// list order, to round-off, and not bit for bit (so they were summed in another order).
 pub(in crate::forces) fn assert_round_off_of_one_run(
@@ -143,29 +182,9 @@ pub(in crate::forces) fn assert_round_off_of_one_run(
     f: &[DVec3],
     d: &[f64],
 ) {
-    let (h, params, n) = (2.3, test_params(), input.position.len());
-    let mut per = PerParticle::default();
-    per.compute(&params, input, false, false);
-    let mut acc = vec![Acc::default(); n];
-    let sums = Sums {
-        n,
-        acc: acc.as_mut_ptr(),
-    };
-    let lp = PairLoop {
-        kernel: &Lucy::new(h),
-        params: &params,
-        input,
-        pairs,
-        per: &per,
-        solid_density: None,
-    };
-    accumulate_rows::<_, { Unit::Scalar as u8 }>(
-        &lp,
-        0..pairs.rows(),
-        &sums,
-        &mut Vec::new(),
-        &mut Lanes::default(),
-    );
+    let n = input.position.len();
+    // SAFETY: the scalar loop runs on every CPU.
+    let acc = unsafe { unit_sums::<_, Scalar>(&Lucy::new(2.3), &test_params(), input, pairs) };
     let f1: Vec<DVec3> = acc.iter().map(|a| a.force).collect();
     let d1: Vec<f64> = acc.iter().map(|a| a.density_rate).collect();
     let fmax = f1.iter().map(|f| f.length()).fold(0.0, f64::max);

@@ -32,14 +32,13 @@ pub(super) struct Hot {
 pub(super) struct PerParticle {
     pub(super) hot: Vec<Hot>,
     pub(super) sound: Vec<f64>,
-    /// Positions padded for the vector gathers (empty without them).
-    #[cfg(target_arch = "x86_64")]
+    /// Positions padded to 32 bytes, which the rows' gathers read.
     pub(super) position: Vec<PaddedPosition>,
 }
 
 impl PerParticle {
-    /// `vector`: whether vector lanes (AVX-512 or AVX2) will read the padded positions.
-    pub(super) fn compute(&mut self, params: &SphParams, input: &SphInput, parallel: bool, vector: bool) {
+    /// The factors of every particle of `input`, on the rayon pool if `parallel`.
+    pub(super) fn compute(&mut self, params: &SphParams, input: &SphInput, parallel: bool) {
         use rayon::prelude::*;
         let (mass, density) = (input.mass, input.density);
         let n = mass.len();
@@ -54,21 +53,16 @@ impl PerParticle {
         for (c, &rho) in self.sound.iter_mut().zip(density) {
             *c = tait_sound_speed(rho, params.rest_density, params.sound_speed);
         }
-        #[cfg(target_arch = "x86_64")]
-        {
-            self.position.clear();
-            if vector {
-                let pad = |x: &DVec3| PaddedPosition([x.x, x.y, x.z, 0.0]);
-                if parallel {
-                    input
-                        .position
-                        .par_iter()
-                        .map(pad)
-                        .collect_into_vec(&mut self.position);
-                } else {
-                    self.position.extend(input.position.iter().map(pad));
-                }
-            }
+        self.position.clear();
+        let pad = |x: &DVec3| PaddedPosition([x.x, x.y, x.z, 0.0]);
+        if parallel {
+            input
+                .position
+                .par_iter()
+                .map(pad)
+                .collect_into_vec(&mut self.position);
+        } else {
+            self.position.extend(input.position.iter().map(pad));
         }
     }
 
@@ -90,7 +84,6 @@ impl PerParticle {
             if let Some(c) = self.sound.get_mut(i) {
                 *c = tait_sound_speed(input.density[i], params.rest_density, params.sound_speed);
             }
-            #[cfg(target_arch = "x86_64")]
             if let Some(x) = self.position.get_mut(i) {
                 let p = input.position[i];
                 *x = PaddedPosition([p.x, p.y, p.z, 0.0]);
@@ -123,7 +116,6 @@ impl Hot {
 }
 
 /// A particle's position padded to 32 bytes, so that one aligned load reads it whole.
-#[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(32))]
 pub(super) struct PaddedPosition(pub [f64; 4]);

@@ -29,13 +29,15 @@ use floc_core::simd::Unit;
 use floc_core::{DVec3, ParticleKind};
 use floc_neighbour::parallel::{PARALLEL_MIN, SPLIT_MIN};
 
+#[cfg(target_arch = "x86_64")]
+use super::avx2::Avx2;
+#[cfg(target_arch = "x86_64")]
+use super::avx512::Avx512;
 use super::per_particle::PerParticle;
-use super::rows::{accumulate_rows, Lanes, Near, PairLoop};
-#[cfg(target_arch = "x86_64")]
-use super::rows::{accumulate_rows_avx2, accumulate_rows_avx512};
-#[cfg(target_arch = "x86_64")]
-use super::rows::{accumulate_solid_rows_avx2, accumulate_solid_rows_avx512};
+use super::rows::{PairLoop, UnitRows};
+use super::scalar::Scalar;
 use super::sums::{Acc, Sums};
+use super::unit::NearLanes;
 use crate::kernel::Kernel;
 use crate::pairs::SphPairs;
 use crate::params::{SphInput, SphParams};
@@ -99,8 +101,8 @@ pub(super) fn row_chunks(pairs: &SphPairs) -> (Vec<RowChunk>, bool) {
     (bounds, true)
 }
 
-/// The rows one run of [`compute_rates`]' pair sums takes: fluid rows, and (in the AVX-512
-/// lanes, which take fluid–solid pairs from the solid side) solid rows of
+/// The rows one run of [`compute_rates`]' pair sums takes: fluid rows, and (in a vector
+/// unit, which takes fluid–solid pairs from the solid side) solid rows of
 /// [`SphPairs::solid_rows`].
 #[derive(Clone, Debug)]
 pub(super) struct RowChunk {
@@ -113,7 +115,7 @@ pub(super) struct RowChunk {
 /// halves of a split cell (see [`SPLIT_MIN`]) that run at the same time.
 #[derive(Clone, Debug, Default)]
 #[repr(align(128))]
-pub(super) struct ChunkScratch(pub(super) (Vec<Near>, Lanes), pub(super) Vec<(u32, f64)>);
+pub(super) struct ChunkScratch(pub(super) NearLanes, pub(super) Vec<(u32, f64)>);
 
 /// Sets every element of `v` to `value`, on the rayon pool when `parallel`.
 pub(super) fn fill<T: Copy + Send + Sync>(v: &mut [T], value: T, parallel: bool) {
@@ -158,7 +160,7 @@ pub fn compute_rates<K: Kernel>(
     }
     let n = input.position.len();
     let parallel = n >= PARALLEL_MIN;
-    scratch.per.compute(params, input, parallel, false);
+    scratch.per.compute(params, input, parallel);
     let layout = Layout::of(pairs, n, Unit::Scalar);
     zero_sums(scratch, n, parallel, &layout);
     run_layout(
@@ -176,7 +178,7 @@ pub fn compute_rates<K: Kernel>(
 
 /// Whether [`compute_rates`] takes its rows in two passes, [`rates_fluid_pass`] then
 /// [`rates_solid_pass`]: in a vector unit, whose fluid rows take no solid (see
-/// `accumulate_rows`). The fluid pass then reads nothing of the solids, so a caller may
+/// `Isa::SOLID_ROWS`). The fluid pass then reads nothing of the solids, so a caller may
 /// move them while it runs.
 pub fn rates_in_two_passes<K: Kernel>(kernel: &K) -> bool {
     vector_unit(kernel) != Unit::Scalar
@@ -198,7 +200,7 @@ pub fn rates_fluid_pass<K: Kernel>(
     let parallel = n >= PARALLEL_MIN;
     let unit = vector_unit(kernel);
     assert!(unit != Unit::Scalar, "two passes need lanes");
-    scratch.per.compute(params, input, parallel, true);
+    scratch.per.compute(params, input, parallel);
     let layout = Layout::of(pairs, n, unit);
     zero_sums(scratch, n, parallel, &layout);
     run_layout(
@@ -363,8 +365,8 @@ pub(super) fn run_layout<K: Kernel>(
     match layout {
         Layout::Chunks(chunks) => {
             near.resize_with(near.len().max(chunks.len()), Default::default);
-            run_by_parity(chunks, near, |(rows, ChunkScratch((near, lanes), densities))| {
-                run_rows(&lp, unit, rows, &sums, (near, lanes, densities), which)
+            run_by_parity(chunks, near, |(rows, ChunkScratch(near, densities))| {
+                run_rows(&lp, unit, rows, &sums, (near, densities), which)
             });
         }
         Layout::Halves(halves) => {
@@ -373,59 +375,62 @@ pub(super) fn run_layout<K: Kernel>(
                 n,
                 acc: second_acc.as_mut_ptr(),
             };
-            let [ChunkScratch((near_0, lanes_0), dens_0), ChunkScratch((near_1, lanes_1), dens_1)] =
-                &mut near[..2]
-            else {
+            let [ChunkScratch(near_0, dens_0), ChunkScratch(near_1, dens_1)] = &mut near[..2] else {
                 unreachable!("two scratch slots were made above")
             };
             floc_neighbour::join_if_awake(
-                || run_rows(&lp, unit, &halves[0], &sums, (near_0, lanes_0, dens_0), which),
-                || run_rows(&lp, unit, &halves[1], &second, (near_1, lanes_1, dens_1), which),
+                || run_rows(&lp, unit, &halves[0], &sums, (near_0, dens_0), which),
+                || run_rows(&lp, unit, &halves[1], &second, (near_1, dens_1), which),
             );
         }
         Layout::One(rows) => {
-            let ChunkScratch((near, lanes), densities) = &mut near[0];
-            run_rows(&lp, unit, rows, &sums, (near, lanes, densities), which);
+            let ChunkScratch(near, densities) = &mut near[0];
+            run_rows(&lp, unit, rows, &sums, (near, densities), which);
         }
     }
 }
 
-/// The rows of one chunk in `unit`: its fluid rows if `which[0]`, its solid rows (lanes
-/// only, which take the fluid–solid pairs from the solid side) if `which[1]`. The scalar
-/// loop takes the solids in the fluid rows.
+/// The rows of one chunk in `unit`: its fluid rows if `which[0]`, its solid rows (a unit
+/// with `Isa::SOLID_ROWS`, whose fluid rows leave the fluid–solid pairs to them) if
+/// `which[1]`.
 fn run_rows<K: Kernel>(
     lp: &PairLoop<K>,
     unit: Unit,
     rows: &RowChunk,
     sums: &Sums,
-    (near, lanes, densities): (&mut Vec<Near>, &mut Lanes, &mut Vec<(u32, f64)>),
-    [fluid, solid]: [bool; 2],
+    scratch: (&mut NearLanes, &mut Vec<(u32, f64)>),
+    which: [bool; 2],
 ) {
-    match unit {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `vector_unit` found AVX-512F and POPCNT on this CPU.
-        Unit::Avx512 => unsafe {
+    /// The rows in the unit `I`.
+    ///
+    /// # Safety
+    /// The CPU must have `I`'s unit; `sums` as for [`Sums`].
+    unsafe fn run<K: Kernel, I: UnitRows>(
+        lp: &PairLoop<K>,
+        rows: &RowChunk,
+        sums: &Sums,
+        (near, densities): (&mut NearLanes, &mut Vec<(u32, f64)>),
+        [fluid, solid]: [bool; 2],
+    ) {
+        // SAFETY: the caller's contract; the layout's chunks running at the same time write
+        // no particle in common (see `Sums`).
+        unsafe {
             if fluid {
-                accumulate_rows_avx512(lp, rows.fluid.clone(), sums, near, lanes);
+                I::fluid_rows(lp, rows.fluid.clone(), sums, near);
             }
-            if solid {
-                accumulate_solid_rows_avx512(lp, rows.solids.clone(), sums, lanes, densities);
+            if solid && I::SOLID_ROWS {
+                I::solid_rows(lp, rows.solids.clone(), sums, near, densities);
             }
-        },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `vector_unit` found AVX2, FMA and POPCNT on this CPU.
-        Unit::Avx2 => unsafe {
-            if fluid {
-                accumulate_rows_avx2(lp, rows.fluid.clone(), sums, near, lanes);
-            }
-            if solid {
-                accumulate_solid_rows_avx2(lp, rows.solids.clone(), sums, lanes, densities);
-            }
-        },
-        _ => {
-            if fluid {
-                accumulate_rows::<K, { Unit::Scalar as u8 }>(lp, rows.fluid.clone(), sums, near, lanes)
-            }
+        }
+    }
+    // SAFETY: `vector_unit` found the unit on this CPU.
+    unsafe {
+        match unit {
+            #[cfg(target_arch = "x86_64")]
+            Unit::Avx512 => run::<K, Avx512>(lp, rows, sums, scratch, which),
+            #[cfg(target_arch = "x86_64")]
+            Unit::Avx2 => run::<K, Avx2>(lp, rows, sums, scratch, which),
+            _ => run::<K, Scalar>(lp, rows, sums, scratch, which),
         }
     }
 }

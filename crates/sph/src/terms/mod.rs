@@ -1,6 +1,7 @@
-//! The terms of the SPH equations (model §3), one file each, written once over a lane type (`crate::lanes::Lane`):
-//! the scalar loop runs them on `f64`, the AVX2 and AVX-512 loops on four and eight
-//! neighbours at a time (`forces/vector_rows.rs`), so every term runs in every path.
+//! The terms of the SPH equations (model §3), one file each, written once over a lane type
+//! (`crate::lanes::Lane`) and assembled into the interaction of each kind of pair once
+//! (`forces/interactions.rs`): the scalar loop runs them on `f64`, the AVX2 and AVX-512 loops
+//! on four and eight neighbours at a time, so every term runs in every path.
 //!
 //! - [`continuity`]: the density rate m_j v_ij · ∇_i W_ij;
 //! - [`density_diffusion`]: δ-SPH's diffusion of the density (Molteni & Colagrossi 2009);
@@ -13,8 +14,8 @@
 //! - [`repulsion`]: the short-range fluid–solid repulsion.
 //!
 //! Each pair is taken with r_ij = x_i − x_j and v_ij = v_i − v_j of its row particle i
-//! (`Pair`); the row loops add what a term gives to i and its negative (or the other
-//! side's share) to j.
+//! (`Pair`); the rows add what a term gives to i and its negative (or the other side's
+//! share) to j.
 
 pub mod artificial_viscosity;
 pub mod continuity;

@@ -1,13 +1,13 @@
 //! The vector lanes against the scalar loop, every term on.
 
+#[cfg(target_arch = "x86_64")]
+use crate::forces::avx2::Avx2;
+#[cfg(target_arch = "x86_64")]
+use crate::forces::avx512::Avx512;
 use crate::forces::fixtures::*;
-use crate::forces::per_particle::PerParticle;
-use crate::forces::rows::{accumulate_rows, Lanes, PairLoop};
-use crate::forces::rows::{
-    accumulate_rows_avx2, accumulate_rows_avx512, accumulate_solid_rows_avx2, accumulate_solid_rows_avx512,
-};
+use crate::forces::scalar::Scalar;
 use crate::forces::schedule::{row_chunks, vector_unit};
-use crate::forces::sums::{Acc, Sums};
+use crate::forces::sums::Acc;
 use crate::forces::*;
 use crate::kernel::{Kernel, Lucy};
 use crate::pairs::SphPairs;
@@ -17,9 +17,9 @@ use floc_core::simd::Unit;
 use floc_core::DVec3;
 
 /// The chunked vector path of a large cell (AVX-512 or AVX2, whichever this CPU runs;
-/// solid rows by chunk, two chunks at a time on two threads) against the scalar loop over every row: rotating solids with the
-/// repulsion, every 13th fluid particle a solid. The same sums to round-off, and the
-/// solids' torques too.
+/// solid rows by chunk, two chunks at a time on two threads) against the scalar loop over
+/// every row: rotating solids with the repulsion, every 13th fluid particle a solid. The same
+/// sums to round-off, and the solids' torques too.
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
@@ -47,28 +47,8 @@ fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
     on_awake_pool(2, || {
         compute_rates(&k, &params, &input, &pairs, &mut s, &mut f, &mut d)
     });
-    let mut per = PerParticle::default();
-    per.compute(&params, &input, false, false);
-    let mut acc = vec![Acc::default(); n];
-    let sums = Sums {
-        n,
-        acc: acc.as_mut_ptr(),
-    };
-    let lp = PairLoop {
-        kernel: &k,
-        params: &params,
-        input: &input,
-        pairs: &pairs,
-        per: &per,
-        solid_density: None,
-    };
-    accumulate_rows::<_, { Unit::Scalar as u8 }>(
-        &lp,
-        0..pairs.rows(),
-        &sums,
-        &mut Vec::new(),
-        &mut Lanes::default(),
-    );
+    // SAFETY: the scalar loop runs on every CPU.
+    let acc = unsafe { unit_sums::<_, Scalar>(&k, &params, &input, &pairs) };
     let largest = |g: &dyn Fn(&Acc) -> f64| acc.iter().map(g).fold(0.0, f64::max);
     let (fmax, dmax) = (largest(&|a| a.force.length()), largest(&|a| a.density_rate.abs()));
     let solid_scale = (0..n)
@@ -141,55 +121,14 @@ fn vector_lanes_equal_the_scalar_loop_to_round_off() {
         pairs: &SphPairs,
         unit: Unit,
     ) -> Vec<Acc> {
-        let n = input.position.len();
-        let mut per = PerParticle::default();
-        per.compute(params, input, false, unit != Unit::Scalar);
-        let mut acc = vec![Acc::default(); n];
-        let sums = Sums {
-            n,
-            acc: acc.as_mut_ptr(),
-        };
-        let lp = PairLoop {
-            kernel,
-            params,
-            input,
-            pairs,
-            per: &per,
-            solid_density: None,
-        };
-        let (mut near, mut lanes) = (Vec::new(), Lanes::default());
-        match unit {
-            // SAFETY: AVX-512F and POPCNT were detected above.
-            Unit::Avx512 => unsafe {
-                accumulate_rows_avx512(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
-                accumulate_solid_rows_avx512(
-                    &lp,
-                    0..pairs.solid_rows.len(),
-                    &sums,
-                    &mut lanes,
-                    &mut Vec::new(),
-                );
-            },
-            // SAFETY: AVX2, FMA and POPCNT were detected above.
-            Unit::Avx2 => unsafe {
-                accumulate_rows_avx2(&lp, 0..pairs.rows(), &sums, &mut near, &mut lanes);
-                accumulate_solid_rows_avx2(
-                    &lp,
-                    0..pairs.solid_rows.len(),
-                    &sums,
-                    &mut lanes,
-                    &mut Vec::new(),
-                );
-            },
-            Unit::Scalar => accumulate_rows::<K, { Unit::Scalar as u8 }>(
-                &lp,
-                0..pairs.rows(),
-                &sums,
-                &mut near,
-                &mut lanes,
-            ),
+        // SAFETY: the vector units were found on this CPU.
+        unsafe {
+            match unit {
+                Unit::Avx512 => unit_sums::<K, Avx512>(kernel, params, input, pairs),
+                Unit::Avx2 => unit_sums::<K, Avx2>(kernel, params, input, pairs),
+                Unit::Scalar => unit_sums::<K, Scalar>(kernel, params, input, pairs),
+            }
         }
-        acc
     }
     let check = |scalar: Vec<Acc>, vector: Vec<Acc>| {
         let largest = |f: &dyn Fn(&Acc) -> f64| scalar.iter().map(f).fold(0.0, f64::max);
