@@ -66,46 +66,41 @@ pub fn summation_density<K: Kernel>(kernel: &K, input: &SphInput, pairs: &SphPai
 }
 
 /// For every boundary row in `rows` whose particle passes `keep`, the kernel-weighted sum
-/// `term(f, W_bf)` over its fluid neighbours f within the support, written as (b, sum). A
+/// `term(f, W_bf)` from `zero` over its fluid neighbours f within the support, as (b, sum). A
 /// gather per boundary particle: rows are independent, large systems run them on the rayon
 /// pool, and the result does not depend on the thread count.
 ///
-/// In a vector unit (and with a kernel of polynomial form) the neighbours are found and
-/// summed in its lanes by `lanes_sum(form, lanes, padded)`, the same sums to round-off.
-#[allow(clippy::too_many_arguments)]
-fn gather_on_boundary<K: Kernel, T: Send + Sync + Copy + std::ops::Add<Output = T>>(
+/// In a wide unit `I` (and with a kernel of polynomial form) the neighbours are found and
+/// summed in its lanes by `lanes_sum(form, near, padded)`, the same sums to round-off; the
+/// unit of width one keeps the scalar fold, in its order of products and the kernel's own W.
+///
+/// # Safety
+/// The CPU must have `I`'s unit.
+unsafe fn gather_on_boundary<K: Kernel, I: Isa, T: Send + Sync + Copy + std::ops::Add<Output = T>>(
     kernel: &K,
     input: &SphInput,
     pairs: &SphPairs,
     rows: std::ops::Range<usize>,
     keep: impl Fn(ParticleKind) -> bool + Sync,
-    zero: T,
-    term: impl Fn(usize, f64) -> T + Sync,
-    (unit, lanes_sum): (Unit, impl Fn((f64, f64, f64, u32), &NearLanes, usize) -> T + Sync),
+    (zero, term, lanes_sum): (
+        T,
+        impl Fn(usize, f64) -> T + Sync,
+        impl Fn((f64, f64, f64, u32), &NearLanes, usize) -> T + Sync,
+    ),
 ) -> Vec<(usize, T)> {
     use rayon::prelude::*;
     let h2 = kernel.support().powi(2);
-    let form = kernel.value_polynomial().filter(|_| unit != Unit::Scalar);
+    let form = kernel.value_polynomial().filter(|_| I::LANES > 1);
     let row = |near: &mut NearLanes, r: usize| -> Option<(usize, T)> {
         let b = pairs.boundary_particle[r] as usize;
         if !keep(input.kind[b]) {
             return None;
         }
-        let (x, js) = (input.position, pairs.boundary_fluid.of(r));
-        let sb = input.sim_box;
-        // SAFETY: the caller's unit says the CPU has its features.
-        match (form, unit) {
-            #[cfg(target_arch = "x86_64")]
-            (Some(form), Unit::Avx512) => {
-                let padded = unsafe { Avx512::find_near(near, sb, h2, x, b, js) };
-                return Some((b, lanes_sum(form, near, padded)));
-            }
-            #[cfg(target_arch = "x86_64")]
-            (Some(form), Unit::Avx2) => {
-                let padded = unsafe { Avx2::find_near(near, sb, h2, x, b, js) };
-                return Some((b, lanes_sum(form, near, padded)));
-            }
-            _ => {}
+        let (sb, x, js) = (input.sim_box, input.position, pairs.boundary_fluid.of(r));
+        if let Some(form) = form {
+            // SAFETY: the caller's contract.
+            let padded = unsafe { I::find_near(near, sb, h2, x, b, js) };
+            return Some((b, lanes_sum(form, near, padded)));
         }
         // SAFETY: the scalar loop runs on every CPU.
         let k = unsafe { Scalar::find_near(near, sb, h2, x, b, js) };
@@ -176,73 +171,53 @@ fn density_extrapolated(k: ParticleKind, walls: bool) -> bool {
 }
 
 /// The Shepard sums (Σ m_f W_bf, Σ (m_f/ρ_f) W_bf) of [`extrapolate_boundary_density`] over
-/// boundary rows `rows`.
-fn density_sums<K: Kernel>(
+/// boundary rows `rows`, in unit `I`.
+///
+/// # Safety
+/// The CPU must have `I`'s unit.
+unsafe fn density_sums<K: Kernel, I: UnitRows>(
     kernel: &K,
     input: &SphInput,
     pairs: &SphPairs,
     (walls, of): (bool, Boundary),
     rows: std::ops::Range<usize>,
-    unit: Unit,
 ) -> Vec<(usize, glam::DVec2)> {
     let (m, rho) = (input.mass, input.density);
     let set = |k| density_extrapolated(k, walls) && of.holds(k);
-    let lanes_sum = |form, near: &NearLanes, padded| {
-        // SAFETY: only called in a vector unit, which says the CPU has its features.
-        unsafe {
-            match unit {
-                #[cfg(target_arch = "x86_64")]
-                Unit::Avx512 => Avx512::shepard_density(form, m, rho, near, padded),
-                #[cfg(target_arch = "x86_64")]
-                Unit::Avx2 => Avx2::shepard_density(form, m, rho, near, padded),
-                _ => unreachable!("the scalar fold sums without lanes"),
-            }
-        }
-    };
-    gather_on_boundary(
-        kernel,
-        input,
-        pairs,
-        rows,
-        set,
-        glam::DVec2::ZERO,
-        |f, w| glam::DVec2::new(m[f] * w, m[f] / rho[f] * w),
-        (unit, lanes_sum),
-    )
+    // SAFETY (both): the caller's contract.
+    let lanes_sum =
+        |form, near: &NearLanes, padded| unsafe { I::shepard_density(form, m, rho, near, padded) };
+    let term = |f: usize, w: f64| glam::DVec2::new(m[f] * w, m[f] / rho[f] * w);
+    unsafe {
+        gather_on_boundary::<K, I, _>(
+            kernel,
+            input,
+            pairs,
+            rows,
+            set,
+            (glam::DVec2::ZERO, term, lanes_sum),
+        )
+    }
 }
 
-/// The sums (Σ v_f W_wf, Σ W_wf) of [`extrapolate_wall_velocity`] over boundary rows `rows`.
-fn wall_velocity_sums<K: Kernel>(
+/// The sums (Σ v_f W_wf, Σ W_wf) of [`extrapolate_wall_velocity`] over boundary rows `rows`,
+/// in unit `I`.
+///
+/// # Safety
+/// The CPU must have `I`'s unit.
+unsafe fn wall_velocity_sums<K: Kernel, I: UnitRows>(
     kernel: &K,
     input: &SphInput,
     pairs: &SphPairs,
     rows: std::ops::Range<usize>,
-    unit: Unit,
 ) -> Vec<(usize, glam::DVec4)> {
     let v = input.velocity;
     let is_wall = |k| k == ParticleKind::Wall;
-    let lanes_sum = |form, near: &NearLanes, padded| {
-        // SAFETY: as in `density_sums`.
-        unsafe {
-            match unit {
-                #[cfg(target_arch = "x86_64")]
-                Unit::Avx512 => Avx512::shepard_velocity(form, v, near, padded),
-                #[cfg(target_arch = "x86_64")]
-                Unit::Avx2 => Avx2::shepard_velocity(form, v, near, padded),
-                _ => unreachable!("the scalar fold sums without lanes"),
-            }
-        }
-    };
-    gather_on_boundary(
-        kernel,
-        input,
-        pairs,
-        rows,
-        is_wall,
-        glam::DVec4::ZERO,
-        |f, w| (v[f] * w).extend(w),
-        (unit, lanes_sum),
-    )
+    // SAFETY (both): the caller's contract.
+    let lanes_sum = |form, near: &NearLanes, padded| unsafe { I::shepard_velocity(form, v, near, padded) };
+    let term = |f: usize, w: f64| (v[f] * w).extend(w);
+    let sum = (glam::DVec4::ZERO, term, lanes_sum);
+    unsafe { gather_on_boundary::<K, I, _>(kernel, input, pairs, rows, is_wall, sum) }
 }
 
 /// The boundary extrapolations of one evaluation, either or both: `density` = (ρ0, walls
@@ -301,6 +276,31 @@ pub(super) fn extrapolate_boundary_lanes<K: Kernel>(
     of: Boundary,
     unit: Unit,
 ) {
+    let (v, of) = (wall_velocity, of);
+    // SAFETY: the caller's unit is this CPU's.
+    unsafe {
+        match unit {
+            #[cfg(target_arch = "x86_64")]
+            Unit::Avx512 => extrapolate_in::<K, Avx512>(kernel, input, pairs, density, v, of),
+            #[cfg(target_arch = "x86_64")]
+            Unit::Avx2 => extrapolate_in::<K, Avx2>(kernel, input, pairs, density, v, of),
+            _ => extrapolate_in::<K, Scalar>(kernel, input, pairs, density, v, of),
+        }
+    }
+}
+
+/// [`extrapolate_boundary_of`] in unit `I`.
+///
+/// # Safety
+/// The CPU must have `I`'s unit.
+unsafe fn extrapolate_in<K: Kernel, I: UnitRows>(
+    kernel: &K,
+    input: &SphInput,
+    pairs: &SphPairs,
+    density: Option<(f64, bool, &mut [f64])>,
+    wall_velocity: Option<&mut Vec<DVec3>>,
+    of: Boundary,
+) {
     let rows = pairs.boundary_rows();
     let walls = density.as_ref().is_some_and(|d| d.1);
     let (mut rho_sums, mut v_sums) = (Vec::new(), Vec::new());
@@ -330,22 +330,24 @@ pub(super) fn extrapolate_boundary_lanes<K: Kernel>(
             split += 1;
         }
         let mut rest = Vec::new();
+        // SAFETY (each): the caller's contract.
         rayon::join(
-            || rho_sums = density_sums(kernel, input, pairs, (walls, of), 0..split, unit),
-            || {
-                rest = density_sums(kernel, input, pairs, (walls, of), split..rows, unit);
+            || rho_sums = unsafe { density_sums::<K, I>(kernel, input, pairs, (walls, of), 0..split) },
+            || unsafe {
+                rest = density_sums::<K, I>(kernel, input, pairs, (walls, of), split..rows);
                 if with_velocity {
-                    v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
+                    v_sums = wall_velocity_sums::<K, I>(kernel, input, pairs, 0..rows);
                 }
             },
         );
         rho_sums.append(&mut rest);
     } else {
+        // SAFETY (each): the caller's contract.
         if with_density {
-            rho_sums = density_sums(kernel, input, pairs, (walls, of), 0..rows, unit);
+            rho_sums = unsafe { density_sums::<K, I>(kernel, input, pairs, (walls, of), 0..rows) };
         }
         if with_velocity {
-            v_sums = wall_velocity_sums(kernel, input, pairs, 0..rows, unit);
+            v_sums = unsafe { wall_velocity_sums::<K, I>(kernel, input, pairs, 0..rows) };
         }
     }
     if let Some((rest_density, walls, density)) = density {
