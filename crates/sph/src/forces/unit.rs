@@ -29,7 +29,9 @@ pub(super) struct NearLanes {
     pub(super) r2: Vec<f64>,
 }
 
-/// The positions a gather reads: packed (x, y, z) or padded to 32 bytes.
+/// The positions a gather reads: packed (x, y, z) or padded to 32 bytes (whose layout only
+/// the vector gathers read).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(super) trait Positions {
     /// Whether each position takes 4 doubles (else 3).
     const PADDED: bool;

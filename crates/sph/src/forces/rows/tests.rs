@@ -1,8 +1,7 @@
 //! The vector lanes against the scalar loop, every term on.
+#![cfg(target_arch = "x86_64")]
 
-#[cfg(target_arch = "x86_64")]
 use crate::forces::avx2::Avx2;
-#[cfg(target_arch = "x86_64")]
 use crate::forces::avx512::Avx512;
 use crate::forces::fixtures::*;
 use crate::forces::scalar::Scalar;
@@ -20,7 +19,6 @@ use floc_core::DVec3;
 /// solid rows by chunk, two chunks at a time on two threads) against the scalar loop over
 /// every row: rotating solids with the repulsion, every 13th fluid particle a solid. The same
 /// sums to round-off, and the solids' torques too.
-#[cfg(target_arch = "x86_64")]
 #[test]
 fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
     let (b, kind, x, v, rho) = lattice_with_solids();
@@ -81,7 +79,6 @@ fn chunked_lanes_with_solids_equal_the_scalar_loop_to_round_off() {
 /// solids with the repulsion: each pair's share agrees to an ulp or two (the lanes fuse
 /// some multiply-adds), so the sums agree to a few ulps of the largest term; a solid's
 /// torque to a few ulps of R |f|, the size of the products its cross product cancels.
-#[cfg(target_arch = "x86_64")]
 #[test]
 fn vector_lanes_equal_the_scalar_loop_to_round_off() {
     let units = floc_core::simd::units_of_this_cpu();
