@@ -110,6 +110,9 @@ fn a_continuity_density_needs_the_primaries_in_the_sums() {
         .unwrap()
         .with_override("sph.solid_density=Continuity")
         .unwrap();
-    let e = World::new(&scene).err().expect("refused");
+    let e = match World::new(&scene) {
+        Ok(_) => panic!("a continuity density with the Stokes coupling was accepted"),
+        Err(e) => e,
+    };
     assert!(e.to_string().contains("sph.solid_density"), "{e}");
 }
