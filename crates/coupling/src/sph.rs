@@ -556,23 +556,11 @@ impl SphModule {
     /// `extrapolate(…, Boundary::Solids)` gives it, taken by the solid rows from the
     /// neighbours they gather anyway) and the solid rows.
     fn solid_pass_of<K: Kernel>(&mut self, k: &K, b: &SimBox, p: &mut ParticleStore) {
-        if !self.extrapolates_solids {
-            let input = store_input(b, p, self.solid_spin, inputs!(self));
-            rates_solid_pass(
-                k,
-                &self.params,
-                &input,
-                &self.sph_pairs,
-                &mut self.scratch,
-                &self.solids,
-                (&mut self.force, &mut self.density_rate),
-                None,
-            );
-            self.keep_moment();
-            return;
-        }
+        let extrapolates = self.extrapolates_solids;
         let mut density = std::mem::take(&mut self.solid_density);
-        density.resize(p.len(), 0.0);
+        if extrapolates {
+            density.resize(p.len(), 0.0);
+        }
         let input = store_input(b, p, self.solid_spin, inputs!(self));
         rates_solid_pass(
             k,
@@ -582,10 +570,12 @@ impl SphModule {
             &mut self.scratch,
             &self.solids,
             (&mut self.force, &mut self.density_rate),
-            Some(&mut density),
+            extrapolates.then_some(&mut density),
         );
-        for &i in &self.solids {
-            p.density[i] = density[i];
+        if extrapolates {
+            for &i in &self.solids {
+                p.density[i] = density[i];
+            }
         }
         self.solid_density = density;
         self.keep_moment();
